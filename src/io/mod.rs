@@ -124,3 +124,13 @@ pub fn for_each_cell(pose: &Pose, result: &PoseResult, mut cell: impl FnMut(Opti
         }
     }
 }
+
+/// How map floats are stored: f64 (exact, the default) or f32 (half the size; a relative
+/// error up to 2⁻²⁴ ≈ 6e-8, and magnitudes below about 1e-38 flush towards zero).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    #[default]
+    F64,
+    F32,
+}
