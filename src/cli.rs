@@ -25,6 +25,9 @@ pub enum Command {
     /// Run a study: evaluate every pose of its sampler in parallel and write the map
     /// (CSV) and summary.json into its output folder.
     Map(MapArgs),
+    /// Join the shards of a study run with `map --shard i/N` into the outputs one
+    /// unsharded run writes (identical CSV, HDF5 datasets and summary).
+    Merge(MergeArgs),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -66,6 +69,31 @@ pub struct MapArgs {
     #[arg(long, default_value_t = hexamap::map::CHECKPOINT_SECONDS)]
     pub checkpoint_seconds: f64,
     /// No progress and no printed summary (for scripts).
+    #[arg(long)]
+    pub quiet: bool,
+    /// Run only part i of N of the study (1 <= i <= N), into `shard-i-of-N/` in the
+    /// output folder; join the parts with `hexamap merge`.
+    #[arg(long, value_name = "i/N")]
+    pub shard: Option<hexamap::map::Shard>,
+    /// Output formats instead of the study's, e.g. `--formats csv,hdf5`.
+    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
+    pub formats: Option<Vec<String>>,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The study file the shards ran.
+    pub study: std::path::PathBuf,
+    /// The output folder the shards were written into, instead of the study's.
+    #[arg(long)]
+    pub output: Option<std::path::PathBuf>,
+    /// Formats of the shards, if they were run with --formats.
+    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
+    pub formats: Option<Vec<String>>,
+    /// Overwrite an existing merged output.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
     #[arg(long)]
     pub quiet: bool,
 }

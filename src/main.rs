@@ -4,7 +4,7 @@ mod cli;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use cli::{Cli, Command, FkArgs, MapArgs, PoseArgs, RobotArgs, RobotCommand};
+use cli::{Cli, Command, FkArgs, MapArgs, MergeArgs, PoseArgs, RobotArgs, RobotCommand};
 use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
 use hexamap::metrics::{Band, MetricSettings, Thresholds, evaluate};
 use hexamap::robot::{Robot, WorkingMode, file, presets, show};
@@ -26,6 +26,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Pose(args) => pose(args),
         Command::Fk(args) => fk(args),
         Command::Map(args) => map(args),
+        Command::Merge(args) => merge(args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -125,73 +126,73 @@ fn fk(args: FkArgs) -> Result<ExitCode> {
 }
 
 fn map(args: MapArgs) -> Result<ExitCode> {
-    use hexamap::map::MapJob;
+    use hexamap::map::{MapJob, RunOptions};
     use hexamap::study::Study;
     use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
     use std::io::IsTerminal;
     use std::sync::atomic::AtomicBool;
 
     let study = Study::load(&args.study)?;
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if threads == 0 {
+    if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
     if !(args.checkpoint_seconds >= 0.0 && args.checkpoint_seconds.is_finite()) {
         bail!("--checkpoint-seconds must be a number of seconds, 0 or more");
     }
-    let total = study.sampler.len();
-    let job =
-        MapJob {
-            robot: &study.robot,
-            mode: study.mode,
-            settings: study.settings,
-            source: &study.sampler,
-            orientations: study.orientations.as_ref(),
-            grid: study.grid_shape(),
-            folder: args.output.clone().unwrap_or_else(|| study.folder.clone()),
-            csv: study.formats.iter().any(|f| f == "csv"),
-            hdf5: study.formats.iter().any(|f| f == "hdf5").then_some(
-                hexamap::io::hdf5::Hdf5Options {
-                    deflate_level: study.deflate_level,
-                },
-            ),
-            study_text: study.text.clone(),
-            threads,
-            chunk_size: match &study.orientations {
-                None => hexamap::sweep::DEFAULT_CHUNK,
-                Some(set) => hexamap::sweep::Sweep::reduced_chunk(set.len()),
-            },
-            force: args.force,
-            checkpoint_seconds: args.checkpoint_seconds,
-        };
+    let options = RunOptions {
+        folder: args.output.clone(),
+        threads: args.threads,
+        formats: args.formats.clone(),
+        force: args.force,
+        checkpoint_seconds: Some(args.checkpoint_seconds),
+        shard: args.shard,
+    };
+    let job = MapJob::for_study(&study, &options);
+    let rows = job.row_range();
+    let total = rows.end - rows.start;
     if !args.quiet {
         eprintln!(
-            "study {}: {total} {} ({} sampler), robot {} ({}), {threads} threads -> {}",
+            "study {}: {} {} ({} sampler){}, robot {} ({}), {} threads -> {}",
             study.name,
+            total,
             match &study.orientations {
                 None => "poses".to_string(),
                 Some(set) => format!("positions x {} orientations", set.len()),
             },
             study.sampler.kind(),
+            match args.shard {
+                Some(s) => format!(
+                    ", shard {}/{} (rows {}..{})",
+                    s.index, s.count, rows.start, rows.end
+                ),
+                None => String::new(),
+            },
             study.robot.name,
             study.mode.name(),
-            job.folder.display()
+            job.threads,
+            job.output_folder().display()
         );
     }
     let estimate = job.estimate();
     if !args.quiet {
+        let mut sizes = Vec::new();
+        if job.csv {
+            sizes.push(format!("{:.1} MB of CSV", estimate.bytes as f64 / 1e6));
+        }
+        if job.hdf5.is_some() {
+            sizes.push(format!(
+                "{:.1} MB of HDF5",
+                estimate.hdf5_bytes as f64 / 1e6
+            ));
+        }
         eprintln!(
-            "estimated: {} rows, {:.1} MB of CSV, {:.1} s",
+            "estimated: {} rows, {}, {:.1} s",
             estimate.rows,
-            estimate.bytes as f64 / 1e6,
+            sizes.join(", "),
             estimate.seconds
         );
     }
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else if std::io::stderr().is_terminal() {
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         bar.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} rows, {per_sec}, ETA {eta}")
@@ -217,48 +218,89 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     bar.finish_and_clear();
     if let hexamap::sweep::SweepEnd::Stopped { next } = outcome.end {
         eprintln!(
-            "stopped after {next} of {total} poses; continue with: hexamap map {} --resume{}",
+            "stopped after {} of {total} rows; continue with: hexamap map {} --resume{}{}",
+            next - rows.start,
+            args.study.display(),
+            args.output
+                .as_ref()
+                .map(|o| format!(" --output {}", o.display()))
+                .unwrap_or_default(),
+            args.shard
+                .map(|s| format!(" --shard {}/{}", s.index, s.count))
+                .unwrap_or_default()
+        );
+        return Ok(ExitCode::from(3));
+    }
+    if !args.quiet {
+        let seconds = started.elapsed().as_secs_f64();
+        eprintln!(
+            "done in {seconds:.2} s ({:.0} rows/s)",
+            total as f64 / seconds
+        );
+    }
+    report_outcome(&outcome, args.quiet);
+    if let Some(shard) = args.shard
+        && !args.quiet
+    {
+        eprintln!(
+            "shard {}/{} done; when every shard is, join them with: hexamap merge {}{}",
+            shard.index,
+            shard.count,
             args.study.display(),
             args.output
                 .as_ref()
                 .map(|o| format!(" --output {}", o.display()))
                 .unwrap_or_default()
         );
-        return Ok(ExitCode::from(3));
     }
-    if let Some(warning) = &outcome.spreadsheet_warning {
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints a finished map's warnings (always), files and headline figures.
+fn report_outcome(outcome: &hexamap::map::MapOutcome, quiet: bool) {
+    for warning in &outcome.warnings {
         eprintln!("warning: {warning}");
     }
-    if !args.quiet {
-        let seconds = started.elapsed().as_secs_f64();
-        eprintln!(
-            "done in {seconds:.2} s ({:.0} poses/s)",
-            total as f64 / seconds
-        );
-        for file in &outcome.files {
-            eprintln!("wrote {}", file.display());
-        }
-        let s = &outcome.summary;
-        for key in [
-            "poses",
-            "positions",
-            "reachable",
-            "positions_fully_reachable",
-            "in_band",
-            "in_band_t",
-            "in_band_r",
-            "global_conditioning_index",
-            "workspace_volume_m3",
-            "workspace_area_m2",
-            "workspace_length_m",
-            "dexterous_workspace_volume_m3",
-            "det_jx_sign_change_edges",
-        ] {
-            if let Some(value) = s.get(key) {
-                println!("{key:<28} {value}");
-            }
-        }
-        println!("(every per-DOF extreme and where it occurs: summary.json)");
+    if quiet {
+        return;
     }
+    for file in &outcome.files {
+        eprintln!("wrote {}", file.display());
+    }
+    let s = &outcome.summary;
+    for key in [
+        "poses",
+        "positions",
+        "reachable",
+        "positions_fully_reachable",
+        "in_band",
+        "in_band_t",
+        "in_band_r",
+        "global_conditioning_index",
+        "workspace_volume_m3",
+        "workspace_area_m2",
+        "workspace_length_m",
+        "dexterous_workspace_volume_m3",
+        "det_jx_sign_change_edges",
+    ] {
+        if let Some(value) = s.get(key) {
+            println!("{key:<28} {value}");
+        }
+    }
+    println!("(every per-DOF extreme and where it occurs: summary.json)");
+}
+
+fn merge(args: MergeArgs) -> Result<ExitCode> {
+    use hexamap::map::{MapJob, RunOptions};
+    let study = hexamap::study::Study::load(&args.study)?;
+    let options = RunOptions {
+        folder: args.output.clone(),
+        formats: args.formats.clone(),
+        force: args.force,
+        ..RunOptions::default()
+    };
+    let job = MapJob::for_study(&study, &options);
+    let outcome = job.merge()?;
+    report_outcome(&outcome, args.quiet);
     Ok(ExitCode::SUCCESS)
 }

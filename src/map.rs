@@ -1,14 +1,110 @@
-//! `hexamap map`: a study's sweep written to its output folder. Files are written under
-//! temporary names and renamed when complete, so a file with its final name is always
-//! whole; an existing output is kept unless the caller forces overwriting.
+//! `hexamap map`: a study's sweep written to its output folder, and `hexamap merge`:
+//! the parts of a sharded sweep joined into the folder one run would have written.
+//!
+//! Files are written under temporary names and renamed when complete, so a file with its
+//! final name is always whole; an existing output is kept unless the caller forces
+//! overwriting. A run checkpoints every few seconds: the CSV is flushed and its length
+//! noted, and the HDF5 file written since the last checkpoint is closed as a *segment*
+//! (a closed HDF5 file survives a crash; an open one may not). A complete run with one
+//! segment renames it; with several, their chunks are copied as stored into one file.
+//! Shards (`--shard i/N`) are runs over a contiguous range of chunks, written into
+//! `shard-i-of-N/` with the state their merge needs.
 
-use crate::io::csv::{CsvMap, SPREADSHEET_ROWS};
+use crate::io::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
+use crate::io::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
+use crate::io::{Layout, partial};
 use crate::metrics::MetricSettings;
 use crate::robot::{Robot, WorkingMode};
 use crate::summary::{GridShape, Summary};
-use crate::sweep::{ChunkSink, PoseSource, Sweep, SweepEnd};
+use crate::sweep::{ChunkEncoder, ChunkSink, Flow, PoseSource, Sweep, SweepEnd};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Part `index` (1-based) of `count` of a sweep: a contiguous range of its chunks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(text: &str) -> Result<Shard, String> {
+        let bad = || format!("--shard {text}: write i/N with 1 <= i <= N, e.g. --shard 2/8");
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let index: u64 = i.trim().parse().map_err(|_| bad())?;
+        let count: u64 = n.trim().parse().map_err(|_| bad())?;
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// The folder of this shard's outputs inside the study's output folder.
+    pub fn folder_name(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+
+    /// Its chunks among `chunks`: shard k of N gets [k-1, k)·chunks/N.
+    pub fn chunks(&self, chunks: u64) -> Range<u64> {
+        let at = |k: u64| ((k as u128 * chunks as u128) / self.count as u128) as u64;
+        at(self.index - 1)..at(self.index)
+    }
+}
+
+/// How a study is run: what the command line may change.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Output folder instead of the study's.
+    pub folder: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    pub threads: Option<usize>,
+    /// Output formats instead of the study's.
+    pub formats: Option<Vec<String>>,
+    pub force: bool,
+    pub checkpoint_seconds: Option<f64>,
+    pub shard: Option<Shard>,
+}
+
+impl<'a> MapJob<'a> {
+    /// The job that runs `study` with `options`.
+    pub fn for_study(study: &'a crate::study::Study, options: &RunOptions) -> MapJob<'a> {
+        let formats = options.formats.as_ref().unwrap_or(&study.formats);
+        let reduced = study.orientations.is_some();
+        MapJob {
+            robot: &study.robot,
+            mode: study.mode,
+            settings: study.settings,
+            source: &study.sampler,
+            orientations: study.orientations.as_ref(),
+            grid: study.grid_shape(),
+            folder: options
+                .folder
+                .clone()
+                .unwrap_or_else(|| study.folder.clone()),
+            layout: Layout::new(reduced, None, crate::io::Precision::F64),
+            csv: formats.iter().any(|f| f == "csv"),
+            csv_part_rows: None,
+            hdf5: formats.iter().any(|f| f == "hdf5").then_some(Hdf5Options {
+                deflate_level: study.deflate_level,
+            }),
+            study_text: study.text.clone(),
+            threads: options
+                .threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+            chunk_size: match &study.orientations {
+                None => crate::sweep::DEFAULT_CHUNK,
+                Some(set) => Sweep::reduced_chunk(set.len()),
+            },
+            force: options.force,
+            checkpoint_seconds: options.checkpoint_seconds.unwrap_or(CHECKPOINT_SECONDS),
+            shard: options.shard,
+        }
+    }
+}
 
 /// Everything a map run needs, already validated.
 pub struct MapJob<'a> {
@@ -19,17 +115,24 @@ pub struct MapJob<'a> {
     /// Orientations nested in every position (a reduced map), or none.
     pub orientations: Option<&'a crate::reduce::OrientationSet>,
     pub grid: Option<GridShape>,
+    /// The study's output folder (shards write into a folder inside it).
     pub folder: PathBuf,
+    /// The columns written and their precision.
+    pub layout: Layout,
     pub csv: bool,
+    /// Split the CSV into parts of at most this many rows.
+    pub csv_part_rows: Option<u64>,
     /// HDF5 output (`map.h5`) with these options, or none.
-    pub hdf5: Option<crate::io::hdf5::Hdf5Options>,
+    pub hdf5: Option<Hdf5Options>,
     /// The study file's text, kept beside the outputs for reproducibility.
     pub study_text: String,
     pub threads: usize,
     pub chunk_size: usize,
     pub force: bool,
-    /// Seconds between checkpoints (0: after every window of chunks).
+    /// Seconds between checkpoints (0: after every chunk).
     pub checkpoint_seconds: f64,
+    /// Run only this part of the sweep.
+    pub shard: Option<Shard>,
 }
 
 /// Why a map could not be written.
@@ -56,20 +159,18 @@ pub enum MapError {
         "the study, robot or settings changed since the run in '{folder}' was stopped: resuming would mix two studies; start over with --force"
     )]
     Changed { folder: PathBuf },
-    #[error("the map needs about {} MB but '{}' has {} MB free: free some space, write elsewhere with --output, or shrink the study", needed / 1_000_000, folder.display(), available / 1_000_000)]
+    #[error("the map needs about {} MB but '{}' has {} MB free: free some space, write elsewhere with --output, or shrink the study", needed.div_ceil(1_000_000), folder.display(), available / 1_000_000)]
     DiskFull {
         folder: PathBuf,
         needed: u64,
         available: u64,
     },
-    #[error(
-        "'{folder}' holds a stopped run with HDF5 output, which cannot be resumed yet: start over with --force"
-    )]
-    Hdf5Resume { folder: PathBuf },
     #[error(transparent)]
     Hdf5(#[from] crate::io::hdf5::Hdf5MapError),
     #[error("could not start {threads} worker threads: {message}")]
     Threads { threads: usize, message: String },
+    #[error("cannot merge '{folder}': {message}")]
+    Merge { folder: PathBuf, message: String },
 }
 
 /// What a finished (or stopped) run reports.
@@ -78,8 +179,9 @@ pub struct MapOutcome {
     pub end: SweepEnd,
     pub summary: serde_json::Value,
     pub files: Vec<PathBuf>,
-    /// Set when the CSV has more rows than a spreadsheet shows.
-    pub spreadsheet_warning: Option<String>,
+    /// Things the user should know about a complete map (too many rows for a
+    /// spreadsheet, nothing reachable).
+    pub warnings: Vec<String>,
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
@@ -89,32 +191,53 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
     }
 }
 
-/// A temporary sibling of `path`: `.name.partial`.
-fn partial(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial"))
+/// A closed HDF5 file holding chunks `from..to` of the map.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+struct Segment {
+    file: String,
+    from: u64,
+    to: u64,
 }
 
 /// What a stopped run leaves in its folder to be resumed: where it got to, the state of
-/// the summary, and a digest of what it was running so an edited study is noticed.
+/// the summary and the outputs, and a digest of what it was running so an edited study
+/// is noticed.
 #[derive(Debug, serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
     digest: String,
     pose_count: u64,
     chunk_size: usize,
+    chunks: Range<u64>,
     next_chunk: u64,
-    csv_bytes: Option<u64>,
+    csv: Option<CsvPosition>,
+    hdf5_segments: Vec<Segment>,
+    summary: Summary,
+}
+
+/// What a finished shard leaves for `hexamap merge`.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct ShardRecord {
+    digest: String,
+    shard: Shard,
+    pose_count: u64,
+    chunk_size: usize,
+    chunks: Range<u64>,
+    rows: Range<u64>,
+    start_time_unix_s: f64,
     summary: Summary,
 }
 
 /// Name of the checkpoint file in the output folder.
 pub const CHECKPOINT: &str = ".hexamap-checkpoint.json";
 
+/// Name of the record a finished shard leaves in its folder.
+pub const SHARD_RECORD: &str = "shard.json";
+
 /// Seconds between checkpoints of a running sweep, by default.
 pub const CHECKPOINT_SECONDS: f64 = 2.0;
+
+/// Prefix of the HDF5 segment files of a running map.
+const SEGMENT_PREFIX: &str = ".map.h5.segment-";
 
 /// FNV-1a, 64 bits: enough to notice that a study or robot changed between run and resume.
 fn digest(parts: &[&str]) -> String {
@@ -128,12 +251,26 @@ fn digest(parts: &[&str]) -> String {
     format!("{hash:016x}")
 }
 
+fn unix_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// Writes `text` to `path` through a temporary file and a rename.
+fn write_atomically(path: &Path, text: &str) -> Result<(), MapError> {
+    std::fs::write(partial(path), text).map_err(io_error(path))?;
+    std::fs::rename(partial(path), path).map_err(io_error(path))
+}
+
 /// What a run is expected to take, from a sample of its poses.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
     pub rows: u64,
     /// Bytes of the CSV map, if written.
     pub bytes: u64,
+    /// Bytes of the HDF5 map, if written.
+    pub hdf5_bytes: u64,
     /// Wall-clock seconds on the job's threads.
     pub seconds: f64,
 }
@@ -144,47 +281,93 @@ const ESTIMATE_BLOCK: u64 = 64;
 const ESTIMATE_POSES: u64 = 500_000;
 
 impl MapJob<'_> {
-    /// Evaluates an evenly spread sample of the study on this thread and scales it up:
-    /// the output size and the run time, before anything is written.
-    pub fn estimate(&self) -> Estimate {
-        let rows = self.source.len();
-        // Blocks of consecutive rows, so the sample runs on the batched path as the sweep
-        // does, spread evenly over the study.
-        // About half a million poses at most, so the estimate takes well under a second.
-        let poses_per_row = self.orientations.map_or(1, |set| set.len() as u64);
-        let budget = (ESTIMATE_POSES / poses_per_row).clamp(8, ESTIMATE_SAMPLES);
-        let block = ESTIMATE_BLOCK.min(budget).min(rows.max(1));
-        let blocks = (rows / block).clamp(1, budget / block);
-        let sweep = Sweep {
+    fn sweep(&self, chunk_size: usize) -> Sweep<'_> {
+        Sweep {
             robot: self.robot,
             mode: self.mode,
             settings: &self.settings,
             source: self.source,
-            chunk_size: block as usize,
+            chunk_size,
             orientations: self.orientations,
-        };
+        }
+    }
+
+    /// The chunks this job runs: all of them, or its shard's.
+    pub fn chunk_range(&self) -> Range<u64> {
+        let count = self.source.len().div_ceil(self.chunk_size as u64);
+        match self.shard {
+            None => 0..count,
+            Some(shard) => shard.chunks(count),
+        }
+    }
+
+    /// The rows (poses, or positions when reduced) this job writes.
+    pub fn row_range(&self) -> Range<u64> {
+        let chunks = self.chunk_range();
+        let row = |c: u64| (c * self.chunk_size as u64).min(self.source.len());
+        row(chunks.start)..row(chunks.end)
+    }
+
+    /// Where this job writes: the study's folder, or its shard's folder inside it.
+    pub fn output_folder(&self) -> PathBuf {
+        match self.shard {
+            None => self.folder.clone(),
+            Some(shard) => self.folder.join(shard.folder_name()),
+        }
+    }
+
+    fn part_rows(&self) -> Option<u64> {
+        // A shard keeps its rows in one file; the merge splits them.
+        if self.shard.is_some() {
+            None
+        } else {
+            self.csv_part_rows
+        }
+    }
+
+    /// Evaluates an evenly spread sample of the study on this thread and scales it up:
+    /// the output size and the run time, before anything is written.
+    pub fn estimate(&self) -> Estimate {
+        let rows = self.row_range().end - self.row_range().start;
+        let all = self.source.len();
+        // Blocks of consecutive rows, so the sample runs on the batched path as the sweep
+        // does, spread evenly over the study; about half a million poses at most, so the
+        // estimate takes well under a second.
+        let poses_per_row = self.orientations.map_or(1, |set| set.len() as u64);
+        let budget = (ESTIMATE_POSES / poses_per_row).clamp(8, ESTIMATE_SAMPLES);
+        let block = ESTIMATE_BLOCK.min(budget).min(all.max(1));
+        let blocks = (all / block).clamp(1, budget / block);
+        let sweep = self.sweep(block as usize);
+        let hdf5 = self
+            .hdf5
+            .map(|o| Hdf5Encoder::new(&self.layout, all, block as usize, o.deflate_level));
         let started = std::time::Instant::now();
-        let mut bytes = 0;
+        let (mut bytes, mut hdf5_bytes) = (0, 0);
         let chunk_count = sweep.chunk_count();
         for k in 0..blocks {
             let chunk = sweep.chunk(k * chunk_count / blocks);
             if self.csv {
-                bytes += crate::io::csv::encode_rows(&chunk).len() as u64;
+                bytes += crate::io::csv::encode_rows(&self.layout, &chunk).len() as u64;
+            }
+            if let Some(encoder) = &hdf5 {
+                hdf5_bytes += encoder.encode(&chunk).len() as u64;
             }
         }
-        let sampled = (blocks * block).min(rows.max(1));
+        let sampled = (blocks * block).min(all.max(1));
         let per_row = started.elapsed().as_secs_f64() / sampled as f64;
         let header = if self.csv { 4096 } else { 0 };
+        let metadata = if self.hdf5.is_some() { 1 << 20 } else { 0 };
         Estimate {
             rows,
             bytes: bytes * rows / sampled + header,
+            hdf5_bytes: hdf5_bytes * rows / sampled + metadata,
             seconds: per_row * rows as f64 / self.threads.max(1) as f64,
         }
     }
 
     /// Refuses, with the figures, a run whose estimated output does not fit on the disk.
-    fn check_space(&self, needed: u64) -> Result<(), MapError> {
-        let mut probe = self.folder.as_path();
+    fn check_space(&self, folder: &Path, needed: u64) -> Result<(), MapError> {
+        let mut probe = folder;
         while !probe.exists() {
             match probe.parent() {
                 Some(parent) if !parent.as_os_str().is_empty() => probe = parent,
@@ -195,10 +378,10 @@ impl MapJob<'_> {
             }
         }
         let available = fs4::available_space(probe).map_err(io_error(probe))?;
-        // A margin of 5 % for the estimate's error, and the partial files of a resume.
+        // A margin of 5 % for the estimate's error.
         if needed + needed / 20 > available {
             return Err(MapError::DiskFull {
-                folder: self.folder.clone(),
+                folder: folder.to_path_buf(),
                 needed,
                 available,
             });
@@ -206,24 +389,32 @@ impl MapJob<'_> {
         Ok(())
     }
 
+    /// Disk space a run needs at its peak: the CSV, and twice the HDF5 map when its
+    /// segments are joined at the end.
+    fn space_needed(&self, estimate: &Estimate, fraction_left: f64) -> u64 {
+        ((estimate.bytes + 2 * estimate.hdf5_bytes) as f64 * fraction_left) as u64
+    }
+
     /// The files this job writes.
     pub fn outputs(&self) -> Vec<PathBuf> {
-        let mut files = vec![
-            self.folder.join("summary.json"),
-            self.folder.join("study.toml"),
-        ];
+        let folder = self.output_folder();
+        let mut files = vec![folder.join("summary.json"), folder.join("study.toml")];
         if self.csv {
-            files.push(self.folder.join("map.csv"));
+            let rows = self.row_range().end - self.row_range().start;
+            files.extend(csv_files(&folder, rows, self.part_rows()));
         }
         if self.hdf5.is_some() {
-            files.push(self.folder.join("map.h5"));
+            files.push(folder.join("map.h5"));
+        }
+        if self.shard.is_some() {
+            files.push(folder.join(SHARD_RECORD));
         }
         files
     }
 
     /// The root attributes of `map.h5`: the robot, the study, the settings, provenance.
-    fn hdf5_attributes(&self) -> Vec<(&'static str, crate::io::hdf5::AttributeValue)> {
-        use crate::io::hdf5::AttributeValue::{Integer, Number, Numbers, Text};
+    fn hdf5_attributes(&self, start_time: f64) -> Vec<(&'static str, AttributeValue)> {
+        use AttributeValue::{Integer, Number, Numbers, Text};
         let chains: Vec<f64> = self
             .robot
             .chains
@@ -235,9 +426,6 @@ impl MapJob<'_> {
                     .chain([c.l, c.h])
             })
             .collect();
-        let started = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0.0, |d| d.as_secs_f64());
         let mut attributes = vec![
             ("study_toml", Text(self.study_text.clone())),
             ("robot_name", Text(self.robot.name.clone())),
@@ -248,8 +436,12 @@ impl MapJob<'_> {
             ("characteristic_length_m", Number(self.settings.length)),
             ("band", Numbers(vec![self.settings.band.low, self.settings.band.high])),
             ("git_revision", Text(env!("HEXAMAP_GIT_REVISION").into())),
-            ("start_time_unix_s", Number(started)),
+            ("start_time_unix_s", Number(start_time)),
+            ("reduced", Integer(u64::from(self.orientations.is_some()))),
         ];
+        if let Some(set) = self.orientations {
+            attributes.push(("orientation_count", Integer(set.len() as u64)));
+        }
         if let Some(grid) = &self.grid {
             attributes.push((
                 "grid_shape",
@@ -257,7 +449,14 @@ impl MapJob<'_> {
             ));
             attributes.push(("grid_axes", Text(grid.axes.join(","))));
         }
-        attributes.push(("pose_count", Integer(self.source.len())));
+        if let Some(shard) = self.shard {
+            let rows = self.row_range();
+            attributes.push(("shard", Text(format!("{}/{}", shard.index, shard.count))));
+            attributes.push((
+                "shard_rows",
+                Numbers(vec![rows.start as f64, rows.end as f64]),
+            ));
+        }
         attributes
     }
 
@@ -268,18 +467,56 @@ impl MapJob<'_> {
             &robot,
             self.mode.name(),
             &format!("{:?}", self.settings),
-            &self.csv.to_string(),
+            &format!("{:?}", self.layout),
+            &format!("{:?} {:?} {:?}", self.csv, self.csv_part_rows, self.hdf5),
+            &self.chunk_size.to_string(),
         ])
     }
 
     fn write_checkpoint(&self, checkpoint: &Checkpoint) -> Result<(), MapError> {
-        let path = self.folder.join(CHECKPOINT);
+        let path = self.output_folder().join(CHECKPOINT);
         let text = serde_json::to_string(checkpoint).expect("a checkpoint serialises");
-        std::fs::write(partial(&path), text).map_err(io_error(&path))?;
-        std::fs::rename(partial(&path), &path).map_err(io_error(&path))
+        write_atomically(&path, &text)
     }
 
-    /// Runs the sweep (or resumes a stopped one when `resume`); `progress` gets the poses
+    /// Removes the HDF5 segment files in `folder` that `keep` does not name (left by a
+    /// crash, or by an earlier run).
+    fn remove_stray_segments(folder: &Path, keep: &[Segment]) {
+        let Ok(entries) = std::fs::read_dir(folder) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with(SEGMENT_PREFIX) && !keep.iter().any(|s| s.file == name) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
+
+    /// The summary a run starts from: empty, primed with the det Jx signs of the poses
+    /// before a shard's first so its edges across the start are counted.
+    fn fresh_summary(&self) -> Summary {
+        let mut summary = Summary::new(self.grid.clone());
+        let first = self.row_range().start;
+        let lookback = summary.lookback().min(first);
+        if self.orientations.is_none() && lookback > 0 {
+            let poses: Vec<_> = (first - lookback..first)
+                .map(|i| self.source.pose(i))
+                .collect();
+            let mut results = Vec::new();
+            crate::metrics::evaluate_batch(
+                self.robot,
+                &poses,
+                self.mode,
+                &self.settings,
+                &mut results,
+            );
+            summary.prime(results.iter().map(Summary::sign_of));
+        }
+        summary
+    }
+
+    /// Runs the sweep (or resumes a stopped one when `resume`); `progress` gets the rows
     /// written so far. A stop request ends it at a chunk boundary with a checkpoint.
     pub fn run(
         &self,
@@ -288,19 +525,16 @@ impl MapJob<'_> {
         stop: &AtomicBool,
         mut progress: impl FnMut(u64),
     ) -> Result<MapOutcome, MapError> {
-        let checkpoint_path = self.folder.join(CHECKPOINT);
-        let csv_path = self.folder.join("map.csv");
+        let folder = self.output_folder();
+        let checkpoint_path = folder.join(CHECKPOINT);
         let digest = self.digest();
-        if resume && self.hdf5.is_some() {
-            return Err(MapError::Hdf5Resume {
-                folder: self.folder.clone(),
-            });
-        }
-        let h5_path = self.folder.join("map.h5");
-        let (mut csv, mut summary, first_chunk) = if resume {
+        let chunks = self.chunk_range();
+        let rows = self.row_range();
+        let layout = &self.layout;
+        let (mut csv, mut segments, mut summary, first_chunk, start_time) = if resume {
             let text =
                 std::fs::read_to_string(&checkpoint_path).map_err(|_| MapError::NoCheckpoint {
-                    folder: self.folder.clone(),
+                    folder: folder.clone(),
                 })?;
             let saved: Checkpoint =
                 serde_json::from_str(&text).map_err(|e| MapError::BadCheckpoint {
@@ -310,24 +544,32 @@ impl MapJob<'_> {
             if saved.digest != digest
                 || saved.pose_count != self.source.len()
                 || saved.chunk_size != self.chunk_size
+                || saved.chunks != chunks
             {
-                return Err(MapError::Changed {
-                    folder: self.folder.clone(),
-                });
+                return Err(MapError::Changed { folder });
             }
-            let csv = match saved.csv_bytes {
-                Some(bytes) => {
-                    Some(CsvMap::reopen(&partial(&csv_path), bytes).map_err(io_error(&csv_path))?)
-                }
+            let left =
+                (chunks.end - saved.next_chunk) as f64 / (chunks.end - chunks.start).max(1) as f64;
+            self.check_space(&folder, self.space_needed(estimate, left))?;
+            let csv = match saved.csv {
+                Some(at) => Some(
+                    CsvMap::reopen(&folder, layout.clone(), self.part_rows(), at)
+                        .map_err(io_error(&folder.join("map.csv")))?,
+                ),
                 None => None,
             };
-            (csv, saved.summary, saved.next_chunk)
+            Self::remove_stray_segments(&folder, &saved.hdf5_segments);
+            (
+                csv,
+                saved.hdf5_segments,
+                saved.summary,
+                saved.next_chunk,
+                unix_now(),
+            )
         } else {
             if !self.force {
                 if checkpoint_path.exists() {
-                    return Err(MapError::Stopped {
-                        folder: self.folder.clone(),
-                    });
+                    return Err(MapError::Stopped { folder });
                 }
                 if let Some(existing) = self.outputs().iter().find(|p| p.exists()) {
                     return Err(MapError::Exists {
@@ -335,28 +577,26 @@ impl MapJob<'_> {
                     });
                 }
             }
-            self.check_space(estimate.bytes)?;
-            std::fs::create_dir_all(&self.folder).map_err(io_error(&self.folder))?;
+            self.check_space(&folder, self.space_needed(estimate, 1.0))?;
+            std::fs::create_dir_all(&folder).map_err(io_error(&folder))?;
             let _ = std::fs::remove_file(&checkpoint_path);
+            let _ = std::fs::remove_file(folder.join(SHARD_RECORD));
+            Self::remove_stray_segments(&folder, &[]);
             let csv = if self.csv {
                 Some(
-                    CsvMap::create(&partial(&csv_path), self.orientations.is_some())
-                        .map_err(io_error(&csv_path))?,
+                    CsvMap::create(&folder, layout.clone(), self.part_rows())
+                        .map_err(io_error(&folder.join("map.csv")))?,
                 )
             } else {
                 None
             };
-            (csv, Summary::new(self.grid.clone()), 0)
-        };
-        let mut hdf5 = match self.hdf5 {
-            Some(options) => Some(crate::io::hdf5::Hdf5Map::create(
-                &partial(&h5_path),
-                self.source.len(),
-                self.chunk_size,
-                options,
-                &self.hdf5_attributes(),
-            )?),
-            None => None,
+            (
+                csv,
+                Vec::new(),
+                self.fresh_summary(),
+                chunks.start,
+                unix_now(),
+            )
         };
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.threads)
@@ -365,100 +605,406 @@ impl MapJob<'_> {
                 threads: self.threads,
                 message: e.to_string(),
             })?;
-        let sweep = Sweep {
-            robot: self.robot,
-            mode: self.mode,
-            settings: &self.settings,
-            source: self.source,
-            chunk_size: self.chunk_size,
-            orientations: self.orientations,
+        let sweep = self.sweep(self.chunk_size);
+        let h5_path = folder.join("map.h5");
+        let hdf5_error_path = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source: std::io::Error| MapError::Io { path, source }
         };
-        let count = sweep.chunk_count();
-        let window = Sweep::window(&pool);
-        let mut next = first_chunk;
+        let mut encoders: Vec<Option<Box<dyn ChunkEncoder>>> = Vec::new();
+        encoders.push(csv.as_ref().and_then(|c| c.encoder()));
+        encoders.push(self.hdf5.map(|o| {
+            Box::new(Hdf5Encoder::new(
+                layout,
+                self.source.len(),
+                self.chunk_size,
+                o.deflate_level,
+            )) as Box<dyn ChunkEncoder>
+        }));
+        // The HDF5 segment being written, and the chunk it starts at.
+        let mut current: Option<(Hdf5Map, u64)> = None;
         let mut last_checkpoint = std::time::Instant::now();
-        let mut end = SweepEnd::Complete;
-        progress((next * self.chunk_size as u64).min(self.source.len()));
-        while next < count {
-            let stopping = stop.load(std::sync::atomic::Ordering::Relaxed);
-            if stopping || last_checkpoint.elapsed().as_secs_f64() >= self.checkpoint_seconds {
-                let csv_bytes = match csv.as_mut() {
-                    Some(csv) => Some(csv.checkpoint().map_err(io_error(&csv_path))?),
-                    None => None,
-                };
-                self.write_checkpoint(&Checkpoint {
-                    digest: digest.clone(),
-                    pose_count: self.source.len(),
-                    chunk_size: self.chunk_size,
-                    next_chunk: next,
-                    csv_bytes,
-                    summary: summary.clone(),
-                })?;
-                last_checkpoint = std::time::Instant::now();
-                if stopping {
-                    end = SweepEnd::Stopped {
-                        next: next * self.chunk_size as u64,
-                    };
-                    break;
+        let checkpoint = |next_chunk: u64,
+                          csv: &mut Option<CsvMap>,
+                          current: &mut Option<(Hdf5Map, u64)>,
+                          segments: &mut Vec<Segment>,
+                          summary: &Summary|
+         -> Result<(), MapError> {
+            let csv_at = match csv.as_mut() {
+                Some(csv) => Some(csv.checkpoint().map_err(io_error(&csv.current_path()))?),
+                None => None,
+            };
+            if let Some((map, from)) = current.take() {
+                let file = format!("{SEGMENT_PREFIX}{from:012}");
+                map.close()?;
+                segments.push(Segment {
+                    file,
+                    from,
+                    to: next_chunk,
+                });
+            }
+            self.write_checkpoint(&Checkpoint {
+                digest: digest.clone(),
+                pose_count: self.source.len(),
+                chunk_size: self.chunk_size,
+                chunks: chunks.clone(),
+                next_chunk,
+                csv: csv_at,
+                hdf5_segments: segments.clone(),
+                summary: summary.clone(),
+            })
+        };
+        // A checkpoint before the first chunk, so a failure at any point can be resumed.
+        checkpoint(first_chunk, &mut csv, &mut current, &mut segments, &summary)?;
+        progress((first_chunk * self.chunk_size as u64).min(self.source.len()) - rows.start);
+        let next = sweep.stream(
+            &pool,
+            first_chunk..chunks.end,
+            &encoders,
+            |chunk, encoded| {
+                let k = chunk.first / self.chunk_size as u64;
+                let mut encoded = encoded.into_iter();
+                let (csv_bytes, h5_bytes) = (
+                    encoded.next().unwrap_or_default(),
+                    encoded.next().unwrap_or_default(),
+                );
+                summary
+                    .write(&chunk, Vec::new())
+                    .map_err(io_error(&folder))?;
+                if let Some(csv) = csv.as_mut() {
+                    csv.write(&chunk, csv_bytes)
+                        .map_err(io_error(&csv.current_path()))?;
+                }
+                if let Some(options) = self.hdf5 {
+                    if current.is_none() {
+                        let path = folder.join(format!("{SEGMENT_PREFIX}{k:012}"));
+                        let map = Hdf5Map::create(
+                            &path,
+                            layout,
+                            self.source.len(),
+                            self.chunk_size,
+                            options,
+                            &self.hdf5_attributes(start_time),
+                        )?;
+                        current = Some((map, k));
+                    }
+                    let (map, from) = current.as_mut().expect("opened above");
+                    let path = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
+                    map.write(&chunk, h5_bytes)
+                        .map_err(hdf5_error_path(&path))?;
+                }
+                progress(chunk.first + chunk.poses.len() as u64 - rows.start);
+                let stopping = stop.load(Ordering::Relaxed);
+                let due = last_checkpoint.elapsed().as_secs_f64() >= self.checkpoint_seconds;
+                if (stopping || due) && k + 1 < chunks.end {
+                    checkpoint(k + 1, &mut csv, &mut current, &mut segments, &summary)?;
+                    last_checkpoint = std::time::Instant::now();
+                }
+                Ok::<_, MapError>(if stopping { Flow::Stop } else { Flow::Continue })
+            },
+        )?;
+        if next < chunks.end {
+            return Ok(MapOutcome {
+                end: SweepEnd::Stopped {
+                    next: next * self.chunk_size as u64,
+                },
+                summary: summary.to_json(),
+                files: Vec::new(),
+                warnings: Vec::new(),
+            });
+        }
+        // Complete: every output gets its final name.
+        let summary_json = summary.to_json();
+        let reachable = summary_json["reachable"].as_u64().unwrap_or(0);
+        let mut files = Vec::new();
+        if let Some(options) = self.hdf5 {
+            let finals = [("reachable_count", AttributeValue::Integer(reachable))];
+            let whole = segments.is_empty()
+                && current
+                    .as_ref()
+                    .is_some_and(|(_, from)| *from == chunks.start);
+            if whole {
+                let (map, from) = current.take().expect("checked");
+                map.finish(rows.end - rows.start, &finals)?;
+                let segment = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
+                std::fs::rename(&segment, &h5_path).map_err(io_error(&h5_path))?;
+            } else {
+                if let Some((map, from)) = current.take() {
+                    map.close()?;
+                    segments.push(Segment {
+                        file: format!("{SEGMENT_PREFIX}{from:012}"),
+                        from,
+                        to: chunks.end,
+                    });
+                }
+                let mut joined = Hdf5Map::create(
+                    &partial(&h5_path),
+                    layout,
+                    self.source.len(),
+                    self.chunk_size,
+                    options,
+                    &self.hdf5_attributes(start_time),
+                )?;
+                for segment in &segments {
+                    joined.copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
+                }
+                joined.finish(rows.end - rows.start, &finals)?;
+                std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
+                for segment in &segments {
+                    let _ = std::fs::remove_file(folder.join(&segment.file));
                 }
             }
-            let until = (next + window).min(count);
-            let mut sinks: Vec<&mut dyn ChunkSink> = vec![&mut summary];
-            if let Some(csv) = csv.as_mut() {
-                sinks.push(csv);
-            }
-            if let Some(h5) = hdf5.as_mut() {
-                sinks.push(h5);
-            }
-            let written = sweep
-                .run_window(&pool, next..until, &mut sinks)
-                .map_err(io_error(&csv_path))?;
-            progress(written);
-            next = until;
+            files.push(h5_path);
         }
-        let summary_json = summary.to_json();
-        let mut files = Vec::new();
-        if end == SweepEnd::Complete {
-            if let Some(h5) = hdf5 {
-                use crate::io::hdf5::AttributeValue;
-                let reachable = summary_json["reachable"].as_u64().unwrap_or(0);
-                h5.finish(&[("reachable_count", AttributeValue::Integer(reachable))])?;
-                std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
-                files.push(h5_path);
-            }
-            if let Some(csv) = csv {
-                csv.finish().map_err(io_error(&csv_path))?;
-                std::fs::rename(partial(&csv_path), &csv_path).map_err(io_error(&csv_path))?;
-                files.push(csv_path);
-            }
-            for (name, text) in [
-                (
-                    "summary.json",
-                    serde_json::to_string_pretty(&summary_json).expect("JSON") + "\n",
-                ),
-                ("study.toml", self.study_text.clone()),
-            ] {
-                let path = self.folder.join(name);
-                std::fs::write(partial(&path), text).map_err(io_error(&path))?;
-                std::fs::rename(partial(&path), &path).map_err(io_error(&path))?;
-                files.push(path);
-            }
-            let _ = std::fs::remove_file(&checkpoint_path);
+        if let Some(csv) = csv {
+            files.extend(csv.finish().map_err(io_error(&folder.join("map.csv")))?);
         }
-        let rows = self.source.len();
-        let spreadsheet_warning = (self.csv && rows + 1 > SPREADSHEET_ROWS).then(|| {
-            format!(
-                "map.csv has {rows} rows: spreadsheets show only the first {} (Excel, LibreOffice); read it with Python or MATLAB",
-                SPREADSHEET_ROWS - 1
-            )
-        });
+        if let Some(shard) = self.shard {
+            let record = ShardRecord {
+                digest: digest.clone(),
+                shard,
+                pose_count: self.source.len(),
+                chunk_size: self.chunk_size,
+                chunks: chunks.clone(),
+                rows: rows.clone(),
+                start_time_unix_s: start_time,
+                summary: summary.clone(),
+            };
+            let path = folder.join(SHARD_RECORD);
+            write_atomically(&path, &serde_json::to_string(&record).expect("JSON"))?;
+            files.push(path);
+        }
+        files.extend(self.write_summary_and_study(&folder, &summary_json)?);
+        let _ = std::fs::remove_file(&checkpoint_path);
         Ok(MapOutcome {
-            end,
+            end: SweepEnd::Complete,
+            warnings: self.warnings(&summary_json),
             summary: summary_json,
             files,
-            spreadsheet_warning,
         })
     }
+
+    fn write_summary_and_study(
+        &self,
+        folder: &Path,
+        summary: &serde_json::Value,
+    ) -> Result<Vec<PathBuf>, MapError> {
+        let mut files = Vec::new();
+        for (name, text) in [
+            (
+                "summary.json",
+                serde_json::to_string_pretty(summary).expect("JSON") + "\n",
+            ),
+            ("study.toml", self.study_text.clone()),
+        ] {
+            let path = folder.join(name);
+            write_atomically(&path, &text)?;
+            files.push(path);
+        }
+        Ok(files)
+    }
+
+    fn warnings(&self, summary: &serde_json::Value) -> Vec<String> {
+        let mut warnings = Vec::new();
+        let rows = self.row_range().end - self.row_range().start;
+        if self.csv
+            && self.part_rows().is_none()
+            && self.shard.is_none()
+            && rows + 1 > SPREADSHEET_ROWS
+        {
+            warnings.push(format!(
+                "map.csv has {rows} rows: spreadsheets show only the first {} (Excel, LibreOffice); set `split = true` under `[output.csv]` in the study to write numbered parts that each open in a spreadsheet, or read it with Python or MATLAB",
+                SPREADSHEET_ROWS - 1
+            ));
+        }
+        if rows > 0 && summary["reachable"].as_u64() == Some(0) {
+            warnings.push(format!(
+                "no {} of this study is reachable: check the robot's ranges and the sampled region (`hexamap robot show`, and `hexamap pose` at one of the poses)",
+                if self.orientations.is_some() { "position" } else { "pose" }
+            ));
+        }
+        warnings
+    }
+
+    /// Joins the finished shards in `shard-i-of-N/` folders of the study's output folder
+    /// into the outputs one unsharded run writes (identical CSV bytes, identical HDF5
+    /// datasets, the same summary). The shard folders are left as they are.
+    pub fn merge(&self) -> Result<MapOutcome, MapError> {
+        let folder = self.folder.clone();
+        let fail = |message: String| MapError::Merge {
+            folder: folder.clone(),
+            message,
+        };
+        let mut counts: Vec<u64> = std::fs::read_dir(&folder)
+            .map_err(io_error(&folder))?
+            .flatten()
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let rest = name.strip_prefix("shard-")?;
+                rest.split_once("-of-")?.1.parse().ok()
+            })
+            .collect();
+        counts.sort_unstable();
+        counts.dedup();
+        let count = match counts.as_slice() {
+            [n] => *n,
+            [] => {
+                return Err(fail(
+                    "no shard folders (shard-i-of-N): run `hexamap map <study> --shard i/N` for every i first".into(),
+                ));
+            }
+            many => {
+                return Err(fail(format!(
+                    "shard folders of different splits ({many:?} shards): keep the folders of one split only"
+                )));
+            }
+        };
+        let digest = self.digest();
+        let mut records = Vec::new();
+        for index in 1..=count {
+            let shard = Shard { index, count };
+            let path = folder.join(shard.folder_name()).join(SHARD_RECORD);
+            let text = std::fs::read_to_string(&path).map_err(|_| {
+                fail(format!(
+                    "shard {index} of {count} is missing or unfinished (no {}): run or resume `hexamap map <study> --shard {index}/{count}`",
+                    path.display()
+                ))
+            })?;
+            let record: ShardRecord = serde_json::from_str(&text)
+                .map_err(|e| fail(format!("{} cannot be read ({e})", path.display())))?;
+            if record.digest != digest
+                || record.pose_count != self.source.len()
+                || record.chunk_size != self.chunk_size
+            {
+                return Err(fail(format!(
+                    "shard {index} of {count} was run with another study, robot or settings: rerun it with --force"
+                )));
+            }
+            let expected = shard.chunks(self.source.len().div_ceil(self.chunk_size as u64));
+            if record.chunks != expected {
+                return Err(fail(format!(
+                    "shard {index} of {count} holds chunks {:?}, not {expected:?}",
+                    record.chunks
+                )));
+            }
+            records.push((shard, record));
+        }
+        let unsharded = MapJob {
+            shard: None,
+            ..self.clone_settings()
+        };
+        if !self.force
+            && let Some(existing) = unsharded.outputs().iter().find(|p| p.exists())
+        {
+            return Err(MapError::Exists {
+                path: existing.clone(),
+            });
+        }
+        let mut summary = records[0].1.summary.clone();
+        for (_, record) in &records[1..] {
+            summary.merge(&record.summary);
+        }
+        let summary_json = summary.to_json();
+        let reachable = summary_json["reachable"].as_u64().unwrap_or(0);
+        let mut files = Vec::new();
+        if let Some(options) = self.hdf5 {
+            let h5_path = folder.join("map.h5");
+            let start = records
+                .iter()
+                .map(|(_, r)| r.start_time_unix_s)
+                .fold(f64::INFINITY, f64::min);
+            let mut joined = Hdf5Map::create(
+                &partial(&h5_path),
+                &self.layout,
+                self.source.len(),
+                self.chunk_size,
+                options,
+                &unsharded.hdf5_attributes(start),
+            )?;
+            for (shard, record) in &records {
+                let part = folder.join(shard.folder_name()).join("map.h5");
+                joined.copy_chunks(&part, record.chunks.clone())?;
+            }
+            joined.finish(
+                self.source.len(),
+                &[
+                    ("reachable_count", AttributeValue::Integer(reachable)),
+                    ("merged_from_shards", AttributeValue::Integer(count)),
+                ],
+            )?;
+            std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
+            files.push(h5_path);
+        }
+        if self.csv {
+            let mut csv = CsvMap::create(&folder, self.layout.clone(), self.csv_part_rows)
+                .map_err(io_error(&folder.join("map.csv")))?;
+            for (shard, _) in &records {
+                let part = folder.join(shard.folder_name()).join("map.csv");
+                append_csv_body(&part, &mut csv).map_err(io_error(&part))?;
+            }
+            files.extend(csv.finish().map_err(io_error(&folder.join("map.csv")))?);
+        }
+        files.extend(unsharded.write_summary_and_study(&folder, &summary_json)?);
+        Ok(MapOutcome {
+            end: SweepEnd::Complete,
+            warnings: unsharded.warnings(&summary_json),
+            summary: summary_json,
+            files,
+        })
+    }
+
+    /// A copy of this job's settings (the borrowed parts shared).
+    fn clone_settings(&self) -> MapJob<'_> {
+        MapJob {
+            robot: self.robot,
+            mode: self.mode,
+            settings: self.settings,
+            source: self.source,
+            orientations: self.orientations,
+            grid: self.grid.clone(),
+            folder: self.folder.clone(),
+            layout: self.layout.clone(),
+            csv: self.csv,
+            csv_part_rows: self.csv_part_rows,
+            hdf5: self.hdf5,
+            study_text: self.study_text.clone(),
+            threads: self.threads,
+            chunk_size: self.chunk_size,
+            force: self.force,
+            checkpoint_seconds: self.checkpoint_seconds,
+            shard: self.shard,
+        }
+    }
+}
+
+/// Appends the data rows of the CSV map at `path` (everything after its header line).
+fn append_csv_body(path: &Path, csv: &mut CsvMap) -> std::io::Result<()> {
+    use std::io::Read;
+    let mut file = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path)?);
+    let mut header = Vec::new();
+    std::io::BufRead::read_until(&mut file, b'\n', &mut header)?;
+    let mut block = vec![0u8; 8 << 20];
+    let mut carry: Vec<u8> = Vec::new();
+    loop {
+        let n = file.read(&mut block)?;
+        if n == 0 {
+            break;
+        }
+        carry.extend_from_slice(&block[..n]);
+        // Whole rows only; the rest waits for the next block.
+        if let Some(last) = carry.iter().rposition(|&b| b == b'\n') {
+            let rows = carry[..=last].iter().filter(|&&b| b == b'\n').count() as u64;
+            csv.write_rows(&carry[..=last], rows)?;
+            carry.drain(..=last);
+        }
+    }
+    if !carry.is_empty() {
+        return Err(std::io::Error::other(format!(
+            "'{}' ends in the middle of a row: rerun that shard",
+            path.display()
+        )));
+    }
+    Ok(())
 }
 
 impl PoseSource for crate::sampling::Sampler {

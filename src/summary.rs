@@ -37,7 +37,9 @@ pub struct Summary {
     poses: u64,
     reachable: u64,
     in_band: [u64; 3],
-    inverse_cond_sum: f64,
+    /// Σ 1/cond in fixed point (units of 2⁻⁶⁴): an exact integer sum, so the index is
+    /// the same whatever order the poses are added in (shards, resumes).
+    inverse_cond_sum: u128,
     /// (min, max) per family and DOF: fcap, vcap, fmax, vmax, stiff.
     extremes: Vec<[Option<(Extreme, Extreme)>; 6]>,
     /// Signs of det_jx for the last `stride of the first axis` poses (0: unreachable).
@@ -49,6 +51,9 @@ pub struct Summary {
     /// Strides of the grid axes, kept so the per-pose path does not recompute them.
     strides: Vec<u64>,
 }
+
+/// 1.0 in the fixed point of [`Summary::inverse_cond_sum`].
+const FIXED_ONE: f64 = 18_446_744_073_709_551_616.0;
 
 const FAMILIES: [&str; 5] = ["fcap", "vcap", "fmax", "vmax", "stiff"];
 
@@ -69,7 +74,7 @@ impl Summary {
             poses: 0,
             reachable: 0,
             in_band: [0; 3],
-            inverse_cond_sum: 0.0,
+            inverse_cond_sum: 0,
             extremes: vec![[None; 6]; FAMILIES.len()],
             recent_signs: VecDeque::new(),
             sign_changes: 0,
@@ -99,9 +104,7 @@ impl Summary {
                 self.in_band[0] += u64::from(m.in_band);
                 self.in_band[1] += u64::from(m.in_band_t);
                 self.in_band[2] += u64::from(m.in_band_r);
-                if m.cond.is_finite() {
-                    self.inverse_cond_sum += 1.0 / m.cond;
-                }
+                self.add_inverse_cond(m.cond);
                 for k in 0..FAMILIES.len() {
                     for (d, &value) in family(m, k).iter().enumerate() {
                         self.extreme(k, d, value, index, pose);
@@ -129,6 +132,68 @@ impl Summary {
                 self.recent_signs.pop_front();
             }
         }
+    }
+
+    /// Adds 1/cond (in (0, 1] for a finite cond ≥ 1) to the conditioning sum.
+    fn add_inverse_cond(&mut self, cond: f64) {
+        if cond.is_finite() && cond > 0.0 {
+            self.inverse_cond_sum += ((1.0 / cond).min(1.0) * FIXED_ONE).round() as u128;
+        }
+    }
+
+    /// Poses before its first whose det Jx signs a part of a grid sweep that does not
+    /// start at pose 0 needs, to count the sign changes on the edges reaching back
+    /// across its start ([`Summary::prime`]); 0 when there are none to count.
+    pub fn lookback(&self) -> u64 {
+        match &self.grid {
+            Some(_) if !self.reduced => self.strides.first().copied().unwrap_or(0),
+            _ => 0,
+        }
+    }
+
+    /// Gives a part of a sweep that starts at pose `first` the det Jx signs of the poses
+    /// just before it (at most [`Summary::lookback`] of them, from `first - signs.len()`;
+    /// 0 for an unreachable pose), so that it counts the edges across its start.
+    pub fn prime(&mut self, signs: impl IntoIterator<Item = i8>) {
+        self.recent_signs = signs.into_iter().collect();
+    }
+
+    /// The det Jx sign a summary keeps for a pose (0 when unreachable).
+    pub fn sign_of(result: &crate::metrics::PoseResult) -> i8 {
+        result.as_ref().map_or(0, |m| m.det_jx.signum() as i8)
+    }
+
+    /// Appends the summary of the poses that follow this one's (the next part of the
+    /// same sweep, primed with [`Summary::prime`]): the result is the summary of both
+    /// parts as one run would have made it.
+    pub fn merge(&mut self, later: &Summary) {
+        self.poses += later.poses;
+        self.reachable += later.reachable;
+        for k in 0..3 {
+            self.in_band[k] += later.in_band[k];
+        }
+        self.inverse_cond_sum += later.inverse_cond_sum;
+        self.sign_changes += later.sign_changes;
+        self.reduced |= later.reduced;
+        self.fully_reachable += later.fully_reachable;
+        for (mine, theirs) in self.extremes.iter_mut().zip(&later.extremes) {
+            for (slot, other) in mine.iter_mut().zip(theirs) {
+                match (slot.as_mut(), other) {
+                    (_, None) => {}
+                    (None, Some(o)) => *slot = Some(*o),
+                    // Strict comparisons: on a tie the earlier pose stays, as in one run.
+                    (Some((lo, hi)), Some((olo, ohi))) => {
+                        if olo.value < lo.value {
+                            *lo = *olo;
+                        }
+                        if ohi.value > hi.value {
+                            *hi = *ohi;
+                        }
+                    }
+                }
+            }
+        }
+        self.recent_signs = later.recent_signs.clone();
     }
 
     /// Notes the extremes of one family value at `index`.
@@ -163,9 +228,7 @@ impl Summary {
         self.poses += 1;
         if row.reachable_fraction > 0.0 {
             self.reachable += 1;
-            if row.cond_mean.is_finite() {
-                self.inverse_cond_sum += 1.0 / row.cond_mean;
-            }
+            self.add_inverse_cond(row.cond_mean);
         }
         if row.reachable_fraction == 1.0 {
             self.fully_reachable += 1;
@@ -213,7 +276,7 @@ impl Summary {
         object.insert("in_band_t".into(), json!(self.in_band[1]));
         object.insert("in_band_r".into(), json!(self.in_band[2]));
         let gci = if self.reachable > 0 {
-            self.inverse_cond_sum / self.reachable as f64
+            self.inverse_cond_sum as f64 / FIXED_ONE / self.reachable as f64
         } else {
             f64::NAN
         };

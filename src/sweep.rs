@@ -1,17 +1,17 @@
 //! Parallel evaluation of a study's poses in chunks, in sampler order.
 //!
 //! Poses are numbered 0..len by their source; chunk c holds the indices
-//! [c·chunk_size, (c+1)·chunk_size). A window of chunks is evaluated on the rayon pool,
-//! each worker also encoding its chunk for the outputs (CSV bytes); the chunks are then
-//! written in order by the calling thread. Memory is bounded by the window, not by the
-//! number of poses, and since a chunk's content depends only on its indices, the output
-//! is bitwise the same for any thread count.
+//! [c·chunk_size, (c+1)·chunk_size). Chunks are evaluated on the rayon pool, each worker
+//! also encoding its chunk for the outputs (CSV bytes, compressed HDF5 chunks), and handed
+//! in index order to the calling thread, which writes them while the workers go on.
+//! Memory is bounded by the chunks in flight, not by the number of poses, and since a
+//! chunk's content depends only on its indices, the output is bitwise the same for any
+//! thread count.
 
 use crate::kinematics::Pose;
 use crate::metrics::{MetricSettings, PoseResult, evaluate_batch};
 use crate::reduce::{OrientationSet, Reduced, evaluate_position};
 use crate::robot::{Robot, WorkingMode};
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Poses by index: a pure function of the index, so chunks can be evaluated anywhere.
@@ -26,6 +26,9 @@ pub trait PoseSource: Sync {
 /// Poses per chunk by default: a multiple of the evaluator's batch of eight.
 pub const DEFAULT_CHUNK: usize = 4096;
 
+/// Positions per chunk of a reduced sweep, at least.
+pub const MIN_REDUCED_CHUNK: usize = 64;
+
 /// One evaluated chunk.
 pub struct Chunk {
     /// Index of its first pose (or position, in a reduced sweep).
@@ -37,14 +40,29 @@ pub struct Chunk {
     pub reduced: Vec<Reduced>,
 }
 
+/// Work on a chunk done on the worker that evaluated it (formatting, compression), so
+/// that the one thread writing in order only copies bytes.
+pub trait ChunkEncoder: Send + Sync {
+    fn encode(&self, chunk: &Chunk) -> Vec<u8>;
+}
+
 /// Something that takes the evaluated chunks in order: an output file, a summary.
-pub trait ChunkSink: Sync {
-    /// Work done on the worker that evaluated the chunk (formatting, compression).
-    fn encode(&self, _chunk: &Chunk) -> Vec<u8> {
-        Vec::new()
+pub trait ChunkSink {
+    /// What this sink wants done on the workers, if anything; its bytes reach
+    /// [`ChunkSink::write`] with the chunk.
+    fn encoder(&self) -> Option<Box<dyn ChunkEncoder>> {
+        None
     }
     /// Called for every chunk, in index order, on one thread.
     fn write(&mut self, chunk: &Chunk, encoded: Vec<u8>) -> std::io::Result<()>;
+}
+
+/// What the consumer of a stream of chunks wants next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    Continue,
+    /// Deliver nothing more: chunks in flight are evaluated and dropped.
+    Stop,
 }
 
 /// What to evaluate.
@@ -69,9 +87,10 @@ pub enum SweepEnd {
 }
 
 impl Sweep<'_> {
-    /// Positions per chunk of a reduced sweep, for about `DEFAULT_CHUNK` poses a chunk.
+    /// Positions per chunk of a reduced sweep: about `DEFAULT_CHUNK` poses a chunk, and
+    /// at least [`MIN_REDUCED_CHUNK`] positions so that HDF5 chunks are not tiny.
     pub fn reduced_chunk(orientations: usize) -> usize {
-        (DEFAULT_CHUNK / orientations.max(1)).max(1)
+        (DEFAULT_CHUNK / orientations.max(1)).max(MIN_REDUCED_CHUNK)
     }
 
     pub fn chunk_count(&self) -> u64 {
@@ -112,42 +131,97 @@ impl Sweep<'_> {
         }
     }
 
-    /// Chunks evaluated per window on `pool`: enough to keep every worker busy while the
-    /// window stays small in memory.
-    pub fn window(pool: &rayon::ThreadPool) -> u64 {
+    /// Chunks in flight at once on `pool`: enough to keep every worker busy while the
+    /// writer catches up, few enough to keep memory small.
+    pub fn in_flight(pool: &rayon::ThreadPool) -> u64 {
         (pool.current_num_threads() * 4).max(1) as u64
     }
 
-    /// Evaluates chunks `range` on `pool` and feeds them to `sinks` in order; returns the
-    /// number of poses written up to the end of the range.
-    pub fn run_window(
+    /// Evaluates chunks `range` on `pool` (each worker also running `encoders` on its
+    /// chunk) and hands them to `deliver` in index order on the calling thread, while
+    /// the workers go on with the next chunks: writing overlaps evaluation. Returns the
+    /// index of the first chunk not delivered (`range.end` unless `deliver` stopped).
+    pub fn stream<E>(
         &self,
         pool: &rayon::ThreadPool,
         range: std::ops::Range<u64>,
-        sinks: &mut [&mut dyn ChunkSink],
-    ) -> std::io::Result<u64> {
-        let shared: &[&mut dyn ChunkSink] = sinks;
-        let done: Vec<(Chunk, Vec<Vec<u8>>)> = pool.install(|| {
-            range
-                .clone()
-                .into_par_iter()
-                .map(|k| {
-                    let chunk = self.chunk(k);
-                    let encoded = shared.iter().map(|s| s.encode(&chunk)).collect();
-                    (chunk, encoded)
-                })
-                .collect()
-        });
-        for (chunk, encoded) in done {
-            for (sink, bytes) in sinks.iter_mut().zip(encoded) {
-                sink.write(&chunk, bytes)?;
+        encoders: &[Option<Box<dyn ChunkEncoder>>],
+        mut deliver: impl FnMut(Chunk, Vec<Vec<u8>>) -> Result<Flow, E>,
+    ) -> Result<u64, E> {
+        // None: skipped, the stream having stopped before the chunk was started.
+        type Done = Option<std::thread::Result<(Chunk, Vec<Vec<u8>>)>>;
+        let limit = Self::in_flight(pool);
+        let cancelled = AtomicBool::new(false);
+        let cancelled = &cancelled;
+        let (sender, receiver) = std::sync::mpsc::sync_channel::<(u64, Done)>(limit as usize);
+        pool.in_place_scope(|scope| {
+            let mut issued = range.start;
+            let mut next = range.start;
+            let mut stopped = false;
+            let mut delivered = range.start;
+            let mut outcome = Ok(());
+            // Chunks finished out of order, waiting for their turn.
+            let mut ready = std::collections::BTreeMap::new();
+            loop {
+                while !stopped && issued < range.end && issued - next < limit {
+                    let sender = sender.clone();
+                    let k = issued;
+                    scope.spawn(move |_| {
+                        if cancelled.load(Ordering::Relaxed) {
+                            let _ = sender.send((k, None));
+                            return;
+                        }
+                        let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            let chunk = self.chunk(k);
+                            let encoded = encoders
+                                .iter()
+                                .map(|e| e.as_ref().map_or_else(Vec::new, |e| e.encode(&chunk)))
+                                .collect();
+                            (chunk, encoded)
+                        }));
+                        // The receiver outlives the scope, so this cannot fail.
+                        let _ = sender.send((k, Some(done)));
+                    });
+                    issued += 1;
+                }
+                if next == issued && (stopped || issued == range.end) {
+                    break;
+                }
+                let (k, done) = receiver.recv().expect("a worker holds a sender");
+                if stopped {
+                    // Drain what is in flight without delivering it.
+                    next += 1;
+                    continue;
+                }
+                let (chunk, encoded) = done
+                    .expect("chunks are skipped only once stopped")
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                ready.insert(k, (chunk, encoded));
+                while let Some((chunk, encoded)) = ready.remove(&next) {
+                    next += 1;
+                    match deliver(chunk, encoded) {
+                        Ok(Flow::Continue) => {}
+                        Ok(Flow::Stop) => stopped = true,
+                        Err(e) => {
+                            stopped = true;
+                            outcome = Err(e);
+                        }
+                    }
+                    if stopped {
+                        cancelled.store(true, Ordering::Relaxed);
+                        delivered = next;
+                        next += ready.len() as u64;
+                        ready.clear();
+                        break;
+                    }
+                }
             }
-        }
-        Ok((range.end * self.chunk_size as u64).min(self.source.len()))
+            outcome.map(|()| if stopped { delivered } else { range.end })
+        })
     }
 
     /// Runs chunks `from_chunk..` on `pool`, feeding `sinks` in order; `progress` gets the
-    /// number of poses written so far; `stop` is checked between windows.
+    /// number of poses written so far; `stop` is checked after every chunk written.
     pub fn run(
         &self,
         pool: &rayon::ThreadPool,
@@ -157,17 +231,25 @@ impl Sweep<'_> {
         mut progress: impl FnMut(u64),
     ) -> std::io::Result<SweepEnd> {
         let count = self.chunk_count();
-        let mut c = from_chunk;
-        while c < count {
-            if stop.load(Ordering::Relaxed) {
-                return Ok(SweepEnd::Stopped {
-                    next: c * self.chunk_size as u64,
-                });
+        let encoders: Vec<_> = sinks.iter().map(|s| s.encoder()).collect();
+        let len = self.source.len();
+        let next = self.stream(pool, from_chunk..count, &encoders, |chunk, encoded| {
+            for (sink, bytes) in sinks.iter_mut().zip(encoded) {
+                sink.write(&chunk, bytes)?;
             }
-            let end = (c + Self::window(pool)).min(count);
-            progress(self.run_window(pool, c..end, sinks)?);
-            c = end;
-        }
-        Ok(SweepEnd::Complete)
+            progress((chunk.first + chunk.poses.len() as u64).min(len));
+            Ok::<_, std::io::Error>(if stop.load(Ordering::Relaxed) {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            })
+        })?;
+        Ok(if next < count {
+            SweepEnd::Stopped {
+                next: next * self.chunk_size as u64,
+            }
+        } else {
+            SweepEnd::Complete
+        })
     }
 }

@@ -12,6 +12,11 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+/// Every per-pose column, stored as f64.
+fn layout() -> hexamap::io::Layout {
+    hexamap::io::Layout::new(false, None, hexamap::io::Precision::F64)
+}
+
 fn temp_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hexamap-hdf5-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -62,10 +67,11 @@ fn write_maps(dir: &Path, threads: usize) -> u64 {
     };
     let poses = source.len();
     let attributes = root_attributes(&settings);
-    let mut csv = CsvMap::create(&dir.join("map.csv"), false).unwrap();
+    let mut csv = CsvMap::create(dir, layout(), None).unwrap();
     let create = |name: &str, deflate_level: u8| {
         Hdf5Map::create(
             &dir.join(name),
+            &layout(),
             poses,
             CHUNK,
             Hdf5Options { deflate_level },
@@ -88,8 +94,8 @@ fn write_maps(dir: &Path, threads: usize) -> u64 {
     assert_eq!(end, SweepEnd::Complete);
     csv.finish().unwrap();
     let end_attributes = [("end_time", AttributeValue::Text("test".to_string()))];
-    packed.finish(&end_attributes).unwrap();
-    raw.finish(&end_attributes).unwrap();
+    packed.finish(poses, &end_attributes).unwrap();
+    raw.finish(poses, &end_attributes).unwrap();
     poses
 }
 
@@ -299,7 +305,7 @@ fn a_map_smaller_than_one_chunk_has_a_single_chunk_of_its_length() {
         orientations: None,
     };
     let path = dir.join("small.h5");
-    let mut map = Hdf5Map::create(&path, 5, 4096, Hdf5Options::default(), &[]).unwrap();
+    let mut map = Hdf5Map::create(&path, &layout(), 5, 4096, Hdf5Options::default(), &[]).unwrap();
     assert_eq!(map.chunk_size(), 5);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -309,7 +315,7 @@ fn a_map_smaller_than_one_chunk_has_a_single_chunk_of_its_length() {
     sweep
         .run(&pool, 0, &mut sinks, &AtomicBool::new(false), |_| {})
         .unwrap();
-    map.finish(&[]).unwrap();
+    map.finish(5, &[]).unwrap();
     let v = python(
         r#"
 import h5py, json, sys
@@ -329,16 +335,32 @@ fn bad_options_and_an_unfinished_map_are_errors() {
     let dir = temp_dir("errors");
     let bad = Hdf5Map::create(
         &dir.join("a.h5"),
+        &layout(),
         10,
         4,
         Hdf5Options { deflate_level: 10 },
         &[],
     );
     assert!(matches!(bad, Err(Hdf5MapError::Level { level: 10 })));
-    let zero = Hdf5Map::create(&dir.join("b.h5"), 10, 0, Hdf5Options::default(), &[]);
+    let zero = Hdf5Map::create(
+        &dir.join("b.h5"),
+        &layout(),
+        10,
+        0,
+        Hdf5Options::default(),
+        &[],
+    );
     assert!(matches!(zero, Err(Hdf5MapError::ChunkSize)));
-    let map = Hdf5Map::create(&dir.join("c.h5"), 10, 4, Hdf5Options::default(), &[]).unwrap();
-    let err = map.finish(&[]).unwrap_err();
+    let map = Hdf5Map::create(
+        &dir.join("c.h5"),
+        &layout(),
+        10,
+        4,
+        Hdf5Options::default(),
+        &[],
+    )
+    .unwrap();
+    let err = map.finish(10, &[]).unwrap_err();
     assert!(
         matches!(
             err,
@@ -352,6 +374,7 @@ fn bad_options_and_an_unfinished_map_are_errors() {
     );
     let missing = Hdf5Map::create(
         &dir.join("no/such/folder/d.h5"),
+        &layout(),
         10,
         4,
         Hdf5Options::default(),

@@ -778,7 +778,7 @@ print(json.dumps({
     ] {
         assert!(header.contains(name), "h5dump shows no {name}");
     }
-    // A stopped HDF5 run is not resumable yet: said, not silently wrong.
+    // A finished run leaves nothing to resume.
     let err = hexamap()
         .args([
             "map",
@@ -796,6 +796,212 @@ print(json.dumps({
     assert!(
         String::from_utf8(err)
             .unwrap()
-            .contains("cannot be resumed yet")
+            .contains("nothing to resume")
     );
+}
+
+/// Compares every dataset of two HDF5 maps with h5py (NaN equal to NaN, strings exactly)
+/// and prints the names that differ, the datasets of each and their shapes.
+const SAME_DATASETS: &str = r#"
+import h5py, json, sys
+import numpy as np
+a = h5py.File(sys.argv[1], "r", locking=False)
+b = h5py.File(sys.argv[2], "r", locking=False)
+differ = []
+for name in sorted(set(a) | set(b)):
+    if name not in a or name not in b:
+        differ.append(name)
+        continue
+    x, y = a[name][()], b[name][()]
+    if x.dtype.kind == "f":
+        same = x.shape == y.shape and np.array_equal(x, y, equal_nan=True)
+    else:
+        same = x.shape == y.shape and np.array_equal(x, y)
+    if not same or a[name].chunks != b[name].chunks or a[name].compression != b[name].compression:
+        differ.append(name)
+print(json.dumps({"datasets": len(a), "differ": differ, "rows": int(a["x_mm"].shape[0]),
+    "reachable_count": [int(a.attrs["reachable_count"]), int(b.attrs["reachable_count"])]}))
+"#;
+
+fn same_datasets(a: &Path, b: &Path) {
+    let out = std::process::Command::new("python3")
+        .args([
+            "-c",
+            SAME_DATASETS,
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+        ])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        v["datasets"].as_u64().unwrap() as usize,
+        hexamap::io::columns().len(),
+        "{v}"
+    );
+    assert_eq!(v["differ"], serde_json::json!([]), "datasets differ: {v}");
+    assert_eq!(v["reachable_count"][0], v["reachable_count"][1], "{v}");
+}
+
+fn with_formats(study: &str, formats: &str) -> String {
+    format!("{study}\n[output]\nformats = {formats}\n")
+}
+
+fn run_map(study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut command = hexamap();
+    command.args([
+        "map",
+        study.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    command.args(extra);
+    command.output().unwrap()
+}
+
+#[test]
+fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
+    let dir = temp_dir("kill-hdf5");
+    let study = dir.join("long.toml");
+    std::fs::write(&study, with_formats(LONG_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    let reference = dir.join("reference");
+    assert!(run_map(&study, &reference, &[]).status.success());
+    let out = dir.join("killed");
+    // Killed at a different moment each time, every run checkpointing after each chunk
+    // (so the HDF5 map is written as many segments), then resumed to the end.
+    let mut resumes = 0;
+    for (attempt, wait_ms) in [150u64, 40, 260, 90].into_iter().enumerate() {
+        let mut child = start_long_run(&study, &out, attempt > 0);
+        std::thread::sleep(std::time::Duration::from_millis(wait_ms));
+        child.kill().unwrap();
+        let status = child.wait().unwrap();
+        if status.success() {
+            break;
+        }
+        resumes += 1;
+    }
+    let finish = run_map(&study, &out, &["--resume"]);
+    if !out.join("map.h5").exists() {
+        assert!(
+            finish.status.success(),
+            "{}",
+            String::from_utf8_lossy(&finish.stderr)
+        );
+    }
+    assert!(
+        resumes > 0,
+        "the run was never interrupted: lengthen LONG_GRID"
+    );
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap(),
+        "CSV after kills and resumes differs"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        std::fs::read(reference.join("summary.json")).unwrap()
+    );
+    same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+    // Nothing temporary is left.
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn shards_merge_into_exactly_the_unsharded_map() {
+    let dir = temp_dir("shards");
+    let study = dir.join("long.toml");
+    std::fs::write(&study, with_formats(LONG_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    let reference = dir.join("reference");
+    assert!(run_map(&study, &reference, &[]).status.success());
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(reference.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["det_jx_sign_change_edges"].as_u64().unwrap() > 0,
+        "the grid must cross a singularity for the shard edges to matter"
+    );
+    // 3 shards split the 48 chunks evenly; 7 do not; 50 leave some shards empty.
+    for count in [3u64, 7, 50] {
+        let out = dir.join(format!("sharded-{count}"));
+        // Run in reverse order: the merge must not depend on it.
+        for index in (1..=count).rev() {
+            let run = run_map(
+                &study,
+                &out,
+                &["--shard", &format!("{index}/{count}"), "--threads", "1"],
+            );
+            assert!(
+                run.status.success(),
+                "{}",
+                String::from_utf8_lossy(&run.stderr)
+            );
+        }
+        let merge = hexamap()
+            .args([
+                "merge",
+                study.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+                "--quiet",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            merge.status.success(),
+            "{}",
+            String::from_utf8_lossy(&merge.stderr)
+        );
+        assert!(
+            std::fs::read(out.join("map.csv")).unwrap()
+                == std::fs::read(reference.join("map.csv")).unwrap(),
+            "merged CSV of {count} shards differs"
+        );
+        assert_eq!(
+            String::from_utf8(std::fs::read(out.join("summary.json")).unwrap()).unwrap(),
+            String::from_utf8(std::fs::read(reference.join("summary.json")).unwrap()).unwrap(),
+            "merged summary of {count} shards differs"
+        );
+        same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+    }
+    // A missing shard is named, with the command that makes it.
+    let out = dir.join("missing");
+    for index in [1, 3] {
+        assert!(
+            run_map(&study, &out, &["--shard", &format!("{index}/3")])
+                .status
+                .success()
+        );
+    }
+    let merge = hexamap()
+        .args([
+            "merge",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(merge.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&merge.stderr);
+    assert!(
+        message.contains("shard 2 of 3") && message.contains("--shard 2/3"),
+        "{message}"
+    );
+    // A bad --shard is a clear error.
+    let bad = run_map(&study, &out, &["--shard", "4/3"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("i/N"));
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,6 +1,6 @@
-//! HDF5 maps for Python, MATLAB and h5dump: one 1-D dataset per column of [`columns`]
-//! (the CSV names), indexed by pose number, chunked with the standard shuffle + deflate
-//! filters so that any reader opens them.
+//! HDF5 maps for Python, MATLAB and h5dump: one 1-D dataset per column of the map's
+//! [`Layout`] (the CSV names), indexed by row (pose, or position when reduced), chunked
+//! with the standard shuffle + deflate filters so that any reader opens them.
 //!
 //! libhdf5's own deflate is slower than the evaluator, so the chunks are compressed on
 //! the workers ([`ChunkSink::encode`]): each column's chunk is shuffled exactly as the
@@ -10,13 +10,18 @@
 //! is one HDF5 chunk; the last one is padded to full size with the fill value while the
 //! dataset keeps the true length.
 //!
-//! Types: numbers are f64, NaN where a metric does not exist (unreachable poses); flags
+//! Chunks can also be copied raw from another map of the same layout
+//! ([`Hdf5Map::copy_chunks`]): that is how the parts of a run (checkpoint segments,
+//! shards) are joined into exactly the file one uninterrupted run writes.
+//!
+//! Types: numbers are f64 (f32 for metrics when the layout says so; pose coordinates
+//! always f64), NaN where a metric does not exist (unreachable poses); flags
 //! (`reachable`, `in_band*`) are u8 0/1, with 0 for unreachable poses; `status` and
 //! `singularity` are fixed-length, null-padded ASCII strings of [`TEXT_WIDTH`] bytes
 //! (empty for unreachable poses). Each dataset has a `units` attribute ([`units_of`]).
 
-use super::{Value, columns, for_each_cell};
-use crate::sweep::{Chunk, ChunkSink};
+use super::{Layout, Precision, Value};
+use crate::sweep::{Chunk, ChunkEncoder, ChunkSink};
 use flate2::{Compress, Compression, FlushCompress, Status};
 use hdf5::types::{FixedAscii, VarLenUnicode};
 use hdf5::{Dataset, File, Location};
@@ -146,58 +151,6 @@ pub fn units_of(column: &str) -> &'static str {
     }
 }
 
-/// How a column is stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Number,
-    Flag,
-    Text,
-}
-
-impl Kind {
-    fn of(column: &str) -> Kind {
-        match column {
-            "reachable" | "in_band" | "in_band_t" | "in_band_r" => Kind::Flag,
-            "status" | "singularity" => Kind::Text,
-            _ => Kind::Number,
-        }
-    }
-
-    /// Bytes of one element.
-    fn size(self) -> usize {
-        match self {
-            Kind::Number => 8,
-            Kind::Flag => 1,
-            Kind::Text => TEXT_WIDTH,
-        }
-    }
-}
-
-/// The first byte of an encoded chunk.
-const ENCODED_OK: u8 = 0;
-const ENCODED_ERROR: u8 = 1;
-
-/// An HDF5 map being written.
-pub struct Hdf5Map {
-    path: PathBuf,
-    file: File,
-    datasets: Vec<Dataset>,
-    kinds: Vec<Kind>,
-    names: Vec<String>,
-    pose_count: u64,
-    /// Poses per HDF5 chunk: the sweep's chunk size, or the pose count if smaller.
-    chunk: usize,
-    level: u8,
-    written: u64,
-    reachable: u64,
-}
-
-fn hdf5_error(path: &Path, what: impl Into<String>) -> impl FnOnce(hdf5::Error) -> Hdf5MapError {
-    let path = path.to_path_buf();
-    let what = what.into();
-    move |source| Hdf5MapError::Hdf5 { path, what, source }
-}
-
 /// Sets attribute `name` on `location`, replacing one of that name.
 fn set_attribute(location: &Location, name: &str, value: &AttributeValue) -> hdf5::Result<()> {
     if location.attr(name).is_ok() {
@@ -261,121 +214,62 @@ fn deflate_into(compress: &mut Compress, input: &[u8], out: &mut Vec<u8>) {
     }
 }
 
-impl Hdf5Map {
-    /// Creates (truncates) the file at `path` with one dataset per column of
-    /// [`columns`] of length `pose_count`, chunked by `chunk_size` poses (the sweep's),
-    /// and the root attributes `hexamap_version`, `pose_count`, `chunk_size`,
-    /// `deflate_level`, then `root_attributes` (which replace any of the same name).
-    pub fn create(
-        path: &Path,
-        pose_count: u64,
-        chunk_size: usize,
-        options: Hdf5Options,
-        root_attributes: &[(&str, AttributeValue)],
-    ) -> Result<Self, Hdf5MapError> {
-        let level = options.deflate_level;
-        if level > 9 {
-            return Err(Hdf5MapError::Level { level });
+/// How a column is stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Number,
+    Single,
+    Flag,
+    Text,
+}
+
+impl Kind {
+    fn of(layout: &Layout, c: usize) -> Kind {
+        match layout.names[c].as_str() {
+            "reachable" | "in_band" | "in_band_t" | "in_band_r" => Kind::Flag,
+            "status" | "singularity" => Kind::Text,
+            _ if layout.precision == Precision::F32 && !layout.is_exact(c) => Kind::Single,
+            _ => Kind::Number,
         }
-        if chunk_size == 0 {
-            return Err(Hdf5MapError::ChunkSize);
+    }
+
+    /// Bytes of one element.
+    fn size(self) -> usize {
+        match self {
+            Kind::Number => 8,
+            Kind::Single => 4,
+            Kind::Flag => 1,
+            Kind::Text => TEXT_WIDTH,
         }
-        // A fixed-size dataset cannot have chunks longer than itself; the sweep then has
-        // a single chunk of `pose_count` poses.
-        let chunk = (chunk_size as u64).min(pose_count.max(1)) as usize;
-        let file = File::create(path).map_err(hdf5_error(path, "create"))?;
-        let names = columns();
-        let kinds: Vec<Kind> = names.iter().map(|n| Kind::of(n)).collect();
-        let mut datasets = Vec::with_capacity(names.len());
-        for (name, kind) in names.iter().zip(&kinds) {
-            let builder = file.new_dataset_builder();
-            let builder = match kind {
-                Kind::Number => builder.empty::<f64>().fill_value(f64::NAN),
-                Kind::Flag => builder.empty::<u8>().fill_value(0u8),
-                Kind::Text => builder.empty::<FixedAscii<TEXT_WIDTH>>(),
-            };
-            let mut builder = if pose_count == 0 {
-                // An empty map: chunk 1 needs a resizable extent.
-                builder.shape((0..,)).chunk(1)
-            } else {
-                builder.shape(pose_count as usize).chunk(chunk)
-            };
-            if level > 0 {
-                builder = builder.shuffle().deflate(level);
-            }
-            let dataset = builder
-                .create(name.as_str())
-                .map_err(hdf5_error(path, format!("dataset {name}")))?;
-            set_attribute(
-                &dataset,
-                "units",
-                &AttributeValue::Text(units_of(name).to_string()),
-            )
-            .map_err(hdf5_error(path, format!("units of {name}")))?;
-            datasets.push(dataset);
-        }
-        let own = [
-            (
-                "hexamap_version",
-                AttributeValue::Text(env!("CARGO_PKG_VERSION").to_string()),
-            ),
-            ("pose_count", AttributeValue::Integer(pose_count)),
-            ("chunk_size", AttributeValue::Integer(chunk as u64)),
-            ("deflate_level", AttributeValue::Integer(level as u64)),
-        ];
-        let given = root_attributes.iter().map(|(n, v)| (*n, v));
-        for (name, value) in own.iter().map(|(n, v)| (*n, v)).chain(given) {
-            set_attribute(&file, name, value)
-                .map_err(hdf5_error(path, format!("attribute {name}")))?;
-        }
-        Ok(Hdf5Map {
-            path: path.to_path_buf(),
-            file,
-            datasets,
-            kinds,
-            names,
-            pose_count,
-            chunk,
+    }
+}
+
+/// The first byte of an encoded chunk.
+const ENCODED_OK: u8 = 0;
+const ENCODED_ERROR: u8 = 1;
+
+/// Everything a worker needs to turn a sweep chunk into the finished HDF5 chunks.
+#[derive(Debug, Clone)]
+pub struct Hdf5Encoder {
+    layout: Layout,
+    kinds: Vec<Kind>,
+    /// Rows per HDF5 chunk.
+    chunk: usize,
+    level: u8,
+}
+
+impl Hdf5Encoder {
+    /// The encoder of a map of `rows` rows in chunks of `chunk_size` rows (shortened to
+    /// `rows` when the map is smaller, as [`Hdf5Map::create`] does).
+    pub fn new(layout: &Layout, rows: u64, chunk_size: usize, level: u8) -> Hdf5Encoder {
+        Hdf5Encoder {
+            kinds: (0..layout.names.len())
+                .map(|c| Kind::of(layout, c))
+                .collect(),
+            layout: layout.clone(),
+            chunk: (chunk_size as u64).min(rows.max(1)).max(1) as usize,
             level,
-            written: 0,
-            reachable: 0,
-        })
-    }
-
-    /// Poses per HDF5 chunk.
-    pub fn chunk_size(&self) -> usize {
-        self.chunk
-    }
-
-    /// Sets the root attributes `reachable_count`, `end_time_unix_s`, then `attributes`
-    /// (replacing any of the same name), and closes the file. Fails unless every pose
-    /// was written.
-    pub fn finish(self, attributes: &[(&str, AttributeValue)]) -> Result<(), Hdf5MapError> {
-        let path = self.path.clone();
-        if self.written != self.pose_count {
-            return Err(Hdf5MapError::Incomplete {
-                path,
-                written: self.written,
-                expected: self.pose_count,
-            });
         }
-        let end = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_secs_f64())
-            .unwrap_or(f64::NAN);
-        let own = [
-            ("reachable_count", AttributeValue::Integer(self.reachable)),
-            ("end_time_unix_s", AttributeValue::Number(end)),
-        ];
-        let given = attributes.iter().map(|(n, v)| (*n, v));
-        for (name, value) in own.iter().map(|(n, v)| (*n, v)).chain(given) {
-            set_attribute(&self.file, name, value)
-                .map_err(hdf5_error(&path, format!("attribute {name}")))?;
-        }
-        let Hdf5Map { file, datasets, .. } = self;
-        drop(datasets);
-        file.flush().map_err(hdf5_error(&path, "flush"))?;
-        file.close().map_err(hdf5_error(&path, "close"))
     }
 
     /// The raw (unfiltered) chunk of every column, one after the other, padded to
@@ -392,22 +286,29 @@ impl Hdf5Map {
         let mut raw = vec![0u8; total];
         // The fill value of the number columns, also where a metric does not exist.
         for (c, kind) in self.kinds.iter().enumerate() {
-            if *kind == Kind::Number {
-                for cell in raw[offsets[c]..offsets[c + 1]].chunks_exact_mut(8) {
-                    cell.copy_from_slice(&f64::NAN.to_ne_bytes());
-                }
+            let cells = &mut raw[offsets[c]..offsets[c + 1]];
+            match kind {
+                Kind::Number => cells
+                    .chunks_exact_mut(8)
+                    .for_each(|cell| cell.copy_from_slice(&f64::NAN.to_ne_bytes())),
+                Kind::Single => cells
+                    .chunks_exact_mut(4)
+                    .for_each(|cell| cell.copy_from_slice(&f32::NAN.to_ne_bytes())),
+                _ => {}
             }
         }
         let mut error = None;
-        for (i, (pose, result)) in chunk.poses.iter().zip(&chunk.results).enumerate() {
-            let mut c = 0;
-            for_each_cell(pose, result, |value| {
+        for i in 0..self.layout.rows(chunk) {
+            self.layout.for_each_cell(chunk, i, |c, value| {
                 let kind = self.kinds[c];
                 let at = offsets[c] + i * kind.size();
                 match (kind, value) {
                     (_, None) => {}
                     (Kind::Number, Some(Value::Number(v))) => {
                         raw[at..at + 8].copy_from_slice(&v.to_ne_bytes())
+                    }
+                    (Kind::Single, Some(Value::Number(v))) => {
+                        raw[at..at + 4].copy_from_slice(&(v as f32).to_ne_bytes())
                     }
                     (Kind::Flag, Some(Value::Flag(b))) => raw[at] = b as u8,
                     (Kind::Text, Some(Value::Text(t))) if t.len() <= TEXT_WIDTH && t.is_ascii() => {
@@ -417,12 +318,11 @@ impl Hdf5Map {
                         error.get_or_insert_with(|| {
                             format!(
                                 "column {} cannot store {v:?} (at most {TEXT_WIDTH} ASCII bytes for text)",
-                                self.names[c]
+                                self.layout.names[c]
                             )
                         });
                     }
                 }
-                c += 1;
             });
         }
         match error {
@@ -432,7 +332,7 @@ impl Hdf5Map {
     }
 }
 
-impl ChunkSink for Hdf5Map {
+impl ChunkEncoder for Hdf5Encoder {
     /// Every column's chunk, shuffled and deflated unless uncompressed, as
     /// `[ENCODED_OK]` then (u64 LE length, bytes) per column; or `[ENCODED_ERROR]` and a
     /// message.
@@ -479,30 +379,302 @@ impl ChunkSink for Hdf5Map {
         });
         out
     }
+}
 
-    fn write(&mut self, chunk: &Chunk, encoded: Vec<u8>) -> std::io::Result<()> {
-        let fail = |message: String| {
-            std::io::Error::other(format!("HDF5 map '{}': {message}", self.path.display()))
+/// An HDF5 map being written. Its datasets always have the full length of the map; a
+/// file may hold only some of its chunks (a checkpoint segment, a shard), the others
+/// reading as the fill value, until they are joined with [`Hdf5Map::copy_chunks`].
+pub struct Hdf5Map {
+    path: PathBuf,
+    file: File,
+    datasets: Vec<Dataset>,
+    encoder: Hdf5Encoder,
+    rows: u64,
+    /// The next chunk index this file expects, once it has been given one.
+    next_chunk: Option<u64>,
+    written: u64,
+    /// Reachable rows among those written (not those copied).
+    reachable: u64,
+}
+
+fn hdf5_error(path: &Path, what: impl Into<String>) -> impl FnOnce(hdf5::Error) -> Hdf5MapError {
+    let path = path.to_path_buf();
+    let what = what.into();
+    move |source| Hdf5MapError::Hdf5 { path, what, source }
+}
+
+impl Hdf5Map {
+    /// Creates (truncates) the file at `path` with one dataset per column of `layout` of
+    /// length `rows`, chunked by `chunk_size` rows (the sweep's), and the root
+    /// attributes `hexamap_version`, `pose_count` (rows), `chunk_size`, `deflate_level`,
+    /// `precision`, then `root_attributes` (which replace any of the same name).
+    pub fn create(
+        path: &Path,
+        layout: &Layout,
+        rows: u64,
+        chunk_size: usize,
+        options: Hdf5Options,
+        root_attributes: &[(&str, AttributeValue)],
+    ) -> Result<Self, Hdf5MapError> {
+        let level = options.deflate_level;
+        if level > 9 {
+            return Err(Hdf5MapError::Level { level });
+        }
+        if chunk_size == 0 {
+            return Err(Hdf5MapError::ChunkSize);
+        }
+        // A fixed-size dataset cannot have chunks longer than itself; the sweep then has
+        // a single chunk of `rows` rows.
+        let chunk = (chunk_size as u64).min(rows.max(1)) as usize;
+        let file = File::create(path).map_err(hdf5_error(path, "create"))?;
+        let kinds: Vec<Kind> = (0..layout.names.len())
+            .map(|c| Kind::of(layout, c))
+            .collect();
+        let mut datasets = Vec::with_capacity(kinds.len());
+        for (name, kind) in layout.names.iter().zip(&kinds) {
+            let builder = file.new_dataset_builder();
+            let builder = match kind {
+                Kind::Number => builder.empty::<f64>().fill_value(f64::NAN),
+                Kind::Single => builder.empty::<f32>().fill_value(f32::NAN),
+                Kind::Flag => builder.empty::<u8>().fill_value(0u8),
+                Kind::Text => builder.empty::<FixedAscii<TEXT_WIDTH>>(),
+            };
+            let mut builder = if rows == 0 {
+                // An empty map: chunk 1 needs a resizable extent.
+                builder.shape((0..,)).chunk(1)
+            } else {
+                builder.shape(rows as usize).chunk(chunk)
+            };
+            if level > 0 {
+                builder = builder.shuffle().deflate(level);
+            }
+            let dataset = builder
+                .create(name.as_str())
+                .map_err(hdf5_error(path, format!("dataset {name}")))?;
+            set_attribute(
+                &dataset,
+                "units",
+                &AttributeValue::Text(units_of(name).to_string()),
+            )
+            .map_err(hdf5_error(path, format!("units of {name}")))?;
+            datasets.push(dataset);
+        }
+        let precision = match layout.precision {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32 (metrics; pose coordinates f64)",
         };
-        let len = chunk.poses.len() as u64;
-        if chunk.results.len() != chunk.poses.len() {
-            return Err(fail(format!(
-                "chunk at {} has {} results for {} poses: HDF5 maps hold one row a pose (not reduced sweeps)",
-                chunk.first,
-                chunk.results.len(),
-                chunk.poses.len()
+        let own = [
+            (
+                "hexamap_version",
+                AttributeValue::Text(env!("CARGO_PKG_VERSION").to_string()),
+            ),
+            ("pose_count", AttributeValue::Integer(rows)),
+            ("chunk_size", AttributeValue::Integer(chunk as u64)),
+            ("deflate_level", AttributeValue::Integer(level as u64)),
+            ("precision", AttributeValue::Text(precision.to_string())),
+        ];
+        let given = root_attributes.iter().map(|(n, v)| (*n, v));
+        for (name, value) in own.iter().map(|(n, v)| (*n, v)).chain(given) {
+            set_attribute(&file, name, value)
+                .map_err(hdf5_error(path, format!("attribute {name}")))?;
+        }
+        Ok(Hdf5Map {
+            path: path.to_path_buf(),
+            file,
+            datasets,
+            encoder: Hdf5Encoder::new(layout, rows, chunk, level),
+            rows,
+            next_chunk: None,
+            written: 0,
+            reachable: 0,
+        })
+    }
+
+    /// Rows per HDF5 chunk.
+    pub fn chunk_size(&self) -> usize {
+        self.encoder.chunk
+    }
+
+    /// The encoder a worker runs on a chunk before [`ChunkSink::write`] (also given by
+    /// [`ChunkSink::encoder`]).
+    pub fn chunk_encoder(&self) -> Hdf5Encoder {
+        self.encoder.clone()
+    }
+
+    /// Rows written to (or copied into) this file.
+    pub fn rows_written(&self) -> u64 {
+        self.written
+    }
+
+    /// Rows of chunk `k`.
+    fn rows_of(&self, k: u64) -> u64 {
+        let chunk = self.encoder.chunk as u64;
+        chunk.min(self.rows.saturating_sub(k * chunk))
+    }
+
+    /// Checks that chunk `k` of `len` rows is the next this file takes.
+    fn accept(&mut self, k: u64, len: u64) -> std::io::Result<()> {
+        let chunk = self.encoder.chunk as u64;
+        if self.next_chunk.is_some_and(|next| next != k) || len != self.rows_of(k) || len == 0 {
+            return Err(std::io::Error::other(format!(
+                "HDF5 map '{}': chunk {k} of {len} rows out of order or not of {chunk} rows (next expected {:?})",
+                self.path.display(),
+                self.next_chunk
             )));
         }
-        if chunk.first != self.written
-            || chunk.first + len > self.pose_count
-            || (len != self.chunk as u64 && chunk.first + len != self.pose_count)
-        {
+        self.next_chunk = Some(k + 1);
+        self.written += len;
+        Ok(())
+    }
+
+    /// Copies chunks `chunks` of every dataset from the map at `source` (same layout and
+    /// chunking) as stored, without decompressing them.
+    pub fn copy_chunks(
+        &mut self,
+        source: &Path,
+        chunks: std::ops::Range<u64>,
+    ) -> Result<(), Hdf5MapError> {
+        let from = File::open(source).map_err(hdf5_error(source, "open"))?;
+        let mut buffer = Vec::new();
+        for k in chunks {
+            let len = self.rows_of(k);
+            self.accept(k, len).map_err(|e| Hdf5MapError::Hdf5 {
+                path: self.path.clone(),
+                what: "copy".into(),
+                source: hdf5::Error::from(e.to_string()),
+            })?;
+            let offset: [hdf5_sys::h5::hsize_t; 1] = [k * self.encoder.chunk as u64];
+            for (dataset, name) in self.datasets.iter().zip(&self.encoder.layout.names) {
+                let fail = |message: String| Hdf5MapError::Hdf5 {
+                    path: source.to_path_buf(),
+                    what: format!("chunk {k} of {name}"),
+                    source: hdf5::Error::from(message),
+                };
+                let input = from
+                    .dataset(name)
+                    .map_err(hdf5_error(source, format!("dataset {name}")))?;
+                let mut filters: u32 = 0;
+                let mut size: hdf5_sys::h5::hsize_t = 0;
+                let mut address: hdf5_sys::h5::haddr_t = 0;
+                hdf5::sync::sync(|| {
+                    // SAFETY: the dataset id is open, `offset` has one entry for the 1-D
+                    // dataset, and the out-pointers are live locals.
+                    let status = unsafe {
+                        hdf5_sys::h5d::H5Dget_chunk_info_by_coord(
+                            input.id(),
+                            offset.as_ptr(),
+                            &mut filters,
+                            &mut address,
+                            &mut size,
+                        )
+                    };
+                    hdf5::h5check(status).map(|_| ())
+                })
+                .map_err(|e| fail(format!("chunk info: {e}")))?;
+                if size == 0 {
+                    return Err(fail("the chunk is missing".into()));
+                }
+                buffer.resize(size as usize, 0);
+                hdf5::sync::sync(|| {
+                    // SAFETY: as above; `buffer` holds `size` bytes, the chunk's stored size.
+                    let status = unsafe {
+                        hdf5_sys::h5d::H5Dread_chunk(
+                            input.id(),
+                            hdf5_sys::h5p::H5P_DEFAULT,
+                            offset.as_ptr(),
+                            &mut filters,
+                            buffer.as_mut_ptr().cast(),
+                        )
+                    };
+                    hdf5::h5check(status).map(|_| ())
+                })
+                .map_err(|e| fail(format!("read: {e}")))?;
+                hdf5::sync::sync(|| {
+                    // SAFETY: as for H5Dwrite_chunk in `write`.
+                    let status = unsafe {
+                        hdf5_sys::h5d::H5Dwrite_chunk(
+                            dataset.id(),
+                            hdf5_sys::h5p::H5P_DEFAULT,
+                            filters,
+                            offset.as_ptr(),
+                            buffer.len(),
+                            buffer.as_ptr().cast(),
+                        )
+                    };
+                    hdf5::h5check(status).map(|_| ())
+                })
+                .map_err(|e| fail(format!("write: {e}")))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the root attributes `reachable_count` (of the rows written, not copied) and
+    /// `end_time_unix_s`, then `attributes` (replacing any of the same name), and closes
+    /// the file. Fails unless `expected_rows` rows were written.
+    pub fn finish(
+        self,
+        expected_rows: u64,
+        attributes: &[(&str, AttributeValue)],
+    ) -> Result<(), Hdf5MapError> {
+        let path = self.path.clone();
+        if self.written != expected_rows {
+            return Err(Hdf5MapError::Incomplete {
+                path,
+                written: self.written,
+                expected: expected_rows,
+            });
+        }
+        let end = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs_f64())
+            .unwrap_or(f64::NAN);
+        let own = [
+            ("reachable_count", AttributeValue::Integer(self.reachable)),
+            ("end_time_unix_s", AttributeValue::Number(end)),
+        ];
+        let given = attributes.iter().map(|(n, v)| (*n, v));
+        for (name, value) in own.iter().map(|(n, v)| (*n, v)).chain(given) {
+            set_attribute(&self.file, name, value)
+                .map_err(hdf5_error(&path, format!("attribute {name}")))?;
+        }
+        self.close()
+    }
+
+    /// Flushes and closes the file as it is (a segment of a longer run).
+    pub fn close(self) -> Result<(), Hdf5MapError> {
+        let path = self.path.clone();
+        let Hdf5Map { file, datasets, .. } = self;
+        drop(datasets);
+        file.flush().map_err(hdf5_error(&path, "flush"))?;
+        file.close().map_err(hdf5_error(&path, "close"))?;
+        // libhdf5 does not fsync: make the closed file durable before a checkpoint
+        // names it.
+        std::fs::File::open(&path)
+            .and_then(|f| f.sync_all())
+            .map_err(|e| Hdf5MapError::Hdf5 {
+                path,
+                what: "sync".into(),
+                source: hdf5::Error::from(e.to_string()),
+            })
+    }
+}
+
+impl ChunkSink for Hdf5Map {
+    fn encoder(&self) -> Option<Box<dyn ChunkEncoder>> {
+        Some(Box::new(self.encoder.clone()))
+    }
+
+    fn write(&mut self, chunk: &Chunk, encoded: Vec<u8>) -> std::io::Result<()> {
+        let shown = self.path.display().to_string();
+        let fail =
+            |message: String| std::io::Error::other(format!("HDF5 map '{shown}': {message}"));
+        let len = chunk.poses.len() as u64;
+        let size = self.encoder.chunk as u64;
+        if !chunk.first.is_multiple_of(size) {
             return Err(fail(format!(
-                "chunk of poses {}..{} out of order or not of {} poses (next expected {})",
-                chunk.first,
-                chunk.first + len,
-                self.chunk,
-                self.written
+                "chunk at row {} does not start an HDF5 chunk of {size} rows",
+                chunk.first
             )));
         }
         match encoded.first() {
@@ -526,9 +698,17 @@ impl ChunkSink for Hdf5Map {
             parts.push(part);
             rest = tail;
         }
+        self.accept(chunk.first / size, len)?;
+        self.reachable += chunk.results.iter().filter(|r| r.is_ok()).count() as u64;
+        self.reachable += chunk
+            .reduced
+            .iter()
+            .filter(|r| r.reachable_fraction > 0.0)
+            .count() as u64;
         let offset: [hdf5_sys::h5::hsize_t; 1] = [chunk.first];
+        let names = &self.encoder.layout.names;
         hdf5::sync::sync(|| -> std::io::Result<()> {
-            for ((dataset, part), name) in self.datasets.iter().zip(&parts).zip(&self.names) {
+            for ((dataset, part), name) in self.datasets.iter().zip(&parts).zip(names) {
                 // SAFETY: the dataset id is open, `offset` has one entry for the 1-D
                 // dataset, and `part` is a live buffer of `part.len()` bytes.
                 let status = unsafe {
@@ -547,8 +727,6 @@ impl ChunkSink for Hdf5Map {
             }
             Ok(())
         })?;
-        self.written += len;
-        self.reachable += chunk.results.iter().filter(|r| r.is_ok()).count() as u64;
         Ok(())
     }
 }

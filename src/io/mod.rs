@@ -6,6 +6,8 @@ pub mod hdf5;
 
 use crate::kinematics::Pose;
 use crate::metrics::{Metrics, PoseResult};
+use crate::reduce::for_each_reduced;
+use crate::sweep::Chunk;
 use crate::units::to_deg;
 
 /// Suffixes of the per-DOF families, in the order of their arrays.
@@ -133,4 +135,96 @@ pub enum Precision {
     #[default]
     F64,
     F32,
+}
+
+/// The columns a map writes: every column of its rows (per pose, or per position when
+/// reduced), or the pose columns, `reachable` and `status` plus a selection of the
+/// metrics; and how floats are stored. Shared by the CSV and HDF5 writers so both hold
+/// exactly the same columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub reduced: bool,
+    pub precision: Precision,
+    /// Names of the written columns, in canonical order.
+    pub names: Vec<String>,
+    /// For every canonical column: its index among the written ones, if written.
+    slots: Vec<Option<usize>>,
+    /// How many leading columns (the pose) are always stored as f64.
+    exact: usize,
+}
+
+impl Layout {
+    /// Every canonical column when `selected` is `None`; else the always-written ones and
+    /// the selected metrics (names already validated by the study; unknown names are
+    /// ignored).
+    pub fn new(reduced: bool, selected: Option<&[String]>, precision: Precision) -> Layout {
+        let (canonical, fixed) = if reduced {
+            (reduced_map_columns(), 3)
+        } else {
+            (columns(), POSE_COLUMNS.len() + 2)
+        };
+        let mut names = Vec::new();
+        let mut slots = Vec::with_capacity(canonical.len());
+        for (k, name) in canonical.into_iter().enumerate() {
+            let keep = k < fixed || selected.is_none_or(|s| s.contains(&name));
+            slots.push(keep.then_some(names.len()));
+            if keep {
+                names.push(name);
+            }
+        }
+        Layout {
+            reduced,
+            precision,
+            names,
+            slots,
+            exact: if reduced { 3 } else { POSE_COLUMNS.len() },
+        }
+    }
+
+    /// Whether written column `c` holds a pose coordinate (always f64).
+    pub fn is_exact(&self, c: usize) -> bool {
+        c < self.exact
+    }
+
+    /// Rows in `chunk`.
+    pub fn rows(&self, chunk: &Chunk) -> usize {
+        chunk.poses.len()
+    }
+
+    /// Calls `cell(c, value)` for every written column `c` of row `i` of `chunk`, in
+    /// order; `None` where a metric does not exist (an unreachable pose); NaN numbers
+    /// are the writer's to turn into empty cells.
+    pub fn for_each_cell(
+        &self,
+        chunk: &Chunk,
+        i: usize,
+        mut cell: impl FnMut(usize, Option<Value>),
+    ) {
+        let mut k = 0;
+        let mut visit = |value: Option<Value>| {
+            if let Some(c) = self.slots[k] {
+                cell(c, value);
+            }
+            k += 1;
+        };
+        let pose = &chunk.poses[i];
+        if self.reduced {
+            for v in &pose.to_mm_deg()[..3] {
+                visit(Some(Value::Number(*v)));
+            }
+            for_each_reduced(&chunk.reduced[i], |v| visit(Some(Value::Number(v))));
+        } else {
+            for_each_cell(pose, &chunk.results[i], visit);
+        }
+    }
+}
+
+/// The temporary name of an output while it is written: `.name.partial` beside `path`.
+/// Outputs are renamed to their final names only once complete.
+pub fn partial(path: &std::path::Path) -> std::path::PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.partial"))
 }
