@@ -686,25 +686,27 @@ print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < f
     assert_eq!(header, hexamap::io::reduced_map_columns().join(","));
 }
 
-#[test]
-fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
-    let dir = temp_dir("hdf5");
-    let text =
-        format!("{SMALL_GRID}\n[output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 4\n");
-    let study = dir.join("h5.toml");
-    std::fs::write(&study, &text).unwrap();
-    let out = dir.join("out");
-    hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .assert()
-        .success();
-    let script = r#"
+/// Runs a Python script on an output folder (without HDF5 file locks), returning what
+/// it prints as JSON.
+fn python_folder(script: &str, folder: &Path) -> Value {
+    let run = std::process::Command::new("python3")
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .arg("-c")
+        .arg(script)
+        .arg(folder)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&run.stdout).unwrap()
+}
+
+/// Reads `map.csv` with Python's csv module and `map.h5` with h5py in the folder given,
+/// and reports every column whose values differ (NaN for an empty cell).
+const CSV_EQUALS_HDF5: &str = r#"
 import csv, json, math, sys
 import h5py
 folder = sys.argv[1]
@@ -734,24 +736,31 @@ print(json.dumps({
     "datasets": len(f.keys()),
     "study": f.attrs["study_toml"] if isinstance(f.attrs["study_toml"], str) else f.attrs["study_toml"].decode(),
     "grid_shape": [int(v) for v in f.attrs["grid_shape"]],
-    "compression": f["cond"].compression,
-    "shuffle": bool(f["cond"].shuffle),
+    "compression": f["x_mm"].compression,
+    "shuffle": bool(f["x_mm"].shuffle),
     "length": float(f.attrs["characteristic_length_m"]),
 }))
 "#;
-    let run = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .arg("-c")
-        .arg(script)
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let v: Value = serde_json::from_slice(&run.stdout).unwrap();
+
+#[test]
+fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
+    let dir = temp_dir("hdf5");
+    let text =
+        format!("{SMALL_GRID}\n[output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 4\n");
+    let study = dir.join("h5.toml");
+    std::fs::write(&study, &text).unwrap();
+    let out = dir.join("out");
+    hexamap()
+        .args([
+            "map",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .assert()
+        .success();
+    let v = python_folder(CSV_EQUALS_HDF5, &out);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
@@ -1003,5 +1012,33 @@ fn shards_merge_into_exactly_the_unsharded_map() {
     let bad = run_map(&study, &out, &["--shard", "4/3"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("i/N"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn reduced_maps_write_hdf5_equal_to_their_csv() {
+    let dir = temp_dir("reduced-hdf5");
+    let study = dir.join("reduced.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "{}\n[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [0, 0, 1]\n",
+            SMALL_GRID.replace("fixed = [0, 0, 0, 5, 0, 0]", "fixed = [0, 0, 0, 0, 0, 0]")
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = run_map(&study, &out, &["--formats", "csv,hdf5"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v = python_folder(CSV_EQUALS_HDF5, &out);
+    assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    assert_eq!(
+        v["datasets"].as_u64().unwrap() as usize,
+        hexamap::io::reduced_map_columns().len()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
