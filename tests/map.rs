@@ -1042,3 +1042,87 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A stand-in for Slurm's `sbatch`: runs the `--wrap` command at once, for every task of
+/// an `--array`, with the variables Slurm sets, and prints a job id.
+const FAKE_SBATCH: &str = r#"#!/usr/bin/env bash
+array="" wrap=""
+for a in "$@"; do
+    case $a in
+        --array=*) array=${a#--array=} ;;
+        --wrap=*) wrap=${a#--wrap=} ;;
+    esac
+done
+echo "sbatch $*" >> "$(dirname "$0")/calls.log"
+if [[ -n $array ]]; then
+    for id in ${array//,/ }; do
+        SLURM_ARRAY_TASK_ID=$id SLURM_CPUS_PER_TASK=1 bash -c "$wrap" >/dev/null 2>&1 || exit 1
+    done
+    echo 1000
+else
+    bash -c "$wrap" >/dev/null 2>&1 || exit 1
+    echo 1001
+fi
+"#;
+
+#[test]
+fn slurm_array_script_runs_the_shards_then_the_merge() {
+    let dir = temp_dir("slurm");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let sbatch = bin.join("sbatch");
+    std::fs::write(&sbatch, FAKE_SBATCH).unwrap();
+    std::process::Command::new("chmod")
+        .arg("+x")
+        .arg(&sbatch)
+        .status()
+        .unwrap();
+    let study = dir.join("small.toml");
+    std::fs::write(&study, with_formats(SMALL_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    let reference = dir.join("reference");
+    assert!(run_map(&study, &reference, &[]).status.success());
+    let out = dir.join("cluster");
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let script = std::process::Command::new("bash")
+        .arg(repo("scripts/slurm-array.sh"))
+        .args([study.to_str().unwrap(), "4", out.to_str().unwrap()])
+        .env("PATH", &path)
+        .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
+        .output()
+        .unwrap();
+    assert!(
+        script.status.success(),
+        "{}",
+        String::from_utf8_lossy(&script.stderr)
+    );
+    let calls = std::fs::read_to_string(bin.join("calls.log")).unwrap();
+    assert!(calls.contains("--array=1,2,3,4"), "{calls}");
+    assert!(calls.contains("--dependency=afterok:1000"), "{calls}");
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap()
+    );
+    same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+    // Run again after losing a shard: only that one is submitted.
+    std::fs::remove_dir_all(out.join("shard-3-of-4")).unwrap();
+    std::fs::remove_file(bin.join("calls.log")).unwrap();
+    let again = std::process::Command::new("bash")
+        .arg(repo("scripts/slurm-array.sh"))
+        .args([study.to_str().unwrap(), "4", out.to_str().unwrap()])
+        .env("PATH", &path)
+        .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let calls = std::fs::read_to_string(bin.join("calls.log")).unwrap();
+    assert!(calls.contains("--array=3 "), "{calls}");
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
