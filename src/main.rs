@@ -192,6 +192,9 @@ fn map(args: MapArgs) -> Result<ExitCode> {
             estimate.seconds
         );
     }
+    if let Some(warning) = job.spreadsheet_warning() {
+        eprintln!("warning: {warning}");
+    }
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         bar.set_style(

@@ -804,19 +804,22 @@ impl MapJob<'_> {
         Ok(files)
     }
 
+    /// A warning, before the run, for a CSV longer than a spreadsheet shows.
+    pub fn spreadsheet_warning(&self) -> Option<String> {
+        let rows = self.row_range().end - self.row_range().start;
+        (self.csv && self.part_rows().is_none() && self.shard.is_none() && rows + 1 > SPREADSHEET_ROWS).then(|| {
+            format!(
+                "map.csv will have {rows} rows: spreadsheets show only the first {} (Excel, LibreOffice); set `split = true` under `[output.csv]` in the study to write numbered parts that each open in a spreadsheet, or read it with Python or MATLAB",
+                SPREADSHEET_ROWS - 1
+            )
+        })
+    }
+
+    /// Warnings about a finished map (nothing reachable); the spreadsheet limit is
+    /// [`MapJob::spreadsheet_warning`], known before the run.
     fn warnings(&self, summary: &serde_json::Value) -> Vec<String> {
         let mut warnings = Vec::new();
         let rows = self.row_range().end - self.row_range().start;
-        if self.csv
-            && self.part_rows().is_none()
-            && self.shard.is_none()
-            && rows + 1 > SPREADSHEET_ROWS
-        {
-            warnings.push(format!(
-                "map.csv has {rows} rows: spreadsheets show only the first {} (Excel, LibreOffice); set `split = true` under `[output.csv]` in the study to write numbered parts that each open in a spreadsheet, or read it with Python or MATLAB",
-                SPREADSHEET_ROWS - 1
-            ));
-        }
         if rows > 0 && summary["reachable"].as_u64() == Some(0) {
             warnings.push(format!(
                 "no {} of this study is reachable: check the robot's ranges and the sampled region (`hexamap robot show`, and `hexamap pose` at one of the poses)",

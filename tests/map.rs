@@ -1126,3 +1126,57 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
+    let dir = temp_dir("unreachable");
+    let study = dir.join("far.toml");
+    std::fs::write(
+        &study,
+        SMALL_GRID
+            .replace("from = -900\nto = 100", "from = 5000\nto = 6000")
+            .replace("steps = 25", "steps = 3"),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = run_map(&study, &out, &[]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("warning: no pose of this study is reachable"),
+        "{stderr}"
+    );
+    let v = python(READ_CSV, &out.join("map.csv"));
+    assert_eq!(v["rows"], 21 * 3 * 3);
+    assert_eq!(v["reachable"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_csv_longer_than_a_spreadsheet_is_announced_before_the_run() {
+    let dir = temp_dir("spreadsheet");
+    let study = dir.join("big.toml");
+    let text = |count: u64| {
+        format!(
+            "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"random\"\nlow = [-100, -100, -500, 0, 0, 0]\nhigh = [100, 100, -400, 0, 0, 0]\ncount = {count}\nseed = 1\n"
+        )
+    };
+    for (count, warned) in [(1_048_575u64, false), (1_048_576, true)] {
+        std::fs::write(&study, text(count)).unwrap();
+        let loaded = hexamap::study::Study::load(&study).unwrap();
+        let job = hexamap::map::MapJob::for_study(&loaded, &Default::default());
+        let warning = job.spreadsheet_warning();
+        assert_eq!(warning.is_some(), warned, "{count} rows: {warning:?}");
+        if let Some(w) = warning {
+            assert!(
+                w.contains("split = true") && w.contains("[output.csv]"),
+                "{w}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
