@@ -97,3 +97,79 @@ pub fn random_geometry(seed: u64) -> Robot {
     });
     robot
 }
+
+/// A tmpfs mounted on a fresh directory for one test: a real small (or read-only) disk,
+/// which stops root too. Unmounted and removed when dropped, also when the test fails.
+pub struct Tmpfs {
+    pub path: std::path::PathBuf,
+}
+
+impl Tmpfs {
+    /// Mounts a tmpfs with `options` (`size=1m`, `ro,size=64m`, ...). Without root, or
+    /// when `mount` fails, prints why the test is skipped and returns None.
+    pub fn mount(tag: &str, options: &str) -> Option<Tmpfs> {
+        let path = std::env::temp_dir().join(format!("hexamap-tmpfs-{}-{tag}", std::process::id()));
+        if std::fs::create_dir_all(&path).is_err() {
+            eprintln!("skipped: needs root to mount tmpfs (cannot create {path:?})");
+            return None;
+        }
+        let mounted = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", options, "tmpfs"])
+            .arg(&path)
+            .output();
+        match mounted {
+            Ok(out) if out.status.success() => Some(Tmpfs { path }),
+            other => {
+                let why = match other {
+                    Ok(out) => String::from_utf8_lossy(&out.stderr).trim().to_string(),
+                    Err(e) => e.to_string(),
+                };
+                eprintln!("skipped: needs root to mount tmpfs (mount -o {options}: {why})");
+                let _ = std::fs::remove_dir(&path);
+                None
+            }
+        }
+    }
+
+    /// Bytes free on the tmpfs.
+    pub fn available(&self) -> u64 {
+        fs4::available_space(&self.path).unwrap()
+    }
+
+    /// Writes zeros to `name` on the tmpfs until the disk is full; returns the file.
+    pub fn fill(&self, name: &str) -> std::path::PathBuf {
+        use std::io::Write;
+        let path = self.path.join(name);
+        let mut file = std::fs::File::create(&path).unwrap();
+        // Large blocks first, then single bytes for the last partly used page.
+        for block in [1 << 16, 4096, 1] {
+            let zeros = vec![0u8; block];
+            loop {
+                match file.write(&zeros) {
+                    Ok(0) => break,
+                    Ok(_) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::StorageFull => break,
+                    Err(e) => panic!("filling {path:?}: {e}"),
+                }
+            }
+        }
+        path
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let unmounted = std::process::Command::new("umount")
+            .arg(&self.path)
+            .status()
+            .is_ok_and(|s| s.success());
+        if !unmounted {
+            // Busy (a process still holds a file): detach it now, freed when released.
+            let _ = std::process::Command::new("umount")
+                .arg("-l")
+                .arg(&self.path)
+                .status();
+        }
+        let _ = std::fs::remove_dir(&self.path);
+    }
+}

@@ -1,0 +1,509 @@
+//! `hexamap map` against a full disk and an unwritable folder, on real small filesystems
+//! (tmpfs mounts: permissions do not stop root, which runs CI). Each must give a clear
+//! error and a non-zero exit, leave no file with a final name that is not whole, and lose
+//! nothing finished: a run stopped by a full disk resumes to the uninterrupted map.
+//! Without root the tmpfs tests print "skipped: needs root to mount tmpfs" and pass.
+
+mod common;
+
+use assert_cmd::Command;
+use common::Tmpfs;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+fn hexamap() -> Command {
+    Command::cargo_bin("hexamap").unwrap()
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hexamap-errors-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A position grid of 13 294 poses: about 9 MB of CSV (12.6 MB of uncompressed map.h5),
+/// written in a tenth of a second.
+const GRID: &str = r#"
+version = 1
+name = "errors-grid"
+[robot]
+use = "paper"
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 5, 0]
+[[sampler.axis]]
+coordinate = "z"
+from = -800
+to = 200
+steps = 23
+[[sampler.axis]]
+coordinate = "y"
+from = -500
+to = 500
+steps = 17
+[[sampler.axis]]
+coordinate = "x"
+from = -500
+to = 500
+steps = 34
+"#;
+
+/// A reduced map: 4000 positions x 125 orientations, about 3 MB of CSV in a second on one
+/// thread. Slow to compute for its size, so the disk can be filled well before its end.
+const SLOW_REDUCED: &str = r#"
+version = 1
+name = "errors-reduced"
+[robot]
+use = "paper"
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 0, 0]
+[[sampler.axis]]
+coordinate = "z"
+from = -700
+to = -300
+steps = 20
+[[sampler.axis]]
+coordinate = "x"
+from = -300
+to = 300
+steps = 200
+[orientations]
+roll = [-20, 20, 5]
+pitch = [-20, 20, 5]
+yaw = [-30, 30, 5]
+"#;
+
+/// `GRID` with an HDF5 map beside (or instead of) the CSV.
+fn with_formats(study: &str, formats: &str, deflate_level: u32) -> String {
+    format!("{study}\n[output]\nformats = {formats}\ndeflate_level = {deflate_level}\n")
+}
+
+/// Writes `text` as a study file in `dir`.
+fn study_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn map_args<'a>(study: &'a Path, out: &'a Path) -> Vec<&'a str> {
+    vec![
+        "map",
+        study.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]
+}
+
+/// Runs `hexamap map` expecting failure (exit code 2); returns its stderr.
+fn map_fails(study: &Path, out: &Path) -> String {
+    let out = hexamap()
+        .args(map_args(study, out))
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    String::from_utf8(out).unwrap()
+}
+
+/// The names in a folder, sorted (empty when it does not exist).
+fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = match std::fs::read_dir(dir) {
+        Ok(entries) => entries
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    names.sort();
+    names
+}
+
+/// The whole number right after `before` in `text`.
+fn number_after(text: &str, before: &str) -> u64 {
+    let start = text
+        .find(before)
+        .unwrap_or_else(|| panic!("no '{before}' in: {text}"))
+        + before.len();
+    let digits: String = text[start..]
+        .chars()
+        .take_while(|c| c.is_ascii_digit())
+        .collect();
+    digits
+        .parse()
+        .unwrap_or_else(|_| panic!("no number after '{before}' in: {text}"))
+}
+
+/// The uninterrupted map of `study`, on an ordinary disk: (map.csv, summary.json).
+fn reference(dir: &Path, study: &Path) -> (Vec<u8>, Vec<u8>) {
+    let out = dir.join("reference");
+    hexamap().args(map_args(study, &out)).assert().success();
+    (
+        std::fs::read(out.join("map.csv")).unwrap(),
+        std::fs::read(out.join("summary.json")).unwrap(),
+    )
+}
+
+#[test]
+fn a_study_too_big_for_the_disk_is_refused_with_the_figures_and_writes_nothing() {
+    let Some(disk) = Tmpfs::mount("small", "size=1m") else {
+        return;
+    };
+    let dir = temp_dir("small");
+    let study = study_file(&dir, "grid.toml", GRID);
+    let (csv, _) = reference(&dir, &study);
+    let available_mb = disk.available() / 1_000_000;
+    // Into a new folder on the small disk, and into the disk's (existing) root.
+    for out in [disk.path.join("out"), disk.path.clone()] {
+        let err = map_fails(&study, &out);
+        let needed_mb = number_after(&err, "needs about ");
+        let free_mb = number_after(&err, &format!("'{}' has ", out.display()));
+        assert!(err.contains(" MB free"), "{err}");
+        // The figures: the estimate is close to the real CSV, the free space is the disk's.
+        let real = csv.len() as f64;
+        assert!(
+            (needed_mb as f64 * 1e6) <= real * 1.2 && ((needed_mb + 1) as f64 * 1e6) >= real * 0.8,
+            "needs {needed_mb} MB for a CSV of {real} bytes: {err}"
+        );
+        assert_eq!(free_mb, available_mb, "{err}");
+        assert!(needed_mb > free_mb, "{err}");
+        // The fix.
+        for fix in ["free some space", "--output", "shrink the study"] {
+            assert!(err.contains(fix), "no '{fix}' in: {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+        // Nothing written: no folder, no map, no partial file, no summary, no checkpoint.
+        assert_eq!(names(&disk.path), Vec::<String>::new(), "{err}");
+    }
+}
+
+/// The up-front check must count every output, not only the CSV: on an 11 MiB disk the
+/// grid's CSV fits (9 MB, estimated 9.6), its uncompressed map.h5 (12.6 MB) does not.
+#[test]
+#[ignore = "the up-front check counts only the CSV: a csv+hdf5 or hdf5-only study passes it on a disk too small for map.h5, then fails mid-run leaving .partial files"]
+fn the_up_front_check_counts_the_hdf5_map_too() {
+    let Some(disk) = Tmpfs::mount("h5small", "size=11m") else {
+        return;
+    };
+    let dir = temp_dir("h5small");
+    let csv_only = study_file(&dir, "csv.toml", &with_formats(GRID, "[\"csv\"]", 0));
+    // The CSV alone fits: the check lets it through.
+    let out = disk.path.join("csv");
+    hexamap().args(map_args(&csv_only, &out)).assert().success();
+    std::fs::remove_dir_all(&out).unwrap();
+    for (name, formats) in [("both", "[\"csv\", \"hdf5\"]"), ("h5", "[\"hdf5\"]")] {
+        let study = study_file(
+            &dir,
+            &format!("{name}.toml"),
+            &with_formats(GRID, formats, 0),
+        );
+        let out = disk.path.join(name);
+        let err = map_fails(&study, &out);
+        assert!(
+            err.contains("needs about"),
+            "{name}: refused up front: {err}"
+        );
+        let needed_mb = number_after(&err, "needs about ");
+        assert!(
+            needed_mb >= 8,
+            "{name}: {needed_mb} MB counts map.h5: {err}"
+        );
+        assert_eq!(
+            names(&disk.path),
+            Vec::<String>::new(),
+            "{name}: nothing written: {err}"
+        );
+    }
+}
+
+/// A running `hexamap map`, killed (and waited for) if the test ends first, so that its
+/// tmpfs can be unmounted.
+struct Running {
+    child: std::process::Child,
+    stderr: PathBuf,
+}
+
+impl Running {
+    fn start(study: &Path, out: &Path, stderr: PathBuf, extra: &[&str]) -> Running {
+        let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"))
+            .args(map_args(study, out))
+            .args(["--threads", "1"])
+            .args(extra)
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .unwrap();
+        Running { child, stderr }
+    }
+
+    /// Waits for the end (a minute at most): exit status and stderr.
+    fn finish(&mut self) -> (std::process::ExitStatus, String) {
+        let started = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return (status, std::fs::read_to_string(&self.stderr).unwrap());
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(60),
+                "hexamap map did not end"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    fn has_ended(&mut self) -> bool {
+        self.child.try_wait().unwrap().is_some()
+    }
+}
+
+impl Drop for Running {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Polls (30 s at most) until `ready` holds; panics if the run ends first.
+fn wait_until(run: &mut Running, what: &str, mut ready: impl FnMut() -> bool) {
+    let started = Instant::now();
+    while !ready() {
+        assert!(
+            !run.has_ended(),
+            "the run ended before {what}: {}",
+            std::fs::read_to_string(&run.stderr).unwrap_or_default()
+        );
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no {what} after 30 s"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// The chunk a checkpoint in `out` resumes from, if there is one.
+fn checkpoint_chunk(out: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(out.join(hexamap::map::CHECKPOINT)).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    value["next_chunk"].as_u64()
+}
+
+/// Starts `study` on `disk` (one thread, a checkpoint after every window), fills the disk
+/// once a few windows are checkpointed, and returns how the run ended.
+fn fill_the_disk_during_a_run(
+    disk: &Tmpfs,
+    dir: &Path,
+    study: &Path,
+    out: &Path,
+) -> (std::process::ExitStatus, String) {
+    let mut run = Running::start(
+        study,
+        out,
+        dir.join("stderr.txt"),
+        &["--checkpoint-seconds", "0"],
+    );
+    wait_until(&mut run, "a checkpoint past chunk 4", || {
+        checkpoint_chunk(out).is_some_and(|c| c >= 4)
+    });
+    disk.fill("filler");
+    run.finish()
+}
+
+#[test]
+fn a_disk_that_fills_during_the_run_gives_a_clear_error_and_resume_completes_the_map() {
+    let Some(disk) = Tmpfs::mount("fills", "size=16m") else {
+        return;
+    };
+    let dir = temp_dir("fills");
+    let study = study_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let (want_csv, want_summary) = reference(&dir, &study);
+    assert!(want_csv.len() < 8_000_000, "the map fits the disk twice");
+    let out = disk.path.join("out");
+    let (status, err) = fill_the_disk_during_a_run(&disk, &dir, &study, &out);
+    assert!(
+        !status.success(),
+        "the run finished before the disk was full: make SLOW_REDUCED longer"
+    );
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(err.contains("No space left"), "{err}");
+    assert!(
+        err.contains(&format!("'{}/", out.display())),
+        "the file: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // Nothing complete-looking: no file with a final name; the checkpoint is kept.
+    for name in ["map.csv", "summary.json", "study.toml"] {
+        assert!(!out.join(name).exists(), "{name} after: {err}");
+    }
+    let chunk = checkpoint_chunk(&out).expect("a checkpoint survives the full disk");
+    assert!(chunk >= 4, "the checkpoint went back to chunk {chunk}");
+
+    // Space freed: a plain run does not throw the stopped run away, --resume finishes it.
+    std::fs::remove_file(disk.path.join("filler")).unwrap();
+    let rerun = map_fails(&study, &out);
+    assert!(rerun.contains("--resume"), "{rerun}");
+    let mut resumed = Running::start(
+        &study,
+        &out,
+        dir.join("resume.txt"),
+        &["--resume", "--checkpoint-seconds", "0"],
+    );
+    let (status, err) = resumed.finish();
+    assert!(status.success(), "{err}");
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap() == want_csv,
+        "the resumed CSV differs from the uninterrupted one"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        want_summary
+    );
+    assert_eq!(names(&out), ["map.csv", "study.toml", "summary.json"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// What a disk-full message should also do: give its cause once, and say how to go on.
+#[test]
+#[ignore = "the cause is printed twice ('No space left on device (os error 28): No space left on device (os error 28)': MapError::Io shows its source and main.rs prints the chain with {:#}), and the message does not say that --resume continues the run once space is freed"]
+fn a_disk_full_error_gives_its_cause_once_and_says_how_to_continue() {
+    let Some(disk) = Tmpfs::mount("message", "size=16m") else {
+        return;
+    };
+    let dir = temp_dir("message");
+    let study = study_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let out = disk.path.join("out");
+    let (status, err) = fill_the_disk_during_a_run(&disk, &dir, &study, &out);
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert_eq!(err.matches("No space left").count(), 1, "{err}");
+    assert!(err.contains("--resume"), "{err}");
+}
+
+/// A per-pose grid of 19 600 poses written only to a strongly compressed map.h5: about
+/// 3 MB in a second and a half on one thread.
+const SLOW_HDF5: &str = r#"
+version = 1
+name = "errors-hdf5"
+[robot]
+use = "paper"
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 0, 0]
+[[sampler.axis]]
+coordinate = "z"
+from = -900
+to = 300
+steps = 8
+[[sampler.axis]]
+coordinate = "y"
+from = -600
+to = 600
+steps = 49
+[[sampler.axis]]
+coordinate = "x"
+from = -600
+to = 600
+steps = 50
+[output]
+formats = ["hdf5"]
+deflate_level = 9
+"#;
+
+#[test]
+#[ignore = "a full disk while writing map.h5 is reported as \"cannot write '.../map.csv': HDF5 map '.../.map.h5.partial': ...\", blaming map.csv in a study without CSV output (map.rs maps every sink error to the CSV path), with the HDF5 message given twice"]
+fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
+    let Some(disk) = Tmpfs::mount("fills-h5", "size=16m") else {
+        return;
+    };
+    let dir = temp_dir("fills-h5");
+    let study = study_file(&dir, "h5.toml", SLOW_HDF5);
+    let out = disk.path.join("out");
+    let partial = out.join(".map.h5.partial");
+    let mut run = Running::start(&study, &out, dir.join("stderr.txt"), &[]);
+    wait_until(&mut run, "256 kB of map.h5", || {
+        std::fs::metadata(&partial).is_ok_and(|m| m.len() >= 256 * 1024)
+    });
+    disk.fill("filler");
+    let (status, err) = run.finish();
+    assert!(
+        !status.success(),
+        "the run finished before the disk was full: make SLOW_HDF5 longer"
+    );
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(err.contains("No space left"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!out.join("map.h5").exists(), "map.h5 after: {err}");
+    assert!(
+        !out.join("summary.json").exists(),
+        "summary.json after: {err}"
+    );
+    assert!(err.contains("map.h5"), "names map.h5: {err}");
+    assert!(!err.contains("map.csv"), "there is no CSV output: {err}");
+    assert_eq!(err.matches("No space left").count(), 1, "{err}");
+}
+
+#[test]
+fn an_unwritable_output_folder_gives_a_clear_error_naming_it() {
+    // Large enough that no study here is refused for space first.
+    let Some(disk) = Tmpfs::mount("readonly", "ro,size=64m") else {
+        return;
+    };
+    let dir = temp_dir("readonly");
+    for (name, formats) in [
+        ("csv", "[\"csv\"]"),
+        ("both", "[\"csv\", \"hdf5\"]"),
+        ("h5", "[\"hdf5\"]"),
+    ] {
+        let study = study_file(
+            &dir,
+            &format!("{name}.toml"),
+            &with_formats(GRID, formats, 1),
+        );
+        // The read-only root itself, and a folder to be created in it.
+        for out in [disk.path.clone(), disk.path.join("out")] {
+            let err = map_fails(&study, &out);
+            assert!(
+                err.contains(&format!("'{}", out.display())),
+                "{name}: names {out:?}: {err}"
+            );
+            assert!(err.contains("Read-only file system"), "{name}: {err}");
+            assert!(!err.contains("panicked"), "{name}: {err}");
+            assert_eq!(names(&disk.path), Vec::<String>::new(), "{name}: {err}");
+        }
+    }
+}
+
+/// tests/map.rs keeps an existing map.csv; this keeps map.h5 too (no root needed).
+#[test]
+fn an_existing_hdf5_map_is_kept_unless_forced() {
+    let dir = temp_dir("force-h5");
+    let study = study_file(
+        &dir,
+        "both.toml",
+        &with_formats(GRID, "[\"csv\", \"hdf5\"]", 1),
+    );
+    let out = dir.join("out");
+    hexamap().args(map_args(&study, &out)).assert().success();
+    let files = ["map.csv", "map.h5", "summary.json", "study.toml"];
+    let before: Vec<Vec<u8>> = files
+        .iter()
+        .map(|f| std::fs::read(out.join(f)).unwrap())
+        .collect();
+    let err = map_fails(&study, &out);
+    assert!(err.contains("--force"), "{err}");
+    for (file, bytes) in files.iter().zip(&before) {
+        assert!(
+            &std::fs::read(out.join(file)).unwrap() == bytes,
+            "{file} changed"
+        );
+    }
+    assert_eq!(
+        names(&out),
+        ["map.csv", "map.h5", "study.toml", "summary.json"]
+    );
+    hexamap()
+        .args(map_args(&study, &out))
+        .arg("--force")
+        .assert()
+        .success();
+    let _ = std::fs::remove_dir_all(&dir);
+}
