@@ -179,6 +179,21 @@ fn a_study_too_big_for_the_disk_is_refused_with_the_figures_and_writes_nothing()
     }
 }
 
+/// The figures of a refusal on a disk with less than 1 MB free must not read "0 MB".
+#[test]
+#[ignore = "MapError::DiskFull divides by 1e6 and truncates: a 512 KiB disk and a 2.5 MB map read 'the map needs about 2 MB but ... has 0 MB free'"]
+fn the_figures_of_a_refusal_are_not_rounded_down_to_0_mb() {
+    let Some(disk) = Tmpfs::mount("tiny", "size=512k") else {
+        return;
+    };
+    let dir = temp_dir("tiny");
+    let line = "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -100\nto = 100\nsteps = 1500\n";
+    let study = study_file(&dir, "line.toml", line);
+    let err = map_fails(&study, &disk.path.join("out"));
+    assert!(err.contains("needs about"), "{err}");
+    assert!(!err.contains(" 0 MB"), "{err}");
+}
+
 /// The up-front check must count every output, not only the CSV: on an 11 MiB disk the
 /// grid's CSV fits (9 MB, estimated 9.6), its uncompressed map.h5 (12.6 MB) does not.
 #[test]
@@ -359,6 +374,64 @@ fn a_disk_that_fills_during_the_run_gives_a_clear_error_and_resume_completes_the
         want_summary
     );
     assert_eq!(names(&out), ["map.csv", "study.toml", "summary.json"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// With the default checkpoint interval (2 s) the disk may fill before the first
+/// checkpoint: then at most that interval is lost, and the way on is said either way.
+#[test]
+fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
+    let Some(disk) = Tmpfs::mount("early", "size=16m") else {
+        return;
+    };
+    let dir = temp_dir("early");
+    let study = study_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let (want_csv, want_summary) = reference(&dir, &study);
+    let out = disk.path.join("out");
+    let partial = out.join(".map.csv.partial");
+    let mut run = Running::start(&study, &out, dir.join("stderr.txt"), &[]);
+    // The first rows on disk (the CSV buffer is flushed at 1 MiB), long before 2 s.
+    wait_until(&mut run, "rows on disk", || {
+        std::fs::metadata(&partial).is_ok_and(|m| m.len() > 0)
+    });
+    disk.fill("filler");
+    let (status, err) = run.finish();
+    assert!(
+        !status.success(),
+        "the run finished before the disk was full"
+    );
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert!(err.contains("No space left"), "{err}");
+    assert!(!out.join("map.csv").exists(), "map.csv after: {err}");
+    std::fs::remove_file(disk.path.join("filler")).unwrap();
+    if checkpoint_chunk(&out).is_some() {
+        // A slow machine reached the first checkpoint: resume from it.
+        hexamap()
+            .args(map_args(&study, &out))
+            .arg("--resume")
+            .assert()
+            .success();
+    } else {
+        let refused = hexamap()
+            .args(map_args(&study, &out))
+            .arg("--resume")
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let refused = String::from_utf8(refused).unwrap();
+        assert!(refused.contains("run without --resume"), "{refused}");
+        hexamap().args(map_args(&study, &out)).assert().success();
+    }
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap() == want_csv,
+        "the CSV differs from the uninterrupted one"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        want_summary
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
