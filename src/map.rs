@@ -142,10 +142,18 @@ pub enum MapError {
         "output '{path}' already exists: pass --force to overwrite it, or choose another folder with --output"
     )]
     Exists { path: PathBuf },
-    #[error("cannot write '{path}': {source}")]
+    #[error("cannot write '{path}': {cause}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
+    },
+    /// A failure after the run had started: what was finished is kept.
+    #[error(
+        "{error}\nwhat was finished is kept in '{folder}': fix that (free some space, or make the folder writable), then continue with --resume"
+    )]
+    Resumable {
+        folder: PathBuf,
+        error: Box<MapError>,
     },
     #[error(
         "'{folder}' holds a stopped run: continue it with --resume, or start over with --force"
@@ -159,7 +167,7 @@ pub enum MapError {
         "the study, robot or settings changed since the run in '{folder}' was stopped: resuming would mix two studies; start over with --force"
     )]
     Changed { folder: PathBuf },
-    #[error("the map needs about {} MB but '{}' has {} MB free: free some space, write elsewhere with --output, or shrink the study", needed.div_ceil(1_000_000), folder.display(), available / 1_000_000)]
+    #[error("the map needs about {} but '{}' has {} free: free some space, write elsewhere with --output, or shrink the study", size(*needed), folder.display(), size(*available))]
     DiskFull {
         folder: PathBuf,
         needed: u64,
@@ -185,9 +193,21 @@ pub struct MapOutcome {
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
-    move |source| MapError::Io {
+    move |cause| MapError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
+    }
+}
+
+/// A size for people: `2.5 MB`, `512 kB`, `1.2 GB`.
+fn size(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else if b >= 1e6 {
+        format!("{:.1} MB", b / 1e6)
+    } else {
+        format!("{:.0} kB", (b / 1e3).ceil())
     }
 }
 
@@ -377,6 +397,13 @@ impl MapJob<'_> {
                 }
             }
         }
+        // A folder that cannot be written is the real cause, whatever the free space.
+        let test = probe.join(format!(".hexamap-write-test-{}", std::process::id()));
+        std::fs::File::create(&test).map_err(|cause| MapError::Io {
+            path: folder.to_path_buf(),
+            cause,
+        })?;
+        let _ = std::fs::remove_file(&test);
         let available = fs4::available_space(probe).map_err(io_error(probe))?;
         // A margin of 5 % for the estimate's error.
         if needed + needed / 20 > available {
@@ -609,7 +636,7 @@ impl MapJob<'_> {
         let h5_path = folder.join("map.h5");
         let hdf5_error_path = |path: &Path| {
             let path = path.to_path_buf();
-            move |source: std::io::Error| MapError::Io { path, source }
+            move |cause: std::io::Error| MapError::Io { path, cause }
         };
         let mut encoders: Vec<Option<Box<dyn ChunkEncoder>>> = Vec::new();
         encoders.push(csv.as_ref().and_then(|c| c.encoder()));
@@ -657,130 +684,138 @@ impl MapJob<'_> {
         // A checkpoint before the first chunk, so a failure at any point can be resumed.
         checkpoint(first_chunk, &mut csv, &mut current, &mut segments, &summary)?;
         progress((first_chunk * self.chunk_size as u64).min(self.source.len()) - rows.start);
-        let next = sweep.stream(
-            &pool,
-            first_chunk..chunks.end,
-            &encoders,
-            |chunk, encoded| {
-                let k = chunk.first / self.chunk_size as u64;
-                let mut encoded = encoded.into_iter();
-                let (csv_bytes, h5_bytes) = (
-                    encoded.next().unwrap_or_default(),
-                    encoded.next().unwrap_or_default(),
-                );
-                summary
-                    .write(&chunk, Vec::new())
-                    .map_err(io_error(&folder))?;
-                if let Some(csv) = csv.as_mut() {
-                    csv.write(&chunk, csv_bytes)
-                        .map_err(io_error(&csv.current_path()))?;
-                }
-                if let Some(options) = self.hdf5 {
-                    if current.is_none() {
-                        let path = folder.join(format!("{SEGMENT_PREFIX}{k:012}"));
-                        let map = Hdf5Map::create(
-                            &path,
-                            layout,
-                            self.source.len(),
-                            self.chunk_size,
-                            options,
-                            &self.hdf5_attributes(start_time),
-                        )?;
-                        current = Some((map, k));
+        let resumable_folder = folder.clone();
+        let after_start = || -> Result<MapOutcome, MapError> {
+            let next = sweep.stream(
+                &pool,
+                first_chunk..chunks.end,
+                &encoders,
+                |chunk, encoded| {
+                    let k = chunk.first / self.chunk_size as u64;
+                    let mut encoded = encoded.into_iter();
+                    let (csv_bytes, h5_bytes) = (
+                        encoded.next().unwrap_or_default(),
+                        encoded.next().unwrap_or_default(),
+                    );
+                    summary
+                        .write(&chunk, Vec::new())
+                        .map_err(io_error(&folder))?;
+                    if let Some(csv) = csv.as_mut() {
+                        csv.write(&chunk, csv_bytes)
+                            .map_err(io_error(&csv.current_path()))?;
                     }
-                    let (map, from) = current.as_mut().expect("opened above");
-                    let path = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
-                    map.write(&chunk, h5_bytes)
-                        .map_err(hdf5_error_path(&path))?;
-                }
-                progress(chunk.first + chunk.poses.len() as u64 - rows.start);
-                let stopping = stop.load(Ordering::Relaxed);
-                let due = last_checkpoint.elapsed().as_secs_f64() >= self.checkpoint_seconds;
-                if (stopping || due) && k + 1 < chunks.end {
-                    checkpoint(k + 1, &mut csv, &mut current, &mut segments, &summary)?;
-                    last_checkpoint = std::time::Instant::now();
-                }
-                Ok::<_, MapError>(if stopping { Flow::Stop } else { Flow::Continue })
-            },
-        )?;
-        if next < chunks.end {
-            return Ok(MapOutcome {
-                end: SweepEnd::Stopped {
-                    next: next * self.chunk_size as u64,
+                    if let Some(options) = self.hdf5 {
+                        if current.is_none() {
+                            let path = folder.join(format!("{SEGMENT_PREFIX}{k:012}"));
+                            let map = Hdf5Map::create(
+                                &path,
+                                layout,
+                                self.source.len(),
+                                self.chunk_size,
+                                options,
+                                &self.hdf5_attributes(start_time),
+                            )?;
+                            current = Some((map, k));
+                        }
+                        let (map, from) = current.as_mut().expect("opened above");
+                        let path = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
+                        map.write(&chunk, h5_bytes)
+                            .map_err(hdf5_error_path(&path))?;
+                    }
+                    progress(chunk.first + chunk.poses.len() as u64 - rows.start);
+                    let stopping = stop.load(Ordering::Relaxed);
+                    let due = last_checkpoint.elapsed().as_secs_f64() >= self.checkpoint_seconds;
+                    if (stopping || due) && k + 1 < chunks.end {
+                        checkpoint(k + 1, &mut csv, &mut current, &mut segments, &summary)?;
+                        last_checkpoint = std::time::Instant::now();
+                    }
+                    Ok::<_, MapError>(if stopping { Flow::Stop } else { Flow::Continue })
                 },
-                summary: summary.to_json(),
-                files: Vec::new(),
-                warnings: Vec::new(),
-            });
-        }
-        // Complete: every output gets its final name.
-        let summary_json = summary.to_json();
-        let reachable = summary_json["reachable"].as_u64().unwrap_or(0);
-        let mut files = Vec::new();
-        if let Some(options) = self.hdf5 {
-            let finals = [("reachable_count", AttributeValue::Integer(reachable))];
-            let whole = segments.is_empty()
-                && current
-                    .as_ref()
-                    .is_some_and(|(_, from)| *from == chunks.start);
-            if whole {
-                let (map, from) = current.take().expect("checked");
-                map.finish(rows.end - rows.start, &finals)?;
-                let segment = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
-                std::fs::rename(&segment, &h5_path).map_err(io_error(&h5_path))?;
-            } else {
-                if let Some((map, from)) = current.take() {
-                    map.close()?;
-                    segments.push(Segment {
-                        file: format!("{SEGMENT_PREFIX}{from:012}"),
-                        from,
-                        to: chunks.end,
-                    });
-                }
-                let mut joined = Hdf5Map::create(
-                    &partial(&h5_path),
-                    layout,
-                    self.source.len(),
-                    self.chunk_size,
-                    options,
-                    &self.hdf5_attributes(start_time),
-                )?;
-                for segment in &segments {
-                    joined.copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
-                }
-                joined.finish(rows.end - rows.start, &finals)?;
-                std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
-                for segment in &segments {
-                    let _ = std::fs::remove_file(folder.join(&segment.file));
-                }
+            )?;
+            if next < chunks.end {
+                return Ok(MapOutcome {
+                    end: SweepEnd::Stopped {
+                        next: next * self.chunk_size as u64,
+                    },
+                    summary: summary.to_json(),
+                    files: Vec::new(),
+                    warnings: Vec::new(),
+                });
             }
-            files.push(h5_path);
-        }
-        if let Some(csv) = csv {
-            files.extend(csv.finish().map_err(io_error(&folder.join("map.csv")))?);
-        }
-        if let Some(shard) = self.shard {
-            let record = ShardRecord {
-                digest: digest.clone(),
-                shard,
-                pose_count: self.source.len(),
-                chunk_size: self.chunk_size,
-                chunks: chunks.clone(),
-                rows: rows.clone(),
-                start_time_unix_s: start_time,
-                summary: summary.clone(),
-            };
-            let path = folder.join(SHARD_RECORD);
-            write_atomically(&path, &serde_json::to_string(&record).expect("JSON"))?;
-            files.push(path);
-        }
-        files.extend(self.write_summary_and_study(&folder, &summary_json)?);
-        let _ = std::fs::remove_file(&checkpoint_path);
-        Ok(MapOutcome {
-            end: SweepEnd::Complete,
-            warnings: self.warnings(&summary_json),
-            summary: summary_json,
-            files,
+            // Complete: every output gets its final name.
+            let summary_json = summary.to_json();
+            let reachable = summary_json["reachable"].as_u64().unwrap_or(0);
+            let mut files = Vec::new();
+            if let Some(options) = self.hdf5 {
+                let finals = [("reachable_count", AttributeValue::Integer(reachable))];
+                let whole = segments.is_empty()
+                    && current
+                        .as_ref()
+                        .is_some_and(|(_, from)| *from == chunks.start);
+                if whole {
+                    let (map, from) = current.take().expect("checked");
+                    map.finish(rows.end - rows.start, &finals)?;
+                    let segment = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
+                    std::fs::rename(&segment, &h5_path).map_err(io_error(&h5_path))?;
+                } else {
+                    if let Some((map, from)) = current.take() {
+                        map.close()?;
+                        segments.push(Segment {
+                            file: format!("{SEGMENT_PREFIX}{from:012}"),
+                            from,
+                            to: chunks.end,
+                        });
+                    }
+                    let mut joined = Hdf5Map::create(
+                        &partial(&h5_path),
+                        layout,
+                        self.source.len(),
+                        self.chunk_size,
+                        options,
+                        &self.hdf5_attributes(start_time),
+                    )?;
+                    for segment in &segments {
+                        joined
+                            .copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
+                    }
+                    joined.finish(rows.end - rows.start, &finals)?;
+                    std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
+                    for segment in &segments {
+                        let _ = std::fs::remove_file(folder.join(&segment.file));
+                    }
+                }
+                files.push(h5_path);
+            }
+            if let Some(csv) = csv {
+                files.extend(csv.finish().map_err(io_error(&folder.join("map.csv")))?);
+            }
+            if let Some(shard) = self.shard {
+                let record = ShardRecord {
+                    digest: digest.clone(),
+                    shard,
+                    pose_count: self.source.len(),
+                    chunk_size: self.chunk_size,
+                    chunks: chunks.clone(),
+                    rows: rows.clone(),
+                    start_time_unix_s: start_time,
+                    summary: summary.clone(),
+                };
+                let path = folder.join(SHARD_RECORD);
+                write_atomically(&path, &serde_json::to_string(&record).expect("JSON"))?;
+                files.push(path);
+            }
+            files.extend(self.write_summary_and_study(&folder, &summary_json)?);
+            let _ = std::fs::remove_file(&checkpoint_path);
+            Ok(MapOutcome {
+                end: SweepEnd::Complete,
+                warnings: self.warnings(&summary_json),
+                summary: summary_json,
+                files,
+            })
+        };
+        after_start().map_err(|error| MapError::Resumable {
+            folder: resumable_folder,
+            error: Box::new(error),
         })
     }
 

@@ -181,7 +181,6 @@ fn a_study_too_big_for_the_disk_is_refused_with_the_figures_and_writes_nothing()
 
 /// The figures of a refusal on a disk with less than 1 MB free must not read "0 MB".
 #[test]
-#[ignore = "MapError::DiskFull divides by 1e6 and truncates: a 512 KiB disk and a 2.5 MB map read 'the map needs about 2 MB but ... has 0 MB free'"]
 fn the_figures_of_a_refusal_are_not_rounded_down_to_0_mb() {
     let Some(disk) = Tmpfs::mount("tiny", "size=512k") else {
         return;
@@ -197,7 +196,6 @@ fn the_figures_of_a_refusal_are_not_rounded_down_to_0_mb() {
 /// The up-front check must count every output, not only the CSV: on an 11 MiB disk the
 /// grid's CSV fits (9 MB, estimated 9.6), its uncompressed map.h5 (12.6 MB) does not.
 #[test]
-#[ignore = "the up-front check counts only the CSV: a csv+hdf5 or hdf5-only study passes it on a disk too small for map.h5, then fails mid-run leaving .partial files"]
 fn the_up_front_check_counts_the_hdf5_map_too() {
     let Some(disk) = Tmpfs::mount("h5small", "size=11m") else {
         return;
@@ -437,7 +435,6 @@ fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
 
 /// What a disk-full message should also do: give its cause once, and say how to go on.
 #[test]
-#[ignore = "the cause is printed twice ('No space left on device (os error 28): No space left on device (os error 28)': MapError::Io shows its source and main.rs prints the chain with {:#}), and the message does not say that --resume continues the run once space is freed"]
 fn a_disk_full_error_gives_its_cause_once_and_says_how_to_continue() {
     let Some(disk) = Tmpfs::mount("message", "size=16m") else {
         return;
@@ -482,7 +479,6 @@ deflate_level = 9
 "#;
 
 #[test]
-#[ignore = "a full disk while writing map.h5 is reported as \"cannot write '.../map.csv': HDF5 map '.../.map.h5.partial': ...\", blaming map.csv in a study without CSV output (map.rs maps every sink error to the CSV path), with the HDF5 message given twice"]
 fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
     let Some(disk) = Tmpfs::mount("fills-h5", "size=16m") else {
         return;
@@ -490,11 +486,19 @@ fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
     let dir = temp_dir("fills-h5");
     let study = study_file(&dir, "h5.toml", SLOW_HDF5);
     let out = disk.path.join("out");
-    let partial = out.join(".map.h5.partial");
+    // The HDF5 map is written as segments (`.map.h5.segment-*`) joined at the end.
+    let written = |out: &Path| -> u64 {
+        std::fs::read_dir(out).map_or(0, |entries| {
+            entries
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with(".map.h5"))
+                .filter_map(|e| e.metadata().ok())
+                .map(|m| m.len())
+                .sum()
+        })
+    };
     let mut run = Running::start(&study, &out, dir.join("stderr.txt"), &[]);
-    wait_until(&mut run, "256 kB of map.h5", || {
-        std::fs::metadata(&partial).is_ok_and(|m| m.len() >= 256 * 1024)
-    });
+    wait_until(&mut run, "256 kB of map.h5", || written(&out) >= 256 * 1024);
     disk.fill("filler");
     let (status, err) = run.finish();
     assert!(
@@ -512,6 +516,38 @@ fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
     assert!(err.contains("map.h5"), "names map.h5: {err}");
     assert!(!err.contains("map.csv"), "there is no CSV output: {err}");
     assert_eq!(err.matches("No space left").count(), 1, "{err}");
+    // Space freed: --resume finishes the map, with the datasets of an uninterrupted run.
+    std::fs::remove_file(disk.path.join("filler")).unwrap();
+    hexamap()
+        .args(map_args(&study, &out))
+        .arg("--resume")
+        .assert()
+        .success();
+    let reference = dir.join("reference");
+    hexamap()
+        .args(map_args(&study, &reference))
+        .assert()
+        .success();
+    let compare = std::process::Command::new("python3")
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .args([
+            "-c",
+            "import h5py, numpy as np, sys\na, b = (h5py.File(p, 'r') for p in sys.argv[1:])\nbad = [n for n in a if not np.array_equal(a[n][()], b[n][()], equal_nan=a[n].dtype.kind == 'f')]\nprint(len(a), bad)",
+        ])
+        .arg(out.join("map.h5"))
+        .arg(reference.join("map.h5"))
+        .output()
+        .unwrap();
+    let printed = String::from_utf8_lossy(&compare.stdout);
+    assert!(
+        compare.status.success(),
+        "{}",
+        String::from_utf8_lossy(&compare.stderr)
+    );
+    assert!(
+        printed.trim_end().ends_with("[]"),
+        "datasets differ after resume: {printed}"
+    );
 }
 
 #[test]

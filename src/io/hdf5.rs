@@ -65,11 +65,11 @@ pub enum Hdf5MapError {
     Level { level: u8 },
     #[error("the chunk size must be at least 1")]
     ChunkSize,
-    #[error("HDF5 error on '{path}' ({what}): {source}")]
+    #[error("HDF5 error on '{path}' ({what}): {cause}")]
     Hdf5 {
         path: PathBuf,
         what: String,
-        source: hdf5::Error,
+        cause: String,
     },
     #[error("'{path}' is incomplete: {written} of {expected} poses written")]
     Incomplete {
@@ -397,10 +397,25 @@ pub struct Hdf5Map {
     reachable: u64,
 }
 
+/// libhdf5's error stacks repeat themselves over several lines; the operating system's
+/// message (e.g. "No space left on device") is what a user needs.
+fn short_cause(text: &str) -> String {
+    if let Some(rest) = text.split("error message = '").nth(1)
+        && let Some(message) = rest.split('\'').next()
+    {
+        return message.to_string();
+    }
+    text.lines().next().unwrap_or_default().to_string()
+}
+
 fn hdf5_error(path: &Path, what: impl Into<String>) -> impl FnOnce(hdf5::Error) -> Hdf5MapError {
     let path = path.to_path_buf();
     let what = what.into();
-    move |source| Hdf5MapError::Hdf5 { path, what, source }
+    move |e| Hdf5MapError::Hdf5 {
+        path,
+        what,
+        cause: short_cause(&e.to_string()),
+    }
 }
 
 impl Hdf5Map {
@@ -541,14 +556,14 @@ impl Hdf5Map {
             self.accept(k, len).map_err(|e| Hdf5MapError::Hdf5 {
                 path: self.path.clone(),
                 what: "copy".into(),
-                source: hdf5::Error::from(e.to_string()),
+                cause: e.to_string(),
             })?;
             let offset: [hdf5_sys::h5::hsize_t; 1] = [k * self.encoder.chunk as u64];
             for (dataset, name) in self.datasets.iter().zip(&self.encoder.layout.names) {
                 let fail = |message: String| Hdf5MapError::Hdf5 {
                     path: source.to_path_buf(),
                     what: format!("chunk {k} of {name}"),
-                    source: hdf5::Error::from(message),
+                    cause: short_cause(&message),
                 };
                 let input = from
                     .dataset(name)
@@ -655,7 +670,7 @@ impl Hdf5Map {
             .map_err(|e| Hdf5MapError::Hdf5 {
                 path,
                 what: "sync".into(),
-                source: hdf5::Error::from(e.to_string()),
+                cause: e.to_string(),
             })
     }
 }
@@ -722,7 +737,11 @@ impl ChunkSink for Hdf5Map {
                     )
                 };
                 hdf5::h5check(status).map_err(|e| {
-                    fail(format!("writing chunk at {} of {name}: {e}", chunk.first))
+                    fail(format!(
+                        "writing chunk at row {} of {name}: {}",
+                        chunk.first,
+                        short_cause(&e.to_string())
+                    ))
                 })?;
             }
             Ok(())
