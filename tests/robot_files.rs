@@ -3,10 +3,10 @@
 
 use hexamap::home::home_pose;
 use hexamap::kinematics::{Pose, solve_chains};
-use hexamap::robot::file::{RobotError, load, parse_str};
+use hexamap::robot::file::{RobotError, from_table, load, parse_str, source_table, table_keys};
 use hexamap::robot::parametric::{Pairing, ParametricHexa};
 use hexamap::robot::presets::{PRESET_NAMES, paper_geometry, preset, stewartjs_home_height};
-use hexamap::robot::show::{describe, to_toml};
+use hexamap::robot::show::{describe, parametric_toml, to_toml};
 use hexamap::robot::{CHAINS, Limits, Robot, Vec3, WorkingMode};
 use hexamap::units::{deg, mm, to_deg};
 use std::path::{Path, PathBuf};
@@ -130,6 +130,49 @@ fn robots_with_every_limit_round_trip_through_to_toml() {
     odd.actuator_stiffness[1] = 1.0e-3 / 3.0;
     odd.chains[3].ps.z = 1e-7;
     assert_round_trip(&odd);
+}
+
+#[test]
+fn source_tables_load_back_to_the_same_robot_bit_for_bit() {
+    let files = [
+        "paper.toml",
+        "paper_limits.toml",
+        "crossed.toml",
+        "explicit_paper.toml",
+    ];
+    let specs = PRESET_NAMES.iter().map(|n| n.to_string()).chain(
+        files
+            .iter()
+            .map(|f| data("good").join(f).display().to_string()),
+    );
+    for spec in specs {
+        let (table, origin) = source_table(&spec).unwrap();
+        let back = from_table(&table, &origin).unwrap();
+        // Debug writes every f64 in its shortest round-trip form: equal text, equal bits.
+        assert_eq!(
+            format!("{back:?}"),
+            format!("{:?}", load(&spec).unwrap()),
+            "{spec}"
+        );
+    }
+    // The paper preset comes in its own, parametric form.
+    let (table, _) = source_table("paper").unwrap();
+    assert!(table.contains_key("hexa") && !table.contains_key("chain"));
+    let text = parametric_toml("paper", WorkingMode::ElbowOut, &paper_geometry());
+    assert!(text.contains("rp_mm = 28.86751345948129\n"), "{text}");
+    assert!(matches!(
+        source_table("no-such-robot"),
+        Err(RobotError::NotFound { .. })
+    ));
+}
+
+#[test]
+fn table_keys_name_every_table_of_a_robot_file() {
+    for table in ["", "hexa", "chain", "limits", "stiffness"] {
+        assert!(!table_keys(table).unwrap().is_empty(), "{table}");
+    }
+    assert!(table_keys("hexa").unwrap().contains(&"h_mm"));
+    assert_eq!(table_keys("mass"), None);
 }
 
 #[test]

@@ -152,7 +152,62 @@ pub fn load_file(path: &Path) -> Result<Robot, RobotError> {
 /// Validates the text of a robot file. `origin` names it in messages (a path), and its
 /// file stem is the default `name`.
 pub fn parse_str(text: &str, origin: &str) -> Result<Robot, RobotError> {
-    let table: Table = text.parse().map_err(|e: toml::de::Error| {
+    from_table(&parse_table(text, origin)?, origin)
+}
+
+/// Validates a robot file already parsed as TOML (see [`parse_str`]).
+pub fn from_table(table: &Table, origin: &str) -> Result<Robot, RobotError> {
+    Reader { origin }.robot(table)
+}
+
+/// The robot file behind a preset name or a file path, as a TOML table in its own form,
+/// and the origin to load it with: a file as written; the `paper` preset in the
+/// parametric form ([`super::show::parametric_toml`]), every other preset as
+/// [`super::show::to_toml`] writes it. [`from_table`] gives back exactly the robot of
+/// [`load`] (tested bit for bit), so a caller can edit the table first.
+pub fn source_table(spec: &str) -> Result<(Table, String), RobotError> {
+    let (text, origin) = if let Some(robot) = preset(spec) {
+        let text = match spec {
+            "paper" => super::show::parametric_toml(
+                &robot.name,
+                robot.mode,
+                &super::presets::paper_geometry(),
+            ),
+            _ => super::show::to_toml(&robot),
+        };
+        (text, spec.to_string())
+    } else if Path::new(spec).is_file() {
+        let text = std::fs::read_to_string(spec).map_err(|e| RobotError::Unreadable {
+            origin: spec.to_string(),
+            reason: e.to_string(),
+        })?;
+        (text, spec.to_string())
+    } else {
+        return Err(RobotError::NotFound {
+            spec: spec.to_string(),
+            presets: PRESET_NAMES.iter().map(|n| n.to_string()).collect(),
+        });
+    };
+    Ok((parse_table(&text, &origin)?, origin))
+}
+
+/// The keys a table of a robot file accepts: `""` for the top level, then `hexa`,
+/// `chain` (each `[[chain]]`), `limits` and `stiffness`; `None` for any other name.
+pub fn table_keys(table: &str) -> Option<Vec<&'static str>> {
+    let keys = match table {
+        "" => TOP_KEYS,
+        "hexa" => HEXA_KEYS,
+        "chain" => CHAIN_KEYS,
+        "limits" => LIMITS_KEYS,
+        "stiffness" => STIFFNESS_KEYS,
+        _ => return None,
+    };
+    Some(keys.iter().map(|k| k.name).collect())
+}
+
+/// The text of a robot file parsed as TOML; a syntax error names the line and column.
+fn parse_table(text: &str, origin: &str) -> Result<Table, RobotError> {
+    text.parse().map_err(|e: toml::de::Error| {
         let position = e.span().map(|span| line_column(text, span.start));
         let mut message = e.message().trim().to_string();
         if let Some(line) = position.and_then(|(line, _)| text.lines().nth(line - 1)) {
@@ -164,8 +219,7 @@ pub fn parse_str(text: &str, origin: &str) -> Result<Robot, RobotError> {
             position,
             message,
         }
-    })?;
-    Reader { origin }.robot(&table)
+    })
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `text`.

@@ -1,6 +1,7 @@
 //! Human-readable and TOML renderings of a robot's derived geometry.
 
-use super::{CHAINS, Robot, Vec3};
+use super::parametric::ParametricHexa;
+use super::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{deg, mm, to_deg, to_mm};
 use std::fmt::Write;
 
@@ -254,6 +255,30 @@ pub fn to_toml(robot: &Robot) -> String {
             float(robot.actuator_stiffness[j])
         );
     }
+    out
+}
+
+/// A robot file in the parametric form (hexa-model §2) with no limits and the default
+/// stiffness: it loads back to `hexa.chains()` bit for bit (each length is written as
+/// the decimal mm value that gives back its SI value, see [`edge_value`]).
+pub fn parametric_toml(name: &str, mode: WorkingMode, hexa: &ParametricHexa) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "version = 1");
+    let _ = writeln!(out, "name = {}", toml_string(name));
+    let _ = writeln!(out, "mode = \"{}\"", mode.name());
+    let _ = writeln!(out, "\n[hexa]");
+    for (key, value) in [
+        ("rb_mm", hexa.rb),
+        ("db_mm", hexa.db),
+        ("rp_mm", hexa.rp),
+        ("dp_mm", hexa.dp),
+        ("l_mm", hexa.l),
+        ("h_mm", hexa.h),
+        ("tool_mm", hexa.tool),
+    ] {
+        let _ = writeln!(out, "{key} = {}", mm_value(value));
+    }
+    let _ = writeln!(out, "pairing = \"{}\"", hexa.pairing.name());
     out
 }
 
