@@ -42,6 +42,8 @@ struct RobotSection {
     #[serde(rename = "use")]
     robot: String,
     mode: Option<String>,
+    /// Robot-file keys that replace those of the robot in `use`.
+    set: Option<toml::Table>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -124,10 +126,26 @@ struct OutputSection {
     formats: Option<Vec<String>>,
     /// HDF5 shuffle + deflate level, 0 (uncompressed) to 9.
     deflate_level: Option<u8>,
+    /// The metric columns to write (all when absent).
+    columns: Option<Vec<String>>,
+    /// "f64" (default) or "f32".
+    precision: Option<String>,
+    csv: Option<CsvSection>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CsvSection {
+    split: Option<bool>,
+    part_rows: Option<i64>,
 }
 
 /// Output formats hexamap writes.
 pub const FORMATS: &[&str] = &["csv", "hdf5"];
+
+/// The most data rows of one part of a split CSV map: a spreadsheet's 1,048,576 rows
+/// less the header.
+pub const MAX_CSV_PART_ROWS: u64 = 1_048_575;
 
 /// A validated study.
 pub struct Study {
@@ -143,6 +161,17 @@ pub struct Study {
     pub formats: Vec<String>,
     /// HDF5 deflate level (0 to 9).
     pub deflate_level: u8,
+    /// The metric columns to write, in the canonical order (of [`crate::io::metric_columns`],
+    /// or of [`crate::reduce::reduced_columns`] for a reduced map) whatever the order of
+    /// the study's list; `None` writes them all. The pose columns (the position of a
+    /// reduced map) and, per pose, `reachable` and `status` are always written and
+    /// never listed here.
+    pub columns: Option<Vec<String>>,
+    /// How map floats are stored (`output.precision`).
+    pub precision: crate::io::Precision,
+    /// Data rows of each part of a split `map.csv` (`map-001.csv`, ...), at most
+    /// [`MAX_CSV_PART_ROWS`]; `None` writes one `map.csv`.
+    pub csv_part_rows: Option<u64>,
     /// The file's text, stored with the outputs.
     pub text: String,
 }
@@ -175,20 +204,26 @@ impl Study {
     }
 }
 
-/// Adds "did you mean" to serde's "unknown field `x`, expected one of `a`, `b`".
+/// Adds "did you mean" to serde's "unknown field `x`, expected one of `a`, `b`" (and to
+/// its "unknown variant" messages, written the same way).
 fn with_suggestion(message: &str) -> String {
-    let Some(rest) = message.split("unknown field `").nth(1) else {
+    let Some(rest) = ["unknown field `", "unknown variant `"]
+        .iter()
+        .find_map(|start| message.split(start).nth(1))
+    else {
         return message.to_string();
     };
-    let unknown = rest.split('`').next().unwrap_or_default();
-    let expected: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+    // `x`, expected one of `a`, `b`: the names sit between every other pair of backticks.
+    let mut pieces = rest.split('`');
+    let unknown = pieces.next().unwrap_or_default();
+    let expected: Vec<&str> = pieces.skip(1).step_by(2).collect();
     let best = expected
         .iter()
         .map(|e| (strsim::levenshtein(unknown, e), *e))
         .filter(|(d, _)| *d <= 3)
         .min();
     match best {
-        Some((_, e)) => format!("{message} (did you mean `{e}`?)"),
+        Some((_, e)) => format!("{} (did you mean `{e}`?)", message.trim_end()),
         None => message.to_string(),
     }
 }
@@ -213,12 +248,15 @@ impl Study {
         }
         let base = path.parent().unwrap_or(Path::new("."));
         let robot_spec = &parsed.robot.robot;
-        let robot = if robot_file::load(robot_spec).is_ok() || !base.join(robot_spec).exists() {
-            robot_file::load(robot_spec)
+        let spec = if robot_file::load(robot_spec).is_ok() || !base.join(robot_spec).exists() {
+            robot_spec.clone()
         } else {
-            robot_file::load(&base.join(robot_spec).display().to_string())
-        }
-        .map_err(|e| fail(format!("`robot.use`: {e}")))?;
+            base.join(robot_spec).display().to_string()
+        };
+        let robot = match &parsed.robot.set {
+            None => robot_file::load(&spec).map_err(|e| fail(format!("`robot.use`: {e}")))?,
+            Some(set) => overridden_robot(&spec, set).map_err(fail)?,
+        };
         let mode = match &parsed.robot.mode {
             None => robot.mode,
             Some(name) => WorkingMode::from_name(name).ok_or_else(|| {
@@ -276,13 +314,38 @@ impl Study {
                 "`output.deflate_level` = {deflate_level}: use 0 (uncompressed) to 9"
             )));
         }
-        if orientations.is_some() && formats.iter().any(|f| f == "hdf5") {
-            return Err(fail(
-                "`output.formats`: HDF5 output of reduced maps (with `[orientations]`) is not supported yet: use \"csv\"".to_string(),
-            ));
-        }
+        let columns = match &parsed.output.columns {
+            None => None,
+            Some(list) => Some(
+                selected_columns(list, orientations.is_some())
+                    .map_err(|m| fail(format!("`output.columns`: {m}")))?,
+            ),
+        };
+        let precision = match parsed.output.precision.as_deref() {
+            None | Some("f64") => crate::io::Precision::F64,
+            Some("f32") => crate::io::Precision::F32,
+            Some(other) => {
+                return Err(fail(format!(
+                    "`output.precision` = \"{other}\": use \"f64\" (the default, exact) or \"f32\" (half the size, about 7 significant digits)"
+                )));
+            }
+        };
+        let csv_part_rows = match &parsed.output.csv {
+            None => None,
+            Some(section) => {
+                if !formats.iter().any(|f| f == "csv") {
+                    return Err(fail(format!(
+                        "`output.csv`: the CSV options apply to `map.csv`, but `output.formats` = {formats:?} writes none: add \"csv\" to `output.formats` or remove [output.csv]"
+                    )));
+                }
+                csv_part_rows(section).map_err(|m| fail(format!("`output.csv.{m}")))?
+            }
+        };
         Ok(Study {
             deflate_level,
+            columns,
+            precision,
+            csv_part_rows,
             orientations,
             name,
             description: parsed.description,
@@ -294,6 +357,307 @@ impl Study {
             formats,
             text,
         })
+    }
+}
+
+/// The robot of `spec` with the robot-file keys of `robot.set` written over its own (see
+/// [`robot_file::source_table`]), validated as a robot file. Errors are whole messages.
+fn overridden_robot(spec: &str, set: &toml::Table) -> Result<Robot, String> {
+    let (mut table, origin) =
+        robot_file::source_table(spec).map_err(|e| format!("`robot.use`: {e}"))?;
+    if set.contains_key("chain") && table.contains_key("hexa") && !set.contains_key("hexa") {
+        table = explicit_form(&table, &origin)?;
+    }
+    let reached = apply_overrides(&mut table, set)?;
+    robot_file::from_table(&table, &origin).map_err(|e| {
+        let message = match &e {
+            robot_file::RobotError::Invalid { message, .. } => message.clone(),
+            other => other.to_string(),
+        };
+        match e
+            .field()
+            .and_then(|f| reached.iter().find(|(_, field)| field == f))
+        {
+            Some((key, _)) => format!("`robot.set.{key}` (robot `{origin}`): {message}"),
+            None => format!(
+                "`robot.set`: robot `{origin}` with these overrides is not a valid robot: {message}"
+            ),
+        }
+    })
+}
+
+/// The parametric robot file `table` in the explicit form, so that `chain` keys can edit
+/// it; refused when that form would not give back exactly the same robot.
+fn explicit_form(table: &toml::Table, origin: &str) -> Result<toml::Table, String> {
+    let robot = robot_file::from_table(table, origin).map_err(|e| format!("`robot.use`: {e}"))?;
+    let explicit: toml::Table = crate::robot::show::to_toml(&robot).parse().map_err(|e| {
+        format!("`robot.set.chain`: cannot write robot `{origin}` in the explicit form: {e}")
+    })?;
+    match robot_file::from_table(&explicit, origin) {
+        // Debug shows every f64 in its shortest round-trip form: equal text, equal bits.
+        Ok(back) if format!("{back:?}") == format!("{robot:?}") => Ok(explicit),
+        _ => Err(format!(
+            "`robot.set.chain`: robot `{origin}` is in the parametric form, and its explicit form (where `chain` keys apply) does not give back exactly the same robot: write it with `hexamap robot show {origin} --toml > robot.toml`, use that file, or set `hexa.KEY` instead"
+        )),
+    }
+}
+
+/// Writes the keys of `set` over the robot file `base`: top-level keys replace, tables
+/// (`hexa`, `limits`, `stiffness`) are merged key by key, `chain.KEY` sets KEY in every
+/// `[[chain]]` and `chain.N.KEY` in chain N (1 to 6) only, after the `chain.KEY`s.
+/// `limits.theta_deg` and `stiffness.actuator_nm_per_rad` also remove the chains' own
+/// actuator ranges or stiffness from `base`, so that they hold for every chain. Returns
+/// each key of `set` with the robot-file field it reached (`chain.l_mm` reaches
+/// `chain[1].l_mm` to `chain[6].l_mm`).
+fn apply_overrides(
+    base: &mut toml::Table,
+    set: &toml::Table,
+) -> Result<Vec<(String, String)>, String> {
+    use toml::Value;
+    let keys = |table: &str| robot_file::table_keys(table).unwrap_or_default();
+    let mut reached = Vec::new();
+    let parametric = base.contains_key("hexa");
+    let form = if parametric {
+        "the parametric form (a [hexa] table)"
+    } else {
+        "the explicit form (six [[chain]] tables)"
+    };
+    // Tables and top-level keys first, the chains last, so that chain keys win over
+    // what `limits.theta_deg` and `stiffness.actuator_nm_per_rad` remove.
+    for (key, value) in set.iter().filter(|(k, _)| k.as_str() != "chain") {
+        if !keys("").contains(&key.as_str()) {
+            return Err(unknown_set_key(key, None));
+        }
+        let Some(known) = robot_file::table_keys(key) else {
+            base.insert(key.clone(), value.clone());
+            reached.push((key.clone(), key.clone()));
+            continue;
+        };
+        if key == "hexa" && !parametric {
+            return Err(format!(
+                "`robot.set.hexa`: the robot in `robot.use` is in {form}, which has no [hexa] table: set `chain.KEY` (every chain) or `chain.N.KEY` (chain N) instead"
+            ));
+        }
+        let Value::Table(entries) = value else {
+            return Err(format!(
+                "`robot.set.{key}` must be a table of [{key}] keys, e.g. `{key}.{} = ...`",
+                known[0]
+            ));
+        };
+        if entries.is_empty() {
+            // Nothing to set: no empty table that the robot file would not have.
+            continue;
+        }
+        let target = base
+            .entry(key.clone())
+            .or_insert_with(|| Value::Table(toml::Table::new()));
+        let Value::Table(target) = target else {
+            return Err(format!(
+                "`robot.set.{key}`: the robot file in `robot.use` has a `{key}` that is not a table: fix the robot file"
+            ));
+        };
+        for (k, v) in entries {
+            if !known.contains(&k.as_str()) {
+                return Err(unknown_set_key(k, Some(key)));
+            }
+            target.insert(k.clone(), v.clone());
+            reached.push((format!("{key}.{k}"), format!("{key}.{k}")));
+        }
+        let chain_key = match key.as_str() {
+            "limits" if entries.contains_key("theta_deg") => ["theta_min_deg", "theta_max_deg"],
+            "stiffness" if entries.contains_key("actuator_nm_per_rad") => {
+                ["stiffness_nm_per_rad", "stiffness_nm_per_rad"]
+            }
+            _ => continue,
+        };
+        if let Some(Value::Array(chains)) = base.get_mut("chain") {
+            for chain in chains.iter_mut().filter_map(Value::as_table_mut) {
+                for k in chain_key {
+                    chain.remove(k);
+                }
+            }
+        }
+    }
+    let Some(value) = set.get("chain") else {
+        return Ok(reached);
+    };
+    let chain_keys = keys("chain");
+    let Value::Table(entries) = value else {
+        return Err(
+            "`robot.set.chain` must be a table: `chain.KEY = ...` sets KEY in every chain, `chain.N.KEY = ...` in chain N (1 to 6)".to_string(),
+        );
+    };
+    if parametric {
+        return Err(
+            "`robot.set` gives both `hexa` and `chain` keys: `hexa` keys edit the robot in the parametric form, `chain` keys in the explicit form (as `hexamap robot show --toml` writes it): set one or the other".to_string(),
+        );
+    }
+    let Some(Value::Array(chains)) = base.get_mut("chain") else {
+        return Err(
+            "`robot.set.chain`: the robot file in `robot.use` has no [[chain]] tables to set: fix the robot file".to_string(),
+        );
+    };
+    let numbered = |k: &str| {
+        k.parse::<usize>()
+            .ok()
+            .filter(|n| (1..=crate::robot::CHAINS).contains(n) && k == n.to_string())
+    };
+    for (k, v) in entries.iter().filter(|(k, _)| numbered(k).is_none()) {
+        if !chain_keys.contains(&k.as_str()) {
+            return Err(unknown_set_key(k, Some("chain")));
+        }
+        for (j, chain) in chains.iter_mut().enumerate() {
+            if let Some(chain) = chain.as_table_mut() {
+                chain.insert(k.clone(), v.clone());
+                reached.push((format!("chain.{k}"), format!("chain[{}].{k}", j + 1)));
+            }
+        }
+    }
+    for (k, v) in entries.iter() {
+        let Some(n) = numbered(k) else { continue };
+        let Value::Table(own) = v else {
+            return Err(format!(
+                "`robot.set.chain.{k}` must be a table of chain keys, e.g. `chain.{k}.l_mm = 300`"
+            ));
+        };
+        let Some(chain) = chains.get_mut(n - 1).and_then(Value::as_table_mut) else {
+            return Err(format!(
+                "`robot.set.chain.{k}`: the robot file in `robot.use` has no chain {n}: fix the robot file"
+            ));
+        };
+        for (kk, vv) in own {
+            if !chain_keys.contains(&kk.as_str()) {
+                return Err(unknown_set_key(kk, Some(&format!("chain.{k}"))));
+            }
+            chain.insert(kk.clone(), vv.clone());
+            reached.push((format!("chain.{k}.{kk}"), format!("chain[{n}].{kk}")));
+        }
+    }
+    Ok(reached)
+}
+
+/// "`robot.set.limits.thta_deg` is not a key of a robot file's [limits] table: did you
+/// mean `theta_deg`? ..." `table` is where the key sat (`None`: directly in `robot.set`).
+fn unknown_set_key(key: &str, table: Option<&str>) -> String {
+    let tables = ["hexa", "chain", "limits", "stiffness"];
+    let (path, place, known) = match table {
+        None => (
+            format!("robot.set.{key}"),
+            "top level".to_string(),
+            robot_file::table_keys("").unwrap_or_default(),
+        ),
+        Some(t) => {
+            // `chain.3` takes the keys of `chain`.
+            let kind = t.split('.').next().unwrap_or(t);
+            let mut known = robot_file::table_keys(kind).unwrap_or_default();
+            if t == "chain" {
+                known.extend(["1", "2", "3", "4", "5", "6"]);
+            }
+            let place = if kind == "chain" {
+                "[[chain]] tables".to_string()
+            } else {
+                format!("[{kind}] table")
+            };
+            (format!("robot.set.{t}.{key}"), place, known)
+        }
+    };
+    let mut message = format!("unknown key `{path}`: not a key of a robot file's {place}");
+    // A key of another table written in the wrong place.
+    let homes: Vec<String> = tables
+        .iter()
+        .filter(|t| Some(**t) != table.map(|t| t.split('.').next().unwrap_or(t)))
+        .filter(|t| robot_file::table_keys(t).unwrap_or_default().contains(&key))
+        .map(|t| format!("`{t}.{key}`"))
+        .collect();
+    if !homes.is_empty() {
+        message.push_str(&format!(
+            ": it belongs in another table, write {}",
+            homes.join(" or ")
+        ));
+    } else if table == Some("chain") && key.parse::<i64>().is_ok() {
+        message.push_str(": the chains are numbered 1 to 6");
+    } else if let Some(best) = closest(key, known.iter().copied()) {
+        message.push_str(&format!(": did you mean `{best}`?"));
+    } else {
+        message.push_str(": remove it or fix its name");
+    }
+    message.push_str(&format!(" (allowed there: {})", known.join(", ")));
+    message
+}
+
+/// The closest of `candidates` to `word`, when close enough to suggest.
+fn closest<'c>(word: &str, candidates: impl Iterator<Item = &'c str>) -> Option<&'c str> {
+    candidates
+        .map(|c| (strsim::jaro_winkler(word, c), c))
+        .filter(|(score, _)| *score > 0.7)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
+}
+
+/// The metric columns of `list` in the canonical order, checked: every name a column of
+/// the map (per pose, or reduced when `reduced`), none always written, none twice.
+fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, String> {
+    let per_pose = crate::io::metric_columns();
+    let per_position = crate::reduce::reduced_columns();
+    let (canonical, other) = if reduced {
+        (per_position, per_pose)
+    } else {
+        (per_pose, per_position)
+    };
+    let mut always = crate::io::POSE_COLUMNS[..if reduced { 3 } else { 6 }].to_vec();
+    if !reduced {
+        always.extend(["reachable", "status"]);
+    }
+    let mut seen = std::collections::HashSet::new();
+    for name in list {
+        if always.contains(&name.as_str()) {
+            return Err(format!(
+                "\"{name}\" is always written ({} lead every row): list metric columns only, and remove \"{name}\"",
+                always.join(", ")
+            ));
+        }
+        if !canonical.contains(name) {
+            let mut message = format!("unknown column \"{name}\"");
+            if other.contains(name) || crate::io::POSE_COLUMNS.contains(&name.as_str()) {
+                message.push_str(if reduced {
+                    ": with [orientations] the map has one row a position, with the reduced columns"
+                } else {
+                    ": it is a column of reduced maps, which need an [orientations] section"
+                });
+            }
+            match closest(name, canonical.iter().map(String::as_str)) {
+                Some(best) => message.push_str(&format!(" (did you mean \"{best}\"?)")),
+                None => message.push_str(&format!(
+                    " (the {} columns are: {})",
+                    if reduced { "reduced" } else { "metric" },
+                    canonical.join(", ")
+                )),
+            }
+            return Err(message);
+        }
+        if !seen.insert(name.as_str()) {
+            return Err(format!("\"{name}\" is listed twice: list each column once"));
+        }
+    }
+    Ok(canonical
+        .into_iter()
+        .filter(|c| seen.contains(c.as_str()))
+        .collect())
+}
+
+/// Rows per part of a split `map.csv`, or `None` for one file. Errors start with the
+/// key's name.
+fn csv_part_rows(section: &CsvSection) -> Result<Option<u64>, String> {
+    match (section.split, section.part_rows) {
+        (Some(true), None) => Ok(Some(MAX_CSV_PART_ROWS)),
+        (Some(true), Some(n)) if (1..=MAX_CSV_PART_ROWS as i64).contains(&n) => Ok(Some(n as u64)),
+        (Some(true), Some(n)) => Err(format!(
+            "part_rows` = {n}: give 1 to {MAX_CSV_PART_ROWS} data rows a part (a spreadsheet shows 1,048,576 rows, the header included)"
+        )),
+        (_, Some(n)) => Err(format!(
+            "part_rows` = {n} needs `split = true` in [output.csv]: add it, or remove `part_rows` for one map.csv"
+        )),
+        (_, None) => Ok(None),
     }
 }
 
@@ -465,4 +829,19 @@ fn settings(section: &MetricsSection, robot: &Robot) -> Result<MetricSettings, S
         cond: positive("cond_threshold", section.cond_threshold, defaults.cond)?,
     };
     Ok(settings)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serde_messages_get_the_closest_name() {
+        let message = "unknown field `formts`, expected one of `folder`, `formats`, `csv`\n";
+        assert!(with_suggestion(message).ends_with("(did you mean `formats`?)"));
+        let message = "unknown variant `gird`, expected one of `grid`, `path`";
+        assert!(with_suggestion(message).ends_with("(did you mean `grid`?)"));
+        let message = "unknown field `zzzzzzzz`, expected `split` or `part_rows`";
+        assert_eq!(with_suggestion(message), message);
+    }
 }
