@@ -85,9 +85,9 @@ impl<'a> MapJob<'a> {
                 .folder
                 .clone()
                 .unwrap_or_else(|| study.folder.clone()),
-            layout: Layout::new(reduced, None, crate::io::Precision::F64),
+            layout: Layout::new(reduced, study.columns.as_deref(), study.precision),
             csv: formats.iter().any(|f| f == "csv"),
-            csv_part_rows: None,
+            csv_part_rows: study.csv_part_rows,
             hdf5: formats.iter().any(|f| f == "hdf5").then_some(Hdf5Options {
                 deflate_level: study.deflate_level,
             }),

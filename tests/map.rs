@@ -1180,3 +1180,170 @@ fn a_csv_longer_than_a_spreadsheet_is_announced_before_the_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Compares the selected-column and f32 maps in a folder with the full f64 map in
+/// another: same rows, the selected columns only, values equal (or within f32 rounding).
+const COMPARE_VARIANT: &str = r#"
+import csv, json, sys
+import h5py
+import numpy as np
+full_dir, dir = sys.argv[1], sys.argv[2]
+full = list(csv.DictReader(open(full_dir + "/map.csv", newline="")))
+rows = list(csv.DictReader(open(dir + "/map.csv", newline="")))
+f = h5py.File(dir + "/map.h5", "r", locking=False)
+g = h5py.File(full_dir + "/map.h5", "r", locking=False)
+worst = 0.0
+mismatch = []
+for name in rows[0].keys():
+    for a, b in zip(full, rows):
+        if (a[name] == "") != (b[name] == ""):
+            mismatch.append(name); break
+        if a[name] == "" or name in ("status", "singularity"):
+            if a[name] != b[name]: mismatch.append(name); break
+            continue
+        x, y = float(a[name]), float(b[name])
+        if x != 0:
+            worst = max(worst, abs(y - x) / abs(x))
+        elif y != 0:
+            mismatch.append(name); break
+    h, k = f[name][()], g[name][()]
+    if h.dtype.kind == "f":
+        same = np.allclose(h, k, rtol=2**-24, atol=0, equal_nan=True)
+    else:
+        same = np.array_equal(h, k)
+    if not same:
+        mismatch.append("h5:" + name)
+print(json.dumps({"header": list(rows[0].keys()), "datasets": sorted(f.keys()), "rows": len(rows),
+    "dtypes": {n: str(f[n].dtype) for n in f}, "worst_relative": worst, "mismatch": mismatch,
+    "precision": f.attrs["precision"] if isinstance(f.attrs["precision"], str) else f.attrs["precision"].decode()}))
+"#;
+
+#[test]
+fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
+    let dir = temp_dir("variants");
+    let full_study = dir.join("full.toml");
+    std::fs::write(&full_study, with_formats(SMALL_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    let full = dir.join("full");
+    assert!(run_map(&full_study, &full, &[]).status.success());
+    for (tag, extra) in [
+        (
+            "columns",
+            "columns = [\"stiff_z\", \"cond\", \"det_jx\", \"fe_min\"]\n",
+        ),
+        ("f32", "precision = \"f32\"\n"),
+    ] {
+        let study = dir.join(format!("{tag}.toml"));
+        std::fs::write(
+            &study,
+            format!("{}{extra}", with_formats(SMALL_GRID, r#"["csv", "hdf5"]"#)),
+        )
+        .unwrap();
+        let out = dir.join(tag);
+        let run = run_map(&study, &out, &[]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let script = std::process::Command::new("python3")
+            .args([
+                "-c",
+                COMPARE_VARIANT,
+                full.to_str().unwrap(),
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            script.status.success(),
+            "{}",
+            String::from_utf8_lossy(&script.stderr)
+        );
+        let v: Value = serde_json::from_slice(&script.stdout).unwrap();
+        assert_eq!(v["mismatch"], serde_json::json!([]), "{tag}: {v}");
+        assert_eq!(v["rows"], 21 * 25 * 25);
+        let size = |folder: &Path, name: &str| std::fs::metadata(folder.join(name)).unwrap().len();
+        assert!(size(&out, "map.csv") < size(&full, "map.csv"), "{tag}");
+        assert!(size(&out, "map.h5") < size(&full, "map.h5"), "{tag}");
+        if tag == "columns" {
+            // Canonical order, whatever the order in the study.
+            let expected: Vec<&str> = hexamap::io::POSE_COLUMNS
+                .into_iter()
+                .chain(["reachable", "status", "det_jx", "cond", "stiff_z", "fe_min"])
+                .collect();
+            assert_eq!(v["header"], serde_json::json!(expected));
+            assert_eq!(v["datasets"].as_array().unwrap().len(), expected.len());
+            assert_eq!(v["worst_relative"], 0.0, "selected columns are exact");
+        } else {
+            assert_eq!(v["dtypes"]["cond"], "float32");
+            assert_eq!(v["dtypes"]["x_mm"], "float64", "pose coordinates stay f64");
+            let worst = v["worst_relative"].as_f64().unwrap();
+            // Rounding to f32 (2^-24), then the shortest decimal that reads back as the
+            // same f32 (up to another half f32 step): 2^-23 at most in the CSV. The HDF5
+            // f32 values were checked above within 2^-24.
+            assert!(
+                worst > 0.0 && worst <= 2f64.powi(-23),
+                "f32 rounding: {worst}"
+            );
+            eprintln!(
+                "f32 maps: worst relative error {worst:e}, CSV {} -> {} bytes, HDF5 {} -> {} bytes",
+                size(&full, "map.csv"),
+                size(&out, "map.csv"),
+                size(&full, "map.h5"),
+                size(&out, "map.h5")
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
+    let dir = temp_dir("split");
+    let whole_study = dir.join("whole.toml");
+    std::fs::write(&whole_study, LONG_GRID).unwrap();
+    let whole = dir.join("whole");
+    assert!(run_map(&whole_study, &whole, &[]).status.success());
+    let study = dir.join("long.toml");
+    std::fs::write(
+        &study,
+        format!("{LONG_GRID}\n[output]\nformats = [\"csv\"]\n[output.csv]\nsplit = true\npart_rows = 7000\n"),
+    )
+    .unwrap();
+    let out = dir.join("killed");
+    let mut child = start_long_run(&study, &out, false);
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    let killed = child.wait().unwrap();
+    let finish = run_map(
+        &study,
+        &out,
+        if killed.success() {
+            &["--force"]
+        } else {
+            &["--resume"]
+        },
+    );
+    assert!(
+        finish.status.success(),
+        "{}",
+        String::from_utf8_lossy(&finish.stderr)
+    );
+    let want = std::fs::read(whole.join("map.csv")).unwrap();
+    let header_end = want.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let mut joined = want[..header_end].to_vec();
+    let parts = 196_000usize.div_ceil(7000);
+    for k in 1..=parts {
+        let part = std::fs::read(out.join(format!("map-{k:03}.csv"))).unwrap();
+        assert!(
+            part.starts_with(&want[..header_end]),
+            "part {k} has the header"
+        );
+        let rows = part.iter().filter(|&&b| b == b'\n').count() - 1;
+        assert_eq!(rows, 7000, "part {k}");
+        joined.extend_from_slice(&part[header_end..]);
+    }
+    assert!(!out.join(format!("map-{:03}.csv", parts + 1)).exists());
+    assert!(joined == want, "the parts do not join into the whole map");
+    let _ = std::fs::remove_dir_all(&dir);
+}
