@@ -475,6 +475,17 @@ impl MapJob<'_> {
                 Numbers(grid.lengths.iter().map(|&n| n as f64).collect()),
             ));
             attributes.push(("grid_axes", Text(grid.axes.join(","))));
+            for (axis, values) in grid.axes.iter().zip(&grid.values) {
+                let name = match axis.as_str() {
+                    "x" => "grid_axis_x_mm",
+                    "y" => "grid_axis_y_mm",
+                    "z" => "grid_axis_z_mm",
+                    "roll" => "grid_axis_roll_deg",
+                    "pitch" => "grid_axis_pitch_deg",
+                    _ => "grid_axis_yaw_deg",
+                };
+                attributes.push((name, Numbers(values.clone())));
+            }
         }
         if let Some(shard) = self.shard {
             let rows = self.row_range();

@@ -200,6 +200,17 @@ impl Study {
                 .collect(),
             lengths,
             position_spacing,
+            values: axes
+                .iter()
+                .map(|a| {
+                    let unit = if a.coordinate < 3 {
+                        crate::units::to_mm
+                    } else {
+                        crate::units::to_deg
+                    };
+                    a.values.iter().map(|&v| unit(v)).collect()
+                })
+                .collect(),
         })
     }
 }

@@ -19,6 +19,9 @@ pub struct GridShape {
     pub lengths: Vec<usize>,
     /// `Some(spacing per axis)` when the grid varies positions only.
     pub position_spacing: Option<Vec<f64>>,
+    /// The values along each axis, in mm or degrees (as the pose columns).
+    #[serde(default)]
+    pub values: Vec<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
@@ -284,6 +287,20 @@ impl Summary {
         if let Some(grid) = &self.grid {
             object.insert("grid_shape".into(), json!(grid.lengths));
             object.insert("grid_axes".into(), json!(grid.axes));
+            let values: Map<String, Value> = grid
+                .axes
+                .iter()
+                .zip(&grid.values)
+                .map(|(axis, v)| {
+                    let unit = if ["x", "y", "z"].contains(&axis.as_str()) {
+                        "mm"
+                    } else {
+                        "deg"
+                    };
+                    (format!("{axis}_{unit}"), json!(v))
+                })
+                .collect();
+            object.insert("grid_axis_values".into(), Value::Object(values));
             if !self.reduced {
                 object.insert("det_jx_sign_change_edges".into(), json!(self.sign_changes));
             }

@@ -236,6 +236,16 @@ fn grid_summary_matches_the_csv_read_independently() {
         v["fmax_z_max"].as_f64()
     );
     assert_eq!(summary["grid_shape"], serde_json::json!([21, 25, 25]));
+    // The axis values: x (the last axis) varies fastest through the rows.
+    let axes = &summary["grid_axis_values"];
+    assert_eq!(axes["z_mm"].as_array().unwrap().len(), 21);
+    assert_eq!(axes["z_mm"][0], -900.0);
+    assert_eq!(axes["z_mm"][20], 100.0);
+    let x_values = axes["x_mm"].as_array().unwrap();
+    assert_eq!(x_values.len(), 25);
+    for (k, x) in v["x"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(x, &x_values[k % 25], "row {k}");
+    }
     // Sign changes of det_jx across grid edges, counted again from the CSV in C order.
     let det: Vec<Option<f64>> = v["det"]
         .as_array()
