@@ -498,6 +498,23 @@ impl MapJob<'_> {
         attributes
     }
 
+    /// A new HDF5 file of this map's layout and attributes (a segment, or the joined map).
+    fn create_hdf5(
+        &self,
+        path: &Path,
+        options: Hdf5Options,
+        start_time: f64,
+    ) -> Result<Hdf5Map, MapError> {
+        Ok(Hdf5Map::create(
+            path,
+            &self.layout,
+            self.source.len(),
+            self.chunk_size,
+            options,
+            &self.hdf5_attributes(start_time),
+        )?)
+    }
+
     fn digest(&self) -> String {
         let robot = crate::robot::show::to_toml(self.robot);
         digest(&[
@@ -718,14 +735,7 @@ impl MapJob<'_> {
                     if let Some(options) = self.hdf5 {
                         if current.is_none() {
                             let path = folder.join(format!("{SEGMENT_PREFIX}{k:012}"));
-                            let map = Hdf5Map::create(
-                                &path,
-                                layout,
-                                self.source.len(),
-                                self.chunk_size,
-                                options,
-                                &self.hdf5_attributes(start_time),
-                            )?;
+                            let map = self.create_hdf5(&path, options, start_time)?;
                             current = Some((map, k));
                         }
                         let (map, from) = current.as_mut().expect("opened above");
@@ -777,14 +787,7 @@ impl MapJob<'_> {
                             to: chunks.end,
                         });
                     }
-                    let mut joined = Hdf5Map::create(
-                        &partial(&h5_path),
-                        layout,
-                        self.source.len(),
-                        self.chunk_size,
-                        options,
-                        &self.hdf5_attributes(start_time),
-                    )?;
+                    let mut joined = self.create_hdf5(&partial(&h5_path), options, start_time)?;
                     for segment in &segments {
                         joined
                             .copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
@@ -962,14 +965,7 @@ impl MapJob<'_> {
                 .iter()
                 .map(|(_, r)| r.start_time_unix_s)
                 .fold(f64::INFINITY, f64::min);
-            let mut joined = Hdf5Map::create(
-                &partial(&h5_path),
-                &self.layout,
-                self.source.len(),
-                self.chunk_size,
-                options,
-                &unsharded.hdf5_attributes(start),
-            )?;
+            let mut joined = unsharded.create_hdf5(&partial(&h5_path), options, start)?;
             for (shard, record) in &records {
                 let part = folder.join(shard.folder_name()).join("map.h5");
                 joined.copy_chunks(&part, record.chunks.clone())?;

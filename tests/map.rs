@@ -1093,13 +1093,16 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
     assert!(run_map(&study, &reference, &[]).status.success());
     let out = dir.join("cluster");
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
-    let script = std::process::Command::new("bash")
-        .arg(repo("scripts/slurm-array.sh"))
-        .args([study.to_str().unwrap(), "4", out.to_str().unwrap()])
-        .env("PATH", &path)
-        .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
-        .output()
-        .unwrap();
+    let submit = || {
+        std::process::Command::new("bash")
+            .arg(repo("scripts/slurm-array.sh"))
+            .args([study.to_str().unwrap(), "4", out.to_str().unwrap()])
+            .env("PATH", &path)
+            .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
+            .output()
+            .unwrap()
+    };
+    let script = submit();
     assert!(
         script.status.success(),
         "{}",
@@ -1116,13 +1119,7 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
     // Run again after losing a shard: only that one is submitted.
     std::fs::remove_dir_all(out.join("shard-3-of-4")).unwrap();
     std::fs::remove_file(bin.join("calls.log")).unwrap();
-    let again = std::process::Command::new("bash")
-        .arg(repo("scripts/slurm-array.sh"))
-        .args([study.to_str().unwrap(), "4", out.to_str().unwrap()])
-        .env("PATH", &path)
-        .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
-        .output()
-        .unwrap();
+    let again = submit();
     assert!(
         again.status.success(),
         "{}",
