@@ -1,10 +1,13 @@
-//! One pose's evaluation (IK, Jacobians, every metric), as poses per second.
+//! One pose's evaluation (IK, Jacobians, every metric), as poses per second, and one
+//! position of an orientation-reduced sweep, as poses per second.
 //! `cargo bench --bench pose`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{MetricSettings, evaluate, evaluate_batch};
+use hexamap::reduce::{OrientationSet, evaluate_position};
+use hexamap::robot::Vec3;
 use hexamap::robot::presets::preset;
 use std::hint::black_box;
 
@@ -70,6 +73,41 @@ fn bench(c: &mut Criterion) {
                 &mut results,
             );
             black_box(&results);
+        })
+    });
+    group.finish();
+    reduced(c);
+}
+
+/// `reduce::evaluate_position` with a 5 × 5 × 5 orientation grid (±15°, 125 poses) at 16
+/// positions through the paper preset's workspace: most fully reachable, some partly
+/// (near the boundary), as in a reduced sweep. Throughput counts every pose of the set.
+fn reduced(c: &mut Criterion) {
+    let robot = preset("paper").unwrap();
+    let settings = MetricSettings::for_robot(&robot);
+    let d = 15f64.to_radians();
+    let set = OrientationSet::grid((-d, d, 5), (-d, d, 5), (-d, d, 5)).unwrap();
+    let mut positions = Vec::new();
+    for z in [-600.0, -500.0, -420.0, -350.0] {
+        for (x, y) in [(0.0, 0.0), (120.0, -40.0), (-80.0, 150.0), (200.0, 90.0)] {
+            positions.push(Vec3::new(x, y, z) * 1e-3);
+        }
+    }
+    let mut group = c.benchmark_group("pose");
+    group.throughput(Throughput::Elements((positions.len() * set.len()) as u64));
+    let mut scratch = Vec::new();
+    group.bench_function("reduced_position_125", |b| {
+        b.iter(|| {
+            for p in &positions {
+                black_box(evaluate_position(
+                    &robot,
+                    black_box(*p),
+                    &set,
+                    robot.mode,
+                    &settings,
+                    &mut scratch,
+                ));
+            }
         })
     });
     group.finish();
