@@ -6,7 +6,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{MetricSettings, evaluate, evaluate_batch};
-use hexamap::reduce::{OrientationSet, evaluate_position};
+use hexamap::reduce::{OrientationSet, evaluate_position, reduce};
 use hexamap::robot::Vec3;
 use hexamap::robot::presets::preset;
 use std::hint::black_box;
@@ -107,6 +107,18 @@ fn reduced(c: &mut Criterion) {
                     &settings,
                     &mut scratch,
                 ));
+            }
+        })
+    });
+    // The same rows the way evaluate_position made them before the reduced evaluator:
+    // every metric of every pose into a vector, then `reduce`.
+    let mut results = Vec::new();
+    group.bench_function("reduced_position_125_via_full", |b| {
+        b.iter(|| {
+            for p in &positions {
+                let poses: Vec<Pose> = set.poses_at(black_box(*p)).collect();
+                evaluate_batch(&robot, &poses, robot.mode, &settings, &mut results);
+                black_box(reduce(&results));
             }
         })
     });

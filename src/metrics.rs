@@ -6,6 +6,10 @@
 //! capabilities and the spectra (the singular values of J_n, J, L·J_t, J_r and of the
 //! zero-torque force map, by Householder QR and one-sided Jacobi on Rᵀ). Every lane
 //! computes exactly what the scalar path computes, so batches change no bit.
+//!
+//! [`evaluate_batch_reduced`] computes only what an orientation reduction reads
+//! ([`ReductionMetrics`]), with the same kernels and so the same bits: it skips the
+//! singular values of J (`fe6`, `ve6`), the force directions and the full record.
 
 use crate::jacobian::jacobian_rows;
 use crate::kinematics::inverse::solve_chains_into;
@@ -150,6 +154,44 @@ pub struct Metrics {
 /// The result of one pose: its metrics, or why it cannot be reached.
 pub type PoseResult = Result<Metrics, Unreachable>;
 
+/// The metrics of a reachable pose that an orientation reduction reads
+/// ([`crate::reduce`]): each field bitwise the [`Metrics`] field of the same name
+/// (`fe_min` is `fe[0]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReductionMetrics {
+    pub cond: f64,
+    pub in_band: bool,
+    pub in_band_t: bool,
+    pub in_band_r: bool,
+    pub fcap: [f64; 6],
+    pub vcap: [f64; 6],
+    pub fmax: [f64; 6],
+    pub vmax: [f64; 6],
+    pub stiff: [f64; 6],
+    pub fe_min: f64,
+    pub det_jx_n: f64,
+    pub ti: [f64; CHAINS],
+}
+
+impl From<&Metrics> for ReductionMetrics {
+    fn from(m: &Metrics) -> Self {
+        ReductionMetrics {
+            cond: m.cond,
+            in_band: m.in_band,
+            in_band_t: m.in_band_t,
+            in_band_r: m.in_band_r,
+            fcap: m.fcap,
+            vcap: m.vcap,
+            fmax: m.fmax,
+            vmax: m.vmax,
+            stiff: m.stiff,
+            fe_min: m.fe[0],
+            det_jx_n: m.det_jx_n,
+            ti: m.ti,
+        }
+    }
+}
+
 /// The scalar part of a pose's evaluation: inverse kinematics and the Jacobians.
 #[derive(Debug, Clone, Copy)]
 struct Prepared {
@@ -239,6 +281,119 @@ fn gather<L: Lane>(lanes: &[&Prepared], value: impl Fn(&Prepared) -> f64) -> L {
     L::from_lanes(&values)
 }
 
+/// J and its inverse in lanes, the start of both evaluations.
+struct Inverse<L: Lane> {
+    det_jx: L,
+    /// J⁻ᵀ by columns = the rows of J⁻¹.
+    j_inv_t: [[L; 6]; 6],
+    /// J = Jq⁻¹·Jx by columns.
+    j: [[L; 6]; 6],
+    /// J_n = J·diag(L, L, L, 1, 1, 1) by columns.
+    jn: [[L; 6]; 6],
+}
+
+#[inline(always)]
+fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L> {
+    let one = L::splat(1.0);
+    let jx: [[L; 6]; 6] =
+        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
+    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
+    // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
+    let lu = Lu6::new(jx);
+    let det_jx = lu.determinant();
+    let jx_inv = lu.inverse();
+    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
+    let inv_jq = jq.map(|q| one / q);
+    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
+    let length = L::splat(settings.length);
+    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
+        if c < 3 {
+            j[c].map(|x| x * length)
+        } else {
+            j[c]
+        }
+    });
+    Inverse {
+        det_jx,
+        j_inv_t,
+        j,
+        jn,
+    }
+}
+
+/// L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
+/// (JᵀJ)⁻¹), each reduced to 3×3 by QR and orthogonalized together. For Aᵀ = Q·R, Jacobi
+/// on Rᵀ ends with columns σ_k·v_k, v_k the right singular vectors of R, which are those
+/// of Aᵀ: the force directions.
+#[inline(always)]
+fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
+    let (jn, j_inv_t) = (&inv.jn, &inv.j_inv_t);
+    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
+    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
+    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
+    let mut three = [rt_t, rt_r, rt_f];
+    orthogonalize(&mut three, None);
+    three
+}
+
+/// The per-DOF capabilities in lanes.
+struct Capabilities<L: Lane> {
+    fcap: [L; 6],
+    vcap: [L; 6],
+    fmax: [L; 6],
+    vmax: [L; 6],
+    stiff: [L; 6],
+}
+
+#[inline(always)]
+fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
+    // Row i of J⁻¹ is J⁻ᵀ e_i, the torques that make a unit wrench along i; column i of J
+    // the joint rates of a unit twist along i.
+    let zero = L::splat(0.0);
+    let one = L::splat(1.0);
+    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
+    let mut fcap = [zero; 6];
+    let mut fmax = [zero; 6];
+    let mut vcap = [zero; 6];
+    let mut vmax = [zero; 6];
+    let mut stiff = [zero; 6];
+    for i in 0..6 {
+        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
+        for k in 0..CHAINS {
+            let t = inv.j_inv_t[i][k];
+            let t2 = t * t;
+            sum2 = sum2 + t2;
+            // |t| first: a NaN is skipped, as f64::max would.
+            inf = t.abs().max(inf);
+            compliance = t2.mul_add(compliance_of[k], compliance);
+        }
+        fcap[i] = one / sum2.sqrt();
+        fmax[i] = one / inf;
+        stiff[i] = one / compliance;
+        let (mut sum2, mut inf) = (zero, zero);
+        for k in 0..CHAINS {
+            let q = inv.j[i][k];
+            sum2 = q.mul_add(q, sum2);
+            inf = q.abs().max(inf);
+        }
+        vcap[i] = one / sum2.sqrt();
+        vmax[i] = one / inf;
+    }
+    Capabilities {
+        fcap,
+        vcap,
+        fmax,
+        vmax,
+        stiff,
+    }
+}
+
+/// det of Jx with rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
+#[inline(always)]
+fn det_jx_n(det_jx: f64, prepared: &Prepared, length: f64) -> f64 {
+    det_jx / (prepared.rod_lengths * length * length * length)
+}
+
 /// Finishes `count` ≤ `L::WIDTH` prepared poses, `lanes[k]` in lane k (`L::WIDTH` of
 /// them; those past `count` repeat a pose and are dropped), and writes lane k's metrics
 /// to `out[index[k]]`.
@@ -251,47 +406,21 @@ fn finish<L: Lane>(
     out: &mut [PoseResult],
     index: &[usize],
 ) {
-    let zero = L::splat(0.0);
     let one = L::splat(1.0);
-    let jx: [[L; 6]; 6] =
-        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
-    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
-    // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
-    let lu = Lu6::new(jx);
-    let det_jx = lu.determinant();
-    let jx_inv = lu.inverse();
-    // J⁻ᵀ by columns = the rows of J⁻¹; J = Jq⁻¹·Jx by columns.
-    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
-    let inv_jq = jq.map(|q| one / q);
-    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
-    let length = L::splat(settings.length);
-    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
-        if c < 3 {
-            j[c].map(|x| x * length)
-        } else {
-            j[c]
-        }
-    });
+    let inv = inverse::<L>(settings, lanes);
 
     // Spectra by one-sided Jacobi on Rᵀ after Householder QR (see linalg::qr): fewer
     // sweeps, and 3×3 instead of 6×3 problems.
     // J_n·P = Q·R with column pivoting; then J·P = J_n·D⁻¹·P = Q·R·D', D' = Pᵀ·D⁻¹·P
     // diagonal (1/L for the translation columns), so one QR serves J_n and J.
-    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(jn);
+    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(inv.jn);
     let inv_length = L::splat(1.0 / settings.length);
     let three_f = L::splat(3.0);
     let d: [L; 6] = perm.map(|p| L::select(p.less(three_f), inv_length, one));
     let rt_j: [[L; 6]; 6] = rt_n.map(|col| std::array::from_fn(|i| col[i] * d[i]));
     let mut six = [rt_n, rt_j];
     orthogonalize(&mut six, None);
-    // L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
-    // (JᵀJ)⁻¹). For Aᵀ = Q·R, Jacobi on Rᵀ ends with columns σ_k·v_k, v_k the right
-    // singular vectors of R, which are those of Aᵀ: the force directions.
-    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
-    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
-    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
-    let mut three = [rt_t, rt_r, rt_f];
-    orthogonalize(&mut three, None);
+    let three = three_by_three(&inv);
 
     let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
     let fe6 = sort_lanes(squared_norms(&six[1]).map(L::sqrt), &SORT6);
@@ -311,36 +440,7 @@ fn finish<L: Lane>(
             fe_dir[b][i] = L::select(swap, x, y);
         }
     }
-    // Per-DOF capabilities. Row i of J⁻¹ is J⁻ᵀ e_i, the torques that make a unit wrench
-    // along i; column i of J the joint rates of a unit twist along i.
-    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
-    let mut fcap = [zero; 6];
-    let mut fmax = [zero; 6];
-    let mut vcap = [zero; 6];
-    let mut vmax = [zero; 6];
-    let mut stiff = [zero; 6];
-    for i in 0..6 {
-        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
-        for k in 0..CHAINS {
-            let t = j_inv_t[i][k];
-            let t2 = t * t;
-            sum2 = sum2 + t2;
-            // |t| first: a NaN is skipped, as f64::max would.
-            inf = t.abs().max(inf);
-            compliance = t2.mul_add(compliance_of[k], compliance);
-        }
-        fcap[i] = one / sum2.sqrt();
-        fmax[i] = one / inf;
-        stiff[i] = one / compliance;
-        let (mut sum2, mut inf) = (zero, zero);
-        for k in 0..CHAINS {
-            let q = j[i][k];
-            sum2 = q.mul_add(q, sum2);
-            inf = q.abs().max(inf);
-        }
-        vcap[i] = one / sum2.sqrt();
-        vmax[i] = one / inf;
-    }
+    let caps = capabilities(robot, &inv);
 
     // In lanes too: ve6 = 1/σ reversed, cond = √(eig6/eig1).
     let ve6: [L; 6] = std::array::from_fn(|k| one / fe6[5 - k]);
@@ -352,23 +452,21 @@ fn finish<L: Lane>(
     let eigr = by_lane(&eigr);
     let fe6 = by_lane(&fe6);
     let ve6 = by_lane(&ve6);
-    let [cond, det_jx] = by_lane(&[cond, det_jx]);
-    let fcap = by_lane(&fcap);
-    let vcap = by_lane(&vcap);
-    let fmax = by_lane(&fmax);
-    let vmax = by_lane(&vmax);
-    let stiff = by_lane(&stiff);
+    let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
+    let fcap = by_lane(&caps.fcap);
+    let vcap = by_lane(&caps.vcap);
+    let fmax = by_lane(&caps.fmax);
+    let vmax = by_lane(&caps.vmax);
+    let stiff = by_lane(&caps.stiff);
     let fe = by_lane(&fe);
     let fe_dir = fe_dir.map(|d| by_lane(&d));
     let th = &settings.thresholds;
-    let length = settings.length;
     for (lane, prepared) in lanes.iter().enumerate().take(count) {
         let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
         let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
         let (eig, eigt, eigr) = (pick(&eig), pick3(&eigt), pick3(&eigr));
         let (cond, det_jx) = (cond[lane], det_jx[lane]);
-        // Rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
-        let det_jx_n = det_jx / (prepared.rod_lengths * length * length * length);
+        let det_jx_n = det_jx_n(det_jx, prepared, settings.length);
         let serial = prepared.ti.iter().any(|t| t.abs() < th.ti);
         let parallel = det_jx_n.abs() < th.det_jx_n || cond > th.cond || cond.is_nan();
         let singularity = match (serial, parallel) {
@@ -400,6 +498,65 @@ fn finish<L: Lane>(
             fe6: pick(&fe6),
             ve6: pick(&ve6),
             singularity,
+        });
+    }
+}
+
+/// [`finish`] for an orientation reduction, on a batch of eight: only what
+/// [`ReductionMetrics`] holds, by the same operations (so the same bits); calls `each` with
+/// lanes 0 … `count` − 1 in order. It skips the Jacobi of J (`fe6`, `ve6`), the force
+/// directions, θ, det Jq and the singularity label.
+#[inline(always)]
+fn finish_reduced(
+    robot: &Robot,
+    settings: &MetricSettings,
+    lanes: &[&Prepared],
+    count: usize,
+    each: &mut impl FnMut(&ReductionMetrics),
+) {
+    let one = Batch::splat(1.0);
+    let inv = inverse::<Batch>(settings, lanes);
+    // The spectrum of J_n alone: the Jacobi kernel leaves each matrix as it would be
+    // without its neighbours, so dropping J changes no bit of J_n's.
+    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn);
+    let mut six = [rt_n];
+    orthogonalize(&mut six, None);
+    let three = three_by_three(&inv);
+
+    let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
+    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
+    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
+    // The same compare-exchanges as `finish`, without the directions riding along.
+    let fe = sort_lanes(squared_norms(&three[2]).map(|s2| one / s2.sqrt()), &SORT3);
+    let caps = capabilities(robot, &inv);
+    let cond = (eig[5] / eig[0]).sqrt();
+
+    let eig = by_lane(&eig);
+    let eigt = by_lane(&eigt);
+    let eigr = by_lane(&eigr);
+    let [cond, det_jx, fe_min] = by_lane(&[cond, inv.det_jx, fe[0]]);
+    let fcap = by_lane(&caps.fcap);
+    let vcap = by_lane(&caps.vcap);
+    let fmax = by_lane(&caps.fmax);
+    let vmax = by_lane(&caps.vmax);
+    let stiff = by_lane(&caps.stiff);
+    let band = &settings.band;
+    for (lane, prepared) in lanes.iter().enumerate().take(count) {
+        let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
+        let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
+        each(&ReductionMetrics {
+            cond: cond[lane],
+            in_band: all_in(band, &pick(&eig)),
+            in_band_t: all_in(band, &pick3(&eigt)),
+            in_band_r: all_in(band, &pick3(&eigr)),
+            fcap: pick(&fcap),
+            vcap: pick(&vcap),
+            fmax: pick(&fmax),
+            vmax: pick(&vmax),
+            stiff: pick(&stiff),
+            fe_min: fe_min[lane],
+            det_jx_n: det_jx_n(det_jx[lane], prepared, settings.length),
+            ti: prepared.ti,
         });
     }
 }
@@ -486,6 +643,44 @@ pub fn evaluate_batch(
         }
     }
     flush(&slots, &index, count, results);
+}
+
+/// [`evaluate_batch`] for an orientation reduction: calls `each` with the
+/// [`ReductionMetrics`] of every reachable pose of `poses`, in input order (each bitwise
+/// the same as `ReductionMetrics::from` the pose's [`evaluate`]), skips the unreachable
+/// ones, and returns the number of poses. Nothing is allocated.
+pub fn evaluate_batch_reduced(
+    robot: &Robot,
+    poses: impl IntoIterator<Item = Pose>,
+    mode: WorkingMode,
+    settings: &MetricSettings,
+    mut each: impl FnMut(&ReductionMetrics),
+) -> usize {
+    let mut scratch = ik_scratch();
+    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut count = 0;
+    let mut poses_seen = 0;
+    let mut flush = |slots: &[Option<Prepared>; BATCH], count: usize| {
+        if count == 0 {
+            return;
+        }
+        let lanes: [&Prepared; BATCH] =
+            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        finish_reduced(robot, settings, &lanes, count, &mut each);
+    };
+    for pose in poses {
+        poses_seen += 1;
+        if let Ok(prepared) = prepare(robot, &pose, mode, &mut scratch) {
+            slots[count] = Some(prepared);
+            count += 1;
+            if count == BATCH {
+                flush(&slots, count);
+                count = 0;
+            }
+        }
+    }
+    flush(&slots, count);
+    poses_seen
 }
 
 fn ik_scratch() -> IkSolution {

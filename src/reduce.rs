@@ -32,12 +32,13 @@
 //!
 //! Units are those of the per-pose metrics (SI, see [`crate::metrics::Metrics`]);
 //! orientations are stored in rad. Every value is a pure function of the per-pose results
-//! in set order, and [`metrics::evaluate_batch`] is bitwise equal to
-//! [`metrics::evaluate`], so reduced maps do not depend on batching or thread count.
+//! in set order, and [`metrics::evaluate_batch`] and [`metrics::evaluate_batch_reduced`]
+//! are bitwise equal to [`metrics::evaluate`], so reduced maps do not depend on batching
+//! or thread count.
 
 use crate::io::DOF;
 use crate::kinematics::Pose;
-use crate::metrics::{self, MetricSettings, PoseResult};
+use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
 use crate::robot::{Robot, Vec3, WorkingMode};
 use crate::sampling::{AxisRange, Grid, SamplingError, Spacing};
 
@@ -225,74 +226,134 @@ fn max_nan(acc: f64, v: f64) -> f64 {
     }
 }
 
+/// The running fold of one position's reachable orientations, in set order: both
+/// [`reduce`] and [`reduce_position`] go through it, so they give the same bits.
+struct Fold {
+    reachable: usize,
+    band: usize,
+    band_t: usize,
+    band_r: usize,
+    cond_min: f64,
+    cond_sum: f64,
+    cond_max: f64,
+    fcap: [f64; 6],
+    vcap: [f64; 6],
+    fmax: [f64; 6],
+    vmax: [f64; 6],
+    stiff: [f64; 6],
+    fe_min: f64,
+    det_min: f64,
+    ti_min: f64,
+}
+
+impl Fold {
+    fn new() -> Self {
+        let inf = f64::INFINITY;
+        Fold {
+            reachable: 0,
+            band: 0,
+            band_t: 0,
+            band_r: 0,
+            cond_min: inf,
+            cond_sum: 0.0,
+            cond_max: -inf,
+            fcap: [inf; 6],
+            vcap: [inf; 6],
+            fmax: [inf; 6],
+            vmax: [inf; 6],
+            stiff: [inf; 6],
+            fe_min: inf,
+            det_min: inf,
+            ti_min: inf,
+        }
+    }
+
+    /// Adds the next reachable orientation.
+    #[inline(always)]
+    fn add(&mut self, m: &ReductionMetrics) {
+        self.reachable += 1;
+        self.band += m.in_band as usize;
+        self.band_t += m.in_band_t as usize;
+        self.band_r += m.in_band_r as usize;
+        self.cond_min = min_nan(self.cond_min, m.cond);
+        self.cond_max = max_nan(self.cond_max, m.cond);
+        self.cond_sum += m.cond;
+        for i in 0..6 {
+            self.fcap[i] = min_nan(self.fcap[i], m.fcap[i]);
+            self.vcap[i] = min_nan(self.vcap[i], m.vcap[i]);
+            self.fmax[i] = min_nan(self.fmax[i], m.fmax[i]);
+            self.vmax[i] = min_nan(self.vmax[i], m.vmax[i]);
+            self.stiff[i] = min_nan(self.stiff[i], m.stiff[i]);
+        }
+        self.fe_min = min_nan(self.fe_min, m.fe_min);
+        self.det_min = min_nan(self.det_min, m.det_jx_n.abs());
+        for t in &m.ti {
+            self.ti_min = min_nan(self.ti_min, t.abs());
+        }
+    }
+
+    /// The row of a set of `n` orientations.
+    fn finish(self, n: usize) -> Reduced {
+        let fraction = |count: usize| {
+            if n == 0 { 0.0 } else { count as f64 / n as f64 }
+        };
+        let nan = f64::NAN;
+        let none = self.reachable == 0;
+        let value = |v: f64| if none { nan } else { v };
+        let values = |v: [f64; 6]| v.map(value);
+        Reduced {
+            orientations: n,
+            reachable_fraction: fraction(self.reachable),
+            in_band_fraction: fraction(self.band),
+            in_band_t_fraction: fraction(self.band_t),
+            in_band_r_fraction: fraction(self.band_r),
+            cond_min: value(self.cond_min),
+            cond_mean: value(self.cond_sum / self.reachable as f64),
+            cond_max: value(self.cond_max),
+            fcap_min: values(self.fcap),
+            vcap_min: values(self.vcap),
+            fmax_min: values(self.fmax),
+            vmax_min: values(self.vmax),
+            stiff_min: values(self.stiff),
+            fe_min_min: value(self.fe_min),
+            det_jx_n_min_abs: value(self.det_min),
+            ti_min_abs: value(self.ti_min),
+        }
+    }
+}
+
 /// Folds the results of one position over an orientation set (in set order) into one
 /// row. A pure function of `results`; `orientations` is `results.len()`. An empty slice
 /// gives zero orientations, fractions 0 and NaN elsewhere.
 pub fn reduce(results: &[PoseResult]) -> Reduced {
-    let inf = f64::INFINITY;
-    let mut reachable = 0usize;
-    let (mut band, mut band_t, mut band_r) = (0usize, 0usize, 0usize);
-    let (mut cond_min, mut cond_sum, mut cond_max) = (inf, 0.0, -inf);
-    let mut fcap = [inf; 6];
-    let mut vcap = [inf; 6];
-    let mut fmax = [inf; 6];
-    let mut vmax = [inf; 6];
-    let mut stiff = [inf; 6];
-    let (mut fe_min, mut det_min, mut ti_min) = (inf, inf, inf);
+    let mut fold = Fold::new();
     for m in results.iter().filter_map(|r| r.as_ref().ok()) {
-        reachable += 1;
-        band += m.in_band as usize;
-        band_t += m.in_band_t as usize;
-        band_r += m.in_band_r as usize;
-        cond_min = min_nan(cond_min, m.cond);
-        cond_max = max_nan(cond_max, m.cond);
-        cond_sum += m.cond;
-        for i in 0..6 {
-            fcap[i] = min_nan(fcap[i], m.fcap[i]);
-            vcap[i] = min_nan(vcap[i], m.vcap[i]);
-            fmax[i] = min_nan(fmax[i], m.fmax[i]);
-            vmax[i] = min_nan(vmax[i], m.vmax[i]);
-            stiff[i] = min_nan(stiff[i], m.stiff[i]);
-        }
-        fe_min = min_nan(fe_min, m.fe[0]);
-        det_min = min_nan(det_min, m.det_jx_n.abs());
-        for t in &m.ti {
-            ti_min = min_nan(ti_min, t.abs());
-        }
+        fold.add(&ReductionMetrics::from(m));
     }
-    let n = results.len();
-    let fraction = |count: usize| {
-        if n == 0 { 0.0 } else { count as f64 / n as f64 }
-    };
-    let nan = f64::NAN;
-    let none = reachable == 0;
-    let value = |v: f64| if none { nan } else { v };
-    let values = |v: [f64; 6]| v.map(value);
-    Reduced {
-        orientations: n,
-        reachable_fraction: fraction(reachable),
-        in_band_fraction: fraction(band),
-        in_band_t_fraction: fraction(band_t),
-        in_band_r_fraction: fraction(band_r),
-        cond_min: value(cond_min),
-        cond_mean: value(cond_sum / reachable as f64),
-        cond_max: value(cond_max),
-        fcap_min: values(fcap),
-        vcap_min: values(vcap),
-        fmax_min: values(fmax),
-        vmax_min: values(vmax),
-        stiff_min: values(stiff),
-        fe_min_min: value(fe_min),
-        det_jx_n_min_abs: value(det_min),
-        ti_min_abs: value(ti_min),
-    }
+    fold.finish(results.len())
 }
 
 /// Evaluates `position` (m) at every orientation of `set` (the poses
-/// `Pose::new(position, Vec3::new(roll, pitch, yaw))`, in set order) on the batched path
-/// ([`metrics::evaluate_batch`]) and reduces them. `scratch` receives the per-pose
-/// results (reuse it across positions to avoid reallocating); on return it holds this
-/// position's results in set order.
+/// `Pose::new(position, Vec3::new(roll, pitch, yaw))`, in set order) and reduces them:
+/// bitwise `reduce` of their [`metrics::evaluate`] (or [`metrics::evaluate_batch`])
+/// results, computing only the metrics the row needs
+/// ([`metrics::evaluate_batch_reduced`]) and allocating nothing.
+pub fn reduce_position(
+    robot: &Robot,
+    position: Vec3,
+    set: &OrientationSet,
+    mode: WorkingMode,
+    settings: &MetricSettings,
+) -> Reduced {
+    let mut fold = Fold::new();
+    let n = metrics::evaluate_batch_reduced(robot, set.poses_at(position), mode, settings, |m| {
+        fold.add(m)
+    });
+    fold.finish(n)
+}
+
+/// [`reduce_position`], for callers that pass a scratch vector: `scratch` is no longer
+/// needed (no per-pose results are kept) and is left empty.
 pub fn evaluate_position(
     robot: &Robot,
     position: Vec3,
@@ -301,9 +362,8 @@ pub fn evaluate_position(
     settings: &MetricSettings,
     scratch: &mut Vec<PoseResult>,
 ) -> Reduced {
-    let poses: Vec<Pose> = set.poses_at(position).collect();
-    metrics::evaluate_batch(robot, &poses, mode, settings, scratch);
-    reduce(scratch)
+    scratch.clear();
+    reduce_position(robot, position, set, mode, settings)
 }
 
 /// Every column of a reduced row, in output order (the position columns, if any, come

@@ -6,7 +6,10 @@ mod common;
 use common::{random_geometry, reachable_poses};
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
-use hexamap::metrics::{MetricSettings, Metrics, Singularity, evaluate, evaluate_batch};
+use hexamap::metrics::{
+    MetricSettings, Metrics, ReductionMetrics, Singularity, evaluate, evaluate_batch,
+    evaluate_batch_reduced,
+};
 use hexamap::robot::presets::preset;
 use hexamap::robot::{Robot, WorkingMode};
 use nalgebra::{Matrix3, Matrix6, Vector6};
@@ -303,6 +306,44 @@ fn batched_simd_path_is_bitwise_equal_to_the_scalar_path() {
             (Ok(a), Ok(b)) => assert!(format!("{a:?}") == format!("{b:?}"), "{a:?}\n{b:?}"),
             (Err(a), Err(b)) => assert_eq!(a, b),
             _ => panic!("{got:?} vs {want:?}"),
+        }
+    }
+}
+
+#[test]
+fn reduced_batched_path_is_bitwise_the_scalar_path_s_subset() {
+    for (seed, robot) in [
+        (5, preset("paper").unwrap()),
+        (5, random_geometry(5)),
+        (9, random_geometry(9)),
+    ] {
+        let settings = MetricSettings::for_robot(&robot);
+        let mut poses = reachable_poses(&robot, robot.mode, 61, seed + 1);
+        // Unreachable poses between them shift the SIMD batches; the Fig. 3 path (on the
+        // paper preset, across its parallel singularity) adds poses with large cond.
+        poses.insert(3, Pose::from_mm_deg([5000.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        poses.insert(20, Pose::from_mm_deg([0.0, 0.0, 5000.0, 0.0, 0.0, 0.0]));
+        poses.insert(21, Pose::from_mm_deg([0.0, 0.0, 5000.0, 0.0, 0.0, 0.0]));
+        poses.extend(
+            (0..=20).map(|k| Pose::from_mm_deg([185.0 + k as f64, 0.0, -350.0, 0.0, 0.0, 0.0])),
+        );
+        let want: Vec<ReductionMetrics> = poses
+            .iter()
+            .filter_map(|p| evaluate(&robot, p, robot.mode, &settings).ok())
+            .map(|m| ReductionMetrics::from(&m))
+            .collect();
+        let mut got = Vec::new();
+        let n = evaluate_batch_reduced(&robot, poses.iter().copied(), robot.mode, &settings, |m| {
+            got.push(*m)
+        });
+        assert_eq!(n, poses.len());
+        assert!(want.len() < poses.len());
+        assert_eq!(got.len(), want.len());
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert!(
+                format!("{g:?}") == format!("{w:?}"),
+                "reachable pose {k}: {g:?}\n{w:?}"
+            );
         }
     }
 }

@@ -6,10 +6,10 @@ mod common;
 
 use common::Rng;
 use hexamap::kinematics::Pose;
-use hexamap::metrics::{MetricSettings, Metrics, PoseResult, evaluate};
+use hexamap::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
 use hexamap::reduce::{
     MAX_ORIENTATIONS, OrientationSet, OrientationSetError, Reduced, evaluate_position,
-    for_each_reduced, reduce, reduced_column_count, reduced_columns,
+    for_each_reduced, reduce, reduce_position, reduced_column_count, reduced_columns,
 };
 use hexamap::robot::presets::preset;
 use hexamap::robot::{Robot, Vec3};
@@ -204,8 +204,8 @@ fn evaluate_position_is_bitwise_reduce_of_one_by_one_evaluation() {
         let got = evaluate_position(&robot, position, &set, robot.mode, &settings, &mut scratch);
         let results = scalar_results(&robot, &settings, &poses(position, &set));
         assert_same(&got, &reduce(&results), &format!("position {position:?}"));
-        // The scratch holds this position's results, in set order.
-        assert_eq!(format!("{scratch:?}"), format!("{results:?}"));
+        // No per-pose results are kept: the scratch is left empty.
+        assert!(scratch.is_empty());
     }
     // A set whose length is not a multiple of the batch width.
     let odd = OrientationSet::grid((0.0, 0.1, 1), (-0.2, 0.2, 3), (-0.3, 0.3, 5)).unwrap();
@@ -214,6 +214,88 @@ fn evaluate_position_is_bitwise_reduce_of_one_by_one_evaluation() {
         let results = scalar_results(&robot, &settings, &poses(position, &odd));
         assert_same(&got, &reduce(&results), "odd set");
     }
+}
+
+/// The reduced evaluator (only the metrics a row needs, no per-pose results) against
+/// `reduce` of every metric of every pose, on the scalar and on the batched path, bitwise:
+/// the paper preset and random geometries, sets of several sizes (batch tails), positions
+/// fully, partly and not reachable, and orientations next to the Fig. 3 parallel
+/// singularity and next to the workspace boundary.
+#[test]
+fn reduced_evaluator_is_bitwise_reduce_of_the_full_per_pose_results() {
+    let mut rng = Rng::new(41);
+    let list: Vec<[f64; 3]> = (0..37)
+        .map(|_| std::array::from_fn(|_| rad(rng.uniform(-25.0, 25.0))))
+        .collect();
+    let sets = [
+        test_grid(),
+        OrientationSet::grid((0.0, 0.1, 1), (-0.2, 0.2, 3), (-0.3, 0.3, 5)).unwrap(),
+        OrientationSet::from_list(list).unwrap(),
+        OrientationSet::from_list(vec![[0.0; 3]]).unwrap(),
+        // Small turns about zero: every orientation close to the singular one below.
+        OrientationSet::grid(
+            (rad(-1.0), rad(1.0), 3),
+            (rad(-1.0), rad(1.0), 3),
+            (rad(-2.0), rad(2.0), 3),
+        )
+        .unwrap(),
+    ];
+    let robots = [
+        preset("paper").unwrap(),
+        common::random_geometry(3),
+        common::random_geometry(8),
+    ];
+    let (mut full, mut partial, mut none, mut near_parallel, mut near_serial) = (0, 0, 0, 0, 0);
+    let mut batch = Vec::new();
+    let mut scratch = Vec::new();
+    for (r, robot) in robots.iter().enumerate() {
+        let settings = MetricSettings::for_robot(robot);
+        let mut positions: Vec<Vec3> = positions().into_iter().step_by(2).collect();
+        for _ in 0..40 {
+            positions.push(Vec3::new(
+                rng.uniform(-0.35, 0.35),
+                rng.uniform(-0.35, 0.35),
+                rng.uniform(-0.7, -0.2),
+            ));
+        }
+        // The Fig. 3 path crosses det(Jx) = 0 near x = 195 mm (paper preset).
+        positions.extend((0..=40).map(|k| Vec3::new(0.185 + 0.0005 * k as f64, 0.0, -0.35)));
+        for (s, set) in sets.iter().enumerate() {
+            for &position in &positions {
+                let what = format!("robot {r}, set {s}, position {position:?}");
+                let poses = poses(position, set);
+                let results = scalar_results(robot, &settings, &poses);
+                let want = reduce(&results);
+                evaluate_batch(robot, &poses, robot.mode, &settings, &mut batch);
+                assert_same(&reduce(&batch), &want, &what);
+                let got = reduce_position(robot, position, set, robot.mode, &settings);
+                assert_same(&got, &want, &what);
+                let got =
+                    evaluate_position(robot, position, set, robot.mode, &settings, &mut scratch);
+                assert_same(&got, &want, &what);
+                match got.reachable_fraction {
+                    1.0 => full += 1,
+                    0.0 => none += 1,
+                    _ => partial += 1,
+                }
+                if got.det_jx_n_min_abs < 1e-5 || got.cond_max > 1e5 {
+                    near_parallel += 1;
+                }
+                if got.ti_min_abs < 0.05 {
+                    near_serial += 1;
+                }
+            }
+        }
+    }
+    println!(
+        "full {full}, partial {partial}, none {none}, near parallel {near_parallel}, \
+         near serial {near_serial}"
+    );
+    assert!(
+        full > 100 && partial > 100 && none > 100 && near_parallel > 20 && near_serial > 20,
+        "full {full}, partial {partial}, none {none}, near parallel {near_parallel}, \
+         near serial {near_serial}"
+    );
 }
 
 #[test]
