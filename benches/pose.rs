@@ -80,18 +80,27 @@ fn bench(c: &mut Criterion) {
 }
 
 /// `reduce::evaluate_position` with a 5 × 5 × 5 orientation grid (±15°, 125 poses) at 16
-/// positions through the paper preset's workspace: most fully reachable, some partly
-/// (near the boundary), as in a reduced sweep. Throughput counts every pose of the set.
+/// positions through the paper preset's workspace: 12 fully reachable, 4 partly (near the
+/// boundary: 38 %, 74 %, 82 % and 93 % of the set), as in a reduced sweep. Throughput
+/// counts every pose of the set.
 fn reduced(c: &mut Criterion) {
     let robot = preset("paper").unwrap();
     let settings = MetricSettings::for_robot(&robot);
     let d = 15f64.to_radians();
     let set = OrientationSet::grid((-d, d, 5), (-d, d, 5), (-d, d, 5)).unwrap();
     let mut positions = Vec::new();
-    for z in [-600.0, -500.0, -420.0, -350.0] {
+    for z in [-600.0, -500.0, -420.0] {
         for (x, y) in [(0.0, 0.0), (120.0, -40.0), (-80.0, 150.0), (200.0, 90.0)] {
             positions.push(Vec3::new(x, y, z) * 1e-3);
         }
+    }
+    for [x, y, z] in [
+        [200.0, 90.0, -250.0],
+        [250.0, 0.0, -300.0],
+        [-150.0, -250.0, -300.0],
+        [300.0, 100.0, -650.0],
+    ] {
+        positions.push(Vec3::new(x, y, z) * 1e-3);
     }
     let mut group = c.benchmark_group("pose");
     group.throughput(Throughput::Elements((positions.len() * set.len()) as u64));
