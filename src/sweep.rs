@@ -10,7 +10,7 @@
 
 use crate::kinematics::Pose;
 use crate::metrics::{MetricSettings, PoseResult, evaluate_batch};
-use crate::reduce::{OrientationSet, Reduced, evaluate_position};
+use crate::reduce::{OrientationSet, Reduced, reduce_position};
 use crate::robot::{Robot, WorkingMode};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -102,25 +102,15 @@ impl Sweep<'_> {
         let first = c * self.chunk_size as u64;
         let end = (first + self.chunk_size as u64).min(self.source.len());
         let poses: Vec<Pose> = (first..end).map(|i| self.source.pose(i)).collect();
-        let mut results = Vec::with_capacity(poses.len());
+        let mut results = Vec::new();
         let mut reduced = Vec::new();
         match self.orientations {
             None => evaluate_batch(self.robot, &poses, self.mode, self.settings, &mut results),
             Some(set) => {
                 reduced = poses
                     .iter()
-                    .map(|p| {
-                        evaluate_position(
-                            self.robot,
-                            p.position,
-                            set,
-                            self.mode,
-                            self.settings,
-                            &mut results,
-                        )
-                    })
+                    .map(|p| reduce_position(self.robot, p.position, set, self.mode, self.settings))
                     .collect();
-                results.clear();
             }
         }
         Chunk {
