@@ -281,7 +281,10 @@ fn gather<L: Lane>(lanes: &[&Prepared], value: impl Fn(&Prepared) -> f64) -> L {
     L::from_lanes(&values)
 }
 
-/// J and its inverse in lanes, the start of both evaluations.
+/// J and its inverse in lanes, for [`finish_reduced`]. These helpers repeat `finish`'s
+/// operations one for one; `finish` keeps its own copy because routing it through them
+/// made the full path about 4 % slower (codegen). The bitwise tests (reduced against full
+/// per-pose results) hold the two copies together.
 struct Inverse<L: Lane> {
     det_jx: L,
     /// J⁻ᵀ by columns = the rows of J⁻¹.
@@ -336,7 +339,7 @@ fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
     three
 }
 
-/// The per-DOF capabilities in lanes.
+/// The per-DOF capabilities in lanes (as in `finish`).
 struct Capabilities<L: Lane> {
     fcap: [L; 6],
     vcap: [L; 6],
@@ -406,21 +409,47 @@ fn finish<L: Lane>(
     out: &mut [PoseResult],
     index: &[usize],
 ) {
+    let zero = L::splat(0.0);
     let one = L::splat(1.0);
-    let inv = inverse::<L>(settings, lanes);
+    let jx: [[L; 6]; 6] =
+        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
+    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
+    // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
+    let lu = Lu6::new(jx);
+    let det_jx = lu.determinant();
+    let jx_inv = lu.inverse();
+    // J⁻ᵀ by columns = the rows of J⁻¹; J = Jq⁻¹·Jx by columns.
+    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
+    let inv_jq = jq.map(|q| one / q);
+    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
+    let length = L::splat(settings.length);
+    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
+        if c < 3 {
+            j[c].map(|x| x * length)
+        } else {
+            j[c]
+        }
+    });
 
     // Spectra by one-sided Jacobi on Rᵀ after Householder QR (see linalg::qr): fewer
     // sweeps, and 3×3 instead of 6×3 problems.
     // J_n·P = Q·R with column pivoting; then J·P = J_n·D⁻¹·P = Q·R·D', D' = Pᵀ·D⁻¹·P
     // diagonal (1/L for the translation columns), so one QR serves J_n and J.
-    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(inv.jn);
+    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(jn);
     let inv_length = L::splat(1.0 / settings.length);
     let three_f = L::splat(3.0);
     let d: [L; 6] = perm.map(|p| L::select(p.less(three_f), inv_length, one));
     let rt_j: [[L; 6]; 6] = rt_n.map(|col| std::array::from_fn(|i| col[i] * d[i]));
     let mut six = [rt_n, rt_j];
     orthogonalize(&mut six, None);
-    let three = three_by_three(&inv);
+    // L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
+    // (JᵀJ)⁻¹). For Aᵀ = Q·R, Jacobi on Rᵀ ends with columns σ_k·v_k, v_k the right
+    // singular vectors of R, which are those of Aᵀ: the force directions.
+    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
+    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
+    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
+    let mut three = [rt_t, rt_r, rt_f];
+    orthogonalize(&mut three, None);
 
     let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
     let fe6 = sort_lanes(squared_norms(&six[1]).map(L::sqrt), &SORT6);
@@ -440,7 +469,36 @@ fn finish<L: Lane>(
             fe_dir[b][i] = L::select(swap, x, y);
         }
     }
-    let caps = capabilities(robot, &inv);
+    // Per-DOF capabilities. Row i of J⁻¹ is J⁻ᵀ e_i, the torques that make a unit wrench
+    // along i; column i of J the joint rates of a unit twist along i.
+    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
+    let mut fcap = [zero; 6];
+    let mut fmax = [zero; 6];
+    let mut vcap = [zero; 6];
+    let mut vmax = [zero; 6];
+    let mut stiff = [zero; 6];
+    for i in 0..6 {
+        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
+        for k in 0..CHAINS {
+            let t = j_inv_t[i][k];
+            let t2 = t * t;
+            sum2 = sum2 + t2;
+            // |t| first: a NaN is skipped, as f64::max would.
+            inf = t.abs().max(inf);
+            compliance = t2.mul_add(compliance_of[k], compliance);
+        }
+        fcap[i] = one / sum2.sqrt();
+        fmax[i] = one / inf;
+        stiff[i] = one / compliance;
+        let (mut sum2, mut inf) = (zero, zero);
+        for k in 0..CHAINS {
+            let q = j[i][k];
+            sum2 = q.mul_add(q, sum2);
+            inf = q.abs().max(inf);
+        }
+        vcap[i] = one / sum2.sqrt();
+        vmax[i] = one / inf;
+    }
 
     // In lanes too: ve6 = 1/σ reversed, cond = √(eig6/eig1).
     let ve6: [L; 6] = std::array::from_fn(|k| one / fe6[5 - k]);
@@ -452,21 +510,23 @@ fn finish<L: Lane>(
     let eigr = by_lane(&eigr);
     let fe6 = by_lane(&fe6);
     let ve6 = by_lane(&ve6);
-    let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
-    let fcap = by_lane(&caps.fcap);
-    let vcap = by_lane(&caps.vcap);
-    let fmax = by_lane(&caps.fmax);
-    let vmax = by_lane(&caps.vmax);
-    let stiff = by_lane(&caps.stiff);
+    let [cond, det_jx] = by_lane(&[cond, det_jx]);
+    let fcap = by_lane(&fcap);
+    let vcap = by_lane(&vcap);
+    let fmax = by_lane(&fmax);
+    let vmax = by_lane(&vmax);
+    let stiff = by_lane(&stiff);
     let fe = by_lane(&fe);
     let fe_dir = fe_dir.map(|d| by_lane(&d));
     let th = &settings.thresholds;
+    let length = settings.length;
     for (lane, prepared) in lanes.iter().enumerate().take(count) {
         let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
         let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
         let (eig, eigt, eigr) = (pick(&eig), pick3(&eigt), pick3(&eigr));
         let (cond, det_jx) = (cond[lane], det_jx[lane]);
-        let det_jx_n = det_jx_n(det_jx, prepared, settings.length);
+        // Rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
+        let det_jx_n = det_jx / (prepared.rod_lengths * length * length * length);
         let serial = prepared.ti.iter().any(|t| t.abs() < th.ti);
         let parallel = det_jx_n.abs() < th.det_jx_n || cond > th.cond || cond.is_nan();
         let singularity = match (serial, parallel) {
