@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # End-to-end throughput of `hexamap map` on the `paper` preset, with 1 and 2 threads:
-# compute only, CSV, HDF5 uncompressed and compressed (per pose), and a reduced 6-D study.
+# compute only, CSV (every column, and 8 metrics), HDF5 uncompressed and compressed (per
+# pose), and a reduced 6-D study.
 # Prints wall time, poses/s, output MB/s and peak resident memory for each.
 # Usage: scripts/bench.sh [poses-per-axis]   (default 100: 1e6 poses per-pose runs)
 set -euo pipefail
@@ -56,6 +57,7 @@ run() { # $1 = name, $2 = study text, $3 = poses
 poses=$((n * n * n))
 run compute-only "$(grid 'formats = []')" "$poses"
 run csv "$(grid 'formats = ["csv"]')" "$poses"
+run csv-8-metrics "$(grid $'formats = ["csv"]\ncolumns = ["det_jx_n", "cond", "in_band", "in_band_t", "in_band_r", "fe_min", "fcap_z", "stiff_z"]')" "$poses"
 run hdf5-uncompressed "$(grid $'formats = ["hdf5"]\ndeflate_level = 0')" "$poses"
 run hdf5-deflate-1 "$(grid $'formats = ["hdf5"]\ndeflate_level = 1')" "$poses"
 m=$((n / 5))
