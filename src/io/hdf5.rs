@@ -194,6 +194,9 @@ fn shuffle_into(input: &[u8], size: usize, out: &mut Vec<u8>) {
 }
 
 thread_local! {
+    /// Each worker's buffer of raw column chunks, kept between chunks (a fresh one would
+    /// cost page faults on every chunk).
+    static RAW: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
     /// Each worker's compressor and shuffle buffer, kept between chunks.
     static SCRATCH: RefCell<Option<(u8, Compress, Vec<u8>)>> = const { RefCell::new(None) };
 }
@@ -283,7 +286,9 @@ impl Hdf5Encoder {
             total += kind.size() * n;
         }
         offsets.push(total);
-        let mut raw = vec![0u8; total];
+        let mut raw = RAW.with_borrow_mut(std::mem::take);
+        raw.clear();
+        raw.resize(total, 0);
         // The fill value of the number columns, also where a metric does not exist.
         for (c, kind) in self.kinds.iter().enumerate() {
             let cells = &mut raw[offsets[c]..offsets[c + 1]];
@@ -296,6 +301,10 @@ impl Hdf5Encoder {
                     .for_each(|cell| cell.copy_from_slice(&f32::NAN.to_ne_bytes())),
                 _ => {}
             }
+        }
+        if !self.layout.reduced {
+            let filled = self.fill_pose_rows(chunk, &mut raw, &offsets);
+            return filled.map(|()| (raw, offsets));
         }
         let mut error = None;
         for i in 0..self.layout.rows(chunk) {
@@ -332,6 +341,52 @@ impl Hdf5Encoder {
     }
 }
 
+impl Hdf5Encoder {
+    /// The per-pose rows of `chunk` into the raw column chunks: every row's cells as f64
+    /// at once ([`super::row_numbers`]), then scattered to the written columns.
+    fn fill_pose_rows(
+        &self,
+        chunk: &Chunk,
+        raw: &mut [u8],
+        offsets: &[usize],
+    ) -> Result<(), String> {
+        let canonical = self.layout.canonical_indices();
+        let mut numbers = vec![0.0; super::columns().len()];
+        for (i, (pose, result)) in chunk.poses.iter().zip(&chunk.results).enumerate() {
+            super::row_numbers(pose, result, &mut numbers);
+            for (c, (&j, kind)) in canonical.iter().zip(&self.kinds).enumerate() {
+                let at = offsets[c] + i * kind.size();
+                let v = numbers[j];
+                match kind {
+                    Kind::Number => raw[at..at + 8].copy_from_slice(&v.to_ne_bytes()),
+                    Kind::Single => raw[at..at + 4].copy_from_slice(&(v as f32).to_ne_bytes()),
+                    Kind::Flag => raw[at] = u8::from(v == 1.0),
+                    Kind::Text => {
+                        let status;
+                        let text = match (j == super::STATUS_COLUMN, result) {
+                            (true, Ok(_)) => "ok",
+                            (true, Err(why)) => {
+                                status = why.status();
+                                status.as_str()
+                            }
+                            (false, Ok(m)) => m.singularity.name(),
+                            (false, Err(_)) => "",
+                        };
+                        if text.len() > TEXT_WIDTH || !text.is_ascii() {
+                            return Err(format!(
+                                "column {} cannot store {text:?} (at most {TEXT_WIDTH} ASCII bytes)",
+                                self.layout.names[c]
+                            ));
+                        }
+                        raw[at..at + text.len()].copy_from_slice(text.as_bytes());
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 impl ChunkEncoder for Hdf5Encoder {
     /// Every column's chunk, shuffled and deflated unless uncompressed, as
     /// `[ENCODED_OK]` then (u64 LE length, bytes) per column; or `[ENCODED_ERROR]` and a
@@ -357,6 +412,7 @@ impl ChunkEncoder for Hdf5Encoder {
                 out.extend_from_slice(&(column.len() as u64).to_le_bytes());
                 out.extend_from_slice(column);
             }
+            RAW.with_borrow_mut(|kept| *kept = raw);
             return out;
         }
         SCRATCH.with_borrow_mut(|scratch| {
@@ -377,6 +433,7 @@ impl ChunkEncoder for Hdf5Encoder {
                 out[at..at + 8].copy_from_slice(&length.to_le_bytes());
             }
         });
+        RAW.with_borrow_mut(|kept| *kept = raw);
         out
     }
 }

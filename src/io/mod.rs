@@ -77,11 +77,12 @@ pub fn reduced_map_columns() -> Vec<String> {
 
 /// Calls `cell` with each metric value, in [`metric_columns`] order.
 pub fn for_each_metric(m: &Metrics, mut cell: impl FnMut(Value)) {
-    let numbers = |values: &[f64], cell: &mut dyn FnMut(Value)| {
+    // Generic, not `dyn`: the writers' per-cell closures inline into these loops.
+    fn numbers<F: FnMut(Value)>(values: &[f64], cell: &mut F) {
         for v in values {
             cell(Value::Number(*v));
         }
-    };
+    }
     numbers(&m.theta.map(to_deg), &mut cell);
     numbers(&[m.det_jx, m.det_jq, m.det_jx_n], &mut cell);
     numbers(&m.ti, &mut cell);
@@ -102,6 +103,49 @@ pub fn for_each_metric(m: &Metrics, mut cell: impl FnMut(Value)) {
     numbers(&m.fe6, &mut cell);
     numbers(&m.ve6, &mut cell);
     cell(Value::Text(m.singularity.name()));
+}
+
+/// Index of the `status` column in [`columns`].
+pub const STATUS_COLUMN: usize = POSE_COLUMNS.len() + 1;
+
+/// Every cell of a per-pose row as an f64, in [`columns`] order: the flags 0 or 1, the two
+/// text columns NaN (the writer takes them from the result), every metric NaN for an
+/// unreachable pose. The same cells as [`for_each_cell`] (tested), without a call per
+/// cell: the HDF5 writer's fast path. `out` holds `columns().len()` values.
+pub fn row_numbers(pose: &Pose, result: &PoseResult, out: &mut [f64]) {
+    let nan = f64::NAN;
+    out[..POSE_COLUMNS.len()].copy_from_slice(&pose.to_mm_deg());
+    out[STATUS_COLUMN] = nan;
+    let Ok(m) = result else {
+        out[POSE_COLUMNS.len()] = 0.0;
+        out[STATUS_COLUMN + 1..].fill(nan);
+        return;
+    };
+    out[POSE_COLUMNS.len()] = 1.0;
+    let mut at = STATUS_COLUMN + 1;
+    let mut put = |values: &[f64]| {
+        out[at..at + values.len()].copy_from_slice(values);
+        at += values.len();
+    };
+    let flag = |b: bool| if b { 1.0 } else { 0.0 };
+    put(&m.theta.map(to_deg));
+    put(&[m.det_jx, m.det_jq, m.det_jx_n]);
+    put(&m.ti);
+    put(&m.eig);
+    put(&[m.cond, flag(m.in_band)]);
+    put(&m.eigt);
+    put(&m.eigr);
+    put(&[flag(m.in_band_t), flag(m.in_band_r)]);
+    for family in [&m.fcap, &m.vcap, &m.fmax, &m.vmax, &m.stiff] {
+        put(family);
+    }
+    put(&m.fe);
+    for d in &m.fe_dir {
+        put(&[d.x, d.y, d.z]);
+    }
+    put(&m.fe6);
+    put(&m.ve6);
+    put(&[nan]);
 }
 
 /// Calls `cell` with each value of a full row (pose, reachable, status, metrics); an
@@ -181,6 +225,15 @@ impl Layout {
         }
     }
 
+    /// For every written column, its index among the canonical ones.
+    pub fn canonical_indices(&self) -> Vec<usize> {
+        self.slots
+            .iter()
+            .enumerate()
+            .filter_map(|(k, slot)| slot.map(|_| k))
+            .collect()
+    }
+
     /// Whether written column `c` holds a pose coordinate (always f64).
     pub fn is_exact(&self, c: usize) -> bool {
         c < self.exact
@@ -227,4 +280,51 @@ pub fn partial(path: &std::path::Path) -> std::path::PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     path.with_file_name(format!(".{name}.partial"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::Pose;
+    use crate::metrics::{MetricSettings, evaluate};
+    use crate::robot::{Vec3, presets};
+
+    /// The fast path gives every cell `for_each_cell` gives, reachable or not.
+    #[test]
+    fn row_numbers_are_the_cells_of_for_each_cell() {
+        let robot = presets::preset("paper").expect("the paper preset");
+        let settings = MetricSettings::for_robot(&robot);
+        let mut reachable = 0;
+        for k in 0..60 {
+            let t = k as f64 / 60.0;
+            let pose = Pose::new(
+                Vec3::new(0.3 * t - 0.1, 0.05 * t, -0.35 - 0.5 * t),
+                Vec3::new(0.2 * t, -0.1 * t, 0.3 * t),
+            );
+            let result = evaluate(&robot, &pose, robot.mode, &settings);
+            reachable += usize::from(result.is_ok());
+            let mut fast = vec![0.0; columns().len()];
+            row_numbers(&pose, &result, &mut fast);
+            let mut c = 0;
+            for_each_cell(&pose, &result, |value| {
+                let want = match value {
+                    None | Some(Value::Text(_)) => f64::NAN,
+                    Some(Value::Number(v)) => v,
+                    Some(Value::Flag(b)) => f64::from(u8::from(b)),
+                };
+                assert!(
+                    want.to_bits() == fast[c].to_bits() || (want.is_nan() && fast[c].is_nan()),
+                    "pose {k}, column {}: {want} != {}",
+                    columns()[c],
+                    fast[c]
+                );
+                c += 1;
+            });
+            assert_eq!(c, fast.len());
+        }
+        assert!(
+            reachable > 10 && reachable < 60,
+            "{reachable} of 60 reachable"
+        );
+    }
 }
