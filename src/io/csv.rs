@@ -55,11 +55,64 @@ fn format_row(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk, i: usize) {
 /// The CSV rows of a chunk, newline-terminated.
 pub fn encode_rows(layout: &Layout, chunk: &Chunk) -> Vec<u8> {
     let mut bytes = Vec::with_capacity(layout.rows(chunk) * (12 * layout.names.len() + 8));
+    if !layout.reduced {
+        format_pose_rows(&mut bytes, layout, chunk);
+        return bytes;
+    }
     for i in 0..layout.rows(chunk) {
         format_row(&mut bytes, layout, chunk, i);
         bytes.push(b'\n');
     }
     bytes
+}
+
+/// The per-pose rows of `chunk`, every row's cells taken at once ([`super::row_numbers`]):
+/// the same text as [`format_row`] (tested), without a call per cell.
+fn format_pose_rows(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk) {
+    let canonical = layout.canonical_indices();
+    let names = super::columns();
+    let flags: Vec<bool> = canonical
+        .iter()
+        .map(|&j| {
+            matches!(
+                names[j].as_str(),
+                "reachable" | "in_band" | "in_band_t" | "in_band_r"
+            )
+        })
+        .collect();
+    let single = layout.precision == Precision::F32;
+    let mut numbers = vec![0.0; names.len()];
+    for (pose, result) in chunk.poses.iter().zip(&chunk.results) {
+        super::row_numbers(pose, result, &mut numbers);
+        for (c, &j) in canonical.iter().enumerate() {
+            if c > 0 {
+                out.push(b',');
+            }
+            let v = numbers[j];
+            if j == super::STATUS_COLUMN {
+                match result {
+                    Ok(_) => out.extend_from_slice(b"ok"),
+                    Err(why) => out.extend_from_slice(why.status().as_bytes()),
+                }
+            } else if j == names.len() - 1 {
+                if let Ok(m) = result {
+                    out.extend_from_slice(m.singularity.name().as_bytes());
+                }
+            } else if flags[c] {
+                if !v.is_nan() {
+                    out.push(if v == 1.0 { b'1' } else { b'0' });
+                }
+            } else if single && !layout.is_exact(c) {
+                let v = v as f32;
+                if v.is_finite() {
+                    push_float32(out, v);
+                }
+            } else if v.is_finite() {
+                push_float(out, v);
+            }
+        }
+        out.push(b'\n');
+    }
 }
 
 /// Where a CSV map stands: the part being written (1-based; 1 when not split), the data
@@ -244,5 +297,58 @@ impl ChunkSink for CsvMap {
 
     fn write(&mut self, chunk: &Chunk, encoded: Vec<u8>) -> std::io::Result<()> {
         self.write_rows(&encoded, chunk.poses.len() as u64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::Pose;
+    use crate::metrics::{MetricSettings, evaluate};
+    use crate::robot::{Vec3, presets};
+
+    /// The fast per-pose path writes the bytes of the cell-by-cell one, for every column
+    /// set and precision, reachable poses or not.
+    #[test]
+    fn fast_rows_are_the_cell_by_cell_rows() {
+        let robot = presets::preset("paper").expect("the paper preset");
+        let settings = MetricSettings::for_robot(&robot);
+        let poses: Vec<Pose> = (0..40)
+            .map(|k| {
+                let t = k as f64 / 40.0;
+                Pose::new(
+                    Vec3::new(0.3 * t - 0.1, 0.05 * t, -0.35 - 0.5 * t),
+                    Vec3::new(0.2 * t, -0.1 * t, 0.3 * t),
+                )
+            })
+            .collect();
+        let results = poses
+            .iter()
+            .map(|p| evaluate(&robot, p, robot.mode, &settings))
+            .collect();
+        let chunk = Chunk {
+            first: 0,
+            poses,
+            results,
+            reduced: Vec::new(),
+        };
+        let some = ["det_jx", "in_band_t", "cond", "singularity"].map(String::from);
+        for selected in [None, Some(&some[..])] {
+            for precision in [Precision::F64, Precision::F32] {
+                let layout = Layout::new(false, selected, precision);
+                let mut slow = Vec::new();
+                for i in 0..chunk.poses.len() {
+                    format_row(&mut slow, &layout, &chunk, i);
+                    slow.push(b'\n');
+                }
+                let fast = encode_rows(&layout, &chunk);
+                assert!(
+                    fast == slow,
+                    "{selected:?} {precision:?}:\n{}\n{}",
+                    String::from_utf8_lossy(&fast[..300]),
+                    String::from_utf8_lossy(&slow[..300])
+                );
+            }
+        }
     }
 }
