@@ -28,6 +28,9 @@ pub enum Command {
     /// Join the shards of a study run with `map --shard i/N` into the outputs one
     /// unsharded run writes (identical CSV, HDF5 datasets and summary).
     Merge(MergeArgs),
+    /// Singularity atlas of a grid or path study: every det_jx (type II), ti_j (type I)
+    /// and reachability sign change along an edge, refined (atlas.csv, atlas-summary.json).
+    Atlas(AtlasArgs),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -76,6 +79,27 @@ pub struct MapArgs {
     #[arg(long, value_name = "i/N")]
     pub shard: Option<hexamap::map::Shard>,
     /// Output formats instead of the study's, e.g. `--formats csv,hdf5`.
+    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
+    pub formats: Option<Vec<String>>,
+}
+
+#[derive(Debug, Args)]
+pub struct AtlasArgs {
+    /// The study file (TOML, see studies/): a grid or a path.
+    pub study: std::path::PathBuf,
+    /// Output folder instead of the study's.
+    #[arg(long)]
+    pub output: Option<std::path::PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Overwrite an existing atlas.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Output formats instead of the study's (`hdf5` adds atlas.h5).
     #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
     pub formats: Option<Vec<String>>,
 }

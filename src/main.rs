@@ -4,7 +4,7 @@ mod cli;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use cli::{Cli, Command, FkArgs, MapArgs, MergeArgs, PoseArgs, RobotArgs, RobotCommand};
+use cli::{AtlasArgs, Cli, Command, FkArgs, MapArgs, MergeArgs, PoseArgs, RobotArgs, RobotCommand};
 use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
 use hexamap::metrics::{Band, MetricSettings, Thresholds, evaluate};
 use hexamap::robot::{Robot, WorkingMode, file, presets, show};
@@ -27,6 +27,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Fk(args) => fk(args),
         Command::Map(args) => map(args),
         Command::Merge(args) => merge(args),
+        Command::Atlas(args) => atlas(args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -305,5 +306,45 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
     let job = MapJob::for_study(&study, &options);
     let outcome = job.merge()?;
     report_outcome(&outcome, args.quiet);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn atlas(args: AtlasArgs) -> Result<ExitCode> {
+    let study = hexamap::study::Study::load(&args.study)?;
+    if args.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+    let options = hexamap::atlas::AtlasOptions {
+        folder: args.output.clone(),
+        threads: args.threads,
+        formats: args.formats.clone(),
+        force: args.force,
+    };
+    let started = std::time::Instant::now();
+    let (atlas, summary, files) = hexamap::atlas::run_study(&study, &options)
+        .with_context(|| format!("atlas of '{}'", args.study.display()))?;
+    if !args.quiet {
+        eprintln!(
+            "done in {:.2} s (nodes {:.2} s, refinement {:.2} s)",
+            started.elapsed().as_secs_f64(),
+            atlas.seconds_nodes,
+            atlas.seconds_refining
+        );
+        for file in &files {
+            eprintln!("wrote {}", file.display());
+        }
+        for key in [
+            "nodes",
+            "reachable_nodes",
+            "edges_examined",
+            "crossings",
+            "per_type",
+            "near_singular",
+        ] {
+            if let Some(value) = summary.get(key) {
+                println!("{key:<16} {value}");
+            }
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

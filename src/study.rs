@@ -33,6 +33,15 @@ struct StudyFile {
     metrics: MetricsSection,
     #[serde(default)]
     output: OutputSection,
+    atlas: Option<AtlasSection>,
+}
+
+/// `hexamap atlas`: how finely each crossing is refined along its grid edge.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AtlasSection {
+    tolerance_mm: Option<f64>,
+    tolerance_deg: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -174,6 +183,8 @@ pub struct Study {
     pub csv_part_rows: Option<u64>,
     /// The file's text, stored with the outputs.
     pub text: String,
+    /// Refinement tolerances of `hexamap atlas` (`[atlas]`).
+    pub atlas: crate::atlas::Tolerances,
 }
 
 impl Study {
@@ -352,7 +363,10 @@ impl Study {
                 csv_part_rows(section).map_err(|m| fail(format!("`output.csv.{m}")))?
             }
         };
+        let atlas = atlas_tolerances(parsed.atlas.unwrap_or_default())
+            .map_err(|m| fail(format!("`atlas.{m}")))?;
         Ok(Study {
+            atlas,
             deflate_level,
             columns,
             precision,
@@ -670,6 +684,27 @@ fn csv_part_rows(section: &CsvSection) -> Result<Option<u64>, String> {
         )),
         (_, None) => Ok(None),
     }
+}
+
+/// The `[atlas]` tolerances, defaults where absent. Errors start with the key's name.
+fn atlas_tolerances(section: AtlasSection) -> Result<crate::atlas::Tolerances, String> {
+    let defaults = crate::atlas::Tolerances::default();
+    let positive = |name: &str, unit: &str, value: Option<f64>, default: f64| match value {
+        None => Ok(default),
+        Some(v) if v > 0.0 && v.is_finite() => Ok(v),
+        Some(v) => Err(format!(
+            "{name}` = {v}: must be a positive number of {unit} (default {default})"
+        )),
+    };
+    Ok(crate::atlas::Tolerances {
+        mm: positive("tolerance_mm", "mm", section.tolerance_mm, defaults.mm)?,
+        deg: positive(
+            "tolerance_deg",
+            "degrees",
+            section.tolerance_deg,
+            defaults.deg,
+        )?,
+    })
 }
 
 fn to_si(values: [f64; 6]) -> [f64; 6] {

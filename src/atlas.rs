@@ -1,0 +1,1002 @@
+//! Singularity atlas (hexa-model §4): every grid (or path) edge across which `det_jx`
+//! changes sign (type II, parallel), a chain's `ti_j` changes sign (type I, serial, chain
+//! j) or reachability changes (the workspace boundary), refined along the edge to a
+//! tolerance in mm and degrees; type III where det_jx_n and some ti vanish together.
+//!
+//! Memory does not grow with the grid: node values are evaluated one slab at a time
+//! (all nodes with the same index on the first, slowest axis), keeping two slabs; the
+//! edges whose lower node lies in the older slab are then refined in parallel. Crossings
+//! come out sorted by edge (lower node index, then axis, then II before I by chain), so
+//! the files are the same for any thread count.
+//!
+//! Refinement works on the edge parameter t in [0, 1] (t = 0 at the lower node), with
+//! the pose interpolated linearly in the six coordinates. Sign changes of det_jx and
+//! ti_j are refined by the Illinois variant of regula falsi, which keeps the sign
+//! bracket, with a bisection step whenever the bracket fails to halve in three steps;
+//! the boundary by bisection on reachability. Both stop when the bracket is within the
+//! tolerance in every coordinate that varies along the edge.
+
+use crate::jacobian::jacobian_rows;
+use crate::kinematics::limits::check_limits;
+use crate::kinematics::{Pose, Unreachable, solve_chains};
+use crate::linalg::lu::Lu6;
+use crate::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
+use crate::robot::{CHAINS, Robot, WorkingMode};
+use crate::sampling::Sampler;
+use crate::units::{to_deg, to_mm};
+use rayon::prelude::*;
+use serde_json::{Map, Value, json};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Refinement tolerances along an edge, in the edge units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Largest error of a refined x, y or z (mm).
+    pub mm: f64,
+    /// Largest error of a refined roll, pitch or yaw (degrees).
+    pub deg: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances {
+            mm: 1e-6,
+            deg: 1e-6,
+        }
+    }
+}
+
+/// What a refined point is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CrossingType {
+    /// det Jx = 0.
+    Parallel,
+    /// ti_j = 0 for one chain.
+    Serial,
+    /// Both within tolerance.
+    Both,
+    /// Reachable on one side, not on the other.
+    Boundary,
+}
+
+impl CrossingType {
+    /// The name in the `type` column: `II`, `I`, `III`, `boundary`.
+    pub fn name(self) -> &'static str {
+        match self {
+            CrossingType::Parallel => "II",
+            CrossingType::Serial => "I",
+            CrossingType::Both => "III",
+            CrossingType::Boundary => "boundary",
+        }
+    }
+}
+
+/// One refined crossing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossing {
+    /// The lower node of the edge, its axis (an index into [`Atlas::axes`]) and the
+    /// other node.
+    pub node: u64,
+    pub axis: usize,
+    pub neighbour: u64,
+    pub kind: CrossingType,
+    /// Type I (and III found on a ti edge): the chain, 1..6.
+    pub chain: Option<usize>,
+    /// Boundary: the status code of the unreachable side at the refined point.
+    pub limit: Option<String>,
+    /// The quantity that vanishes (`det_jx_n`, `ti3`) or, at the boundary, the limit's
+    /// excess on the unreachable side (`ik_excess_mm`, `theta_excess_deg`,
+    /// `cone_excess_deg`, `rod_clearance_deficit_mm`).
+    pub quantity: String,
+    /// Its value at the refined point (edge units).
+    pub value: f64,
+    /// The refined pose (SI): the root estimate inside the final bracket, or the
+    /// reachable side of the final boundary bracket.
+    pub pose: Pose,
+    /// False when refinement met a pose without IK solution inside a det/ti bracket
+    /// (a hole in the edge): the pose is the last bracket's estimate.
+    pub converged: bool,
+    /// Every metric at the refined pose (`None` when a limit excludes it).
+    pub metrics: Option<Metrics>,
+}
+
+/// Near-singular node counts (the study's `[metrics]` thresholds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BandCounts {
+    pub det: u64,
+    pub ti: u64,
+    pub cond: u64,
+    pub any: u64,
+}
+
+/// The result of an atlas run.
+#[derive(Debug, Clone)]
+pub struct Atlas {
+    /// Axis names of the edges: grid coordinates in storage order, or `path`.
+    pub axes: Vec<String>,
+    pub shape: Vec<usize>,
+    pub crossings: Vec<Crossing>,
+    pub nodes: u64,
+    pub reachable: u64,
+    pub edges: u64,
+    pub band: BandCounts,
+    /// Wall-clock seconds spent evaluating nodes and refining edges (not written to the
+    /// files, which stay identical from run to run).
+    pub seconds_nodes: f64,
+    pub seconds_refining: f64,
+}
+
+/// Why an atlas cannot be made.
+#[derive(Debug, thiserror::Error)]
+pub enum AtlasError {
+    #[error(
+        "`sampler.kind` = \"{kind}\": an atlas needs neighbours, so a grid or a path study: use `kind = \"grid\"` or `kind = \"path\"`"
+    )]
+    Sampler { kind: &'static str },
+    #[error(
+        "`orientations`: an atlas refines edges between single poses; remove [orientations] (or put the angles on grid axes)"
+    )]
+    Reduced,
+    #[error(
+        "output '{path}' already exists: pass --force to overwrite it, or choose another folder with --output"
+    )]
+    Exists { path: PathBuf },
+    #[error("writing '{path}': {cause}")]
+    Write { path: PathBuf, cause: String },
+}
+
+/// What an atlas run needs.
+pub struct AtlasJob<'a> {
+    pub robot: &'a Robot,
+    pub mode: WorkingMode,
+    pub settings: MetricSettings,
+    pub sampler: &'a Sampler,
+    pub tolerances: Tolerances,
+}
+
+/// Node bits: reachable, det_jx ≥ +0, ti_j ≥ +0 (bits 0..6).
+const REACHABLE: u8 = 0x80;
+const DET_POSITIVE: u8 = 0x40;
+
+fn node_bits(result: &PoseResult) -> u8 {
+    match result {
+        Err(_) => 0,
+        Ok(m) => {
+            // The sign rule of the map summary: det_jx.signum() (+0 positive, -0 negative).
+            let mut bits = REACHABLE;
+            if m.det_jx.is_sign_positive() {
+                bits |= DET_POSITIVE;
+            }
+            for j in 0..CHAINS {
+                if m.ti[j].is_sign_positive() {
+                    bits |= 1 << j;
+                }
+            }
+            bits
+        }
+    }
+}
+
+/// One near-singular node, for `atlas-band.csv`.
+#[derive(Debug, Clone)]
+pub struct BandNode {
+    pub node: u64,
+    pub pose: Pose,
+    pub det_jx_n: f64,
+    pub ti_min_abs: f64,
+    pub cond: f64,
+    pub flags: [bool; 3],
+}
+
+fn ti_min_abs(ti: &[f64; CHAINS]) -> f64 {
+    ti.iter().fold(f64::INFINITY, |m, t| m.min(t.abs()))
+}
+
+/// What is refined on an edge.
+#[derive(Debug, Clone, Copy)]
+enum Task {
+    Det,
+    Ti(usize),
+    Boundary { reachable_at_node: bool },
+}
+
+/// The quantities of the det/ti brackets, from the IK without limits (the determinant
+/// and the transmission indices exist wherever the IK does).
+fn probe(robot: &Robot, pose: &Pose, mode: WorkingMode, length: f64) -> Option<(f64, [f64; 6])> {
+    let ik = solve_chains(robot, pose, mode).ok()?;
+    let (rows, jq) = jacobian_rows(robot, &ik);
+    let det = Lu6::<f64>::new(rows).determinant();
+    let mut rods = 1.0;
+    let mut ti = [0.0; CHAINS];
+    for k in 0..CHAINS {
+        let h = ik.h[k].norm();
+        rods *= h;
+        ti[k] = jq[k] / (ik.l[k].norm() * h);
+    }
+    Some((det / (rods * length * length * length), ti))
+}
+
+fn reachability(robot: &Robot, pose: &Pose, mode: WorkingMode) -> Result<(), Unreachable> {
+    let ik = solve_chains(robot, pose, mode)?;
+    check_limits(robot, &ik)
+}
+
+/// The edge from `a` to `b` (SI coordinates) at parameter t.
+fn along(a: &[f64; 6], b: &[f64; 6], t: f64) -> Pose {
+    if t <= 0.0 {
+        return Pose::from_coordinates(*a);
+    }
+    if t >= 1.0 {
+        return Pose::from_coordinates(*b);
+    }
+    Pose::from_coordinates(std::array::from_fn(|k| a[k] + t * (b[k] - a[k])))
+}
+
+/// The largest bracket width in t that keeps every coordinate within its tolerance.
+fn parameter_tolerance(a: &[f64; 6], b: &[f64; 6], tol: Tolerances) -> f64 {
+    let mut dt = 1.0f64;
+    for k in 0..6 {
+        let span = if k < 3 {
+            to_mm((b[k] - a[k]).abs())
+        } else {
+            to_deg((b[k] - a[k]).abs())
+        };
+        let tolerance = if k < 3 { tol.mm } else { tol.deg };
+        if span > 0.0 {
+            dt = dt.min(tolerance / span);
+        }
+    }
+    dt
+}
+
+/// Illinois regula falsi on f over [0, 1] with f(0) = fa and f(1) = fb of opposite
+/// signs (by sign bit). Returns the root estimate and whether every probe existed.
+fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64) -> (f64, bool) {
+    let (mut a, mut b, mut fa, mut fb) = (0.0f64, 1.0f64, fa, fb);
+    let positive_a = fa.is_sign_positive();
+    let mut side = 0i8;
+    let mut widths = [1.0f64; 3];
+    let mut step = 0usize;
+    let estimate = |a: f64, b: f64, fa: f64, fb: f64| {
+        let t = (a * fb - b * fa) / (fb - fa);
+        if t.is_finite() && t > a && t < b {
+            t
+        } else {
+            0.5 * (a + b)
+        }
+    };
+    while b - a > dt && step < 400 {
+        let bisect = step >= 3 && (b - a) > 0.5 * widths[step % 3];
+        widths[step % 3] = b - a;
+        step += 1;
+        let mut t = if bisect {
+            0.5 * (a + b)
+        } else {
+            estimate(a, b, fa, fb)
+        };
+        // Keep the probe at least dt/2 inside: a root next to an end then closes the
+        // bracket to dt in one step instead of creeping towards it.
+        let margin = 0.5 * dt;
+        t = t.clamp(a + margin, b - margin);
+        let Some(ft) = f(t) else {
+            return (t, false);
+        };
+        if ft == 0.0 {
+            return (t, true);
+        }
+        if ft.is_sign_positive() == positive_a {
+            a = t;
+            fa = ft;
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = t;
+            fb = ft;
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    (estimate(a, b, fa, fb), true)
+}
+
+/// |q| ≤ |dq/dt|·dt at t, by a central difference: q vanishes within the tolerance.
+fn vanishes(q: impl Fn(f64) -> Option<f64>, t: f64, dt: f64) -> bool {
+    let (Some(q0), Some(lo), Some(hi)) = (q(t), q((t - dt).max(0.0)), q((t + dt).min(1.0))) else {
+        return false;
+    };
+    let span = (t + dt).min(1.0) - (t - dt).max(0.0);
+    q0.abs() <= ((hi - lo) / span).abs() * dt
+}
+
+/// The excess of a limit on its unreachable side, named, in edge units.
+fn excess(why: &Unreachable) -> (&'static str, f64) {
+    match *why {
+        Unreachable::NoSolution { excess, .. } => ("ik_excess_mm", to_mm(excess)),
+        Unreachable::ActuatorLimit {
+            theta, min, max, ..
+        } => (
+            "theta_excess_deg",
+            to_deg(if theta < min {
+                min - theta
+            } else {
+                theta - max
+            }),
+        ),
+        Unreachable::ConeAtArm { angle, max, .. }
+        | Unreachable::ConeAtPlatform { angle, max, .. } => {
+            ("cone_excess_deg", to_deg(angle - max))
+        }
+        Unreachable::RodInterference {
+            distance, diameter, ..
+        } => ("rod_clearance_deficit_mm", to_mm(diameter - distance)),
+    }
+}
+
+impl AtlasJob<'_> {
+    /// The axes, their strides and the shape of the node array.
+    fn layout(&self) -> (Vec<String>, Vec<usize>) {
+        match self.sampler {
+            Sampler::Grid(g) => (
+                g.axes().iter().map(|a| a.name().to_string()).collect(),
+                g.shape(),
+            ),
+            _ => (vec!["path".to_string()], vec![self.sampler.len() as usize]),
+        }
+    }
+
+    fn refine(&self, node: u64, axis: usize, neighbour: u64, task: Task) -> Crossing {
+        let a = self.sampler.pose(node).coordinates();
+        let b = self.sampler.pose(neighbour).coordinates();
+        let dt = parameter_tolerance(&a, &b, self.tolerances);
+        let length = self.settings.length;
+        let q = |t: f64| probe(self.robot, &along(&a, &b, t), self.mode, length);
+        let metrics_at = |pose: &Pose| evaluate(self.robot, pose, self.mode, &self.settings).ok();
+        match task {
+            Task::Det | Task::Ti(_) => {
+                let pick = |v: (f64, [f64; 6])| match task {
+                    Task::Ti(j) => v.1[j],
+                    _ => v.0,
+                };
+                // The end values: the same computation as the node's (same sign).
+                let (fa, fb) = (q(0.0).map(pick), q(1.0).map(pick));
+                let (t, converged) = match (fa, fb) {
+                    (Some(fa), Some(fb)) => illinois(|t| q(t).map(pick), fa, fb, dt),
+                    _ => (0.5, false),
+                };
+                let pose = along(&a, &b, t);
+                let at = q(t);
+                let (kind, chain, quantity, value) = match task {
+                    Task::Ti(j) => {
+                        let both = vanishes(|s| q(s).map(|v| v.0), t, dt);
+                        (
+                            if both {
+                                CrossingType::Both
+                            } else {
+                                CrossingType::Serial
+                            },
+                            Some(j + 1),
+                            format!("ti{}", j + 1),
+                            at.map_or(f64::NAN, |v| v.1[j]),
+                        )
+                    }
+                    _ => {
+                        let both = (0..CHAINS).any(|j| vanishes(|s| q(s).map(|v| v.1[j]), t, dt));
+                        (
+                            if both {
+                                CrossingType::Both
+                            } else {
+                                CrossingType::Parallel
+                            },
+                            None,
+                            "det_jx_n".to_string(),
+                            at.map_or(f64::NAN, |v| v.0),
+                        )
+                    }
+                };
+                Crossing {
+                    node,
+                    axis,
+                    neighbour,
+                    kind,
+                    chain,
+                    limit: None,
+                    quantity,
+                    value,
+                    metrics: metrics_at(&pose),
+                    pose,
+                    converged,
+                }
+            }
+            Task::Boundary { reachable_at_node } => {
+                // Bisection on reachability: `inside` reachable, `outside` not.
+                let (mut inside, mut outside) = if reachable_at_node {
+                    (0.0f64, 1.0f64)
+                } else {
+                    (1.0, 0.0)
+                };
+                let mut why = reachability(self.robot, &along(&a, &b, outside), self.mode)
+                    .expect_err("the unreachable end of a boundary edge");
+                while (outside - inside).abs() > dt {
+                    let t = 0.5 * (inside + outside);
+                    match reachability(self.robot, &along(&a, &b, t), self.mode) {
+                        Ok(()) => inside = t,
+                        Err(w) => {
+                            outside = t;
+                            why = w;
+                        }
+                    }
+                }
+                let pose = along(&a, &b, inside);
+                let (quantity, value) = excess(&why);
+                Crossing {
+                    node,
+                    axis,
+                    neighbour,
+                    kind: CrossingType::Boundary,
+                    chain: Some(why.chain()),
+                    limit: Some(why.status()),
+                    quantity: quantity.to_string(),
+                    value,
+                    metrics: metrics_at(&pose),
+                    pose,
+                    converged: true,
+                }
+            }
+        }
+    }
+
+    /// Evaluates nodes `range` in parallel: their bits, and the near-singular ones.
+    fn slab(&self, range: std::ops::Range<u64>) -> (Vec<u8>, u64, Vec<BandNode>) {
+        const PIECE: u64 = 2048;
+        let pieces = (range.end - range.start).div_ceil(PIECE);
+        let th = self.settings.thresholds;
+        let parts: Vec<(Vec<u8>, u64, Vec<BandNode>)> = (0..pieces)
+            .into_par_iter()
+            .map(|p| {
+                let start = range.start + p * PIECE;
+                let end = (start + PIECE).min(range.end);
+                let poses: Vec<Pose> = (start..end).map(|i| self.sampler.pose(i)).collect();
+                let mut results = Vec::new();
+                evaluate_batch(self.robot, &poses, self.mode, &self.settings, &mut results);
+                let bits: Vec<u8> = results.iter().map(node_bits).collect();
+                let reachable = results.iter().filter(|r| r.is_ok()).count() as u64;
+                let band = results
+                    .iter()
+                    .zip(&poses)
+                    .enumerate()
+                    .filter_map(|(k, (r, pose))| {
+                        let m = r.as_ref().ok()?;
+                        let ti = ti_min_abs(&m.ti);
+                        let flags = [
+                            m.det_jx_n.abs() < th.det_jx_n,
+                            ti < th.ti,
+                            m.cond > th.cond || m.cond.is_nan(),
+                        ];
+                        flags.iter().any(|f| *f).then_some(BandNode {
+                            node: start + k as u64,
+                            pose: *pose,
+                            det_jx_n: m.det_jx_n,
+                            ti_min_abs: ti,
+                            cond: m.cond,
+                            flags,
+                        })
+                    })
+                    .collect();
+                (bits, reachable, band)
+            })
+            .collect();
+        let mut bits = Vec::with_capacity((range.end - range.start) as usize);
+        let mut reachable = 0;
+        let mut band = Vec::new();
+        for (b, r, n) in parts {
+            bits.extend(b);
+            reachable += r;
+            band.extend(n);
+        }
+        (bits, reachable, band)
+    }
+
+    /// Runs the atlas; `band_sink` receives the near-singular nodes in index order, one
+    /// slab at a time.
+    pub fn run(
+        &self,
+        mut band_sink: impl FnMut(&[BandNode]) -> std::io::Result<()>,
+    ) -> Result<Atlas, std::io::Error> {
+        let (axes, shape) = self.layout();
+        let d = shape.len();
+        let total = self.sampler.len();
+        let mut strides = vec![1u64; d];
+        for k in (0..d.saturating_sub(1)).rev() {
+            strides[k] = strides[k + 1] * shape[k + 1] as u64;
+        }
+        // Slabs along the first axis when there are two or more; a line is one slab.
+        let slab_len = if d >= 2 { strides[0] } else { total };
+        let slabs = total / slab_len;
+        let inner_axes = if d >= 2 { 1..d } else { 0..d };
+        let mut atlas = Atlas {
+            axes,
+            shape: shape.clone(),
+            crossings: Vec::new(),
+            nodes: total,
+            reachable: 0,
+            edges: 0,
+            band: BandCounts::default(),
+            seconds_nodes: 0.0,
+            seconds_refining: 0.0,
+        };
+        let mut previous: Option<Vec<u8>> = None;
+        for s in 0..=slabs {
+            let clock = std::time::Instant::now();
+            let current = (s < slabs).then(|| {
+                let (bits, reachable, band) = self.slab(s * slab_len..(s + 1) * slab_len);
+                atlas.reachable += reachable;
+                for n in &band {
+                    atlas.band.det += u64::from(n.flags[0]);
+                    atlas.band.ti += u64::from(n.flags[1]);
+                    atlas.band.cond += u64::from(n.flags[2]);
+                    atlas.band.any += 1;
+                }
+                (bits, band)
+            });
+            atlas.seconds_nodes += clock.elapsed().as_secs_f64();
+            if let Some((_, band)) = &current {
+                band_sink(band)?;
+            }
+            let clock = std::time::Instant::now();
+            let Some(prev) = &previous else {
+                previous = current.map(|c| c.0);
+                continue;
+            };
+            // Edges whose lower node lies in the previous slab, sorted by node then axis.
+            let base = (s - 1) * slab_len;
+            let mut tasks = Vec::new();
+            for (k, &bits) in prev.iter().enumerate() {
+                let node = base + k as u64;
+                let mut consider = |axis: usize, neighbour: u64, other: u8| {
+                    atlas.edges += 1;
+                    let (ra, rb) = (bits & REACHABLE != 0, other & REACHABLE != 0);
+                    if ra && rb {
+                        if (bits ^ other) & DET_POSITIVE != 0 {
+                            tasks.push((node, axis, neighbour, Task::Det));
+                        }
+                        for j in 0..CHAINS {
+                            if (bits ^ other) & (1 << j) != 0 {
+                                tasks.push((node, axis, neighbour, Task::Ti(j)));
+                            }
+                        }
+                    } else if ra != rb {
+                        tasks.push((
+                            node,
+                            axis,
+                            neighbour,
+                            Task::Boundary {
+                                reachable_at_node: ra,
+                            },
+                        ));
+                    }
+                };
+                if d >= 2
+                    && let Some((cur, _)) = &current
+                {
+                    consider(0, node + slab_len, cur[k]);
+                }
+                for axis in inner_axes.clone() {
+                    let position = (node / strides[axis]) % shape[axis] as u64;
+                    if position + 1 < shape[axis] as u64 {
+                        let neighbour = node + strides[axis];
+                        consider(axis, neighbour, prev[(neighbour - base) as usize]);
+                    }
+                }
+            }
+            let refined: Vec<Crossing> = tasks
+                .par_iter()
+                .map(|&(node, axis, neighbour, task)| self.refine(node, axis, neighbour, task))
+                .collect();
+            atlas.crossings.extend(refined);
+            atlas.seconds_refining += clock.elapsed().as_secs_f64();
+            previous = current.map(|c| c.0);
+        }
+        Ok(atlas)
+    }
+}
+
+/// The columns of `atlas.csv` and `atlas.h5`, with their units.
+pub const COLUMNS: [(&str, &str); 33] = [
+    ("x_mm", "mm"),
+    ("y_mm", "mm"),
+    ("z_mm", "mm"),
+    ("roll_deg", "deg"),
+    ("pitch_deg", "deg"),
+    ("yaw_deg", "deg"),
+    ("type", "text"),
+    ("chain", "1"),
+    ("limit", "text"),
+    ("quantity", "text"),
+    ("value", "mm, deg or 1, as `quantity` says"),
+    ("node", "1"),
+    ("axis", "text"),
+    ("neighbour", "1"),
+    ("converged", "1"),
+    ("det_jx", "m^9"),
+    ("det_jx_n", "1"),
+    ("ti_min_abs", "1"),
+    ("cond", "1"),
+    ("fe_min", "N per N·m"),
+    ("in_band", "1"),
+    ("theta1_deg", "deg"),
+    ("theta2_deg", "deg"),
+    ("theta3_deg", "deg"),
+    ("theta4_deg", "deg"),
+    ("theta5_deg", "deg"),
+    ("theta6_deg", "deg"),
+    ("ti1", "1"),
+    ("ti2", "1"),
+    ("ti3", "1"),
+    ("ti4", "1"),
+    ("ti5", "1"),
+    ("ti6", "1"),
+];
+
+/// One cell of a crossing row.
+enum Cell<'a> {
+    Number(Option<f64>),
+    Integer(Option<u64>),
+    Text(&'a str),
+}
+
+fn cells<'a>(c: &'a Crossing, axes: &'a [String]) -> Vec<Cell<'a>> {
+    let m = c.metrics.as_ref();
+    let mut out: Vec<Cell> = c
+        .pose
+        .to_mm_deg()
+        .iter()
+        .map(|v| Cell::Number(Some(*v)))
+        .collect();
+    out.push(Cell::Text(c.kind.name()));
+    out.push(Cell::Integer(match c.kind {
+        CrossingType::Boundary => None,
+        _ => c.chain.map(|j| j as u64),
+    }));
+    out.push(Cell::Text(c.limit.as_deref().unwrap_or("")));
+    out.push(Cell::Text(&c.quantity));
+    out.push(Cell::Number(Some(c.value)));
+    out.push(Cell::Integer(Some(c.node)));
+    out.push(Cell::Text(&axes[c.axis]));
+    out.push(Cell::Integer(Some(c.neighbour)));
+    out.push(Cell::Integer(Some(u64::from(c.converged))));
+    out.push(Cell::Number(m.map(|m| m.det_jx)));
+    out.push(Cell::Number(m.map(|m| m.det_jx_n)));
+    out.push(Cell::Number(m.map(|m| ti_min_abs(&m.ti))));
+    out.push(Cell::Number(m.map(|m| m.cond)));
+    out.push(Cell::Number(m.map(|m| m.fe[0])));
+    out.push(Cell::Integer(m.map(|m| u64::from(m.in_band))));
+    for j in 0..CHAINS {
+        out.push(Cell::Number(m.map(|m| to_deg(m.theta[j]))));
+    }
+    for j in 0..CHAINS {
+        out.push(Cell::Number(m.map(|m| m.ti[j])));
+    }
+    out
+}
+
+/// `atlas.csv`: a header of [`COLUMNS`], one row a crossing, empty cells where a value
+/// does not exist, floats in their shortest round-trip form.
+pub fn csv_text(atlas: &Atlas) -> String {
+    let mut text = COLUMNS.map(|c| c.0).join(",");
+    text.push('\n');
+    for c in &atlas.crossings {
+        let row: Vec<String> = cells(c, &atlas.axes)
+            .into_iter()
+            .map(|cell| match cell {
+                Cell::Number(Some(v)) if v.is_finite() => {
+                    ryu::Buffer::new().format_finite(v).to_string()
+                }
+                Cell::Number(_) => String::new(),
+                Cell::Integer(v) => v.map(|v| v.to_string()).unwrap_or_default(),
+                Cell::Text(t) => t.to_string(),
+            })
+            .collect();
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    text
+}
+
+/// The header of `atlas-band.csv`.
+pub const BAND_HEADER: &str = "node,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,det_jx_n,ti_min_abs,cond,near_det,near_ti,near_cond\n";
+
+/// Rows of `atlas-band.csv` for `nodes`.
+pub fn band_rows(nodes: &[BandNode]) -> String {
+    let mut text = String::new();
+    for n in nodes {
+        let p = n.pose.to_mm_deg();
+        let f = n.flags.map(u8::from);
+        let number = |v: f64| {
+            if v.is_finite() {
+                ryu::Buffer::new().format_finite(v).to_string()
+            } else {
+                String::new()
+            }
+        };
+        let values: Vec<String> = p
+            .iter()
+            .chain(&[n.det_jx_n, n.ti_min_abs, n.cond])
+            .map(|v| number(*v))
+            .collect();
+        text.push_str(&format!(
+            "{},{},{},{},{}\n",
+            n.node,
+            values.join(","),
+            f[0],
+            f[1],
+            f[2]
+        ));
+    }
+    text
+}
+
+/// Writes `atlas.h5`: one dataset per column of [`COLUMNS`] (f64 with NaN for an empty
+/// cell; u64 for `chain`, `node`, `neighbour`, `converged`, `in_band`, with 0 for an
+/// empty cell; 24-byte ASCII text), each with `units`.
+pub fn write_hdf5(atlas: &Atlas, path: &Path, attributes: &[(&str, String)]) -> hdf5::Result<()> {
+    use hdf5::types::{FixedAscii, VarLenUnicode};
+    let file = hdf5::File::create(path)?;
+    let rows: Vec<Vec<Cell>> = atlas
+        .crossings
+        .iter()
+        .map(|c| cells(c, &atlas.axes))
+        .collect();
+    let text_attr = |location: &hdf5::Location, name: &str, value: &str| -> hdf5::Result<()> {
+        let v: VarLenUnicode = value
+            .parse()
+            .map_err(|e| hdf5::Error::from(format!("attribute text: {e}")))?;
+        location
+            .new_attr::<VarLenUnicode>()
+            .create(name)?
+            .write_scalar(&v)
+    };
+    for (k, (name, units)) in COLUMNS.iter().enumerate() {
+        let kind = match *name {
+            "type" | "limit" | "quantity" | "axis" => 2,
+            "chain" | "node" | "neighbour" | "converged" | "in_band" => 1,
+            _ => 0,
+        };
+        let dataset = match kind {
+            1 => {
+                let values: Vec<u64> = rows
+                    .iter()
+                    .map(|r| match r[k] {
+                        Cell::Integer(v) => v.unwrap_or(0),
+                        _ => 0,
+                    })
+                    .collect();
+                file.new_dataset_builder()
+                    .with_data(values.as_slice())
+                    .create(*name)?
+            }
+            2 => {
+                let values: Vec<FixedAscii<24>> = rows
+                    .iter()
+                    .map(|r| match r[k] {
+                        Cell::Text(t) => FixedAscii::from_ascii(t.as_bytes()).unwrap_or_default(),
+                        _ => FixedAscii::default(),
+                    })
+                    .collect();
+                file.new_dataset_builder()
+                    .with_data(values.as_slice())
+                    .create(*name)?
+            }
+            _ => {
+                let values: Vec<f64> = rows
+                    .iter()
+                    .map(|r| match r[k] {
+                        Cell::Number(v) => v.unwrap_or(f64::NAN),
+                        _ => f64::NAN,
+                    })
+                    .collect();
+                file.new_dataset_builder()
+                    .with_data(values.as_slice())
+                    .create(*name)?
+            }
+        };
+        text_attr(&dataset, "units", units)?;
+    }
+    for (name, value) in attributes {
+        text_attr(&file, name, value)?;
+    }
+    file.close()
+}
+
+/// `atlas-summary.json`.
+pub fn summary_json(atlas: &Atlas, job: &AtlasJob, study_name: &str) -> Value {
+    let mut per_type = Map::new();
+    for t in ["II", "I", "III", "boundary"] {
+        per_type.insert(t.into(), json!(0u64));
+    }
+    let mut per_chain = Map::new();
+    let mut per_limit: std::collections::BTreeMap<String, u64> = Default::default();
+    let mut per_status: std::collections::BTreeMap<String, u64> = Default::default();
+    let mut det_edges = 0u64;
+    let mut not_converged = 0u64;
+    for c in &atlas.crossings {
+        let entry = per_type.get_mut(c.kind.name()).expect("a type");
+        *entry = json!(entry.as_u64().unwrap_or(0) + 1);
+        if c.quantity == "det_jx_n" {
+            det_edges += 1;
+        }
+        not_converged += u64::from(!c.converged);
+        if c.kind == CrossingType::Serial
+            && let Some(j) = c.chain
+        {
+            let e = per_chain.entry(j.to_string()).or_insert(json!(0u64));
+            *e = json!(e.as_u64().unwrap_or(0) + 1);
+        }
+        if let Some(limit) = &c.limit {
+            let family = limit.rsplit_once("_chain").map_or_else(
+                || limit.split("_").take(2).collect::<Vec<_>>().join("_"),
+                |(f, _)| f.to_string(),
+            );
+            *per_limit.entry(family).or_default() += 1;
+            *per_status.entry(limit.clone()).or_default() += 1;
+        }
+    }
+    let th = job.settings.thresholds;
+    json!({
+        "study": study_name,
+        "robot": job.robot.name,
+        "working_mode": job.mode.name(),
+        "sampler": job.sampler.kind(),
+        "axes": atlas.axes,
+        "shape": atlas.shape,
+        "nodes": atlas.nodes,
+        "reachable_nodes": atlas.reachable,
+        "edges_examined": atlas.edges,
+        "crossings": atlas.crossings.len(),
+        "per_type": per_type,
+        "det_jx_sign_change_edges": det_edges,
+        "type_I_per_chain": per_chain,
+        "boundary_per_limit": per_limit,
+        "boundary_per_status": per_status,
+        "not_converged": not_converged,
+        "tolerance_mm": job.tolerances.mm,
+        "tolerance_deg": job.tolerances.deg,
+        "near_singular": {
+            "det_jx_n_below": th.det_jx_n,
+            "ti_min_abs_below": th.ti,
+            "cond_above": th.cond,
+            "nodes_det": atlas.band.det,
+            "nodes_ti": atlas.band.ti,
+            "nodes_cond": atlas.band.cond,
+            "nodes_any": atlas.band.any,
+        },
+        "hexamap_version": env!("CARGO_PKG_VERSION"),
+    })
+}
+
+/// Options of [`run_study`].
+#[derive(Debug, Clone, Default)]
+pub struct AtlasOptions {
+    pub folder: Option<PathBuf>,
+    pub threads: Option<usize>,
+    pub formats: Option<Vec<String>>,
+    pub force: bool,
+}
+
+/// The files an atlas of `study` writes into `folder`.
+pub fn outputs(folder: &Path, hdf5: bool) -> Vec<PathBuf> {
+    let mut files = vec![
+        folder.join("atlas.csv"),
+        folder.join("atlas-band.csv"),
+        folder.join("atlas-summary.json"),
+    ];
+    if hdf5 {
+        files.push(folder.join("atlas.h5"));
+    }
+    files
+}
+
+/// Runs the atlas of `study` and writes its files (under temporary names, renamed when
+/// complete). Returns the atlas, its summary and the files written.
+pub fn run_study(
+    study: &crate::study::Study,
+    options: &AtlasOptions,
+) -> Result<(Atlas, Value, Vec<PathBuf>), AtlasError> {
+    if !matches!(study.sampler, Sampler::Grid(_) | Sampler::Path(_)) {
+        return Err(AtlasError::Sampler {
+            kind: study.sampler.kind(),
+        });
+    }
+    if study.orientations.is_some() {
+        return Err(AtlasError::Reduced);
+    }
+    let folder = options
+        .folder
+        .clone()
+        .unwrap_or_else(|| study.folder.clone());
+    let formats = options.formats.as_ref().unwrap_or(&study.formats);
+    let hdf5 = formats.iter().any(|f| f == "hdf5");
+    let files = outputs(&folder, hdf5);
+    if !options.force
+        && let Some(existing) = files.iter().find(|p| p.exists())
+    {
+        return Err(AtlasError::Exists {
+            path: existing.clone(),
+        });
+    }
+    let write_error = |path: &Path| {
+        let path = path.to_path_buf();
+        move |e: std::io::Error| AtlasError::Write {
+            path,
+            cause: e.to_string(),
+        }
+    };
+    std::fs::create_dir_all(&folder).map_err(write_error(&folder))?;
+    let job = AtlasJob {
+        robot: &study.robot,
+        mode: study.mode,
+        settings: study.settings,
+        sampler: &study.sampler,
+        tolerances: study.atlas,
+    };
+    let threads = options
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| AtlasError::Write {
+            path: folder.clone(),
+            cause: format!("starting {threads} threads: {e}"),
+        })?;
+    let band_path = folder.join("atlas-band.csv");
+    let band_partial = crate::io::partial(&band_path);
+    let mut band_file = std::io::BufWriter::new(
+        std::fs::File::create(&band_partial).map_err(write_error(&band_path))?,
+    );
+    band_file
+        .write_all(BAND_HEADER.as_bytes())
+        .map_err(write_error(&band_path))?;
+    let atlas = pool
+        .install(|| job.run(|nodes| band_file.write_all(band_rows(nodes).as_bytes())))
+        .map_err(write_error(&band_path))?;
+    band_file
+        .into_inner()
+        .map_err(|e| write_error(&band_path)(e.into_error()))?
+        .sync_all()
+        .map_err(write_error(&band_path))?;
+    let summary = summary_json(&atlas, &job, &study.name);
+    let write = |path: &Path, text: &str| -> Result<(), AtlasError> {
+        std::fs::write(crate::io::partial(path), text).map_err(write_error(path))
+    };
+    let csv_path = folder.join("atlas.csv");
+    write(&csv_path, &csv_text(&atlas))?;
+    let summary_path = folder.join("atlas-summary.json");
+    let mut summary_text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    summary_text.push('\n');
+    write(&summary_path, &summary_text)?;
+    if hdf5 {
+        let path = folder.join("atlas.h5");
+        let attributes = [
+            ("study_toml", study.text.clone()),
+            ("robot", study.robot.name.clone()),
+            ("working_mode", study.mode.name().to_string()),
+            ("axes", atlas.axes.join(",")),
+            ("hexamap_version", env!("CARGO_PKG_VERSION").to_string()),
+        ];
+        write_hdf5(&atlas, &crate::io::partial(&path), &attributes).map_err(|e| {
+            AtlasError::Write {
+                path: path.clone(),
+                cause: e.to_string(),
+            }
+        })?;
+    }
+    for file in &files {
+        std::fs::rename(crate::io::partial(file), file).map_err(write_error(file))?;
+    }
+    Ok((atlas, summary, files))
+}

@@ -1,0 +1,457 @@
+//! `hexamap atlas` end to end: the Fig. 3 crossing against `hexamap pose`, a coarse and a
+//! fine grid on the same surfaces, every sign change of a map refined (none lost, none
+//! invented), boundary points on |K| = ρ or on the named actuator limit, and
+//! thread-count determinism.
+
+use assert_cmd::Command;
+use hexamap::kinematics::{Pose, solve_chains};
+use hexamap::metrics::{MetricSettings, evaluate};
+use hexamap::robot::presets::preset;
+use hexamap::robot::{Robot, WorkingMode};
+use serde_json::Value;
+use std::collections::{BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+
+fn hexamap() -> Command {
+    Command::cargo_bin("hexamap").unwrap()
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hexamap-atlas-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+type Row = HashMap<String, String>;
+
+fn read_csv(path: &Path) -> Vec<Row> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            header
+                .iter()
+                .cloned()
+                .zip(r.iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+fn num(row: &Row, key: &str) -> f64 {
+    row[key]
+        .parse()
+        .unwrap_or_else(|_| panic!("{key} = '{}'", row[key]))
+}
+
+/// Runs `hexamap atlas` on `study` into `out` and returns its rows and summary.
+fn atlas(study: &Path, out: &Path, extra: &[&str]) -> (Vec<Row>, Value) {
+    hexamap()
+        .args(["atlas", study.to_str().unwrap(), "--output"])
+        .arg(out)
+        .args(["--force", "--quiet"])
+        .args(extra)
+        .assert()
+        .success();
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("atlas-summary.json")).unwrap())
+            .unwrap();
+    (read_csv(&out.join("atlas.csv")), summary)
+}
+
+fn write_study(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn pose_of(row: &Row) -> [f64; 6] {
+    ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"].map(|k| num(row, k))
+}
+
+fn coordinate(axis: &str) -> usize {
+    ["x", "y", "z", "roll", "pitch", "yaw"]
+        .iter()
+        .position(|c| *c == axis)
+        .unwrap()
+}
+
+/// `pose` moved by `ds` (mm or deg) along coordinate `k`.
+fn moved(pose: [f64; 6], k: usize, ds: f64) -> Pose {
+    let mut p = pose;
+    p[k] += ds;
+    Pose::from_mm_deg(p)
+}
+
+#[test]
+fn the_fig3_crossing_is_refined_and_matches_hexamap_pose() {
+    let out = temp_dir("fig3");
+    let (rows, summary) = atlas(&repo("studies/paper-fig3.toml"), &out, &[]);
+    assert!(out.join("atlas.h5").exists(), "the study asks for hdf5");
+    let parallel: Vec<&Row> = rows.iter().filter(|r| r["type"] == "II").collect();
+    assert_eq!(parallel.len(), 1, "{rows:?}");
+    assert_eq!(summary["per_type"]["II"], 1);
+    let row = parallel[0];
+    let x = num(row, "x_mm");
+    assert!(x > 150.0 && x < 200.0, "x = {x}");
+    assert_eq!(row["axis"], "path");
+    assert_eq!(row["converged"], "1");
+    let robot = preset("paper").unwrap();
+    let settings = MetricSettings::for_robot(&robot);
+    let det_at = |x: f64| {
+        evaluate(
+            &robot,
+            &Pose::from_mm_deg([x, 0.0, -350.0, 0.0, 0.0, 0.0]),
+            WorkingMode::ElbowOut,
+            &settings,
+        )
+        .unwrap()
+        .det_jx_n
+    };
+    // Within 1e-6 mm: det_jx changes sign across [x - 1e-6, x + 1e-6].
+    assert!(
+        det_at(x - 1e-6).signum() != det_at(x + 1e-6).signum(),
+        "no sign change within 1e-6 mm of x = {x}"
+    );
+    // |det_jx_n| is no more than its slope times the tolerance.
+    let slope = (det_at(x + 1e-3) - det_at(x - 1e-3)) / 2e-3;
+    let value = num(row, "det_jx_n");
+    assert!(
+        value.abs() <= slope.abs() * 1e-6,
+        "|det_jx_n| = {value:e}, slope {slope:e} per mm"
+    );
+    assert_eq!(num(row, "value"), value);
+    // The metrics there are those `hexamap pose` gives at that pose.
+    let pose_arg = format!("{x},0,-350,0,0,0");
+    let output = hexamap()
+        .args(["pose", "--robot", "paper", "--pose", &pose_arg, "--json"])
+        .output()
+        .unwrap();
+    assert!(output.status.success());
+    let json: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let close = |a: f64, b: f64, abs: f64| (a - b).abs() <= abs;
+    assert!(close(json["det_jx_n"].as_f64().unwrap(), value, 1e-12));
+    assert!(close(
+        json["fe"][0].as_f64().unwrap(),
+        num(row, "fe_min"),
+        1e-9
+    ));
+    assert!(close(
+        1.0 / json["cond"].as_f64().unwrap(),
+        1.0 / num(row, "cond"),
+        1e-12
+    ));
+    for j in 0..6 {
+        assert!(close(
+            json["theta_deg"][j].as_f64().unwrap(),
+            num(row, &format!("theta{}_deg", j + 1)),
+            1e-9
+        ));
+        assert!(close(
+            json["ti"][j].as_f64().unwrap(),
+            num(row, &format!("ti{}", j + 1)),
+            1e-12
+        ));
+    }
+}
+
+const XZ_SLICE: &str = r#"version = 1
+[robot]
+use = "paper"
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 0, 0]
+[[sampler.axis]]
+coordinate = "z"
+from = -1000
+to = -200
+step = STEP
+[[sampler.axis]]
+coordinate = "x"
+from = -600
+to = 600
+step = STEP
+[atlas]
+tolerance_mm = TOL
+"#;
+
+#[test]
+fn a_coarse_and_a_fine_grid_find_the_same_surfaces() {
+    let dir = temp_dir("surfaces");
+    let study = |name: &str, step: &str, tol: &str| {
+        write_study(
+            &dir,
+            name,
+            &XZ_SLICE.replace("STEP", step).replace("TOL", tol),
+        )
+    };
+    let (coarse, _) = atlas(&study("coarse", "40", "1e-3"), &dir.join("coarse"), &[]);
+    let (fine, _) = atlas(&study("fine", "10", "1e-6"), &dir.join("fine"), &[]);
+    let mut checked = [0usize; 2];
+    for (k, kind) in ["II", "boundary"].iter().enumerate() {
+        for c in coarse.iter().filter(|r| r["type"] == *kind) {
+            // The fine grid has the coarse grid's lines: the same crossing lies on the
+            // same line, within both tolerances.
+            let axis = coordinate(&c["axis"]);
+            let p = pose_of(c);
+            let nearest = fine
+                .iter()
+                .filter(|f| f["type"] == *kind && f["axis"] == c["axis"])
+                .map(pose_of)
+                .filter(|q| (0..6).all(|i| i == axis || (q[i] - p[i]).abs() < 1e-9))
+                .map(|q| (q[axis] - p[axis]).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest <= 1e-3 + 1e-6,
+                "{kind} at {p:?} (axis {}): nearest fine point {nearest} mm away",
+                c["axis"]
+            );
+            checked[k] += 1;
+        }
+    }
+    assert!(
+        checked[0] >= 10 && checked[1] >= 50,
+        "too few crossings: {checked:?}"
+    );
+}
+
+/// The set of (node, axis) edges from the map's own CSV: det_jx sign changes between
+/// reachable neighbours, and reachable/unreachable pairs.
+fn map_edges(map: &[Row], shape: &[usize], axes: &[String]) -> [BTreeSet<(u64, String)>; 2] {
+    let reachable: Vec<bool> = map.iter().map(|r| r["reachable"] == "1").collect();
+    let positive: Vec<bool> = map
+        .iter()
+        .map(|r| {
+            r["det_jx"]
+                .parse::<f64>()
+                .is_ok_and(|d| d.is_sign_positive())
+        })
+        .collect();
+    let mut strides = vec![1usize; shape.len()];
+    for k in (0..shape.len() - 1).rev() {
+        strides[k] = strides[k + 1] * shape[k + 1];
+    }
+    let mut sets = [BTreeSet::new(), BTreeSet::new()];
+    for i in 0..map.len() {
+        for (a, &stride) in strides.iter().enumerate() {
+            if (i / stride) % shape[a] + 1 == shape[a] {
+                continue;
+            }
+            let n = i + stride;
+            if reachable[i] && reachable[n] && positive[i] != positive[n] {
+                sets[0].insert((i as u64, axes[a].clone()));
+            }
+            if reachable[i] != reachable[n] {
+                sets[1].insert((i as u64, axes[a].clone()));
+            }
+        }
+    }
+    sets
+}
+
+#[test]
+fn every_sign_change_of_the_map_is_refined_once() {
+    let dir = temp_dir("counts");
+    let study = repo("studies/paper-atlas.toml");
+    let (rows, summary) = atlas(&study, &dir.join("atlas"), &["--formats", "csv"]);
+    hexamap()
+        .args(["map", study.to_str().unwrap(), "--output"])
+        .arg(dir.join("map"))
+        .args(["--force", "--quiet", "--formats", "csv"])
+        .assert()
+        .success();
+    let map_summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("map/summary.json")).unwrap())
+            .unwrap();
+    let det_rows: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r["quantity"] == "det_jx_n")
+        .collect();
+    assert_eq!(
+        det_rows.len() as u64,
+        map_summary["det_jx_sign_change_edges"].as_u64().unwrap()
+    );
+    assert_eq!(summary["det_jx_sign_change_edges"], det_rows.len());
+    let shape: Vec<usize> = serde_json::from_value(map_summary["grid_shape"].clone()).unwrap();
+    let axes: Vec<String> = serde_json::from_value(map_summary["grid_axes"].clone()).unwrap();
+    let map = read_csv(&dir.join("map/map.csv"));
+    let [det, boundary] = map_edges(&map, &shape, &axes);
+    let edges_of = |rows: &[&Row]| -> BTreeSet<(u64, String)> {
+        rows.iter()
+            .map(|r| (r["node"].parse().unwrap(), r["axis"].clone()))
+            .collect()
+    };
+    assert_eq!(edges_of(&det_rows), det, "det_jx sign changes");
+    let boundary_rows: Vec<&Row> = rows.iter().filter(|r| r["type"] == "boundary").collect();
+    assert_eq!(
+        boundary_rows.len(),
+        boundary.len(),
+        "one row per boundary edge"
+    );
+    assert_eq!(edges_of(&boundary_rows), boundary, "boundary edges");
+    assert!(det.len() > 1000 && boundary.len() > 1000);
+    // Rows come sorted by edge, and the neighbour is the next node along the axis.
+    let keys: Vec<(u64, usize)> = rows
+        .iter()
+        .map(|r| {
+            let a = axes.iter().position(|x| *x == r["axis"]).unwrap();
+            (r["node"].parse().unwrap(), a)
+        })
+        .collect();
+    assert!(keys.windows(2).all(|w| w[0] <= w[1]));
+    assert!(rows.iter().all(|r| r["converged"] == "1"));
+}
+
+/// ρ − |K| of chain j at `pose` (hexa-model §3), from the robot geometry directly.
+fn ik_gap(robot: &Robot, pose: &Pose, j: usize) -> f64 {
+    let chain = &robot.chains[j];
+    let pi = pose.position + pose.rotation() * chain.bp;
+    let d = pi - chain.ps;
+    let (a, b) = (d.dot(&chain.r), d.dot(&chain.e.cross(&chain.r)));
+    let k = (d.norm_squared() + chain.l * chain.l - chain.h * chain.h) / (2.0 * chain.l);
+    a.hypot(b) - k.abs()
+}
+
+fn chain_of(status: &str) -> usize {
+    status
+        .rsplit("chain")
+        .next()
+        .unwrap()
+        .parse::<usize>()
+        .unwrap()
+        - 1
+}
+
+#[test]
+fn boundary_points_sit_on_the_named_limit() {
+    // No IK solution: |K| = ρ for the named chain, within its slope times the tolerance.
+    let dir = temp_dir("boundary");
+    let (rows, _) = atlas(
+        &repo("studies/paper-atlas-tilted.toml"),
+        &dir.join("tilted"),
+        &["--formats", "csv"],
+    );
+    let robot = preset("paper").unwrap();
+    let mut no_ik = 0;
+    for r in rows.iter().filter(|r| r["type"] == "boundary") {
+        assert!(r["limit"].starts_with("no_ik_chain"), "{}", r["limit"]);
+        let j = chain_of(&r["limit"]);
+        let (p, k) = (pose_of(r), coordinate(&r["axis"]));
+        let gap = ik_gap(&robot, &Pose::from_mm_deg(p), j);
+        let slope =
+            (ik_gap(&robot, &moved(p, k, 1e-4), j) - ik_gap(&robot, &moved(p, k, -1e-4), j)).abs()
+                / 2e-4;
+        assert!(
+            gap >= 0.0 && gap <= slope * 1e-6 * 1.01 + 1e-15,
+            "chain {}: ρ − |K| = {gap:e} m at {p:?}, slope {slope:e} m/mm",
+            j + 1
+        );
+        no_ik += 1;
+    }
+    assert!(no_ik > 1000, "{no_ik}");
+
+    // Actuator limits: θ_j at the named limit.
+    let study = write_study(
+        &dir,
+        "limited",
+        &XZ_SLICE
+            .replace("STEP", "20")
+            .replace("TOL", "1e-6")
+            .replace(
+                "[sampler]",
+                "[robot.set]\nlimits.theta_deg = [0, 90]\n[sampler]",
+            ),
+    );
+    let (rows, summary) = atlas(&study, &dir.join("limited"), &[]);
+    let mut limited = robot.clone();
+    limited.limits.theta = [None; 6];
+    let mut at_limit = 0;
+    for r in rows
+        .iter()
+        .filter(|r| r["limit"].starts_with("theta_limit"))
+    {
+        let j = chain_of(&r["limit"]);
+        let (p, k) = (pose_of(r), coordinate(&r["axis"]));
+        let theta = num(r, &format!("theta{}_deg", j + 1));
+        let theta_at = |pose: &Pose| {
+            solve_chains(&limited, pose, WorkingMode::ElbowOut)
+                .unwrap()
+                .theta[j]
+                .to_degrees()
+        };
+        let slope = (theta_at(&moved(p, k, 1e-4)) - theta_at(&moved(p, k, -1e-4))).abs() / 2e-4;
+        let distance = (theta - 0.0).abs().min((theta - 90.0).abs());
+        assert!(
+            (0.0..=90.0).contains(&theta) && distance <= slope * 1e-6 * 1.01 + 1e-12,
+            "θ{} = {theta} deg at {p:?}, slope {slope} deg/mm",
+            j + 1
+        );
+        at_limit += 1;
+    }
+    assert!(at_limit > 20, "{at_limit}: {summary}");
+}
+
+#[test]
+fn the_atlas_is_the_same_for_any_thread_count() {
+    let dir = temp_dir("threads");
+    let study = repo("studies/paper-atlas-tilted.toml");
+    let mut outputs = Vec::new();
+    for threads in ["1", "2", "8"] {
+        let out = dir.join(threads);
+        atlas(&study, &out, &["--threads", threads, "--formats", "csv"]);
+        outputs.push(
+            ["atlas.csv", "atlas-band.csv", "atlas-summary.json"]
+                .map(|f| std::fs::read(out.join(f)).unwrap()),
+        );
+    }
+    assert!(outputs[0][0].len() > 100_000);
+    assert_eq!(outputs[0], outputs[1]);
+    assert_eq!(outputs[0], outputs[2]);
+}
+
+#[test]
+fn an_existing_atlas_is_kept_without_force() {
+    let out = temp_dir("exists");
+    let study = repo("studies/paper-fig3.toml");
+    atlas(&study, &out, &[]);
+    let stderr = hexamap()
+        .args(["atlas", study.to_str().unwrap(), "--output"])
+        .arg(&out)
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    let stderr = String::from_utf8(stderr).unwrap();
+    assert!(
+        stderr.contains("atlas.csv' already exists: pass --force"),
+        "{stderr}"
+    );
+    // A random sampler has no edges.
+    let dir = temp_dir("random");
+    let random = write_study(
+        &dir,
+        "random",
+        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"random\"\nlow = [0,0,-400,0,0,0]\nhigh = [10,10,-390,0,0,0]\ncount = 5\nseed = 1\n",
+    );
+    let stderr = hexamap()
+        .args(["atlas", random.to_str().unwrap(), "--output"])
+        .arg(dir.join("o"))
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    assert!(
+        String::from_utf8(stderr)
+            .unwrap()
+            .contains("`sampler.kind` = \"random\": an atlas needs neighbours"),
+    );
+}
