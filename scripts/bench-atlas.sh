@@ -16,13 +16,19 @@ seconds() {
     awk -v a="$start" -v b="$end" 'BEGIN { printf "%.3f", b - a }'
 }
 median() { printf '%s\n' "$@" | sort -g | sed -n 2p; }
-maps=() atlases=()
+maps=() atlases=() refinements=()
 for run in 1 2 3; do
     maps+=("$(seconds "$bin" map "$study" --output "$out/map" --force --quiet)")
     atlases+=("$(seconds "$bin" atlas "$study" --output "$out/atlas" --force --quiet)")
+    # The atlas's own split: "done in T s (nodes N s, refinement R s)".
+    refinements+=("$("$bin" atlas "$study" --output "$out/atlas" --force 2>&1 >/dev/null |
+        sed -n 's/.*refinement \([0-9.]*\) s.*/\1/p')")
 done
 m=$(median "${maps[@]}")
 a=$(median "${atlases[@]}")
-printf 'map    runs: %s s, median %.3f s\n' "${maps[*]}" "$m"
-printf 'atlas  runs: %s s, median %.3f s\n' "${atlases[*]}" "$a"
-awk -v a="$a" -v m="$m" 'BEGIN { printf "ratio atlas/map = %.3f\n", a / m }'
+r=$(median "${refinements[@]}")
+printf 'map         runs: %s s, median %.3f s\n' "${maps[*]}" "$m"
+printf 'atlas       runs: %s s, median %.3f s\n' "${atlases[*]}" "$a"
+printf 'refinement  runs: %s s, median %.3f s\n' "${refinements[*]}" "$r"
+awk -v a="$a" -v m="$m" -v r="$r" 'BEGIN {
+    printf "ratio atlas/map = %.3f (whole atlas run), refinement/map = %.3f\n", a / m, r / m }'

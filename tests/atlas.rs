@@ -455,3 +455,70 @@ fn an_existing_atlas_is_kept_without_force() {
             .contains("`sampler.kind` = \"random\": an atlas needs neighbours"),
     );
 }
+
+#[test]
+fn a_six_dimensional_grid_refines_every_sign_change_on_every_axis() {
+    let dir = temp_dir("6d");
+    let mut text = String::from(
+        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n",
+    );
+    for (axis, from, to, steps) in [
+        ("x", 150, 210, 4),
+        ("y", -20, 20, 3),
+        ("z", -370, -330, 3),
+        ("roll", -6, 6, 3),
+        ("pitch", -6, 6, 3),
+        ("yaw", -6, 6, 3),
+    ] {
+        text.push_str(&format!(
+            "[[sampler.axis]]\ncoordinate = \"{axis}\"\nfrom = {from}\nto = {to}\nsteps = {steps}\n"
+        ));
+    }
+    let study = write_study(&dir, "six", &text);
+    let (rows, summary) = atlas(&study, &dir.join("atlas"), &[]);
+    hexamap()
+        .args(["map", study.to_str().unwrap(), "--output"])
+        .arg(dir.join("map"))
+        .args(["--force", "--quiet"])
+        .assert()
+        .success();
+    let map_summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("map/summary.json")).unwrap())
+            .unwrap();
+    let axes: Vec<String> = serde_json::from_value(map_summary["grid_axes"].clone()).unwrap();
+    let shape: Vec<usize> = serde_json::from_value(map_summary["grid_shape"].clone()).unwrap();
+    let [det, boundary] = map_edges(&read_csv(&dir.join("map/map.csv")), &shape, &axes);
+    let of = |pick: &dyn Fn(&Row) -> bool| -> BTreeSet<(u64, String)> {
+        rows.iter()
+            .filter(|r| pick(r))
+            .map(|r| (r["node"].parse().unwrap(), r["axis"].clone()))
+            .collect()
+    };
+    assert_eq!(of(&|r| r["quantity"] == "det_jx_n"), det);
+    assert_eq!(of(&|r| r["type"] == "boundary"), boundary);
+    // 972 nodes: 972/4·3 edges along x, 972/3·2 along each other axis.
+    assert_eq!(summary["edges_examined"], 729 + 5 * 648);
+    // Crossings along the angle axes too, each refined to 1e-6 deg.
+    let on_angles: Vec<&Row> = rows
+        .iter()
+        .filter(|r| {
+            r["quantity"] == "det_jx_n" && ["roll", "pitch", "yaw"].contains(&r["axis"].as_str())
+        })
+        .collect();
+    assert!(
+        !on_angles.is_empty() && det.len() > 50,
+        "{} det edges",
+        det.len()
+    );
+    let robot = preset("paper").unwrap();
+    let settings = MetricSettings::for_robot(&robot);
+    for r in on_angles {
+        let (p, k) = (pose_of(r), coordinate(&r["axis"]));
+        let det = |ds: f64| {
+            evaluate(&robot, &moved(p, k, ds), WorkingMode::ElbowOut, &settings)
+                .unwrap()
+                .det_jx
+        };
+        assert!(det(-1e-6).signum() != det(1e-6).signum(), "{p:?} along {k}");
+    }
+}
