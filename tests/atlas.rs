@@ -522,3 +522,74 @@ fn a_six_dimensional_grid_refines_every_sign_change_on_every_axis() {
         assert!(det(-1e-6).signum() != det(1e-6).signum(), "{p:?} along {k}");
     }
 }
+
+/// The angle between the rod and the mounting axis of chain j's joint at Pa (`at_arm`) or
+/// at Pi, from the pose and θ_j, written out from the robot geometry.
+fn cone_angle(robot: &Robot, pose: &Pose, theta_deg: f64, j: usize, at_arm: bool) -> f64 {
+    let c = &robot.chains[j];
+    let theta = theta_deg.to_radians();
+    let arm = c.r * theta.cos() + c.e.cross(&c.r) * theta.sin();
+    let pi = pose.position + pose.rotation() * c.bp;
+    let rod = pi - (c.ps + arm * c.l);
+    if at_arm {
+        let m = robot.limits.pa_axis[j];
+        let axis = arm * m.x + c.e * m.y + c.e.cross(&arm) * m.z;
+        rod.angle(&axis)
+    } else {
+        (-rod).angle(&(pose.rotation() * robot.limits.pi_axis[j]))
+    }
+}
+
+#[test]
+fn cone_boundaries_sit_on_the_cone() {
+    let dir = temp_dir("cones");
+    let robot_file = repo("tests/data/good/paper_limits.toml");
+    let text = std::fs::read_to_string(repo("studies/paper-atlas.toml"))
+        .unwrap()
+        .replace(
+            "use = \"paper\"",
+            &format!("use = \"{}\"", robot_file.display()),
+        );
+    let (rows, summary) = atlas(
+        &write_study(&dir, "cones", &text),
+        &dir.join("o"),
+        &["--formats", "csv"],
+    );
+    let robot = hexamap::robot::file::load(robot_file.to_str().unwrap()).unwrap();
+    let mut count = [0usize; 2];
+    for r in rows.iter().filter(|r| r["limit"].starts_with("cone_")) {
+        let at_arm = r["limit"].starts_with("cone_pa");
+        let max = if at_arm {
+            robot.limits.cone_pa
+        } else {
+            robot.limits.cone_pi
+        }
+        .unwrap();
+        let j = chain_of(&r["limit"]);
+        let (p, k) = (pose_of(r), coordinate(&r["axis"]));
+        let theta = num(r, &format!("theta{}_deg", j + 1));
+        let angle = cone_angle(&robot, &Pose::from_mm_deg(p), theta, j, at_arm);
+        // The slope of the angle along the edge, by the IK without limits.
+        let mut free = robot.clone();
+        free.limits = hexamap::robot::Limits {
+            cone_pa: None,
+            cone_pi: None,
+            theta: [None; 6],
+            rod_diameter: None,
+            ..free.limits
+        };
+        let angle_at = |ds: f64| {
+            let pose = moved(p, k, ds);
+            let ik = solve_chains(&free, &pose, WorkingMode::ElbowOut).unwrap();
+            cone_angle(&robot, &pose, ik.theta[j].to_degrees(), j, at_arm)
+        };
+        let slope = (angle_at(1e-4) - angle_at(-1e-4)).abs() / 2e-4;
+        assert!(
+            angle <= max + 1e-12 && max - angle <= slope * 1e-6 * 1.01 + 1e-12,
+            "{} at {p:?}: angle {angle} rad, cone {max} rad, slope {slope} rad/mm",
+            r["limit"]
+        );
+        count[usize::from(!at_arm)] += 1;
+    }
+    assert!(count[0] > 100 && count[1] > 100, "{count:?}: {summary}");
+}
