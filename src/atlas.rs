@@ -1000,3 +1000,65 @@ pub fn run_study(
     }
     Ok((atlas, summary, files))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The root estimate lies within `dt` of the true root, whatever the shape: smooth,
+    /// flat on one side (regula falsi's slow case), a root next to an end, a jump.
+    #[test]
+    fn illinois_keeps_the_bracket_and_reaches_the_tolerance() {
+        let dt = 1e-9;
+        type Case = (f64, fn(f64) -> f64);
+        let cases: [Case; 5] = [
+            (0.3, |t| t - 0.3),
+            (0.7, |t| (t - 0.7).powi(3) * 1e6),
+            (1e-12, |t| (t - 1e-12).exp_m1()),
+            (0.999_999_999_9, |t| {
+                (t - 0.999_999_999_9) * (1.0 + 1e8 * t * t)
+            }),
+            (0.25, |t| if t < 0.25 { -1.0 } else { 2.0 }),
+        ];
+        for (root, f) in cases {
+            let calls = std::cell::Cell::new(0);
+            let (t, ok) = illinois(
+                |t| {
+                    calls.set(calls.get() + 1);
+                    Some(f(t))
+                },
+                f(0.0),
+                f(1.0),
+                dt,
+            );
+            assert!(ok);
+            assert!((t - root).abs() <= dt, "root {root}: got {t}");
+            assert!(calls.get() <= 100, "root {root}: {} probes", calls.get());
+        }
+        // A probe without a value stops it, reported as not converged.
+        let (_, ok) = illinois(|t| (t < 0.4).then_some(t - 0.5), -0.5, 0.5, dt);
+        assert!(!ok);
+    }
+
+    #[test]
+    fn the_parameter_tolerance_holds_in_every_coordinate() {
+        let tol = Tolerances {
+            mm: 1e-6,
+            deg: 1e-3,
+        };
+        let a = [0.0; 6];
+        // 30 mm along x: 1e-6 / 30 of the edge.
+        let b = [0.03, 0.0, 0.0, 0.0, 0.0, 0.0];
+        assert!((parameter_tolerance(&a, &b, tol) - 1e-6 / 30.0).abs() < 1e-18);
+        // 2 deg of roll and 1 mm of z: the tighter one wins.
+        let b = [0.0, 0.0, 0.001, 2f64.to_radians(), 0.0, 0.0];
+        assert!((parameter_tolerance(&a, &b, tol) - 1e-6).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_quantity_vanishes_within_its_slope_times_the_step() {
+        assert!(vanishes(|t| Some(t - 0.5), 0.5 + 1e-10, 1e-9));
+        assert!(!vanishes(|t| Some(t - 0.5), 0.5 + 1e-8, 1e-9));
+        assert!(!vanishes(|t| Some(1.0 + t), 0.5, 1e-9));
+    }
+}
