@@ -168,11 +168,12 @@ fn source_tables_load_back_to_the_same_robot_bit_for_bit() {
 
 #[test]
 fn table_keys_name_every_table_of_a_robot_file() {
-    for table in ["", "hexa", "chain", "limits", "stiffness"] {
+    for table in ["", "hexa", "chain", "limits", "stiffness", "mass"] {
         assert!(!table_keys(table).unwrap().is_empty(), "{table}");
     }
     assert!(table_keys("hexa").unwrap().contains(&"h_mm"));
-    assert_eq!(table_keys("mass"), None);
+    assert!(table_keys("mass").unwrap().contains(&"c_ml_mm"));
+    assert_eq!(table_keys("masses"), None);
 }
 
 #[test]
@@ -268,6 +269,7 @@ fn crossed_pairing_gives_consistent_rods() {
         mode: WorkingMode::ElbowOut,
         limits: Limits::none(),
         actuator_stiffness: [1.0; CHAINS],
+        mass: None,
     };
     for robot in [robot, good("crossed.toml")] {
         let home = home_pose(&robot, robot.mode).expect("a reachable home on the central axis");
@@ -380,6 +382,13 @@ fn bad_files_cover_the_required_cases() {
         "invalid_toml",
         "unreachable_home",
         "mass_table",
+        "mass_negative",
+        "mass_inertia_unphysical",
+        "mass_inertia_length",
+        "mass_payload_incomplete",
+        "mass_typo",
+        "mass_per_chain_length",
+        "mass_zero_gear",
     ] {
         assert!(
             data("bad").join(format!("{name}.toml")).is_file(),

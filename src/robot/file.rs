@@ -25,8 +25,22 @@
 //!     not give keep the defaults of [`Limits::none`] (they matter only for the cones).
 //! - `[stiffness]` (optional): `actuator_nm_per_rad` = one number for every chain or an
 //!   array of six (N·m/rad, > 0). Default [`DEFAULT_ACTUATOR_STIFFNESS`].
-//! - `[mass]`: reserved for the platform's, arms' and rods' mass properties, which
-//!   arrive with the dynamics work; rejected for now ("not supported yet").
+//! - `[mass]` (optional): the mass model for inverse dynamics (hexa-model §7), see
+//!   [`super::mass`]. Masses in kg, lengths in mm, inertias in kg·m²:
+//!   - `arm_kg`, `c_ml_mm` (centre of mass from Ps along the arm), `arm_inertia_kg_m2`
+//!     (about the centre of mass, axis parallel to e), required; `rotor_inertia_kg_m2`
+//!     (motor rotor, default 0) and `gear_ratio` (motor turns per arm turn, default 1);
+//!   - `rod_kg`, `c_mh_mm` (centre of mass from Pa along the rod), `rod_inertia_kg_m2`
+//!     (transverse, about the centre of mass), required;
+//!   - each of the above one number for every chain or an array of six;
+//!   - `platform_kg`, `gp_mm` (Gp, platform frame, from Pc) and `platform_inertia_kg_m2`
+//!     (about Gp, platform axes: `[Ixx, Iyy, Izz]` or `[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`,
+//!     tensor entries, Ixy = −∫xy dm), required;
+//!   - `payload_kg`, `payload_com_mm`, `payload_inertia_kg_m2` (optional, all three or none);
+//!   - `gravity_m_s2` (world frame, z up; default [0, 0, −9.80665]);
+//!   - `wrench_n_nm = [fx, fy, fz, mx, my, mz]`: external wrench on the platform at Pc,
+//!     world axes (default zero);
+//!   - `assumption = "..."` (optional): says the values are assumed, shown in reports.
 //!
 //! # Parametric form (hexa-model §2)
 //! ```toml
@@ -58,6 +72,7 @@
 //!   (platform frame), unit vectors: the mounting axes of the joints at Pa and Pi;
 //! - optional `stiffness_nm_per_rad` (overrides `[stiffness]`).
 
+use super::mass::{ArmMass, MassModel, RigidMass, RodMass};
 use super::parametric::{Pairing, ParametricHexa};
 use super::presets::{DEFAULT_ACTUATOR_STIFFNESS, PRESET_NAMES, preset};
 use super::{CHAINS, Chain, Limits, Robot, Vec3, WorkingMode};
@@ -65,6 +80,7 @@ use crate::kinematics::inverse::{IkSolution, Unreachable, solve_chains};
 use crate::kinematics::limits::centred_mounting_axes;
 use crate::kinematics::pose::Pose;
 use crate::units::{deg, mm};
+use nalgebra::{Matrix3, Vector6};
 use std::path::Path;
 use toml::{Table, Value};
 
@@ -162,17 +178,23 @@ pub fn from_table(table: &Table, origin: &str) -> Result<Robot, RobotError> {
 
 /// The robot file behind a preset name or a file path, as a TOML table in its own form,
 /// and the origin to load it with: a file as written; the `paper` preset in the
-/// parametric form ([`super::show::parametric_toml`]), every other preset as
+/// parametric form ([`super::show::parametric_toml`], with its `[mass]` table), every other preset as
 /// [`super::show::to_toml`] writes it. [`from_table`] gives back exactly the robot of
 /// [`load`] (tested bit for bit), so a caller can edit the table first.
 pub fn source_table(spec: &str) -> Result<(Table, String), RobotError> {
     let (text, origin) = if let Some(robot) = preset(spec) {
         let text = match spec {
-            "paper" => super::show::parametric_toml(
-                &robot.name,
-                robot.mode,
-                &super::presets::paper_geometry(),
-            ),
+            "paper" => {
+                let mut text = super::show::parametric_toml(
+                    &robot.name,
+                    robot.mode,
+                    &super::presets::paper_geometry(),
+                );
+                if let Some(mass) = &robot.mass {
+                    text.push_str(&super::show::mass_toml(mass));
+                }
+                text
+            }
             _ => super::show::to_toml(&robot),
         };
         (text, spec.to_string())
@@ -192,7 +214,7 @@ pub fn source_table(spec: &str) -> Result<(Table, String), RobotError> {
 }
 
 /// The keys a table of a robot file accepts: `""` for the top level, then `hexa`,
-/// `chain` (each `[[chain]]`), `limits` and `stiffness`; `None` for any other name.
+/// `chain` (each `[[chain]]`), `limits`, `stiffness` and `mass`; `None` for any other name.
 pub fn table_keys(table: &str) -> Option<Vec<&'static str>> {
     let keys = match table {
         "" => TOP_KEYS,
@@ -200,6 +222,7 @@ pub fn table_keys(table: &str) -> Option<Vec<&'static str>> {
         "chain" => CHAIN_KEYS,
         "limits" => LIMITS_KEYS,
         "stiffness" => STIFFNESS_KEYS,
+        "mass" => MASS_KEYS,
         _ => return None,
     };
     Some(keys.iter().map(|k| k.name).collect())
@@ -252,7 +275,10 @@ const TOP_KEYS: &[Key] = &[
     key("chain", "the explicit form, six [[chain]] tables"),
     key("limits", "the designer's limits, a [limits] table"),
     key("stiffness", "the actuators' stiffness, a [stiffness] table"),
-    key("mass", "reserved for mass properties"),
+    key(
+        "mass",
+        "the mass model for inverse dynamics, a [mass] table",
+    ),
 ];
 
 const HEXA_KEYS: &[Key] = &[
@@ -343,6 +369,65 @@ const STIFFNESS_KEYS: &[Key] = &[key(
     "actuator_nm_per_rad",
     "the actuator stiffness, N·m/rad: one number or an array of 6",
 )];
+
+const MASS_KEYS: &[Key] = &[
+    key("arm_kg", "the arm's mass, kg: one number or an array of 6"),
+    key(
+        "c_ml_mm",
+        "c_ml, the arm's centre of mass from Ps along the arm, mm: one number or an array of 6",
+    ),
+    key(
+        "arm_inertia_kg_m2",
+        "the arm's inertia about its centre of mass, axis parallel to e, kg·m²: one number or an array of 6",
+    ),
+    key(
+        "rotor_inertia_kg_m2",
+        "the motor rotor's inertia about its shaft, kg·m²: one number or an array of 6",
+    ),
+    key(
+        "gear_ratio",
+        "motor turns per arm turn: one number or an array of 6",
+    ),
+    key("rod_kg", "the rod's mass, kg: one number or an array of 6"),
+    key(
+        "c_mh_mm",
+        "c_mh, the rod's centre of mass from Pa along the rod, mm: one number or an array of 6",
+    ),
+    key(
+        "rod_inertia_kg_m2",
+        "the rod's transverse inertia about its centre of mass, kg·m²: one number or an array of 6",
+    ),
+    key("platform_kg", "the platform's mass, kg"),
+    key(
+        "gp_mm",
+        "Gp, the platform's centre of mass in the platform frame, from Pc, [x, y, z] in mm",
+    ),
+    key(
+        "platform_inertia_kg_m2",
+        "the platform's inertia about Gp, platform axes, [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg·m²",
+    ),
+    key("payload_kg", "the payload's mass, kg"),
+    key(
+        "payload_com_mm",
+        "the payload's centre of mass in the platform frame, from Pc, [x, y, z] in mm",
+    ),
+    key(
+        "payload_inertia_kg_m2",
+        "the payload's inertia about its centre of mass, platform axes, [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg·m²",
+    ),
+    key(
+        "gravity_m_s2",
+        "the gravity acceleration, world frame (z up), [x, y, z] in m/s²",
+    ),
+    key(
+        "wrench_n_nm",
+        "the external wrench on the platform at Pc, world axes, [fx, fy, fz, mx, my, mz] in N and N·m",
+    ),
+    key(
+        "assumption",
+        "what the values assume, when they are not a design's data",
+    ),
+];
 
 /// Half-width of the band around 1 (norm) and 0 (dot product) accepted as "unit" and
 /// "perpendicular"; inside it the vectors are normalised / orthogonalised.
@@ -442,6 +527,14 @@ struct Bound {
     value: f64,
     field: &'static str,
     chain_level: bool,
+}
+
+/// Which values a mass property accepts.
+#[derive(Clone, Copy, PartialEq)]
+enum Sign {
+    Any,
+    NonNegative,
+    Positive,
 }
 
 /// What a chain of the explicit form adds to the geometry.
@@ -705,13 +798,6 @@ impl Reader<'_> {
                 ),
             ));
         }
-        if top.has("mass") {
-            return Err(self.invalid(
-                "mass",
-                "`mass`: not supported yet: mass properties arrive with the dynamics work; remove the [mass] table"
-                    .to_string(),
-            ));
-        }
         let name = match self.string(&top, "name")? {
             Some(name) if name.trim().is_empty() => {
                 return Err(self.invalid("name", "`name` must not be empty: give the robot a name, or remove the key to use the file name".into()));
@@ -748,12 +834,14 @@ impl Reader<'_> {
 
         let (limits, home) = self.limits(&top, &extras)?;
         let actuator_stiffness = self.stiffness(&top, &extras)?;
+        let mass = self.mass(&top)?;
         let mut robot = Robot {
             name,
             chains,
             mode,
             limits,
             actuator_stiffness,
+            mass,
         };
         self.mounting_axes(&mut robot, home, &extras)?;
         Ok(robot)
@@ -835,6 +923,194 @@ impl Reader<'_> {
             }
         }
         Ok(stiffness)
+    }
+
+    /// The `[mass]` table, when there is one.
+    fn mass(&self, top: &Section) -> Result<Option<MassModel>, RobotError> {
+        let Some(s) = self.table(top, "mass", MASS_KEYS)? else {
+            return Ok(None);
+        };
+        let arm_kg = self.per_chain(&s, "arm_kg", None, Sign::NonNegative)?;
+        let c_ml = self.per_chain(&s, "c_ml_mm", None, Sign::Any)?;
+        let arm_inertia = self.per_chain(&s, "arm_inertia_kg_m2", None, Sign::NonNegative)?;
+        let rotor = self.per_chain(&s, "rotor_inertia_kg_m2", Some(0.0), Sign::NonNegative)?;
+        let gear = self.per_chain(&s, "gear_ratio", Some(1.0), Sign::Positive)?;
+        let rod_kg = self.per_chain(&s, "rod_kg", None, Sign::NonNegative)?;
+        let c_mh = self.per_chain(&s, "c_mh_mm", None, Sign::Any)?;
+        let rod_inertia = self.per_chain(&s, "rod_inertia_kg_m2", None, Sign::NonNegative)?;
+        let arms = std::array::from_fn(|j| ArmMass {
+            mass: arm_kg[j],
+            c_ml: mm(c_ml[j]),
+            inertia: arm_inertia[j],
+            rotor_inertia: rotor[j],
+            gear_ratio: gear[j],
+        });
+        let rods = std::array::from_fn(|j| RodMass {
+            mass: rod_kg[j],
+            c_mh: mm(c_mh[j]),
+            inertia: rod_inertia[j],
+        });
+        let platform = self.rigid(&s, "platform_kg", "gp_mm", "platform_inertia_kg_m2")?;
+        let payload_keys = ["payload_kg", "payload_com_mm", "payload_inertia_kg_m2"];
+        let payload = if payload_keys.iter().any(|k| s.has(k)) {
+            if let Some(absent) = payload_keys.iter().find(|k| !s.has(k)) {
+                let field = s.field(absent);
+                return Err(self.invalid(
+                    &field,
+                    format!(
+                        "missing field `{field}` ({}): a payload needs all of `payload_kg`, `payload_com_mm` and `payload_inertia_kg_m2`; add it or remove the other payload fields",
+                        s.what(absent)
+                    ),
+                ));
+            }
+            Some(self.rigid(&s, payload_keys[0], payload_keys[1], payload_keys[2])?)
+        } else {
+            None
+        };
+        let gravity = match self.numbers::<3>(&s, "gravity_m_s2")? {
+            Some(g) => Vec3::new(g[0], g[1], g[2]),
+            None => MassModel::default_gravity(),
+        };
+        let external_wrench = match self.numbers::<6>(&s, "wrench_n_nm")? {
+            Some(w) => Vector6::from_row_slice(&w),
+            None => Vector6::zeros(),
+        };
+        let assumption = self.string(&s, "assumption")?.map(str::to_string);
+        Ok(Some(MassModel {
+            arms,
+            rods,
+            platform,
+            payload,
+            gravity,
+            external_wrench,
+            assumption,
+        }))
+    }
+
+    /// A mass property of every chain: one number, or an array of six.
+    fn per_chain(
+        &self,
+        s: &Section,
+        key: &str,
+        default: Option<f64>,
+        sign: Sign,
+    ) -> Result<[f64; CHAINS], RobotError> {
+        let (field, what) = (s.field(key), s.what(key));
+        let values = match (s.get(key), default) {
+            (None, Some(d)) => return Ok([d; CHAINS]),
+            (None, None) => return Err(self.missing(s, key)),
+            (Some(Value::Array(items)), _) => {
+                if items.len() != CHAINS {
+                    return Err(self.invalid(
+                        &field,
+                        format!(
+                            "`{field}` must be one number or an array of {CHAINS} numbers (one per chain), found an array of {} value(s)",
+                            items.len()
+                        ),
+                    ));
+                }
+                let mut out = [0.0; CHAINS];
+                for (j, item) in items.iter().enumerate() {
+                    let label = format!("value for chain {}", j + 1);
+                    out[j] = self.element_number(&field, what, &label, item)?;
+                    self.check_sign(&field, what, Some(&label), out[j], sign)?;
+                }
+                return Ok(out);
+            }
+            (Some(other), _) => self.value_number(&field, what, other)?,
+        };
+        self.check_sign(&field, what, None, values, sign)?;
+        Ok([values; CHAINS])
+    }
+
+    fn check_sign(
+        &self,
+        field: &str,
+        what: &str,
+        label: Option<&str>,
+        x: f64,
+        sign: Sign,
+    ) -> Result<(), RobotError> {
+        let subject = match label {
+            Some(label) => format!("the {label} of `{field}`"),
+            None => format!("`{field}`"),
+        };
+        let fix = match sign {
+            Sign::Any => return Ok(()),
+            Sign::NonNegative if x >= 0.0 => return Ok(()),
+            Sign::Positive if x > 0.0 => return Ok(()),
+            Sign::NonNegative => "must not be negative",
+            Sign::Positive => "must be positive",
+        };
+        let give = if sign == Sign::Positive {
+            "greater than 0"
+        } else {
+            "0 or more"
+        };
+        Err(self.invalid(
+            field,
+            format!("{subject} {fix} ({what}), found {x}: give a value {give}"),
+        ))
+    }
+
+    /// A rigid body of the platform: mass, centre of mass (mm) and inertia tensor.
+    fn rigid(
+        &self,
+        s: &Section,
+        mass_key: &str,
+        com_key: &str,
+        inertia_key: &str,
+    ) -> Result<RigidMass, RobotError> {
+        let mass = self.number(s, mass_key)?;
+        let mass = self.required(s, mass_key, mass)?;
+        let field = s.field(mass_key);
+        self.check_sign(&field, s.what(mass_key), None, mass, Sign::NonNegative)?;
+        let com = self.numbers::<3>(s, com_key)?;
+        let com = self.required(s, com_key, com)?;
+        let inertia = self.inertia_tensor(s, inertia_key)?;
+        Ok(RigidMass {
+            mass,
+            com: Vec3::new(mm(com[0]), mm(com[1]), mm(com[2])),
+            inertia,
+        })
+    }
+
+    /// `[Ixx, Iyy, Izz]` or `[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`, checked to be physical.
+    fn inertia_tensor(&self, s: &Section, key: &str) -> Result<Matrix3<f64>, RobotError> {
+        let (field, what) = (s.field(key), s.what(key));
+        let value = self.required(s, key, s.get(key))?;
+        let Value::Array(items) = value else {
+            return Err(self.wrong_type(&field, "an array of 3 or 6 numbers", what, value));
+        };
+        if items.len() != 3 && items.len() != 6 {
+            return Err(self.invalid(
+                &field,
+                format!(
+                    "`{field}` must be an array of 3 numbers [Ixx, Iyy, Izz] or 6 [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] ({what}), found an array of {} value(s)",
+                    items.len()
+                ),
+            ));
+        }
+        let names = ["Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"];
+        let mut v = [0.0; 6];
+        for (i, item) in items.iter().enumerate() {
+            v[i] = self.element_number(&field, what, names[i], item)?;
+        }
+        let tensor = Matrix3::new(v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2]);
+        let mut moments: Vec<f64> = tensor.symmetric_eigenvalues().iter().copied().collect();
+        moments.sort_by(f64::total_cmp);
+        let scale = moments[2].abs().max(f64::MIN_POSITIVE);
+        let tolerance = 1e-9 * scale;
+        if moments[0] < -tolerance || moments[2] > moments[0] + moments[1] + tolerance {
+            return Err(self.invalid(
+                &field,
+                format!(
+                    "`{field}` is not the inertia tensor of a body: its principal moments {} must be at least 0 and each at most the sum of the other two; check the values (products of inertia are the tensor's entries, Ixy = -∫xy dm)",
+                    show_vec(&moments)
+                ),
+            ));
+        }
+        Ok(tensor)
     }
 
     /// The mounting axes: the file's own, else centred at the home pose when the file

@@ -1,10 +1,12 @@
-//! The robot model: six R-S-S chains, their limits and the actuators' stiffness.
+//! The robot model: six R-S-S chains, their limits, the actuators' stiffness and the
+//! mass properties.
 //!
 //! A [`Robot`] is immutable once built and validated; every algorithm borrows it.
 //! All quantities are SI and every vector is in the world frame, except `bp`
 //! and `pi_axis`, which are fixed in the platform frame.
 
 pub mod file;
+pub mod mass;
 pub mod parametric;
 pub mod presets;
 pub mod show;
@@ -146,6 +148,8 @@ pub struct Robot {
     pub limits: Limits,
     /// Actuator stiffness k_j about e_j (N·m/rad), for the `stiff_*` metrics.
     pub actuator_stiffness: [f64; CHAINS],
+    /// Mass properties for inverse dynamics; `None` when the robot file has no `[mass]`.
+    pub mass: Option<mass::MassModel>,
 }
 
 impl Robot {

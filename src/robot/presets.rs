@@ -42,6 +42,8 @@ pub fn preset(name: &str) -> Option<Robot> {
         mode: WorkingMode::ElbowOut,
         limits: Limits::none(),
         actuator_stiffness: [DEFAULT_ACTUATOR_STIFFNESS; CHAINS],
+        // Assumed, not the paper's: see `mass::PAPER_MASS_ASSUMPTION`.
+        mass: Some(super::mass::paper_mass()),
     })
 }
 
@@ -136,6 +138,7 @@ pub fn stewartjs() -> Robot {
             ..Limits::none()
         },
         actuator_stiffness: [DEFAULT_ACTUATOR_STIFFNESS; CHAINS],
+        mass: None,
     };
     let home = Pose::new(Vec3::new(0.0, 0.0, stewartjs_home_height()), Vec3::zeros());
     // The home pose is reachable (tests check it); should it ever not be, the mounting

@@ -1,5 +1,6 @@
 //! Human-readable and TOML renderings of a robot's derived geometry.
 
+use super::mass::MassModel;
 use super::parametric::ParametricHexa;
 use super::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{deg, mm, to_deg, to_mm};
@@ -128,10 +129,135 @@ pub fn describe(robot: &Robot) -> String {
             .rod_diameter
             .map_or_else(|| "none".to_string(), |d| format!("{:.3} mm", to_mm(d)))
     );
+    match &robot.mass {
+        None => {
+            let _ = writeln!(
+                out,
+                "\nMass model: none (add a [mass] table for inverse dynamics)"
+            );
+        }
+        Some(mass) => describe_mass(&mut out, mass),
+    }
     // Centred headings leave trailing blanks.
     out.lines()
         .map(|line| format!("{}\n", line.trim_end()))
         .collect()
+}
+
+/// The mass model as a table (kg, mm, kg·m²), its assumption first.
+fn describe_mass(out: &mut String, mass: &MassModel) {
+    let _ = writeln!(out, "\nMass model (kg, mm, kg·m²; world frame, z up)");
+    if let Some(note) = &mass.assumption {
+        let _ = writeln!(out, "ASSUMPTION: {note}");
+    }
+    let _ = writeln!(
+        out,
+        "chain | {:>9} | {:>9} | {:>11} | {:>11} | {:>6} | {:>9} | {:>9} | {:>11}",
+        "arm kg", "c_ml", "arm I", "rotor I", "gear", "rod kg", "c_mh", "rod I"
+    );
+    for j in 0..CHAINS {
+        let (a, r) = (&mass.arms[j], &mass.rods[j]);
+        let _ = writeln!(
+            out,
+            "{:^5} | {:>9.4} | {:>9.3} | {:>11.4e} | {:>11.4e} | {:>6} | {:>9.4} | {:>9.3} | {:>11.4e}",
+            j + 1,
+            a.mass,
+            to_mm(a.c_ml),
+            a.inertia,
+            a.rotor_inertia,
+            a.gear_ratio,
+            r.mass,
+            to_mm(r.c_mh),
+            r.inertia
+        );
+    }
+    let bodies = std::iter::once(("platform", &mass.platform))
+        .chain(mass.payload.as_ref().map(|p| ("payload", p)));
+    for (name, body) in bodies {
+        let i = &body.inertia;
+        let _ = writeln!(
+            out,
+            "{name}: {:.4} kg, centre of mass (platform frame) {} mm, inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] = [{:.4e}, {:.4e}, {:.4e}, {:.4e}, {:.4e}, {:.4e}]",
+            body.mass,
+            vec_mm(&body.com),
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 2)]
+        );
+    }
+    if mass.payload.is_none() {
+        let _ = writeln!(out, "payload: none");
+    }
+    let g = mass.gravity;
+    let _ = writeln!(out, "gravity: [{}, {}, {}] m/s²", g.x, g.y, g.z);
+    let w = &mass.external_wrench;
+    let _ = writeln!(
+        out,
+        "external wrench at Pc (world): f = [{}, {}, {}] N, m = [{}, {}, {}] N·m",
+        w[0], w[1], w[2], w[3], w[4], w[5]
+    );
+}
+
+/// The `[mass]` table of a robot file that loads back to `mass` bit for bit.
+pub fn mass_toml(mass: &MassModel) -> String {
+    let mut out = String::from("\n[mass]\n");
+    if let Some(note) = &mass.assumption {
+        let _ = writeln!(out, "assumption = {}", toml_string(note));
+    }
+    let per_chain = |values: [f64; CHAINS], edge: fn(f64) -> String| {
+        if values.iter().all(|v| v.to_bits() == values[0].to_bits()) {
+            edge(values[0])
+        } else {
+            let parts: Vec<String> = values.iter().map(|v| edge(*v)).collect();
+            format!("[{}]", parts.join(", "))
+        }
+    };
+    type Row = (&'static str, [f64; CHAINS], fn(f64) -> String);
+    let rows: [Row; 8] = [
+        ("arm_kg", mass.arms.map(|a| a.mass), float),
+        ("c_ml_mm", mass.arms.map(|a| a.c_ml), mm_value),
+        ("arm_inertia_kg_m2", mass.arms.map(|a| a.inertia), float),
+        (
+            "rotor_inertia_kg_m2",
+            mass.arms.map(|a| a.rotor_inertia),
+            float,
+        ),
+        ("gear_ratio", mass.arms.map(|a| a.gear_ratio), float),
+        ("rod_kg", mass.rods.map(|r| r.mass), float),
+        ("c_mh_mm", mass.rods.map(|r| r.c_mh), mm_value),
+        ("rod_inertia_kg_m2", mass.rods.map(|r| r.inertia), float),
+    ];
+    for (key, values, edge) in rows {
+        let _ = writeln!(out, "{key} = {}", per_chain(values, edge));
+    }
+    let tensor = |i: &nalgebra::Matrix3<f64>| {
+        format!(
+            "[{}, {}, {}, {}, {}, {}]",
+            float(i[(0, 0)]),
+            float(i[(1, 1)]),
+            float(i[(2, 2)]),
+            float(i[(0, 1)]),
+            float(i[(0, 2)]),
+            float(i[(1, 2)])
+        )
+    };
+    let p = &mass.platform;
+    let _ = writeln!(out, "platform_kg = {}", float(p.mass));
+    let _ = writeln!(out, "gp_mm = {}", mm_array(&p.com));
+    let _ = writeln!(out, "platform_inertia_kg_m2 = {}", tensor(&p.inertia));
+    if let Some(p) = &mass.payload {
+        let _ = writeln!(out, "payload_kg = {}", float(p.mass));
+        let _ = writeln!(out, "payload_com_mm = {}", mm_array(&p.com));
+        let _ = writeln!(out, "payload_inertia_kg_m2 = {}", tensor(&p.inertia));
+    }
+    let _ = writeln!(out, "gravity_m_s2 = {}", plain_array(&mass.gravity));
+    let w = &mass.external_wrench;
+    let parts: Vec<String> = w.iter().map(|x| float(*x)).collect();
+    let _ = writeln!(out, "wrench_n_nm = [{}]", parts.join(", "));
+    out
 }
 
 /// The value to write at the edge (mm, degrees) for the SI value `si`, chosen so that
@@ -254,6 +380,9 @@ pub fn to_toml(robot: &Robot) -> String {
             "stiffness_nm_per_rad = {}",
             float(robot.actuator_stiffness[j])
         );
+    }
+    if let Some(mass) = &robot.mass {
+        out.push_str(&mass_toml(mass));
     }
     out
 }
