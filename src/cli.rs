@@ -28,6 +28,8 @@ pub enum Command {
     /// Join the shards of a study run with `map --shard i/N` into the outputs one
     /// unsharded run writes (identical CSV, HDF5 datasets and summary).
     Merge(MergeArgs),
+    /// Inverse dynamics at one state: actuator torques and every joint force (Newton-Euler).
+    Dynamics(DynamicsArgs),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -167,6 +169,33 @@ pub struct FkArgs {
     /// Newton iterations allowed.
     #[arg(long, default_value_t = 50)]
     pub max_iterations: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct DynamicsArgs {
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// The pose x,y,z,roll,pitch,yaw of the tool point Pc (mm, degrees).
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
+    pub pose: [f64; 6],
+    /// The platform twist vx,vy,vz,wx,wy,wz: velocity of Pc (mm/s) and angular velocity
+    /// (deg/s), world axes.
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
+    pub twist: [f64; 6],
+    /// The twist rate ax,ay,az,alx,aly,alz: acceleration of Pc (mm/s²) and angular
+    /// acceleration (deg/s²), world axes.
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
+    pub accel: [f64; 6],
+    /// External wrench fx,fy,fz,mx,my,mz on the platform at Pc (N, N·m, world axes),
+    /// instead of the robot file's.
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
+    pub wrench: Option<[f64; 6]>,
+    /// Also compute the torques by virtual work and print the difference.
+    #[arg(long)]
+    pub check: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

@@ -6,6 +6,7 @@
 //! [v_Pc; ω] and wrenches [f; m_Pc], both in world axes. Orientation is roll-pitch-yaw,
 //! R = Rz(yaw)·Ry(pitch)·Rx(roll).
 
+pub mod dynamics;
 pub mod home;
 pub mod io;
 pub mod jacobian;

@@ -27,6 +27,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Fk(args) => fk(args),
         Command::Map(args) => map(args),
         Command::Merge(args) => merge(args),
+        Command::Dynamics(args) => dynamics(args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -50,6 +51,51 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// `hexamap dynamics`: one state through Newton-Euler (and virtual work with --check).
+/// Exit code 1 when the state has no dynamics (unreachable, singular).
+fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
+    use hexamap::dynamics::{self, report::DynamicsReport, report::twist_from_edge};
+    let (robot, mode) = load_robot(&args.robot)?;
+    let mut mass = robot.mass.clone().with_context(|| {
+        format!(
+            "robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics)",
+            args.robot.robot
+        )
+    })?;
+    if let Some(w) = args.wrench {
+        mass.external_wrench = nalgebra::Vector6::from_row_slice(&w);
+    }
+    let pose = Pose::from_mm_deg(args.pose);
+    let (twist, rate) = (twist_from_edge(args.twist), twist_from_edge(args.accel));
+    let result = dynamics::newton_euler(&robot, &mass, &pose, mode, &twist, &rate);
+    let check = args
+        .check
+        .then(|| dynamics::virtual_work(&robot, &mass, &pose, mode, &twist, &rate));
+    let report = DynamicsReport {
+        robot: &robot,
+        mass: &mass,
+        pose: &pose,
+        mode,
+        twist: &twist,
+        rate: &rate,
+        result: &result,
+        check: check.as_ref(),
+    };
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report.json()).context("writing JSON")?
+        );
+    } else {
+        print!("{}", report.text());
+    }
+    Ok(if result.is_ok() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn load_robot(args: &RobotArgs) -> Result<(Robot, WorkingMode)> {

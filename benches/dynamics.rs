@@ -1,0 +1,78 @@
+//! One inverse-dynamics sample (pose, twist, twist rate -> every joint force and torque),
+//! as samples per second. `cargo bench --bench dynamics`
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use hexamap::dynamics::{Twist, newton_euler, virtual_work};
+use hexamap::kinematics::{Pose, solve_chains};
+use hexamap::robot::presets::preset;
+use std::hint::black_box;
+
+/// Reachable states spread over the paper preset's workspace (a fixed lattice, no RNG),
+/// each with a twist and a twist rate of a fast pick-and-place motion.
+fn states(count: usize) -> Vec<(Pose, Twist, Twist)> {
+    let robot = preset("paper").unwrap();
+    let mut out = Vec::with_capacity(count);
+    let mut k = 0u64;
+    while out.len() < count {
+        k += 1;
+        let f = |m: u64, span: f64| ((k * m) % 1000) as f64 / 1000.0 * 2.0 * span - span;
+        let pose = Pose::from_mm_deg([
+            f(7919, 150.0),
+            f(104729, 150.0),
+            -425.0 + f(1299709, 100.0),
+            f(15485863, 15.0),
+            f(32452843, 15.0),
+            f(49979687, 15.0),
+        ]);
+        let twist = Twist::new(
+            f(3, 2.0),
+            f(5, 2.0),
+            f(7, 1.0),
+            f(11, 2.0),
+            f(13, 2.0),
+            f(17, 2.0),
+        );
+        let rate = Twist::new(
+            f(19, 30.0),
+            f(23, 30.0),
+            f(29, 20.0),
+            f(31, 40.0),
+            f(37, 40.0),
+            f(41, 40.0),
+        );
+        if solve_chains(&robot, &pose, robot.mode).is_ok() {
+            out.push((pose, twist, rate));
+        }
+    }
+    out
+}
+
+fn bench(c: &mut Criterion) {
+    let robot = preset("paper").unwrap();
+    let mass = robot.mass.clone().unwrap();
+    let states = states(1024);
+    let mut group = c.benchmark_group("dynamics");
+    group.throughput(Throughput::Elements(states.len() as u64));
+    group.bench_function("newton_euler", |b| {
+        b.iter(|| {
+            for (pose, twist, rate) in &states {
+                black_box(
+                    newton_euler(&robot, &mass, black_box(pose), robot.mode, twist, rate).ok(),
+                );
+            }
+        })
+    });
+    group.bench_function("virtual_work", |b| {
+        b.iter(|| {
+            for (pose, twist, rate) in &states {
+                black_box(
+                    virtual_work(&robot, &mass, black_box(pose), robot.mode, twist, rate).ok(),
+                );
+            }
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,296 @@
+//! Newton-Euler inverse dynamics, following the paper's roadmap (§4.1):
+//! 1. velocities and accelerations of Pi, Pa and every centre of mass (no rod spin);
+//! 2. (with 3.) each rod's Euler equation about Pa gives the part of f_b perpendicular to
+//!    the rod;
+//! 4. the platform's six Newton-Euler equations give the six axial parts; each rod's
+//!    Newton equation then gives f_c;
+//! 5. each arm's Newton equation gives f_a, its Euler equation about Ps the bearing moment
+//!    m_a (⊥ e) and the actuator torque τ (about e).
+
+use super::{DynamicsError, SINGULAR, Twist};
+use crate::kinematics::inverse::{IkSolution, solve_chains_into};
+use crate::kinematics::{Pose, solve_chains};
+use crate::robot::mass::MassModel;
+use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
+use nalgebra::Matrix3;
+
+/// One chain's kinematics and forces (SI, world frame).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ChainDynamics {
+    /// Actuator angle θ (rad), its rate θ̇ (rad/s) and acceleration θ̈ (rad/s²).
+    pub theta: f64,
+    pub theta_dot: f64,
+    pub theta_ddot: f64,
+    /// Velocity and acceleration of the platform joint Pi.
+    pub v_pi: Vec3,
+    pub a_pi: Vec3,
+    /// Velocity and acceleration of the arm tip Pa.
+    pub v_pa: Vec3,
+    pub a_pa: Vec3,
+    /// The rod's angular velocity and acceleration (both ⊥ the rod: no spin).
+    pub omega_rod: Vec3,
+    pub alpha_rod: Vec3,
+    /// Velocity and acceleration of the arm's centre of mass (Ps + c_ml·l/|l|).
+    pub v_g_arm: Vec3,
+    pub a_g_arm: Vec3,
+    /// Velocity and acceleration of the rod's centre of mass (Pa + c_mh·h/|h|).
+    pub v_g_rod: Vec3,
+    pub a_g_rod: Vec3,
+    /// Force of the rod on the platform at Pi (N).
+    pub f_b: Vec3,
+    /// Force of the arm on the rod at Pa (N).
+    pub f_c: Vec3,
+    /// Force of the ground on the arm at Ps (N).
+    pub f_a: Vec3,
+    /// Bearing moment of the ground on the arm at Ps, perpendicular to e (N·m).
+    pub m_a: Vec3,
+    /// Actuator torque about e on the joint side of the gear, rotor inertia included (N·m).
+    pub tau: f64,
+    /// The same torque at the motor shaft, τ / N (N·m).
+    pub tau_motor: f64,
+}
+
+/// Every quantity of one state (SI, world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dynamics {
+    pub chains: [ChainDynamics; CHAINS],
+    /// Velocity and acceleration of the platform's centre of mass Gp (without payload).
+    pub v_gp: Vec3,
+    pub a_gp: Vec3,
+}
+
+impl Dynamics {
+    /// The six torques τ_j (N·m).
+    pub fn tau(&self) -> [f64; CHAINS] {
+        self.chains.map(|c| c.tau)
+    }
+}
+
+/// Newton-Euler inverse dynamics of `robot` with mass model `mass` at `pose` (in `mode`),
+/// twist `twist` = [v_Pc; ω] and twist rate `rate` = [v̇_Pc; ω̇], world axes, SI.
+pub fn newton_euler(
+    robot: &Robot,
+    mass: &MassModel,
+    pose: &Pose,
+    mode: WorkingMode,
+    twist: &Twist,
+    rate: &Twist,
+) -> Result<Dynamics, DynamicsError> {
+    let mut ik = empty_ik();
+    solve_chains_into(robot, pose, mode, &mut ik)?;
+    newton_euler_at(robot, mass, &ik, twist, rate)
+}
+
+fn empty_ik() -> IkSolution {
+    let zero = Vec3::zeros();
+    IkSolution {
+        theta: [0.0; CHAINS],
+        rotation: Matrix3::zeros(),
+        b: [zero; CHAINS],
+        pa: [zero; CHAINS],
+        pi: [zero; CHAINS],
+        l: [zero; CHAINS],
+        h: [zero; CHAINS],
+    }
+}
+
+/// [`newton_euler`] at a pose already solved.
+pub fn newton_euler_at(
+    robot: &Robot,
+    mass: &MassModel,
+    ik: &IkSolution,
+    twist: &Twist,
+    rate: &Twist,
+) -> Result<Dynamics, DynamicsError> {
+    let v = Vec3::new(twist[0], twist[1], twist[2]);
+    let w = Vec3::new(twist[3], twist[4], twist[5]);
+    let a = Vec3::new(rate[0], rate[1], rate[2]);
+    let alpha = Vec3::new(rate[3], rate[4], rate[5]);
+    let g = mass.gravity;
+    let mut out = [ChainDynamics::default(); CHAINS];
+    let mut h_unit = [Vec3::zeros(); CHAINS];
+    // The rods' perpendicular forces on the platform.
+    let mut fb_perp = [Vec3::zeros(); CHAINS];
+
+    // Steps 1-3, chain by chain.
+    for j in 0..CHAINS {
+        let chain = &robot.chains[j];
+        let (b, l, h) = (ik.b[j], ik.l[j], ik.h[j]);
+        let c = &mut out[j];
+        c.theta = ik.theta[j];
+        let wb = w.cross(&b);
+        c.v_pi = v + wb;
+        c.a_pi = a + alpha.cross(&b) + w.cross(&wb);
+        // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
+        let el = chain.e.cross(&l);
+        let jq = h.dot(&el);
+        if jq.abs() <= SINGULAR * chain.l * chain.h {
+            return Err(DynamicsError::SerialSingularity { chain: j + 1 });
+        }
+        c.theta_dot = h.dot(&c.v_pi) / jq;
+        c.v_pa = el * c.theta_dot;
+        let dv = c.v_pi - c.v_pa;
+        // d²|h|²/dt² = 0: h·(a_Pi − a_Pa) + |v_Pi − v_Pa|² = 0, a_Pa = θ̈ e×l − θ̇² l.
+        let td2 = c.theta_dot * c.theta_dot;
+        c.theta_ddot = (h.dot(&c.a_pi) + td2 * h.dot(&l) + dv.norm_squared()) / jq;
+        c.a_pa = el * c.theta_ddot - l * td2;
+        let da = c.a_pi - c.a_pa;
+        let h2 = h.norm_squared();
+        let inv_h2 = 1.0 / h2;
+        c.omega_rod = h.cross(&dv) * inv_h2;
+        c.alpha_rod = h.cross(&da) * inv_h2;
+        let hn = h / h2.sqrt();
+        h_unit[j] = hn;
+        let rod = &mass.rods[j];
+        let rg = hn * rod.c_mh;
+        let wr = c.omega_rod.cross(&rg);
+        c.v_g_rod = c.v_pa + wr;
+        c.a_g_rod = c.a_pa + c.alpha_rod.cross(&rg) + c.omega_rod.cross(&wr);
+        // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
+        // (ω × Iω = 0 for a slender rod turning about a transverse axis).
+        let moment = rg.cross(&((g - c.a_g_rod) * rod.mass)) - c.alpha_rod * rod.inertia;
+        fb_perp[j] = moment.cross(&h) * inv_h2;
+        // The arm's centre of mass.
+        let ln = l / chain.l;
+        let rl = ln * mass.arms[j].c_ml;
+        let erl = chain.e.cross(&rl);
+        c.v_g_arm = erl * c.theta_dot;
+        c.a_g_arm = erl * c.theta_ddot - rl * td2;
+    }
+
+    // Step 4: the platform (with its payload) about Pc, world axes.
+    let body = mass.carried();
+    let rot = ik.rotation;
+    let gp = rot * body.com;
+    let inertia = rot * body.inertia * rot.transpose();
+    let wgp = w.cross(&gp);
+    let a_g = a + alpha.cross(&gp) + w.cross(&wgp);
+    let force = (a_g - g) * body.mass - mass.external_wrench.fixed_rows::<3>(0);
+    let moment = inertia * alpha + w.cross(&(inertia * w)) + gp.cross(&force)
+        - mass.external_wrench.fixed_rows::<3>(3)
+        + gp.cross(&mass.external_wrench.fixed_rows::<3>(0));
+    // Σ f_b = force, Σ b × f_b = moment; f_b = s ĥ + f_b⊥.
+    let mut m = [[0.0; 7]; 6];
+    let (mut rf, mut rm) = (force, moment);
+    for j in 0..CHAINS {
+        let bh = ik.b[j].cross(&h_unit[j]);
+        rf -= fb_perp[j];
+        rm -= ik.b[j].cross(&fb_perp[j]);
+        for k in 0..3 {
+            m[k][j] = h_unit[j][k];
+            m[k + 3][j] = bh[k];
+        }
+    }
+    for k in 0..3 {
+        m[k][6] = rf[k];
+        m[k + 3][6] = rm[k];
+    }
+    let s = solve6(m).ok_or(DynamicsError::ParallelSingularity)?;
+
+    // Step 5: f_c from each rod's Newton equation, then the arm.
+    for j in 0..CHAINS {
+        let chain = &robot.chains[j];
+        let c = &mut out[j];
+        let (rod, arm) = (&mass.rods[j], &mass.arms[j]);
+        c.f_b = h_unit[j] * s[j] + fb_perp[j];
+        c.f_c = c.f_b + (c.a_g_rod - g) * rod.mass;
+        c.f_a = c.f_c + (c.a_g_arm - g) * arm.mass;
+        // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
+        let rl = ik.l[j] * (arm.c_ml / chain.l);
+        let required = chain.e * (arm.inertia * c.theta_ddot)
+            + rl.cross(&((c.a_g_arm - g) * arm.mass))
+            + ik.l[j].cross(&c.f_c);
+        let tau_arm = chain.e.dot(&required);
+        c.m_a = required - chain.e * tau_arm;
+        let n = arm.gear_ratio;
+        c.tau = tau_arm + n * n * arm.rotor_inertia * c.theta_ddot;
+        c.tau_motor = c.tau / n;
+    }
+
+    let gp_own = rot * mass.platform.com;
+    let w_own = w.cross(&gp_own);
+    Ok(Dynamics {
+        chains: out,
+        v_gp: v + w_own,
+        a_gp: a + alpha.cross(&gp_own) + w.cross(&w_own),
+    })
+}
+
+/// Solves the 6×6 system held as rows [A | rhs] by Gaussian elimination with partial
+/// pivoting; `None` when a pivot is (relatively) zero.
+#[inline]
+fn solve6(mut m: [[f64; 7]; 6]) -> Option<[f64; 6]> {
+    let scale = m
+        .iter()
+        .flat_map(|row| row[..6].iter())
+        .fold(0.0f64, |acc, x| acc.max(x.abs()));
+    for k in 0..6 {
+        let mut p = k;
+        for i in k + 1..6 {
+            if m[i][k].abs() > m[p][k].abs() {
+                p = i;
+            }
+        }
+        // A NaN pivot fails too.
+        if m[p][k].abs().partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        m.swap(k, p);
+        let inv = 1.0 / m[k][k];
+        for i in k + 1..6 {
+            let f = m[i][k] * inv;
+            if f != 0.0 {
+                for c in k..7 {
+                    m[i][c] -= f * m[k][c];
+                }
+            }
+        }
+    }
+    let mut x = [0.0; 6];
+    for k in (0..6).rev() {
+        let mut acc = m[k][6];
+        for c in k + 1..6 {
+            acc -= m[k][c] * x[c];
+        }
+        x[k] = acc / m[k][k];
+    }
+    Some(x)
+}
+
+/// Kinetic and potential energy (J) of every moving body at `pose` with twist `twist`,
+/// the rotors included; the potential is −Σ m g·r_G, zero at the world origin.
+pub fn energy(
+    robot: &Robot,
+    mass: &MassModel,
+    pose: &Pose,
+    mode: WorkingMode,
+    twist: &Twist,
+) -> Result<(f64, f64), DynamicsError> {
+    let ik = solve_chains(robot, pose, mode)?;
+    let state = newton_euler_at(robot, mass, &ik, twist, &Twist::zeros())?;
+    let g = mass.gravity;
+    let w = Vec3::new(twist[3], twist[4], twist[5]);
+    let v = Vec3::new(twist[0], twist[1], twist[2]);
+    let (mut kinetic, mut potential) = (0.0, 0.0);
+    for j in 0..CHAINS {
+        let (c, chain) = (&state.chains[j], &robot.chains[j]);
+        let (arm, rod) = (&mass.arms[j], &mass.rods[j]);
+        let n = arm.gear_ratio;
+        kinetic += 0.5 * arm.mass * c.v_g_arm.norm_squared()
+            + 0.5 * (arm.inertia + n * n * arm.rotor_inertia) * c.theta_dot * c.theta_dot
+            + 0.5 * rod.mass * c.v_g_rod.norm_squared()
+            + 0.5 * rod.inertia * c.omega_rod.norm_squared();
+        let g_arm = chain.ps + ik.l[j] * (arm.c_ml / chain.l);
+        let g_rod = ik.pa[j] + ik.h[j] * (rod.c_mh / ik.h[j].norm());
+        potential -= arm.mass * g.dot(&g_arm) + rod.mass * g.dot(&g_rod);
+    }
+    let rot = ik.rotation;
+    for body in std::iter::once(&mass.platform).chain(mass.payload.iter()) {
+        let r = rot * body.com;
+        let v_g = v + w.cross(&r);
+        let inertia = rot * body.inertia * rot.transpose();
+        kinetic += 0.5 * body.mass * v_g.norm_squared() + 0.5 * w.dot(&(inertia * w));
+        potential -= body.mass * g.dot(&(pose.position + r));
+    }
+    Ok((kinetic, potential))
+}
