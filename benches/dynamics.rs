@@ -2,7 +2,7 @@
 //! as samples per second. `cargo bench --bench dynamics`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hexamap::dynamics::{Twist, newton_euler, virtual_work};
+use hexamap::dynamics::{DynamicsData, Twist, newton_euler, newton_euler_in, virtual_work};
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::robot::presets::preset;
 use std::hint::black_box;
@@ -53,6 +53,32 @@ fn bench(c: &mut Criterion) {
     let states = states(1024);
     let mut group = c.benchmark_group("dynamics");
     group.throughput(Throughput::Elements(states.len() as u64));
+    // The inverse kinematics alone, a reference for the load of the machine: one sample of
+    // the dynamics starts with it.
+    group.bench_function("ik_only", |b| {
+        b.iter(|| {
+            for (pose, _, _) in &states {
+                black_box(solve_chains(&robot, black_box(pose), robot.mode).ok());
+            }
+        })
+    });
+    group.bench_function("newton_euler_in", |b| {
+        let mut data = DynamicsData::default();
+        b.iter(|| {
+            for (pose, twist, rate) in &states {
+                let ok = newton_euler_in(
+                    &robot,
+                    &mass,
+                    black_box(pose),
+                    robot.mode,
+                    twist,
+                    rate,
+                    &mut data,
+                );
+                black_box((ok.is_ok(), &data));
+            }
+        })
+    });
     group.bench_function("newton_euler", |b| {
         b.iter(|| {
             for (pose, twist, rate) in &states {

@@ -17,7 +17,9 @@ pub mod newton_euler;
 pub mod report;
 pub mod virtual_work;
 
-pub use newton_euler::{ChainDynamics, Dynamics, energy, newton_euler};
+pub use newton_euler::{
+    ChainDynamics, Dynamics, DynamicsData, energy, newton_euler, newton_euler_in,
+};
 pub use virtual_work::virtual_work;
 
 use crate::kinematics::Unreachable;

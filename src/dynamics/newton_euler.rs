@@ -8,8 +8,8 @@
 //!    m_a (⊥ e) and the actuator torque τ (about e).
 
 use super::{DynamicsError, SINGULAR, Twist};
+use crate::kinematics::Pose;
 use crate::kinematics::inverse::{IkSolution, solve_chains_into};
-use crate::kinematics::{Pose, solve_chains};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use nalgebra::Matrix3;
@@ -66,6 +66,36 @@ impl Dynamics {
     }
 }
 
+/// Scratch and result of [`newton_euler_in`], reused from sample to sample (Pinocchio's
+/// `Data`): the inverse kinematics and every quantity of the last state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicsData {
+    pub ik: IkSolution,
+    pub dynamics: Dynamics,
+}
+
+impl Default for DynamicsData {
+    fn default() -> Self {
+        let zero = Vec3::zeros();
+        DynamicsData {
+            ik: IkSolution {
+                theta: [0.0; CHAINS],
+                rotation: Matrix3::zeros(),
+                b: [zero; CHAINS],
+                pa: [zero; CHAINS],
+                pi: [zero; CHAINS],
+                l: [zero; CHAINS],
+                h: [zero; CHAINS],
+            },
+            dynamics: Dynamics {
+                chains: [ChainDynamics::default(); CHAINS],
+                v_gp: zero,
+                a_gp: zero,
+            },
+        }
+    }
+}
+
 /// Newton-Euler inverse dynamics of `robot` with mass model `mass` at `pose` (in `mode`),
 /// twist `twist` = [v_Pc; ω] and twist rate `rate` = [v̇_Pc; ω̇], world axes, SI.
 pub fn newton_euler(
@@ -76,38 +106,43 @@ pub fn newton_euler(
     twist: &Twist,
     rate: &Twist,
 ) -> Result<Dynamics, DynamicsError> {
-    let mut ik = empty_ik();
-    solve_chains_into(robot, pose, mode, &mut ik)?;
-    newton_euler_at(robot, mass, &ik, twist, rate)
+    let mut data = DynamicsData::default();
+    newton_euler_in(robot, mass, pose, mode, twist, rate, &mut data)?;
+    Ok(data.dynamics)
 }
 
-fn empty_ik() -> IkSolution {
-    let zero = Vec3::zeros();
-    IkSolution {
-        theta: [0.0; CHAINS],
-        rotation: Matrix3::zeros(),
-        b: [zero; CHAINS],
-        pa: [zero; CHAINS],
-        pi: [zero; CHAINS],
-        l: [zero; CHAINS],
-        h: [zero; CHAINS],
-    }
+/// [`newton_euler`] writing into `data`, for hot loops: a [`Dynamics`] is 2.3 kB, and
+/// moving it through `Result`s costs a good part of a sample. On error `data` is left
+/// partly written.
+#[inline]
+pub fn newton_euler_in(
+    robot: &Robot,
+    mass: &MassModel,
+    pose: &Pose,
+    mode: WorkingMode,
+    twist: &Twist,
+    rate: &Twist,
+    data: &mut DynamicsData,
+) -> Result<(), DynamicsError> {
+    solve_chains_into(robot, pose, mode, &mut data.ik)?;
+    newton_euler_at(robot, mass, &data.ik, twist, rate, &mut data.dynamics)
 }
 
-/// [`newton_euler`] at a pose already solved.
+/// [`newton_euler`] at a pose already solved, into `result`.
 pub fn newton_euler_at(
     robot: &Robot,
     mass: &MassModel,
     ik: &IkSolution,
     twist: &Twist,
     rate: &Twist,
-) -> Result<Dynamics, DynamicsError> {
+    result: &mut Dynamics,
+) -> Result<(), DynamicsError> {
     let v = Vec3::new(twist[0], twist[1], twist[2]);
     let w = Vec3::new(twist[3], twist[4], twist[5]);
     let a = Vec3::new(rate[0], rate[1], rate[2]);
     let alpha = Vec3::new(rate[3], rate[4], rate[5]);
     let g = mass.gravity;
-    let mut out = [ChainDynamics::default(); CHAINS];
+    let out = &mut result.chains;
     let mut h_unit = [Vec3::zeros(); CHAINS];
     // The rods' perpendicular forces on the platform.
     let mut fb_perp = [Vec3::zeros(); CHAINS];
@@ -209,11 +244,9 @@ pub fn newton_euler_at(
 
     let gp_own = rot * mass.platform.com;
     let w_own = w.cross(&gp_own);
-    Ok(Dynamics {
-        chains: out,
-        v_gp: v + w_own,
-        a_gp: a + alpha.cross(&gp_own) + w.cross(&w_own),
-    })
+    result.v_gp = v + w_own;
+    result.a_gp = a + alpha.cross(&gp_own) + w.cross(&w_own);
+    Ok(())
 }
 
 /// Solves the 6×6 system held as rows [A | rhs] by Gaussian elimination with partial
@@ -266,8 +299,9 @@ pub fn energy(
     mode: WorkingMode,
     twist: &Twist,
 ) -> Result<(f64, f64), DynamicsError> {
-    let ik = solve_chains(robot, pose, mode)?;
-    let state = newton_euler_at(robot, mass, &ik, twist, &Twist::zeros())?;
+    let mut data = DynamicsData::default();
+    newton_euler_in(robot, mass, pose, mode, twist, &Twist::zeros(), &mut data)?;
+    let (ik, state) = (&data.ik, &data.dynamics);
     let g = mass.gravity;
     let w = Vec3::new(twist[3], twist[4], twist[5]);
     let v = Vec3::new(twist[0], twist[1], twist[2]);
