@@ -199,6 +199,20 @@ pub struct DynamicsArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Run a point-to-point motion from --pose to this pose x,y,z,roll,pitch,yaw (mm,
+    /// degrees), quintic time law, at rest at both ends, and write its time series as CSV
+    /// (--twist and --accel are then not used).
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, conflicts_with_all = ["twist", "accel", "check", "json"])]
+    pub to: Option<[f64; 6]>,
+    /// Duration of the --to motion (s).
+    #[arg(long, default_value_t = 0.5, requires = "to")]
+    pub duration: f64,
+    /// Samples of the --to motion, both ends included.
+    #[arg(long, default_value_t = 101, requires = "to")]
+    pub samples: usize,
+    /// CSV file for the --to motion (default: standard output).
+    #[arg(long, requires = "to")]
+    pub output: Option<std::path::PathBuf>,
 }
 
 fn parse_numbers(text: &str) -> Result<Vec<f64>, String> {

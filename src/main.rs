@@ -68,6 +68,47 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
         mass.external_wrench = nalgebra::Vector6::from_row_slice(&w);
     }
     let pose = Pose::from_mm_deg(args.pose);
+    if let Some(end) = args.to {
+        let motion =
+            dynamics::trajectory::PointToPoint::new(pose, Pose::from_mm_deg(end), args.duration)
+                .with_context(|| {
+                    format!(
+                        "--duration must be a positive time in s, got {}",
+                        args.duration
+                    )
+                })?;
+        let mut sink: Box<dyn std::io::Write> = match &args.output {
+            Some(path) => Box::new(std::io::BufWriter::new(
+                std::fs::File::create(path)
+                    .with_context(|| format!("creating '{}'", path.display()))?,
+            )),
+            None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
+        };
+        let summary = dynamics::trajectory::write_series(
+            &robot,
+            &mass,
+            mode,
+            &motion,
+            args.samples,
+            &mut sink,
+        )
+        .and_then(|s| sink.flush().map(|_| s))
+        .context("writing the time series")?;
+        for (j, ((peak, at), rms)) in summary.peak_tau.iter().zip(&summary.rms_tau).enumerate() {
+            eprintln!(
+                "motor {}: peak |tau| {peak:.4} N·m at t = {at:.4} s, RMS {rms:.4} N·m",
+                j + 1
+            );
+        }
+        for (t, status) in &summary.failed {
+            eprintln!("t = {t} s: no dynamics ({status})");
+        }
+        return Ok(if summary.failed.is_empty() {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        });
+    }
     let (twist, rate) = (twist_from_edge(args.twist), twist_from_edge(args.accel));
     let result = dynamics::newton_euler(&robot, &mass, &pose, mode, &twist, &rate);
     let check = args

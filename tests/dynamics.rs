@@ -572,3 +572,132 @@ fn dynamics_command_reports_an_unreachable_state_and_a_robot_without_masses() {
         "{message}"
     );
 }
+
+#[test]
+fn point_to_point_motion_has_exact_rates_and_rests_at_both_ends() {
+    use hexamap::dynamics::trajectory::PointToPoint;
+    let start = Pose::from_mm_deg([0.0, 0.0, -450.0, 0.0, 0.0, 0.0]);
+    let end = Pose::from_mm_deg([100.0, 50.0, -400.0, 5.0, -3.0, 10.0]);
+    let motion = PointToPoint::new(start, end, 0.4).unwrap();
+    assert!(PointToPoint::new(start, end, 0.0).is_none());
+    let (p0, v0, a0) = motion.at(0.0);
+    let (p1, v1, a1) = motion.at(0.4);
+    assert!((p0.position - start.position).norm() < 1e-15);
+    assert!((p1.position - end.position).norm() < 1e-15);
+    assert!((p1.rotation() - end.rotation()).norm() < 1e-14);
+    for x in [v0, a0, v1, a1] {
+        assert!(x.norm() < 1e-12, "{x:?}");
+    }
+    let h = 1e-5;
+    for k in 1..10 {
+        let t = 0.04 * k as f64;
+        let (_, twist, rate) = motion.at(t);
+        let (pm, tm, _) = motion.at(t - h);
+        let (pp, tp, _) = motion.at(t + h);
+        let v = (pp.position - pm.position) / (2.0 * h);
+        // ω from the skew part of R(t+h)·R(t−h)ᵀ (sin of a tiny angle, without acos).
+        let m = pp.rotation() * pm.rotation().transpose();
+        let w = Vec3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        ) / (4.0 * h);
+        let fd_rate = (tp - tm) / (2.0 * h);
+        for i in 0..3 {
+            let (dv, dw) = ((twist[i] - v[i]).abs(), (twist[i + 3] - w[i]).abs());
+            assert!(dv < 1e-8 && dw < 1e-8, "t = {t}: {dv:e} {dw:e}");
+        }
+        assert!(
+            (rate - fd_rate).norm() < 1e-6 * (1.0 + rate.norm()),
+            "{rate:?} vs {fd_rate:?}"
+        );
+    }
+    // The power balance along it, with the paper preset's masses.
+    let robot = preset("paper").unwrap();
+    let mass = robot.mass.clone().unwrap();
+    let total = |t: f64| {
+        let (pose, twist, _) = motion.at(t);
+        let (k, p) = energy(&robot, &mass, &pose, robot.mode, &twist).unwrap();
+        k + p
+    };
+    for k in 1..20 {
+        let t = 0.02 * k as f64;
+        let (pose, twist, rate) = motion.at(t);
+        let d = newton_euler(&robot, &mass, &pose, robot.mode, &twist, &rate).unwrap();
+        let power: f64 = d.chains.iter().map(|c| c.tau * c.theta_dot).sum();
+        let dt = 1e-5;
+        let de = (total(t - 2.0 * dt) - 8.0 * total(t - dt) + 8.0 * total(t + dt)
+            - total(t + 2.0 * dt))
+            / (12.0 * dt);
+        assert!(
+            (power - de).abs() <= 1e-6 * power.abs().max(1.0),
+            "t = {t}: {power} vs {de}"
+        );
+    }
+}
+
+#[test]
+fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
+    let path = std::env::temp_dir().join(format!("hexamap-dynamics-{}.csv", std::process::id()));
+    let out = hexamap()
+        .args([
+            "dynamics",
+            "--pose",
+            "0,0,-450,0,0,0",
+            "--to",
+            "100,50,-400,5,-3,10",
+        ])
+        .args(["--duration", "0.4", "--samples", "21", "--output"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    let _ = std::fs::remove_file(&path);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 22);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(
+        header.len(),
+        hexamap::dynamics::trajectory::series_header().len()
+    );
+    assert_eq!(&header[..3], ["t_s", "x_mm", "y_mm"]);
+    assert!(header.contains(&"tau6_nm") && header.contains(&"m_a1_nm"));
+    let status = header.iter().position(|c| *c == "status").unwrap();
+    assert!(
+        lines[1..]
+            .iter()
+            .all(|l| l.split(',').nth(status) == Some("ok"))
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("motor 6: peak |tau|") && stderr.contains("RMS"),
+        "{stderr}"
+    );
+
+    // A motion that leaves the workspace: its samples are reported, not skipped.
+    let out = hexamap()
+        .args([
+            "dynamics",
+            "--pose",
+            "0,0,-450,0,0,0",
+            "--to",
+            "0,0,-1500,0,0,0",
+            "--samples",
+            "11",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.lines().count(), 12);
+    assert!(
+        text.lines().last().unwrap().contains("no_ik_chain"),
+        "{text}"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no dynamics (no_ik_chain"));
+}

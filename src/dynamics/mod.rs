@@ -15,6 +15,7 @@
 
 pub mod newton_euler;
 pub mod report;
+pub mod trajectory;
 pub mod virtual_work;
 
 pub use newton_euler::{
