@@ -139,8 +139,9 @@ pub fn write_series<W: Write>(
         let t = trajectory.duration() * k as f64 / (samples - 1) as f64;
         let (pose, twist, rate) = trajectory.at(t);
         let p = pose.to_mm_deg();
+        // `+ 0.0` writes −0 as 0.
         let mut row = vec![t.to_string()];
-        row.extend(p.iter().map(|x| x.to_string()));
+        row.extend(p.iter().map(|x| (x + 0.0).to_string()));
         match newton_euler_in(robot, mass, &pose, mode, &twist, &rate, &mut data) {
             Err(e) => {
                 row.push(e.status());
@@ -162,7 +163,7 @@ pub fn write_series<W: Write>(
                     &|j| c[j].m_a.norm(),
                 ];
                 for family in families {
-                    row.extend((0..CHAINS).map(|j| family(j).to_string()));
+                    row.extend((0..CHAINS).map(|j| (family(j) + 0.0).to_string()));
                 }
                 for j in 0..CHAINS {
                     let tau = c[j].tau;
