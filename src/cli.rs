@@ -31,6 +31,8 @@ pub enum Command {
     /// Singularity atlas of a grid or path study: every det_jx (type II), ti_j (type I)
     /// and reachability sign change along an edge, refined (atlas.csv, atlas-summary.json).
     Atlas(AtlasArgs),
+    /// Inverse dynamics at one state: actuator torques and every joint force (Newton-Euler).
+    Dynamics(DynamicsArgs),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -194,6 +196,47 @@ pub struct FkArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct DynamicsArgs {
+    #[command(flatten)]
+    pub robot: RobotArgs,
+    /// The pose x,y,z,roll,pitch,yaw of the tool point Pc (mm, degrees).
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
+    pub pose: [f64; 6],
+    /// The platform twist vx,vy,vz,wx,wy,wz: velocity of Pc (mm/s) and angular velocity
+    /// (deg/s), world axes.
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
+    pub twist: [f64; 6],
+    /// The twist rate ax,ay,az,alx,aly,alz: acceleration of Pc (mm/s²) and angular
+    /// acceleration (deg/s²), world axes.
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
+    pub accel: [f64; 6],
+    /// External wrench fx,fy,fz,mx,my,mz on the platform at Pc (N, N·m, world axes),
+    /// instead of the robot file's.
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
+    pub wrench: Option<[f64; 6]>,
+    /// Also compute the torques by virtual work and print the difference.
+    #[arg(long)]
+    pub check: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Run a point-to-point motion from --pose to this pose x,y,z,roll,pitch,yaw (mm,
+    /// degrees), quintic time law, at rest at both ends, and write its time series as CSV
+    /// (--twist and --accel are then not used).
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, conflicts_with_all = ["twist", "accel", "check", "json"])]
+    pub to: Option<[f64; 6]>,
+    /// Duration of the --to motion (s).
+    #[arg(long, default_value_t = 0.5, requires = "to")]
+    pub duration: f64,
+    /// Samples of the --to motion, both ends included.
+    #[arg(long, default_value_t = 101, requires = "to")]
+    pub samples: usize,
+    /// CSV file for the --to motion (default: standard output).
+    #[arg(long, requires = "to")]
+    pub output: Option<std::path::PathBuf>,
 }
 
 fn parse_numbers(text: &str) -> Result<Vec<f64>, String> {
