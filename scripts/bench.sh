@@ -60,6 +60,6 @@ run csv "$(grid 'formats = ["csv"]')" "$poses"
 run csv-8-metrics "$(grid $'formats = ["csv"]\ncolumns = ["det_jx_n", "cond", "in_band", "in_band_t", "in_band_r", "fe_min", "fcap_z", "stiff_z"]')" "$poses"
 run hdf5-uncompressed "$(grid $'formats = ["hdf5"]\ndeflate_level = 0')" "$poses"
 run hdf5-deflate-1 "$(grid $'formats = ["hdf5"]\ndeflate_level = 1')" "$poses"
-m=$((n / 5))
+m=$((n * 3 / 10))
 reduced=$(grid 'formats = ["csv"]' $'[orientations]\nroll = [-15, 15, 5]\npitch = [-15, 15, 5]\nyaw = [-15, 15, 5]' | sed "s/steps = $n/steps = $m/")
 run reduced-6d-125 "$reduced" $((m * m * m * 125))

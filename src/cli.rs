@@ -70,9 +70,10 @@ pub struct MapArgs {
     /// Continue a run stopped by Ctrl-C, SIGTERM or a crash, from its last checkpoint.
     #[arg(long, conflicts_with = "force")]
     pub resume: bool,
-    /// Seconds between checkpoints: a crash loses at most this much work.
-    #[arg(long, default_value_t = hexamap::map::CHECKPOINT_SECONDS)]
-    pub checkpoint_seconds: f64,
+    /// Seconds between checkpoints: a crash loses at most this much work (default 2, or
+    /// 30 when HDF5 is written: each checkpoint closes an HDF5 segment, joined at the end).
+    #[arg(long)]
+    pub checkpoint_seconds: Option<f64>,
     /// No progress and no printed summary (for scripts).
     #[arg(long)]
     pub quiet: bool,

@@ -224,7 +224,10 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
-    if !(args.checkpoint_seconds >= 0.0 && args.checkpoint_seconds.is_finite()) {
+    if args
+        .checkpoint_seconds
+        .is_some_and(|s| !(s >= 0.0 && s.is_finite()))
+    {
         bail!("--checkpoint-seconds must be a number of seconds, 0 or more");
     }
     let options = RunOptions {
@@ -232,7 +235,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         threads: args.threads,
         formats: args.formats.clone(),
         force: args.force,
-        checkpoint_seconds: Some(args.checkpoint_seconds),
+        checkpoint_seconds: args.checkpoint_seconds,
         shard: args.shard,
     };
     let job = MapJob::for_study(&study, &options);

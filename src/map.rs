@@ -100,7 +100,13 @@ impl<'a> MapJob<'a> {
                 Some(set) => Sweep::reduced_chunk(set.len()),
             },
             force: options.force,
-            checkpoint_seconds: options.checkpoint_seconds.unwrap_or(CHECKPOINT_SECONDS),
+            checkpoint_seconds: options.checkpoint_seconds.unwrap_or(
+                if formats.iter().any(|f| f == "hdf5") {
+                    HDF5_CHECKPOINT_SECONDS
+                } else {
+                    CHECKPOINT_SECONDS
+                },
+            ),
             shard: options.shard,
         }
     }
@@ -256,6 +262,10 @@ pub const SHARD_RECORD: &str = "shard.json";
 /// Seconds between checkpoints of a running sweep, by default.
 pub const CHECKPOINT_SECONDS: f64 = 2.0;
 
+/// The same when HDF5 is written: every checkpoint closes an HDF5 segment, and a run of
+/// several segments copies them into one file at the end, so fewer are cheaper.
+pub const HDF5_CHECKPOINT_SECONDS: f64 = 30.0;
+
 /// Prefix of the HDF5 segment files of a running map.
 const SEGMENT_PREFIX: &str = ".map.h5.segment-";
 
@@ -298,7 +308,7 @@ pub struct Estimate {
 /// Rows (poses or positions) evaluated to estimate a run, in blocks of consecutive rows.
 const ESTIMATE_SAMPLES: u64 = 1024;
 const ESTIMATE_BLOCK: u64 = 64;
-const ESTIMATE_POSES: u64 = 500_000;
+const ESTIMATE_POSES: u64 = 100_000;
 
 impl MapJob<'_> {
     fn sweep(&self, chunk_size: usize) -> Sweep<'_> {
