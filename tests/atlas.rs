@@ -3,7 +3,9 @@
 //! invented), boundary points on |K| = ρ or on the named actuator limit, and
 //! thread-count determinism.
 
-use assert_cmd::Command;
+mod common;
+use common::{hexamap, repo};
+
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{MetricSettings, evaluate};
 use hexamap::robot::presets::preset;
@@ -12,19 +14,8 @@ use serde_json::Value;
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
-fn hexamap() -> Command {
-    Command::cargo_bin("hexamap").unwrap()
-}
-
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hexamap-atlas-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn repo(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+    common::fresh_dir("atlas", tag)
 }
 
 type Row = HashMap<String, String>;

@@ -2,23 +2,14 @@
 //! summary against the CSV read by an independent parser (Python's csv module), refusal
 //! to overwrite, and the bad-study corpus.
 
-use assert_cmd::Command;
+mod common;
+use common::{hexamap, repo};
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-fn hexamap() -> Command {
-    Command::cargo_bin("hexamap").unwrap()
-}
-
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hexamap-map-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn repo(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+    common::fresh_dir("map", tag)
 }
 
 /// Reads a CSV with Python's csv module and returns what the script prints as JSON.

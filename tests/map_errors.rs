@@ -6,20 +6,12 @@
 
 mod common;
 
-use assert_cmd::Command;
-use common::Tmpfs;
+use common::{Tmpfs, hexamap};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-fn hexamap() -> Command {
-    Command::cargo_bin("hexamap").unwrap()
-}
-
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hexamap-errors-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::fresh_dir("errors", tag)
 }
 
 /// A position grid of 13 294 poses: about 9 MB of CSV (12.6 MB of uncompressed map.h5),

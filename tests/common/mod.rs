@@ -173,3 +173,21 @@ impl Drop for Tmpfs {
         let _ = std::fs::remove_dir(&self.path);
     }
 }
+
+/// The hexamap binary built for these tests.
+pub fn hexamap() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("hexamap").unwrap()
+}
+
+/// A fresh, empty folder `hexamap-<suite>-<pid>-<tag>` in the system's temporary folder.
+pub fn fresh_dir(suite: &str, tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("hexamap-{suite}-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A path in the repository.
+pub fn repo(path: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
