@@ -289,9 +289,15 @@ impl Hdf5Encoder {
         let mut raw = RAW.with_borrow_mut(std::mem::take);
         raw.clear();
         raw.resize(total, 0);
-        // The fill value of the number columns, also where a metric does not exist.
+        // The fill value of the number columns: in the padding rows, and where a metric
+        // does not exist. The per-pose path writes every cell of its rows itself.
+        let written = if self.layout.reduced {
+            0
+        } else {
+            self.layout.rows(chunk)
+        };
         for (c, kind) in self.kinds.iter().enumerate() {
-            let cells = &mut raw[offsets[c]..offsets[c + 1]];
+            let cells = &mut raw[offsets[c] + written * kind.size()..offsets[c + 1]];
             match kind {
                 Kind::Number => cells
                     .chunks_exact_mut(8)
