@@ -694,7 +694,7 @@ pub fn csv_text(atlas: &Atlas) -> String {
             .into_iter()
             .map(|cell| match cell {
                 Cell::Number(Some(v)) if v.is_finite() => {
-                    ryu::Buffer::new().format_finite(v).to_string()
+                    zmij::Buffer::new().format_finite(v).to_string()
                 }
                 Cell::Number(_) => String::new(),
                 Cell::Integer(v) => v.map(|v| v.to_string()).unwrap_or_default(),
@@ -718,7 +718,7 @@ pub fn band_rows(nodes: &[BandNode]) -> String {
         let f = n.flags.map(u8::from);
         let number = |v: f64| {
             if v.is_finite() {
-                ryu::Buffer::new().format_finite(v).to_string()
+                zmij::Buffer::new().format_finite(v).to_string()
             } else {
                 String::new()
             }

@@ -46,6 +46,33 @@ pub trait ChunkEncoder: Send + Sync {
     fn encode(&self, chunk: &Chunk) -> Vec<u8>;
 }
 
+/// Encoded-chunk buffers that a sink hands back after writing them, for its encoder's
+/// next chunks: a fresh buffer of megabytes would cost its page faults on every chunk.
+/// Clones share the pool; it keeps at most [`BufferPool::KEPT`] buffers.
+#[derive(Debug, Clone, Default)]
+pub struct BufferPool(std::sync::Arc<std::sync::Mutex<Vec<Vec<u8>>>>);
+
+impl BufferPool {
+    /// Buffers kept at most (more than the chunks in flight on a large machine).
+    pub const KEPT: usize = 256;
+
+    /// An empty buffer, with the capacity of one given back if there is one.
+    pub fn take(&self) -> Vec<u8> {
+        let kept = self.0.lock().map(|mut pool| pool.pop()).unwrap_or(None);
+        kept.unwrap_or_default()
+    }
+
+    /// Gives `buffer` back for reuse.
+    pub fn give(&self, mut buffer: Vec<u8>) {
+        buffer.clear();
+        if let Ok(mut pool) = self.0.lock()
+            && pool.len() < Self::KEPT
+        {
+            pool.push(buffer);
+        }
+    }
+}
+
 /// Something that takes the evaluated chunks in order: an output file, a summary.
 pub trait ChunkSink {
     /// What this sink wants done on the workers, if anything; its bytes reach

@@ -8,7 +8,7 @@
 //! [`CsvMap::finish`], so a file with its final name is always whole.
 
 use super::{Layout, Precision, Value, partial};
-use crate::sweep::{Chunk, ChunkEncoder, ChunkSink};
+use crate::sweep::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -16,16 +16,17 @@ use std::path::{Path, PathBuf};
 /// Rows a spreadsheet shows at most (Excel, LibreOffice Calc), header included.
 pub const SPREADSHEET_ROWS: u64 = 1_048_576;
 
-/// Appends the shortest decimal that reads back to the same f64 (Ryū), e.g. `0.1`,
-/// `1e-7`, `250.0`: what a spreadsheet and every CSV parser take as is.
+/// Appends the shortest decimal that reads back to the same f64, e.g. `0.1`, `1e-7`,
+/// `250.0`, `1e+16`: what a spreadsheet and every CSV parser take as is. zmij (Schubfach)
+/// gives the same digits as Ryū at about twice its speed, which matters at ~90 floats a row.
 fn push_float(out: &mut Vec<u8>, value: f64) {
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = zmij::Buffer::new();
     out.extend_from_slice(buffer.format_finite(value).as_bytes());
 }
 
 /// The same for a value stored as f32: the shortest decimal that reads back to the f32.
 fn push_float32(out: &mut Vec<u8>, value: f32) {
-    let mut buffer = ryu::Buffer::new();
+    let mut buffer = zmij::Buffer::new();
     out.extend_from_slice(buffer.format_finite(value).as_bytes());
 }
 
@@ -54,16 +55,22 @@ fn format_row(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk, i: usize) {
 
 /// The CSV rows of a chunk, newline-terminated.
 pub fn encode_rows(layout: &Layout, chunk: &Chunk) -> Vec<u8> {
-    let mut bytes = Vec::with_capacity(layout.rows(chunk) * (12 * layout.names.len() + 8));
+    let mut bytes = Vec::new();
+    encode_rows_into(layout, chunk, &mut bytes);
+    bytes
+}
+
+/// The same, appended to `bytes`.
+pub fn encode_rows_into(layout: &Layout, chunk: &Chunk, bytes: &mut Vec<u8>) {
+    bytes.reserve(layout.rows(chunk) * (12 * layout.names.len() + 8));
     if !layout.reduced {
-        format_pose_rows(&mut bytes, layout, chunk);
-        return bytes;
+        format_pose_rows(bytes, layout, chunk);
+        return;
     }
     for i in 0..layout.rows(chunk) {
-        format_row(&mut bytes, layout, chunk, i);
+        format_row(bytes, layout, chunk, i);
         bytes.push(b'\n');
     }
-    bytes
 }
 
 /// The per-pose rows of `chunk`, every row's cells taken at once ([`super::row_numbers`]):
@@ -146,6 +153,8 @@ pub struct CsvMap {
     part_rows: Option<u64>,
     at: CsvPosition,
     out: BufWriter<File>,
+    /// Row buffers given back to the encoder once written.
+    buffers: BufferPool,
 }
 
 impl CsvMap {
@@ -164,6 +173,7 @@ impl CsvMap {
                 rows: 0,
                 bytes: 0,
             },
+            buffers: BufferPool::default(),
         };
         map.header()?;
         Ok(map)
@@ -212,6 +222,7 @@ impl CsvMap {
             part_rows,
             at,
             out,
+            buffers: BufferPool::default(),
         })
     }
 
@@ -282,21 +293,28 @@ impl CsvMap {
 }
 
 /// Formats a chunk's CSV rows on the worker.
-struct CsvEncoder(Layout);
+struct CsvEncoder(Layout, BufferPool);
 
 impl ChunkEncoder for CsvEncoder {
     fn encode(&self, chunk: &Chunk) -> Vec<u8> {
-        encode_rows(&self.0, chunk)
+        let mut bytes = self.1.take();
+        encode_rows_into(&self.0, chunk, &mut bytes);
+        bytes
     }
 }
 
 impl ChunkSink for CsvMap {
     fn encoder(&self) -> Option<Box<dyn ChunkEncoder>> {
-        Some(Box::new(CsvEncoder(self.layout.clone())))
+        Some(Box::new(CsvEncoder(
+            self.layout.clone(),
+            self.buffers.clone(),
+        )))
     }
 
     fn write(&mut self, chunk: &Chunk, encoded: Vec<u8>) -> std::io::Result<()> {
-        self.write_rows(&encoded, chunk.poses.len() as u64)
+        self.write_rows(&encoded, chunk.poses.len() as u64)?;
+        self.buffers.give(encoded);
+        Ok(())
     }
 }
 

@@ -21,7 +21,7 @@
 //! (empty for unreachable poses). Each dataset has a `units` attribute ([`units_of`]).
 
 use super::{Layout, Precision, Value};
-use crate::sweep::{Chunk, ChunkEncoder, ChunkSink};
+use crate::sweep::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
 use flate2::{Compress, Compression, FlushCompress, Status};
 use hdf5::types::{FixedAscii, VarLenUnicode};
 use hdf5::{Dataset, File, Location};
@@ -259,6 +259,8 @@ pub struct Hdf5Encoder {
     /// Rows per HDF5 chunk.
     chunk: usize,
     level: u8,
+    /// Buffers the map gives back once written.
+    buffers: BufferPool,
 }
 
 impl Hdf5Encoder {
@@ -272,21 +274,29 @@ impl Hdf5Encoder {
             layout: layout.clone(),
             chunk: (chunk_size as u64).min(rows.max(1)).max(1) as usize,
             level,
+            buffers: BufferPool::default(),
         }
     }
 
-    /// The raw (unfiltered) chunk of every column, one after the other, padded to
-    /// `self.chunk` elements; or the first text too long for [`TEXT_WIDTH`].
-    fn raw_columns(&self, chunk: &Chunk) -> Result<(Vec<u8>, Vec<usize>), String> {
+    /// The raw (unfiltered) chunk of every column into `raw`, one after the other, padded
+    /// to `self.chunk` elements, starting at byte `start` and leaving `gap` bytes before
+    /// each column (room for a length prefix); returns where each column starts. Fails on
+    /// the first text too long for [`TEXT_WIDTH`].
+    fn raw_columns(
+        &self,
+        chunk: &Chunk,
+        raw: &mut Vec<u8>,
+        start: usize,
+        gap: usize,
+    ) -> Result<Vec<usize>, String> {
         let n = self.chunk;
-        let mut offsets = Vec::with_capacity(self.kinds.len() + 1);
-        let mut total = 0;
+        let mut offsets = Vec::with_capacity(self.kinds.len());
+        let mut total = start;
         for kind in &self.kinds {
+            total += gap;
             offsets.push(total);
             total += kind.size() * n;
         }
-        offsets.push(total);
-        let mut raw = RAW.with_borrow_mut(std::mem::take);
         raw.clear();
         raw.resize(total, 0);
         // The fill value of the number columns: in the padding rows, and where a metric
@@ -297,7 +307,7 @@ impl Hdf5Encoder {
             self.layout.rows(chunk)
         };
         for (c, kind) in self.kinds.iter().enumerate() {
-            let cells = &mut raw[offsets[c] + written * kind.size()..offsets[c + 1]];
+            let cells = &mut raw[offsets[c] + written * kind.size()..offsets[c] + kind.size() * n];
             match kind {
                 Kind::Number => cells
                     .chunks_exact_mut(8)
@@ -309,8 +319,7 @@ impl Hdf5Encoder {
             }
         }
         if !self.layout.reduced {
-            let filled = self.fill_pose_rows(chunk, &mut raw, &offsets);
-            return filled.map(|()| (raw, offsets));
+            return self.fill_pose_rows(chunk, raw, &offsets).map(|()| offsets);
         }
         let mut error = None;
         for i in 0..self.layout.rows(chunk) {
@@ -342,7 +351,7 @@ impl Hdf5Encoder {
         }
         match error {
             Some(e) => Err(e),
-            None => Ok((raw, offsets)),
+            None => Ok(offsets),
         }
     }
 }
@@ -398,29 +407,31 @@ impl ChunkEncoder for Hdf5Encoder {
     /// `[ENCODED_OK]` then (u64 LE length, bytes) per column; or `[ENCODED_ERROR]` and a
     /// message.
     fn encode(&self, chunk: &Chunk) -> Vec<u8> {
-        let (raw, offsets) = match self.raw_columns(chunk) {
-            Ok(r) => r,
-            Err(message) => {
-                let mut out = vec![ENCODED_ERROR];
-                out.extend_from_slice(message.as_bytes());
-                return out;
-            }
+        let error = |message: String| {
+            let mut out = vec![ENCODED_ERROR];
+            out.extend_from_slice(message.as_bytes());
+            out
         };
-        let mut out = Vec::with_capacity(if self.level == 0 {
-            raw.len() + 8 * self.kinds.len() + 1
-        } else {
-            raw.len() / 3
-        });
-        out.push(ENCODED_OK);
+        let mut out = self.buffers.take();
         if self.level == 0 {
-            for c in 0..self.kinds.len() {
-                let column = &raw[offsets[c]..offsets[c + 1]];
-                out.extend_from_slice(&(column.len() as u64).to_le_bytes());
-                out.extend_from_slice(column);
+            // The raw columns go straight into the output, between their length prefixes.
+            let offsets = match self.raw_columns(chunk, &mut out, 1, 8) {
+                Ok(offsets) => offsets,
+                Err(message) => return error(message),
+            };
+            out[0] = ENCODED_OK;
+            for (&at, kind) in offsets.iter().zip(&self.kinds) {
+                let length = (kind.size() * self.chunk) as u64;
+                out[at - 8..at].copy_from_slice(&length.to_le_bytes());
             }
-            RAW.with_borrow_mut(|kept| *kept = raw);
             return out;
         }
+        let mut raw = RAW.with_borrow_mut(std::mem::take);
+        let offsets = match self.raw_columns(chunk, &mut raw, 0, 0) {
+            Ok(offsets) => offsets,
+            Err(message) => return error(message),
+        };
+        out.push(ENCODED_OK);
         SCRATCH.with_borrow_mut(|scratch| {
             if scratch
                 .as_ref()
@@ -430,8 +441,12 @@ impl ChunkEncoder for Hdf5Encoder {
                 *scratch = Some((self.level, compress, Vec::new()));
             }
             let (_, compress, shuffled) = scratch.as_mut().expect("set above");
-            for (c, kind) in self.kinds.iter().enumerate() {
-                shuffle_into(&raw[offsets[c]..offsets[c + 1]], kind.size(), shuffled);
+            for (&at, kind) in offsets.iter().zip(&self.kinds) {
+                shuffle_into(
+                    &raw[at..at + kind.size() * self.chunk],
+                    kind.size(),
+                    shuffled,
+                );
                 let at = out.len();
                 out.extend_from_slice(&[0; 8]);
                 deflate_into(compress, shuffled, &mut out);
@@ -809,6 +824,8 @@ impl ChunkSink for Hdf5Map {
             }
             Ok(())
         })?;
+        drop(parts);
+        self.encoder.buffers.give(encoded);
         Ok(())
     }
 }
