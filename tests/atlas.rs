@@ -584,3 +584,79 @@ fn cone_boundaries_sit_on_the_cone() {
     }
     assert!(count[0] > 100 && count[1] > 100, "{count:?}: {summary}");
 }
+
+/// Compares every column of atlas.csv with the dataset of the same name in atlas.h5,
+/// read by h5py: numbers bit for bit (an empty cell is NaN), integers (empty is 0: no
+/// chain), text; and checks the units of every dataset and the file's attributes.
+const COMPARE_ATLAS: &str = r#"
+import csv, json, math, sys
+import h5py
+with open(sys.argv[1], newline="") as f:
+    reader = csv.reader(f)
+    header = next(reader)
+    rows = list(reader)
+problems = []
+with h5py.File(sys.argv[2], "r") as h5:
+    names = sorted(h5.keys())
+    attrs = {k: (v.decode() if isinstance(v, bytes) else str(v)) for k, v in h5.attrs.items()}
+    for c, name in enumerate(header):
+        if name not in h5:
+            problems.append("no dataset " + name)
+            continue
+        d = h5[name]
+        if "units" not in d.attrs:
+            problems.append("no units on " + name)
+        if d.shape != (len(rows),):
+            problems.append(f"{name}: shape {d.shape}, {len(rows)} rows")
+            continue
+        values = d[()]
+        for i, row in enumerate(rows):
+            cell, v = row[c], values[i]
+            if d.dtype.kind == "f":
+                same = math.isnan(v) if cell == "" else float(cell) == float(v)
+            elif d.dtype.kind in "iu":
+                same = int(v) == (0 if cell == "" else int(cell))
+            else:
+                same = v.decode().rstrip("\x00") == cell
+            if not same:
+                problems.append(f"{name} row {i}: csv {cell!r} h5 {v!r}")
+                break
+print(json.dumps({"problems": problems, "datasets": names, "attrs": attrs, "rows": len(rows)}))
+"#;
+
+#[test]
+fn the_atlas_hdf5_read_by_h5py_equals_its_csv() {
+    let out = temp_dir("h5py");
+    let study = repo("studies/paper-atlas-tilted.toml");
+    let (rows, summary) = atlas(&study, &out, &["--formats", "csv,hdf5"]);
+    let output = std::process::Command::new("python3")
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .arg("-c")
+        .arg(COMPARE_ATLAS)
+        .arg(out.join("atlas.csv"))
+        .arg(out.join("atlas.h5"))
+        .output()
+        .expect("python3 runs (scripts/setup.sh installs h5py)");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(report["problems"], serde_json::json!([]), "{report}");
+    assert_eq!(report["rows"].as_u64(), Some(rows.len() as u64));
+    assert_eq!(
+        Some(rows.len() as u64),
+        summary["crossings"].as_u64(),
+        "{summary}"
+    );
+    // Every kind of crossing of the tilted slice is in the file.
+    for kind in ["II", "boundary"] {
+        assert!(rows.iter().any(|r| r["type"] == kind), "no {kind} crossing");
+    }
+    let attrs = &report["attrs"];
+    let study_text = std::fs::read_to_string(&study).unwrap();
+    assert_eq!(attrs["study_toml"].as_str(), Some(study_text.as_str()));
+    assert_eq!(attrs["robot"].as_str(), Some("paper"));
+    assert_eq!(attrs["axes"].as_str(), Some("z,y,x"));
+}
