@@ -16,6 +16,7 @@
 //! the boundary by bisection on reachability. Both stop when the bracket is within the
 //! tolerance in every coordinate that varies along the edge.
 
+use crate::io::hdf5::{AttributeValue, set_attribute};
 use crate::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{Pose, Unreachable, solve_chains};
@@ -743,7 +744,11 @@ pub fn band_rows(nodes: &[BandNode]) -> String {
 /// Writes `atlas.h5`: one dataset per column of [`COLUMNS`] (f64 with NaN for an empty
 /// cell; u64 for `chain`, `node`, `neighbour`, `converged`, `in_band`, with 0 for an
 /// empty cell; 24-byte ASCII text), each with `units`.
-pub fn write_hdf5(atlas: &Atlas, path: &Path, attributes: &[(&str, String)]) -> hdf5::Result<()> {
+pub fn write_hdf5(
+    atlas: &Atlas,
+    path: &Path,
+    attributes: &[(&str, AttributeValue)],
+) -> hdf5::Result<()> {
     use hdf5::types::{FixedAscii, VarLenUnicode};
     let file = hdf5::File::create(path)?;
     let rows: Vec<Vec<Cell>> = atlas
@@ -807,7 +812,7 @@ pub fn write_hdf5(atlas: &Atlas, path: &Path, attributes: &[(&str, String)]) -> 
         text_attr(&dataset, "units", units)?;
     }
     for (name, value) in attributes {
-        text_attr(&file, name, value)?;
+        set_attribute(&file, name, value)?;
     }
     file.close()
 }
@@ -981,12 +986,37 @@ pub fn run_study(
     write(&summary_path, &summary_text)?;
     if hdf5 {
         let path = folder.join("atlas.h5");
+        use AttributeValue::{Integer, Number, Numbers, Text};
+        let count = |kind: &str| Integer(summary["per_type"][kind].as_u64().unwrap_or(0));
         let attributes = [
-            ("study_toml", study.text.clone()),
-            ("robot", study.robot.name.clone()),
-            ("working_mode", study.mode.name().to_string()),
-            ("axes", atlas.axes.join(",")),
-            ("hexamap_version", env!("CARGO_PKG_VERSION").to_string()),
+            ("study_toml", Text(study.text.clone())),
+            ("robot", Text(study.robot.name.clone())),
+            (
+                "robot_toml",
+                Text(crate::robot::show::to_toml(&study.robot)),
+            ),
+            ("working_mode", Text(study.mode.name().to_string())),
+            ("axes", Text(atlas.axes.join(","))),
+            ("characteristic_length_m", Number(study.settings.length)),
+            (
+                "band",
+                Numbers(vec![study.settings.band.low, study.settings.band.high]),
+            ),
+            ("tolerance_mm", Number(study.atlas.mm)),
+            ("tolerance_deg", Number(study.atlas.deg)),
+            ("crossing_count", Integer(atlas.crossings.len() as u64)),
+            ("type_II_count", count("II")),
+            ("type_I_count", count("I")),
+            ("type_III_count", count("III")),
+            ("boundary_count", count("boundary")),
+            (
+                "hexamap_version",
+                Text(env!("CARGO_PKG_VERSION").to_string()),
+            ),
+            (
+                "git_revision",
+                Text(env!("HEXAMAP_GIT_REVISION").to_string()),
+            ),
         ];
         write_hdf5(&atlas, &crate::io::partial(&path), &attributes).map_err(|e| {
             AtlasError::Write {

@@ -659,4 +659,25 @@ fn the_atlas_hdf5_read_by_h5py_equals_its_csv() {
     assert_eq!(attrs["study_toml"].as_str(), Some(study_text.as_str()));
     assert_eq!(attrs["robot"].as_str(), Some("paper"));
     assert_eq!(attrs["axes"].as_str(), Some("z,y,x"));
+    assert!(
+        attrs["robot_toml"].as_str().unwrap().contains("[chain"),
+        "{attrs}"
+    );
+    let count = |kind: &str| {
+        rows.iter()
+            .filter(|r| r["type"] == kind)
+            .count()
+            .to_string()
+    };
+    assert_eq!(attrs["type_II_count"].as_str(), Some(count("II").as_str()));
+    assert_eq!(
+        attrs["boundary_count"].as_str(),
+        Some(count("boundary").as_str())
+    );
+    assert_eq!(
+        attrs["crossing_count"].as_str(),
+        Some(rows.len().to_string().as_str())
+    );
+    let tolerance: f64 = attrs["tolerance_mm"].as_str().unwrap().parse().unwrap();
+    assert_eq!(tolerance, 1e-6);
 }

@@ -152,7 +152,11 @@ pub fn units_of(column: &str) -> &'static str {
 }
 
 /// Sets attribute `name` on `location`, replacing one of that name.
-fn set_attribute(location: &Location, name: &str, value: &AttributeValue) -> hdf5::Result<()> {
+pub(crate) fn set_attribute(
+    location: &Location,
+    name: &str,
+    value: &AttributeValue,
+) -> hdf5::Result<()> {
     if location.attr(name).is_ok() {
         location.delete_attr(name)?;
     }
