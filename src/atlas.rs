@@ -503,10 +503,11 @@ impl AtlasJob<'_> {
     }
 
     /// Runs the atlas; `band_sink` receives the near-singular nodes in index order, one
-    /// slab at a time.
+    /// slab at a time; `progress` the number of nodes whose edges are refined.
     pub fn run(
         &self,
         mut band_sink: impl FnMut(&[BandNode]) -> std::io::Result<()>,
+        progress: &mut (dyn FnMut(u64) + Send),
     ) -> Result<Atlas, std::io::Error> {
         let (axes, shape) = self.layout();
         let d = shape.len();
@@ -600,6 +601,7 @@ impl AtlasJob<'_> {
                 .collect();
             atlas.crossings.extend(refined);
             atlas.seconds_refining += clock.elapsed().as_secs_f64();
+            progress(s * slab_len);
             previous = current.map(|c| c.0);
         }
         Ok(atlas)
@@ -906,10 +908,12 @@ pub fn outputs(folder: &Path, hdf5: bool) -> Vec<PathBuf> {
 }
 
 /// Runs the atlas of `study` and writes its files (under temporary names, renamed when
-/// complete). Returns the atlas, its summary and the files written.
+/// complete), telling `progress` the nodes done. Returns the atlas, its summary and the
+/// files written.
 pub fn run_study(
     study: &crate::study::Study,
     options: &AtlasOptions,
+    progress: &mut (dyn FnMut(u64) + Send),
 ) -> Result<(Atlas, Value, Vec<PathBuf>), AtlasError> {
     if !matches!(study.sampler, Sampler::Grid(_) | Sampler::Path(_)) {
         return Err(AtlasError::Sampler {
@@ -967,7 +971,12 @@ pub fn run_study(
         .write_all(BAND_HEADER.as_bytes())
         .map_err(write_error(&band_path))?;
     let atlas = pool
-        .install(|| job.run(|nodes| band_file.write_all(band_rows(nodes).as_bytes())))
+        .install(|| {
+            job.run(
+                |nodes| band_file.write_all(band_rows(nodes).as_bytes()),
+                progress,
+            )
+        })
         .map_err(write_error(&band_path))?;
     band_file
         .into_inner()

@@ -1,6 +1,7 @@
 //! The `hexamap` binary: parse, run, report, exit code.
 
 mod cli;
+mod progress;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
@@ -9,6 +10,7 @@ use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
 use hexamap::metrics::{Band, MetricSettings, Thresholds, evaluate};
 use hexamap::robot::{Robot, WorkingMode, file, presets, show};
 use hexamap::{report, units};
+use progress::Progress;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -216,8 +218,6 @@ fn fk(args: FkArgs) -> Result<ExitCode> {
 fn map(args: MapArgs) -> Result<ExitCode> {
     use hexamap::map::{MapJob, RunOptions};
     use hexamap::study::Study;
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    use std::io::IsTerminal;
     use std::sync::atomic::AtomicBool;
 
     let study = Study::load(&args.study)?;
@@ -286,30 +286,13 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     if let Some(warning) = job.spreadsheet_warning() {
         eprintln!("warning: {warning}");
     }
-    let bar = if !args.quiet && std::io::stderr().is_terminal() {
-        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-        bar.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} rows, {per_sec}, ETA {eta}")
-                .expect("a valid template"),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
-    let plain = !args.quiet && !std::io::stderr().is_terminal();
-    let mut last_line = std::time::Instant::now();
+    let mut progress = Progress::new(total, "rows", args.quiet);
     static STOP: AtomicBool = AtomicBool::new(false);
     ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::Relaxed))
         .context("installing the Ctrl-C / SIGTERM handler")?;
     let started = std::time::Instant::now();
-    let outcome = job.run(args.resume, &estimate, &STOP, |done| {
-        bar.set_position(done);
-        if plain && (last_line.elapsed().as_secs() >= 5 || done == total) {
-            eprintln!("{done}/{total} rows");
-            last_line = std::time::Instant::now();
-        }
-    })?;
-    bar.finish_and_clear();
+    let outcome = job.run(args.resume, &estimate, &STOP, |done| progress.set(done))?;
+    progress.finish();
     if let hexamap::sweep::SweepEnd::Stopped { next } = outcome.end {
         eprintln!(
             "stopped after {} of {total} rows; continue with: hexamap map {} --resume{}{}",
@@ -411,8 +394,11 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
         force: args.force,
     };
     let started = std::time::Instant::now();
-    let (atlas, summary, files) = hexamap::atlas::run_study(&study, &options)
-        .with_context(|| format!("atlas of '{}'", args.study.display()))?;
+    let mut progress = Progress::new(study.sampler.len(), "nodes", args.quiet);
+    let (atlas, summary, files) =
+        hexamap::atlas::run_study(&study, &options, &mut |done| progress.set(done))
+            .with_context(|| format!("atlas of '{}'", args.study.display()))?;
+    progress.finish();
     if !args.quiet {
         eprintln!(
             "done in {:.2} s (nodes {:.2} s, refinement {:.2} s)",
