@@ -2,14 +2,19 @@
 # End-to-end throughput of `hexamap map` on the `paper` preset, with 1 and 2 threads:
 # compute only, CSV (every column, and 8 metrics), HDF5 uncompressed and compressed (per
 # pose), and a reduced 6-D study.
-# Prints wall time, poses/s, output MB/s and peak resident memory for each.
+# Prints wall time, poses/s, output MB/s, CPU time (user + system, all threads) and peak
+# resident memory for each, and first the rate at which one thread writes the output
+# filesystem (4 MB blocks through the page cache, as the map writer does): the most any
+# output path can reach there.
 # Usage: scripts/bench.sh [poses-per-axis]   (default 100: 1e6 poses per-pose runs)
+#   BENCH_OUT=/dev/shm scripts/bench.sh     writes the outputs to tmpfs (RAM), taking
+#                                           the disk out of the figures
 set -euo pipefail
 cd "$(dirname "$0")/.."
 n=${1:-100}
 cargo build --release --quiet
 bin=target/release/hexamap
-work=$(mktemp -d)
+work=$(mktemp -d "${BENCH_OUT:-${TMPDIR:-/tmp}}/hexamap-bench.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 
 grid() { # $1 = formats line, $2 = extra sections (optional)
@@ -41,16 +46,18 @@ $1
 TOML
 }
 
-printf '%-22s %7s %9s %12s %9s %9s\n' case threads seconds poses/s MB/s RSS_MB
+dd if=/dev/zero of="$work/dd" bs=4M count=256 2>&1 | tail -1 | sed 's/^/filesystem write, one thread: /'
+rm -f "$work/dd"
+printf '%-22s %7s %9s %12s %9s %9s %9s\n' case threads seconds poses/s MB/s CPU_s RSS_MB
 run() { # $1 = name, $2 = study text, $3 = poses
     echo "$2" > "$work/$1.toml"
     for threads in 1 2; do
         rm -rf "$work/out"
-        /usr/bin/time -f '%e %M' -o "$work/time" "$bin" map "$work/$1.toml" --output "$work/out" --threads "$threads" --quiet
-        read -r seconds rss_kb < "$work/time"
+        /usr/bin/time -f '%e %M %U %S' -o "$work/time" "$bin" map "$work/$1.toml" --output "$work/out" --threads "$threads" --quiet
+        read -r seconds rss_kb user system < "$work/time"
         bytes=$(du -sb "$work/out" | cut -f1)
-        awk -v n="$1" -v t="$threads" -v s="$seconds" -v p="$3" -v b="$bytes" -v r="$rss_kb" \
-            'BEGIN { printf "%-22s %7d %9.2f %12.0f %9.1f %9.1f\n", n, t, s, p / s, b / s / 1e6, r / 1024 }'
+        awk -v n="$1" -v t="$threads" -v s="$seconds" -v p="$3" -v b="$bytes" -v r="$rss_kb" -v c="$user" -v y="$system" \
+            'BEGIN { printf "%-22s %7d %9.2f %12.0f %9.1f %9.2f %9.1f\n", n, t, s, p / s, b / s / 1e6, c + y, r / 1024 }'
     done
 }
 
