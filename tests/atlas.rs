@@ -629,20 +629,10 @@ fn the_atlas_hdf5_read_by_h5py_equals_its_csv() {
     let out = temp_dir("h5py");
     let study = repo("studies/paper-atlas-tilted.toml");
     let (rows, summary) = atlas(&study, &out, &["--formats", "csv,hdf5"]);
-    let output = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .arg("-c")
-        .arg(COMPARE_ATLAS)
-        .arg(out.join("atlas.csv"))
-        .arg(out.join("atlas.h5"))
-        .output()
-        .expect("python3 runs (scripts/setup.sh installs h5py)");
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
+    let report = common::python_json(
+        COMPARE_ATLAS,
+        &[out.join("atlas.csv"), out.join("atlas.h5")],
     );
-    let report: Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(report["problems"], serde_json::json!([]), "{report}");
     assert_eq!(report["rows"].as_u64(), Some(rows.len() as u64));
     assert_eq!(

@@ -2,6 +2,8 @@
 //! uncompressed), read back by independent readers (h5py and h5dump, see
 //! scripts/setup.sh), compared cell by cell with the CSV.
 
+mod common;
+
 use hexamap::io::csv::CsvMap;
 use hexamap::io::hdf5::{AttributeValue, Hdf5Map, Hdf5MapError, Hdf5Options, units_of};
 use hexamap::metrics::MetricSettings;
@@ -99,25 +101,8 @@ fn write_maps(dir: &Path, threads: usize) -> u64 {
     poses
 }
 
-/// Runs a Python script with `args`, returning what it prints as JSON.
-///
-/// The readers run without HDF5's file locks: libhdf5 opens files without O_CLOEXEC, so
-/// a reader started by a parallel test while a map was open inherits its descriptor and
-/// its lock, and would make a reader of that (since closed) map fail to open it.
 fn python(script: &str, args: &[&Path]) -> Value {
-    let out = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .arg("-c")
-        .arg(script)
-        .args(args)
-        .output()
-        .expect("python3 runs (scripts/setup.sh installs h5py and numpy)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::python_json(script, args)
 }
 
 /// Compares every column of the CSV with the dataset of the same name.

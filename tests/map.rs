@@ -14,18 +14,7 @@ fn temp_dir(tag: &str) -> PathBuf {
 
 /// Reads a CSV with Python's csv module and returns what the script prints as JSON.
 fn python(script: &str, csv: &Path) -> Value {
-    let out = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .arg(csv)
-        .output()
-        .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::python_json(script, &[csv])
 }
 
 const READ_CSV: &str = r#"
@@ -659,18 +648,7 @@ for p, row in enumerate(red):
             problems.append((p, key, row[key], value))
 print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < float(r["reachable_fraction"]) < 1 for r in red), "problems": problems[:10]}))
 "#;
-    let out = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(script)
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = common::python_json(script, &[&dir]);
     assert_eq!(v["positions"], 35);
     assert_eq!(v["rows"], 35 * 27);
     assert!(
@@ -690,19 +668,7 @@ print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < f
 /// Runs a Python script on an output folder (without HDF5 file locks), returning what
 /// it prints as JSON.
 fn python_folder(script: &str, folder: &Path) -> Value {
-    let run = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .arg("-c")
-        .arg(script)
-        .arg(folder)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    serde_json::from_slice(&run.stdout).unwrap()
+    common::python_json(script, &[folder])
 }
 
 /// Reads `map.csv` with Python's csv module and `map.h5` with h5py in the folder given,
@@ -834,21 +800,7 @@ print(json.dumps({"datasets": len(a), "differ": differ, "rows": int(a["x_mm"].sh
 "#;
 
 fn same_datasets(a: &Path, b: &Path) {
-    let out = std::process::Command::new("python3")
-        .args([
-            "-c",
-            SAME_DATASETS,
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-        ])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = common::python_json(SAME_DATASETS, &[a, b]);
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::io::columns().len(),
@@ -1243,21 +1195,7 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
             "{}",
             String::from_utf8_lossy(&run.stderr)
         );
-        let script = std::process::Command::new("python3")
-            .args([
-                "-c",
-                COMPARE_VARIANT,
-                full.to_str().unwrap(),
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            script.status.success(),
-            "{}",
-            String::from_utf8_lossy(&script.stderr)
-        );
-        let v: Value = serde_json::from_slice(&script.stdout).unwrap();
+        let v = common::python_json(COMPARE_VARIANT, &[&full, &out]);
         assert_eq!(v["mismatch"], serde_json::json!([]), "{tag}: {v}");
         assert_eq!(v["rows"], 21 * 25 * 25);
         let size = |folder: &Path, name: &str| std::fs::metadata(folder.join(name)).unwrap().len();

@@ -191,3 +191,30 @@ pub fn fresh_dir(suite: &str, tag: &str) -> std::path::PathBuf {
 pub fn repo(path: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
+
+/// Runs a Python script with `args` (scripts/setup.sh installs h5py and numpy), asserts it
+/// succeeded and returns what it printed, parsed as JSON.
+///
+/// The readers run without HDF5's file locks: libhdf5 opens files without O_CLOEXEC, so
+/// a reader started by a parallel test while a map was open inherits its descriptor and
+/// its lock, and would make a reader of that (since closed) map fail to open it.
+pub fn python_json<A: AsRef<std::ffi::OsStr>>(script: &str, args: &[A]) -> serde_json::Value {
+    let out = std::process::Command::new("python3")
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .arg("-c")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("python3 runs (scripts/setup.sh installs h5py and numpy)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "python printed no JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
