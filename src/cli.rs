@@ -33,6 +33,9 @@ pub enum Command {
     Atlas(AtlasArgs),
     /// Inverse dynamics at one state: actuator torques and every joint force (Newton-Euler).
     Dynamics(DynamicsArgs),
+    /// Heatmap of one metric on a 2-D slice of a grid study's map (PNG or SVG), with an
+    /// atlas's singularity points overlaid if given.
+    Plot(PlotArgs),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -84,6 +87,9 @@ pub struct MapArgs {
     /// Output formats instead of the study's, e.g. `--formats csv,hdf5`.
     #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
     pub formats: Option<Vec<String>>,
+    /// Write no pictures and no report.html.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 #[derive(Debug, Args)]
@@ -105,6 +111,68 @@ pub struct AtlasArgs {
     /// Output formats instead of the study's (`hdf5` adds atlas.h5).
     #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
     pub formats: Option<Vec<String>>,
+    /// Write no picture and no atlas-report.html.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The map: a map.h5, a map.csv (with its summary.json beside it) or a run's folder.
+    pub map: std::path::PathBuf,
+    /// The metric to draw (a map column).
+    #[arg(long, default_value = "cond")]
+    pub metric: String,
+    /// The horizontal and vertical axes, e.g. `x,z` (default: x,z when both vary).
+    #[arg(long, value_parser = parse_axes)]
+    pub axes: Option<(String, String)>,
+    /// Values of the other grid axes, e.g. `y=0,roll=0` (mm, degrees; snapped to the
+    /// nearest grid value; default: the slice with the most reachable cells).
+    #[arg(long, value_delimiter = ',', value_parser = parse_assignment, allow_hyphen_values = true)]
+    pub at: Vec<(String, f64)>,
+    /// Log colour scale (the default for cond).
+    #[arg(long, conflicts_with = "linear")]
+    pub log: bool,
+    /// Linear colour scale (the default except for cond).
+    #[arg(long)]
+    pub linear: bool,
+    /// Overlay the refined singularity points of an atlas (atlas.csv, atlas.h5 or its
+    /// folder) that lie on the slice.
+    #[arg(long)]
+    pub atlas: Option<std::path::PathBuf>,
+    /// The picture (.png or .svg; default: <metric>-<x>-<y>.png beside the map).
+    #[arg(long)]
+    pub output: Option<std::path::PathBuf>,
+    /// Image size in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "900x700")]
+    pub size: hexamap::plot::Size,
+}
+
+fn parse_axes(text: &str) -> Result<(String, String), String> {
+    match text
+        .split(',')
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .as_slice()
+    {
+        [a, b] => Ok((a.to_string(), b.to_string())),
+        _ => Err(format!(
+            "'{text}': give two axes, horizontal then vertical, e.g. x,z"
+        )),
+    }
+}
+
+fn parse_assignment(text: &str) -> Result<(String, f64), String> {
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("'{text}' is not name=value, e.g. y=0"))?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| format!("'{value}' in '{text}' is not a finite number"))?;
+    Ok((name.trim().to_string(), value))
 }
 
 #[derive(Debug, Args)]

@@ -4,7 +4,10 @@ mod cli;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use cli::{AtlasArgs, Cli, Command, FkArgs, MapArgs, MergeArgs, PoseArgs, RobotArgs, RobotCommand};
+use cli::{
+    AtlasArgs, Cli, Command, FkArgs, MapArgs, MergeArgs, PlotArgs, PoseArgs, RobotArgs,
+    RobotCommand,
+};
 use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
 use hexamap::metrics::{Band, MetricSettings, Thresholds, evaluate};
 use hexamap::robot::{Robot, WorkingMode, file, presets, show};
@@ -29,6 +32,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Merge(args) => merge(args),
         Command::Atlas(args) => atlas(args),
         Command::Dynamics(args) => dynamics(args),
+        Command::Plot(args) => plot(args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -333,6 +337,12 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         );
     }
     report_outcome(&outcome, args.quiet);
+    if !args.no_plots && args.shard.is_none() {
+        let folder = job.output_folder();
+        let pictures = hexamap::plot::defaults::map_pictures(&folder, &study)
+            .with_context(|| format!("pictures of '{}'", folder.display()))?;
+        report_pictures(&pictures, args.quiet);
+    }
     if let Some(shard) = args.shard
         && !args.quiet
     {
@@ -436,5 +446,55 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
             }
         }
     }
+    if !args.no_plots {
+        let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
+        let pictures = hexamap::plot::defaults::atlas_pictures(&folder, &study)
+            .with_context(|| format!("pictures of '{}'", folder.display()))?;
+        report_pictures(&pictures, args.quiet);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the pictures and report a run wrote, and why some were not drawn.
+fn report_pictures(pictures: &hexamap::plot::defaults::RunPictures, quiet: bool) {
+    if quiet {
+        return;
+    }
+    for note in &pictures.notes {
+        eprintln!("note: {note}");
+    }
+    for picture in &pictures.pictures {
+        eprintln!("wrote {}", picture.path.display());
+    }
+    if let Some(report) = &pictures.report {
+        eprintln!("wrote {}", report.display());
+    }
+}
+
+fn plot(args: PlotArgs) -> Result<ExitCode> {
+    let options = hexamap::plot::heatmap::PlotOptions {
+        map: args.map.clone(),
+        request: hexamap::plot::heatmap::SliceRequest {
+            metric: args.metric,
+            axes: args.axes,
+            at: args.at,
+        },
+        log: match (args.log, args.linear) {
+            (true, _) => Some(true),
+            (_, true) => Some(false),
+            _ => None,
+        },
+        atlas: args.atlas,
+        output: args.output,
+        size: args.size,
+    };
+    let outcome = hexamap::plot::heatmap::plot_map(&options)?;
+    for note in &outcome.notes {
+        eprintln!("note: {note}");
+    }
+    if options.atlas.is_some() {
+        eprintln!("{} atlas points on the slice", outcome.points);
+    }
+    eprintln!("wrote {}", outcome.output.display());
     Ok(ExitCode::SUCCESS)
 }

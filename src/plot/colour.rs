@@ -102,7 +102,7 @@ impl ColourScale {
 }
 
 /// Draws a vertical colour bar for `scale` filling `area`, labelled `label` (name and
-/// units); a log scale is labelled in decades (the tick values are log10 of the value).
+/// units); on a log scale the bar is linear in log10 and labelled with the values.
 pub fn draw_colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     scale: &ColourScale,
@@ -118,7 +118,8 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
     let mut chart = ChartBuilder::on(area)
         .margin_top(10)
         .margin_bottom(10)
-        .right_y_label_area_size(78)
+        .margin_right(6)
+        .right_y_label_area_size(92)
         .build_cartesian_2d(0.0..1.0, low..high)?
         .set_secondary_coord(0.0..1.0, low..high);
     chart
@@ -131,7 +132,7 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
     let log = scale.log;
     let formatter = move |v: &f64| {
         if log {
-            format!("1e{}", short_number(*v))
+            short_number(10f64.powf(*v))
         } else {
             short_number(*v)
         }

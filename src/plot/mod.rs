@@ -18,6 +18,10 @@
 //! self-contained HTML page in [`report`].
 
 pub mod colour;
+pub mod data;
+pub mod defaults;
+pub mod heatmap;
+pub mod report;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

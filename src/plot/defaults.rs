@@ -1,0 +1,255 @@
+//! The pictures every run leaves in its output folder (unless `--no-plots`), and its
+//! `report.html`.
+//!
+//! - a map of a grid study with two or more axes: heatmaps of `cond` (log), `det_jx_n`,
+//!   `fe_min` and `in_band` on the slice with the most reachable cells (the metrics the
+//!   study wrote; a reduced map: `in_band_fraction` on the middle slice);
+//! - an atlas of a grid study: `det_jx_n` on the slice with the most refined crossings,
+//!   evaluated there from the study, with the crossings on it marked by type;
+//! - a path study: [`path_pictures`], where the paper's Fig. 3 pictures go.
+
+use super::data::{AtlasPoint, Axis, COORDINATES, GridMap, read_atlas};
+use super::heatmap::{Heatmap, Slice, SliceRequest, log_by_default};
+use super::{PlotError, Size, render};
+use crate::kinematics::Pose;
+use crate::metrics::{MetricSettings, evaluate};
+use crate::sampling::Sampler;
+use crate::study::Study;
+use std::path::{Path, PathBuf};
+
+/// A picture written for a run, with its caption.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Picture {
+    pub path: PathBuf,
+    pub caption: String,
+}
+
+/// What the default pictures of a run are: the pictures and the report.
+#[derive(Debug, Clone, Default)]
+pub struct RunPictures {
+    pub pictures: Vec<Picture>,
+    pub report: Option<PathBuf>,
+    /// Why a picture was not drawn, or what was assumed.
+    pub notes: Vec<String>,
+}
+
+/// The metrics drawn for a (not reduced) grid map, in order.
+pub const MAP_METRICS: [&str; 4] = ["cond", "det_jx_n", "fe_min", "in_band"];
+
+/// Default pictures and report of a finished `hexamap map` run written into `folder`.
+pub fn map_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotError> {
+    let mut out = RunPictures::default();
+    match &study.sampler {
+        Sampler::Grid(grid) if grid.axes().len() >= 2 => {
+            let map = GridMap::open(folder)?;
+            let metrics: Vec<&str> = if map.reduced {
+                vec!["in_band_fraction"]
+            } else {
+                MAP_METRICS.to_vec()
+            };
+            let at = if map.reduced {
+                middle_values(&map.axes)
+            } else {
+                Vec::new()
+            };
+            for metric in metrics {
+                if !map.columns.iter().any(|c| c == metric) {
+                    out.notes.push(format!(
+                        "no picture of {metric}: the study did not write it"
+                    ));
+                    continue;
+                }
+                let request = SliceRequest {
+                    metric: metric.to_string(),
+                    axes: None,
+                    at: at.clone(),
+                };
+                let slice = Slice::cut(&map, &request)?;
+                let path = folder.join(format!("{metric}-{}-{}.png", slice.x.name, slice.y.name));
+                let heatmap = Heatmap::new(slice, log_by_default(metric), &[])?;
+                render(&heatmap, &path, Size::default())?;
+                out.pictures.push(Picture {
+                    path,
+                    caption: heatmap.title.clone(),
+                });
+            }
+        }
+        Sampler::Path(_) => out.pictures.extend(path_pictures(folder, study)?),
+        _ => out.notes.push(format!(
+            "no default pictures for a {} sampler (a grid or a path study has them)",
+            study.sampler.kind()
+        )),
+    }
+    let summary = read_json(&folder.join("summary.json"))?;
+    out.report = Some(super::report::write_report(
+        &folder.join("report.html"),
+        &format!("hexamap map: {}", study.name),
+        study.description.as_deref(),
+        &summary,
+        &out.pictures,
+    )?);
+    Ok(out)
+}
+
+/// The pictures of a path study (the paper's Fig. 3: the robot with its force ellipsoids
+/// and the semi-axes along the path). Drawn by `plot::figure3` when it lands; until then
+/// a path run has only its report.
+pub fn path_pictures(_folder: &Path, _study: &Study) -> Result<Vec<Picture>, PlotError> {
+    Ok(Vec::new())
+}
+
+/// Default pictures and report of a finished `hexamap atlas` run written into `folder`.
+pub fn atlas_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotError> {
+    let mut out = RunPictures::default();
+    let points = read_atlas(&folder.join("atlas.csv"))?;
+    match &study.sampler {
+        Sampler::Grid(grid) if grid.axes().len() >= 2 => {
+            let axes: Vec<Axis> = grid
+                .axes()
+                .iter()
+                .map(|a| Axis {
+                    name: a.name().to_string(),
+                    values: a
+                        .values
+                        .iter()
+                        .map(|&v| to_edge_unit(a.name(), v))
+                        .collect(),
+                })
+                .collect();
+            let fixed_pose = Pose::from_coordinates(grid.fixed()).to_mm_deg();
+            let slice = crossing_slice(&axes, fixed_pose, &points, study)?;
+            let path = folder.join(format!("atlas-{}-{}.png", slice.x.name, slice.y.name));
+            let heatmap = Heatmap::new(slice, false, &points)?;
+            render(&heatmap, &path, Size::default())?;
+            out.pictures.push(Picture {
+                path,
+                caption: format!(
+                    "{} with the {} refined crossings on it",
+                    heatmap.title,
+                    heatmap.points.len()
+                ),
+            });
+        }
+        _ => out
+            .notes
+            .push("no atlas picture for a path study yet".into()),
+    }
+    let summary = read_json(&folder.join("atlas-summary.json"))?;
+    out.report = Some(super::report::write_report(
+        &folder.join("atlas-report.html"),
+        &format!("hexamap atlas: {}", study.name),
+        study.description.as_deref(),
+        &summary,
+        &out.pictures,
+    )?);
+    Ok(out)
+}
+
+fn to_edge_unit(name: &str, si: f64) -> f64 {
+    if ["x", "y", "z"].contains(&name) {
+        crate::units::to_mm(si)
+    } else {
+        crate::units::to_deg(si)
+    }
+}
+
+/// The middle value of every axis but the two a heatmap shows by default.
+fn middle_values(axes: &[Axis]) -> Vec<(String, f64)> {
+    let shown = default_axes(axes);
+    axes.iter()
+        .enumerate()
+        .filter(|(k, _)| *k != shown.0 && *k != shown.1)
+        .map(|(_, a)| (a.name.clone(), a.values[a.values.len() / 2]))
+        .collect()
+}
+
+/// The default horizontal and vertical axes (indices): x and z if both, else the first
+/// two in coordinate order.
+fn default_axes(axes: &[Axis]) -> (usize, usize) {
+    let find = |n: &str| axes.iter().position(|a| a.name == n);
+    if let (Some(x), Some(z)) = (find("x"), find("z")) {
+        return (x, z);
+    }
+    let mut order: Vec<usize> = (0..axes.len()).collect();
+    order.sort_by_key(|&k| COORDINATES.iter().position(|c| *c == axes[k].name));
+    (order[0], order[1])
+}
+
+/// The slice (default axes) holding the most crossings, with det_jx_n evaluated at its
+/// nodes (NaN where unreachable).
+fn crossing_slice(
+    axes: &[Axis],
+    fixed_pose: [f64; 6],
+    points: &[AtlasPoint],
+    study: &Study,
+) -> Result<Slice, PlotError> {
+    let (ix, iy) = default_axes(axes);
+    let coordinate = |a: &Axis| COORDINATES.iter().position(|c| *c == a.name).unwrap_or(0);
+    let others: Vec<usize> = (0..axes.len()).filter(|&k| k != ix && k != iy).collect();
+    // Count the points lying exactly on each combination of the other axes' values.
+    let mut counts: std::collections::BTreeMap<Vec<usize>, usize> = Default::default();
+    for p in points {
+        let mut key = Vec::with_capacity(others.len());
+        for &k in &others {
+            let axis = &axes[k];
+            let v = p.pose[coordinate(axis)];
+            let i = axis.nearest(v);
+            if (axis.values[i] - v).abs() > 1e-6 * (1.0 + v.abs()) {
+                break;
+            }
+            key.push(i);
+        }
+        if key.len() == others.len() {
+            *counts.entry(key).or_default() += 1;
+        }
+    }
+    let mut best = vec![0; others.len()];
+    let mut most = 0;
+    for (key, &count) in &counts {
+        if count > most {
+            (best, most) = (key.clone(), count);
+        }
+    }
+    let mut pose = fixed_pose;
+    let fixed: Vec<(String, f64)> = others
+        .iter()
+        .zip(&best)
+        .map(|(&k, &i)| {
+            pose[coordinate(&axes[k])] = axes[k].values[i];
+            (axes[k].name.clone(), axes[k].values[i])
+        })
+        .collect();
+    let (x, y) = (axes[ix].clone(), axes[iy].clone());
+    let settings: MetricSettings = study.settings;
+    let mut values = Vec::with_capacity(x.values.len() * y.values.len());
+    for &vy in &y.values {
+        for &vx in &x.values {
+            let mut p = pose;
+            p[coordinate(&x)] = vx;
+            p[coordinate(&y)] = vy;
+            let result = evaluate(&study.robot, &Pose::from_mm_deg(p), study.mode, &settings);
+            values.push(result.map_or(f64::NAN, |m| m.det_jx_n));
+        }
+    }
+    Ok(Slice {
+        metric: "det_jx_n".into(),
+        units: "1".into(),
+        x,
+        y,
+        values,
+        fixed,
+        notes: Vec::new(),
+        band: (settings.band.low, settings.band.high),
+    })
+}
+
+fn read_json(path: &Path) -> Result<serde_json::Value, PlotError> {
+    let text = std::fs::read_to_string(path).map_err(|source| PlotError::Io {
+        path: path.into(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|e| PlotError::Input {
+        path: path.into(),
+        message: format!("not valid JSON: {e}"),
+    })
+}

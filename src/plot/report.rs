@@ -1,0 +1,198 @@
+//! A run's one-page HTML report: its summary figures and its pictures, self-contained
+//! (PNG embedded as base64 `data:` URIs, SVG inline, no script, no external reference),
+//! so it opens in a browser with no network and can be mailed as one file.
+
+use super::PlotError;
+use super::defaults::Picture;
+use base64::Engine;
+use serde_json::Value;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// Escapes text for HTML content and attribute values.
+pub fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// A JSON value as a short text: numbers in at most 6 significant digits, arrays joined.
+fn value_text(value: &Value) -> String {
+    match value {
+        Value::Number(n) => match (n.as_u64(), n.as_i64(), n.as_f64()) {
+            (Some(u), _, _) => u.to_string(),
+            (_, Some(i), _) => i.to_string(),
+            (_, _, Some(f)) => format_float(f),
+            _ => n.to_string(),
+        },
+        Value::Array(items) => items.iter().map(value_text).collect::<Vec<_>>().join(", "),
+        Value::String(s) => s.clone(),
+        Value::Null => "—".into(),
+        other => other.to_string(),
+    }
+}
+
+fn format_float(f: f64) -> String {
+    if f == 0.0 || (1e-3..1e6).contains(&f.abs()) {
+        let text = format!("{f:.6}");
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        text.to_string()
+    } else {
+        format!("{f:.5e}")
+    }
+}
+
+/// The rows of the summary table: scalars as they are; `{min, max}` extremes as
+/// "min … at pose, max … at pose"; long lists (grid axis values) by their ends.
+fn summary_rows(summary: &Value) -> Vec<(String, String)> {
+    let mut rows = Vec::new();
+    let Some(object) = summary.as_object() else {
+        return rows;
+    };
+    for (key, value) in object {
+        let text = match value {
+            Value::Object(inner) if inner.contains_key("min") && inner.contains_key("max") => {
+                let end = |e: &Value| {
+                    format!(
+                        "{} at ({})",
+                        value_text(&e["value"]),
+                        value_text(&e["pose_mm_deg"])
+                    )
+                };
+                format!("min {}; max {}", end(&inner["min"]), end(&inner["max"]))
+            }
+            Value::Object(inner) => inner
+                .iter()
+                .map(|(k, v)| match v {
+                    Value::Array(a) if a.len() > 6 => format!(
+                        "{k}: {} values, {} … {}",
+                        a.len(),
+                        value_text(&a[0]),
+                        value_text(&a[a.len() - 1])
+                    ),
+                    _ => format!("{k}: {}", value_text(v)),
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+            Value::Array(a) if a.len() > 12 => format!(
+                "{} values, {} … {}",
+                a.len(),
+                value_text(&a[0]),
+                value_text(&a[a.len() - 1])
+            ),
+            _ => value_text(value),
+        };
+        rows.push((key.clone(), text));
+    }
+    rows
+}
+
+/// The HTML of one picture: a PNG as a data URI, an SVG inline.
+fn picture_html(picture: &Picture) -> Result<String, PlotError> {
+    let path = &picture.path;
+    let bytes = std::fs::read(path).map_err(|source| PlotError::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let caption = escape(&picture.caption);
+    let body = match super::Format::from_path(path)? {
+        super::Format::Png => format!(
+            "<img alt=\"{caption}\" src=\"data:image/png;base64,{}\">",
+            base64::engine::general_purpose::STANDARD.encode(&bytes)
+        ),
+        super::Format::Svg => {
+            let text = String::from_utf8_lossy(&bytes);
+            // Drop an XML declaration: inline SVG is part of the HTML document.
+            let start = text.find("<svg").unwrap_or(0);
+            text[start..].to_string()
+        }
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    Ok(format!(
+        "<figure>{body}<figcaption>{caption} <span class=\"file\">({})</span></figcaption></figure>\n",
+        escape(&name)
+    ))
+}
+
+/// Writes the report at `path`: `title`, the study's description, the summary table and
+/// every picture. Returns `path`.
+pub fn write_report(
+    path: &Path,
+    title: &str,
+    description: Option<&str>,
+    summary: &Value,
+    pictures: &[Picture],
+) -> Result<PathBuf, PlotError> {
+    let mut html = String::new();
+    let title = escape(title);
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n\
+         <style>\nbody {{ font-family: sans-serif; margin: 2em auto; max-width: 1000px; color: #222; }}\n\
+         table {{ border-collapse: collapse; font-size: 90%; }}\n\
+         td {{ border-top: 1px solid #ddd; padding: 2px 10px 2px 0; vertical-align: top; }}\n\
+         td:first-child {{ font-family: monospace; white-space: nowrap; }}\n\
+         figure {{ margin: 1.5em 0; }} img, svg {{ max-width: 100%; height: auto; }}\n\
+         figcaption {{ color: #555; }} .file {{ font-family: monospace; }}\n</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
+    );
+    if let Some(d) = description {
+        let _ = writeln!(html, "<p>{}</p>", escape(d));
+    }
+    let _ = writeln!(
+        html,
+        "<p>hexamap {} · {} picture(s)</p>",
+        env!("CARGO_PKG_VERSION"),
+        pictures.len()
+    );
+    for picture in pictures {
+        html.push_str(&picture_html(picture)?);
+    }
+    html.push_str("<h2>Summary</h2>\n<table>\n");
+    for (key, text) in summary_rows(summary) {
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{}</td></tr>",
+            escape(&key),
+            escape(&text)
+        );
+    }
+    html.push_str("</table>\n</body>\n</html>\n");
+    std::fs::write(path, html).map_err(|source| PlotError::Io {
+        path: path.into(),
+        source,
+    })?;
+    Ok(path.into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escapes_and_summarises() {
+        assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+        let summary = serde_json::json!({
+            "poses": 580,
+            "cond": {"min": {"value": 1.5, "pose_mm_deg": [0.0, 1.0]},
+                     "max": {"value": 2.0e7, "pose_mm_deg": [2.0, 3.0]}},
+            "global_conditioning_index": 0.0322429938,
+        });
+        let rows = summary_rows(&summary);
+        let get = |k: &str| rows.iter().find(|r| r.0 == k).unwrap().1.clone();
+        assert_eq!(get("poses"), "580");
+        assert_eq!(get("cond"), "min 1.5 at (0, 1); max 2.00000e7 at (2, 3)");
+        assert_eq!(get("global_conditioning_index"), "0.032243");
+    }
+}
