@@ -339,9 +339,10 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     report_outcome(&outcome, args.quiet);
     if !args.no_plots && args.shard.is_none() {
         let folder = job.output_folder();
-        let pictures = hexamap::plot::defaults::map_pictures(&folder, &study)
-            .with_context(|| format!("pictures of '{}'", folder.display()))?;
-        report_pictures(&pictures, args.quiet);
+        report_pictures(
+            hexamap::plot::defaults::map_pictures(&folder, &study),
+            args.quiet,
+        );
     }
     if let Some(shard) = args.shard
         && !args.quiet
@@ -448,15 +449,27 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
     }
     if !args.no_plots {
         let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
-        let pictures = hexamap::plot::defaults::atlas_pictures(&folder, &study)
-            .with_context(|| format!("pictures of '{}'", folder.display()))?;
-        report_pictures(&pictures, args.quiet);
+        report_pictures(
+            hexamap::plot::defaults::atlas_pictures(&folder, &study),
+            args.quiet,
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Prints the pictures and report a run wrote, and why some were not drawn.
-fn report_pictures(pictures: &hexamap::plot::defaults::RunPictures, quiet: bool) {
+/// Prints the pictures and report a run wrote, and why some were not drawn. A picture
+/// that fails is a warning: the run's data are written and complete.
+fn report_pictures(
+    pictures: Result<hexamap::plot::defaults::RunPictures, hexamap::plot::PlotError>,
+    quiet: bool,
+) {
+    let pictures = match pictures {
+        Ok(pictures) => pictures,
+        Err(error) => {
+            eprintln!("warning: no pictures (the data are written): {error}");
+            return;
+        }
+    };
     if quiet {
         return;
     }

@@ -86,6 +86,8 @@ fn map_args<'a>(study: &'a Path, out: &'a Path) -> Vec<&'a str> {
         "--output",
         out.to_str().unwrap(),
         "--quiet",
+        // These tests list the output folder; pictures are tested in tests/plot.rs.
+        "--no-plots",
     ]
 }
 

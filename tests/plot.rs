@@ -66,3 +66,328 @@ fn text_renders_with_the_embedded_font() {
         .count();
     assert_eq!(outside, 0);
 }
+
+/// The paper preset on a small x-z grid at y = 0, zero orientation: 29 × 39 poses
+/// (studies/paper-slice.toml, coarser and without the y axis).
+const SMALL_SLICE: &str = r#"
+version = 1
+name = "small-slice"
+description = "paper-slice shrunk: x-z grid at y = 0"
+
+[robot]
+use = "paper"
+
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 0, 0]
+
+[[sampler.axis]]
+coordinate = "z"
+from = -1000
+to = 900
+step = 50
+
+[[sampler.axis]]
+coordinate = "x"
+from = -700
+to = 700
+step = 50
+
+[output]
+folder = "out"
+formats = FORMATS
+"#;
+
+/// Writes the small slice study (with `formats`) into `dir` and runs `command` on it
+/// (`map` or `atlas`) into `dir/out`, with `extra` arguments.
+fn run(dir: &Path, command: &str, formats: &str, extra: &[&str]) -> std::path::PathBuf {
+    let study = dir.join("study.toml");
+    std::fs::write(&study, SMALL_SLICE.replace("FORMATS", formats)).unwrap();
+    let out = dir.join("out");
+    common::hexamap()
+        .args([
+            command,
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--force"])
+        .args(extra)
+        .assert()
+        .success();
+    out
+}
+
+fn stderr_of(args: &[&str], success: bool) -> String {
+    let mut command = common::hexamap();
+    command.args(args);
+    let output = if success {
+        command.assert().success()
+    } else {
+        command.assert().code(2)
+    };
+    String::from_utf8(output.get_output().stderr.clone()).unwrap()
+}
+
+fn pixel(rgb: &[u8], width: u32, (x, y): (i32, i32)) -> RGBColor {
+    let i = 3 * (y as usize * width as usize + x as usize);
+    RGBColor(rgb[i], rgb[i + 1], rgb[i + 2])
+}
+
+#[test]
+fn map_runs_write_default_pictures_and_a_self_contained_report() {
+    let dir = common::fresh_dir("plot", "defaults");
+    let out = run(&dir, "map", r#"["csv", "hdf5"]"#, &[]);
+    for metric in hexamap::plot::defaults::MAP_METRICS {
+        let path = out.join(format!("{metric}-x-z.png"));
+        let (w, h, _) = decode_png(&path);
+        assert_eq!((w, h), (900, 700), "{}", path.display());
+    }
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        !html.to_ascii_lowercase().contains("http"),
+        "an external URL"
+    );
+    // Every src= is an embedded PNG that decodes; there is one per picture.
+    let mut images = 0;
+    for (k, _) in html.match_indices("src=\"") {
+        let rest = &html[k + 5..];
+        let data = rest
+            .strip_prefix("data:image/png;base64,")
+            .unwrap_or_else(|| panic!("src= to a file: {}", &rest[..40.min(rest.len())]));
+        let end = data.find('"').unwrap();
+        use base64::Engine;
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(&data[..end])
+            .expect("valid base64");
+        let png_path = dir.join(format!("embedded-{images}.png"));
+        std::fs::write(&png_path, bytes).unwrap();
+        assert_eq!(decode_png(&png_path).0, 900);
+        images += 1;
+    }
+    assert_eq!(images, 4);
+    // The summary figures are in it.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let reachable = summary["reachable"].as_u64().unwrap();
+    assert!(html.contains(&format!("<td>reachable</td><td>{reachable}</td>")));
+
+    // --no-plots: no picture, no report.
+    let bare = dir.join("bare");
+    std::fs::create_dir_all(&bare).unwrap();
+    let out = run(&bare, "map", r#"["csv"]"#, &["--no-plots"]);
+    let pictures = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.ends_with(".png") || n.ends_with(".html")
+        })
+        .count();
+    assert_eq!(pictures, 0);
+}
+
+#[test]
+fn unreachable_cells_have_the_mask_colour_and_reachable_ones_their_value() {
+    use hexamap::plot::data::GridMap;
+    use hexamap::plot::heatmap::{Heatmap, Slice, SliceRequest};
+    let dir = common::fresh_dir("plot", "mask");
+    let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
+    let size = Size {
+        width: 800,
+        height: 640,
+    };
+    let picture = dir.join("cond.png");
+    common::hexamap()
+        .args(["plot", out.to_str().unwrap(), "--metric", "cond"])
+        .args(["--output", picture.to_str().unwrap(), "--size", "800x640"])
+        .assert()
+        .success();
+    let (w, h, rgb) = decode_png(&picture);
+    assert_eq!((w, h), (800, 640));
+
+    let map = GridMap::open(&out.join("map.h5")).unwrap();
+    let slice = Slice::cut(
+        &map,
+        &SliceRequest {
+            metric: "cond".into(),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!((slice.x.name.as_str(), slice.y.name.as_str()), ("x", "z"));
+    let value_at = |x: f64, z: f64| {
+        let i = slice.x.nearest(x);
+        let j = slice.y.nearest(z);
+        slice.values[j * slice.x.values.len() + i]
+    };
+    // The paper robot reaches (0, 0, -450) and not (650, 0, 850): the map says so too.
+    let inside = value_at(0.0, -450.0);
+    assert!(
+        inside.is_finite() && inside >= 1.0,
+        "cond {inside} at the centre"
+    );
+    assert!(value_at(650.0, 850.0).is_nan());
+    let heatmap = Heatmap::new(slice.clone(), true, &[]).unwrap();
+    let masked = pixel(&rgb, w, heatmap.pixel(size, 650.0, 850.0).unwrap());
+    assert_eq!(masked, hexamap::plot::MASK);
+    let reached = pixel(&rgb, w, heatmap.pixel(size, 0.0, -450.0).unwrap());
+    assert_ne!(reached, hexamap::plot::MASK);
+    assert_eq!(Some(reached), heatmap.scale.colour(inside));
+    // Every cell centre has its own colour: the mask exactly where the map has no value.
+    for (j, &z) in slice.y.values.iter().enumerate() {
+        for (i, &x) in slice.x.values.iter().enumerate() {
+            let v = slice.values[j * slice.x.values.len() + i];
+            let got = pixel(&rgb, w, heatmap.pixel(size, x, z).unwrap());
+            let want = heatmap.scale.colour(v).unwrap_or(hexamap::plot::MASK);
+            assert_eq!(got, want, "cell x = {x}, z = {z}, cond = {v}");
+        }
+    }
+}
+
+#[test]
+fn csv_and_hdf5_maps_give_the_same_slice() {
+    use hexamap::plot::data::GridMap;
+    use hexamap::plot::heatmap::{Slice, SliceRequest};
+    let dir = common::fresh_dir("plot", "csv");
+    let out = run(&dir, "map", r#"["csv", "hdf5"]"#, &["--no-plots"]);
+    for metric in ["cond", "in_band", "det_jx_n", "eig1"] {
+        let request = SliceRequest {
+            metric: metric.into(),
+            ..Default::default()
+        };
+        let from_h5 = Slice::cut(&GridMap::open(&out.join("map.h5")).unwrap(), &request).unwrap();
+        let from_csv = Slice::cut(&GridMap::open(&out.join("map.csv")).unwrap(), &request).unwrap();
+        let bits = |s: &Slice| s.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&from_h5), bits(&from_csv), "{metric}");
+        assert_eq!(from_h5.x, from_csv.x);
+    }
+}
+
+#[test]
+fn svg_output_parses_as_xml_of_the_requested_size() {
+    let dir = common::fresh_dir("plot", "svg");
+    let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
+    let svg = dir.join("eig1.svg");
+    common::hexamap()
+        .args(["plot", out.to_str().unwrap(), "--metric", "eig1"])
+        .args(["--output", svg.to_str().unwrap(), "--size", "640x480"])
+        .assert()
+        .success();
+    // An independent reader: Python's XML parser.
+    let script = "import sys, xml.etree.ElementTree as E\n\
+                  r = E.parse(sys.argv[1]).getroot()\n\
+                  print(r.tag, r.get('width'), r.get('height'), len(list(r.iter())))";
+    let output = std::process::Command::new("python3")
+        .args(["-c", script, svg.to_str().unwrap()])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = String::from_utf8(output.stdout).unwrap();
+    let fields: Vec<&str> = text.split_whitespace().collect();
+    assert_eq!(
+        &fields[..3],
+        ["{http://www.w3.org/2000/svg}svg", "640", "480"]
+    );
+    let elements: usize = fields[3].parse().unwrap();
+    assert!(
+        elements > 29 * 39,
+        "{elements} elements: fewer than the cells"
+    );
+}
+
+#[test]
+fn atlas_points_are_overlaid_by_type() {
+    use hexamap::plot::data::{GridMap, PointType, read_atlas};
+    use hexamap::plot::heatmap::{Heatmap, Slice, SliceRequest};
+    let dir = common::fresh_dir("plot", "atlas");
+    let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
+    run(&dir, "atlas", r#"["csv", "hdf5"]"#, &[]);
+    // The atlas run drew its own picture and report.
+    assert_eq!(decode_png(&out.join("atlas-x-z.png")).0, 900);
+    assert!(out.join("atlas-report.html").exists());
+
+    let points = read_atlas(&out.join("atlas.csv")).unwrap();
+    assert_eq!(points, read_atlas(&out.join("atlas.h5")).unwrap());
+    let parallel = points
+        .iter()
+        .filter(|p| p.kind == PointType::Parallel)
+        .count();
+    assert!(parallel > 0, "the paper slice crosses det Jx = 0");
+    let picture = dir.join("det.png");
+    let stderr = stderr_of(
+        &[
+            "plot",
+            out.to_str().unwrap(),
+            "--metric",
+            "det_jx_n",
+            "--atlas",
+            out.join("atlas.csv").to_str().unwrap(),
+            "--output",
+            picture.to_str().unwrap(),
+        ],
+        true,
+    );
+    // A two-axis grid: every point lies on the slice.
+    assert!(
+        stderr.contains(&format!("{} atlas points on the slice", points.len())),
+        "{stderr}"
+    );
+    let map = GridMap::open(&out).unwrap();
+    let request = SliceRequest {
+        metric: "det_jx_n".into(),
+        ..Default::default()
+    };
+    let heatmap = Heatmap::new(Slice::cut(&map, &request).unwrap(), false, &points).unwrap();
+    let (w, _, rgb) = decode_png(&picture);
+    let red = RGBColor(220, 20, 60);
+    let (x, z, _) = *heatmap
+        .points
+        .iter()
+        .rev()
+        .find(|p| p.2 == PointType::Parallel)
+        .unwrap();
+    let at = heatmap.pixel(Size::default(), x, z).unwrap();
+    assert_eq!(
+        pixel(&rgb, w, at),
+        red,
+        "type II marker at x = {x}, z = {z}"
+    );
+}
+
+#[test]
+fn bad_plot_requests_name_the_option_and_the_fix() {
+    let dir = common::fresh_dir("plot", "errors");
+    let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
+    let map = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 6] = [
+        (&["--metric", "cnod"], "did you mean `cond`?"),
+        (&["--axes", "x,roll"], "`roll` is not an axis of the grid"),
+        (&["--at", "y=0"], "`y` is not a grid axis"),
+        (&["--axes", "x,x"], "two different axes"),
+        (&["--output", "a.jpg"], ".png or .svg"),
+        (
+            &["--metric", "det_jx_n", "--log"],
+            "a log scale needs positive values",
+        ),
+    ];
+    for (args, expected) in cases {
+        let mut all = vec!["plot", map];
+        all.extend_from_slice(args);
+        let stderr = stderr_of(&all, false);
+        assert!(
+            stderr.contains(expected),
+            "{args:?}: expected '{expected}' in {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    // Outside the grid (needs a fixed grid axis: a 3-axis map).
+    let stderr = stderr_of(&["plot", "/nonexistent/map.h5"], false);
+    assert!(stderr.contains("no such file"), "{stderr}");
+    let stderr = stderr_of(&["plot", map, "--size", "10x10"], false);
+    assert!(stderr.contains("200 to 8000"), "{stderr}");
+}
