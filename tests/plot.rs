@@ -391,3 +391,129 @@ fn bad_plot_requests_name_the_option_and_the_fix() {
     let stderr = stderr_of(&["plot", map, "--size", "10x10"], false);
     assert!(stderr.contains("200 to 8000"), "{stderr}");
 }
+
+/// x, y, z grid of the paper preset, 13 × 3 × 20 positions; `ORIENTATIONS` is replaced
+/// by an orientation set (a reduced map) or nothing.
+const SMALL_BOX: &str = r#"
+version = 1
+name = "small-box"
+
+[robot]
+use = "paper"
+
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 0, 0]
+
+[[sampler.axis]]
+coordinate = "z"
+from = -1000
+to = 900
+step = 100
+
+[[sampler.axis]]
+coordinate = "y"
+from = -400
+to = 400
+step = 400
+
+[[sampler.axis]]
+coordinate = "x"
+from = -600
+to = 600
+step = 100
+
+ORIENTATIONS
+
+[output]
+folder = "out"
+formats = ["csv"]
+"#;
+
+#[test]
+fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
+    let dir = common::fresh_dir("plot", "box");
+    let study = dir.join("box.toml");
+    std::fs::write(&study, SMALL_BOX.replace("ORIENTATIONS", "")).unwrap();
+    let out = dir.join("out");
+    common::hexamap()
+        .args([
+            "map",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--no-plots"])
+        .assert()
+        .success();
+    // Reachable cells per y value, read from the CSV independently of the plot reader.
+    let mut reader = csv::Reader::from_path(out.join("map.csv")).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let col = |n: &str| headers.iter().position(|h| h == n).unwrap();
+    let (y_at, r_at) = (col("y_mm"), col("reachable"));
+    let mut counts: Vec<(f64, usize)> = Vec::new();
+    for record in reader.records() {
+        let record = record.unwrap();
+        let y: f64 = record[y_at].parse().unwrap();
+        let reached = &record[r_at] == "1";
+        match counts.iter_mut().find(|c| (c.0 - y).abs() < 1e-6) {
+            Some(c) => c.1 += usize::from(reached),
+            None => counts.push((y, usize::from(reached))),
+        }
+    }
+    let best = counts
+        .iter()
+        .fold(counts[0], |b, c| if c.1 > b.1 { *c } else { b });
+    let picture = dir.join("cond.png");
+    let map = out.to_str().unwrap();
+    let args = ["plot", map, "--output", picture.to_str().unwrap()];
+    let stderr = stderr_of(&args, true);
+    assert!(
+        stderr.contains(&format!(
+            "y={} mm (the slice with the most reachable cells",
+            best.0
+        )),
+        "best y = {} ({} cells): {stderr}",
+        best.0,
+        best.1
+    );
+    let stderr = stderr_of(&[&args[..], &["--at", "y=390"]].concat(), true);
+    assert!(
+        stderr.contains("y=390 mm is not a grid value: using the nearest, 400 mm"),
+        "{stderr}"
+    );
+    let stderr = stderr_of(&[&args[..], &["--at", "y=900"]].concat(), false);
+    assert!(
+        stderr.contains("--at: y=900 is outside the grid: y runs from -400 to 400 mm"),
+        "{stderr}"
+    );
+    let stderr = stderr_of(
+        &[&args[..], &["--axes", "y,z", "--at", "x=-50"]].concat(),
+        true,
+    );
+    assert!(stderr.contains("using the nearest"), "{stderr}");
+
+    // A reduced map: the in-band fraction on the middle y slice, by default.
+    let reduced = dir.join("reduced.toml");
+    let orientations =
+        "[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [-10, 10, 3]";
+    std::fs::write(&reduced, SMALL_BOX.replace("ORIENTATIONS", orientations)).unwrap();
+    let out = dir.join("reduced");
+    common::hexamap()
+        .args([
+            "map",
+            reduced.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .arg("--quiet")
+        .assert()
+        .success();
+    let (w, h, _) = decode_png(&out.join("in_band_fraction-x-z.png"));
+    assert_eq!((w, h), (900, 700));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("in_band_fraction at y = 0 mm"),
+        "the middle slice"
+    );
+}
