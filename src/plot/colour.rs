@@ -130,7 +130,10 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
         .disable_y_axis()
         .draw()?;
     let log = scale.log;
+    // Ticks at zero come out as rounding noise (3e-18): print them as 0.
+    let noise = (high - low).abs() * 1e-9;
     let formatter = move |v: &f64| {
+        let v = &if v.abs() < noise { 0.0 } else { *v };
         if log {
             short_number(10f64.powf(*v))
         } else {

@@ -36,13 +36,23 @@ pub struct RunPictures {
 /// The metrics drawn for a (not reduced) grid map, in order.
 pub const MAP_METRICS: [&str; 4] = ["cond", "det_jx_n", "fe_min", "in_band"];
 
+/// Maps with more cells than this get no default pictures (each picture reads whole
+/// columns: 400 MB of f64 at this size); `hexamap plot` still draws them.
+pub const MAX_DEFAULT_CELLS: usize = 50_000_000;
+
 /// Default pictures and report of a finished `hexamap map` run written into `folder`.
 pub fn map_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotError> {
     let mut out = RunPictures::default();
     match &study.sampler {
         Sampler::Grid(grid) if grid.axes().len() >= 2 => {
             let map = GridMap::open(folder)?;
-            let metrics: Vec<&str> = if map.reduced {
+            let metrics: Vec<&str> = if map.cells() > MAX_DEFAULT_CELLS {
+                out.notes.push(format!(
+                    "no default pictures of {} cells (more than {MAX_DEFAULT_CELLS}): draw slices with `hexamap plot`",
+                    map.cells()
+                ));
+                Vec::new()
+            } else if map.reduced {
                 vec!["in_band_fraction"]
             } else {
                 MAP_METRICS.to_vec()
