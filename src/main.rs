@@ -407,6 +407,12 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
     let job = MapJob::for_study(&study, &options);
     let outcome = job.merge()?;
     report_outcome(&outcome, args.quiet);
+    if !args.no_plots {
+        report_pictures(
+            hexamap::plot::defaults::map_pictures(&job.output_folder(), &study),
+            args.quiet,
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 

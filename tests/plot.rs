@@ -517,3 +517,57 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
         "the middle slice"
     );
 }
+
+#[test]
+fn merged_shards_get_the_pictures_and_path_maps_are_refused_by_plot() {
+    let dir = common::fresh_dir("plot", "merge");
+    let study = dir.join("study.toml");
+    std::fs::write(&study, SMALL_SLICE.replace("FORMATS", r#"["hdf5"]"#)).unwrap();
+    let out = dir.join("out");
+    for shard in ["1/2", "2/2"] {
+        common::hexamap()
+            .args([
+                "map",
+                study.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .args(["--quiet", "--shard", shard])
+            .assert()
+            .success();
+    }
+    // Shards hold part of the grid: no pictures until the merge.
+    assert!(!out.join("shard-1-of-2").join("cond-x-z.png").exists());
+    common::hexamap()
+        .args([
+            "merge",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .arg("--quiet")
+        .assert()
+        .success();
+    assert_eq!(decode_png(&out.join("cond-x-z.png")).0, 900);
+    assert!(out.join("report.html").exists());
+
+    // A path study's map has no grid to slice.
+    let path_out = dir.join("path");
+    common::hexamap()
+        .args([
+            "map",
+            common::repo("studies/paper-fig3.toml").to_str().unwrap(),
+        ])
+        .args([
+            "--output",
+            path_out.to_str().unwrap(),
+            "--formats",
+            "hdf5",
+            "--quiet",
+        ])
+        .assert()
+        .success();
+    assert!(path_out.join("report.html").exists());
+    let stderr = stderr_of(&["plot", path_out.to_str().unwrap()], false);
+    assert!(stderr.contains("not a grid study"), "{stderr}");
+}

@@ -158,6 +158,12 @@ pub fn draw_colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A coordinate (mm or degrees) as [`short_number`] does, with rounding noise below
+/// 1e-9 (a grid value computed as -690 + 23·30) printed as 0.
+pub fn coordinate_text(v: f64) -> String {
+    short_number(if v.abs() < 1e-9 { 0.0 } else { v })
+}
+
 /// A number in at most four significant digits, without trailing zeros.
 pub fn short_number(v: f64) -> String {
     if v == 0.0 {
@@ -221,5 +227,7 @@ mod tests {
         assert_eq!(short_number(123.456), "123.5");
         assert_eq!(short_number(-2.0), "-2");
         assert_eq!(short_number(1.5e7), "1.50e7");
+        assert_eq!(coordinate_text(-1.1e-13), "0");
+        assert_eq!(coordinate_text(-690.0), "-690");
     }
 }

@@ -7,7 +7,7 @@
 //! in-band flags their boundary; an atlas's refined points on the slice are overlaid by
 //! type.
 
-use super::colour::{ColourMap, ColourScale, draw_colour_bar, short_number};
+use super::colour::{ColourMap, ColourScale, coordinate_text, draw_colour_bar, short_number};
 use super::data::{AtlasPoint, Axis, COORDINATES, GridMap, PointType};
 use super::{DrawError, FONT, Figure, MASK, PlotError, Size};
 use plotters::coord::Shift;
@@ -155,8 +155,8 @@ impl Slice {
                     "--at",
                     format!(
                         "{name}={value} is outside the grid: {name} runs from {} to {} {} in '{file}'",
-                        short_number(axis.values[0]),
-                        short_number(axis.values[axis.values.len() - 1]),
+                        coordinate_text(axis.values[0]),
+                        coordinate_text(axis.values[axis.values.len() - 1]),
                         axis.unit()
                     ),
                 ));
@@ -165,7 +165,7 @@ impl Slice {
             if (axis.values[i] - value).abs() > 1e-9 * (1.0 + value.abs()) {
                 notes.push(format!(
                     "{name}={value} {unit} is not a grid value: using the nearest, {} {unit}",
-                    short_number(axis.values[i]),
+                    coordinate_text(axis.values[i]),
                     unit = axis.unit()
                 ));
             }
@@ -189,7 +189,7 @@ impl Slice {
                 notes.push(format!(
                     "{}={} {} (the slice with the most reachable cells; choose with --at)",
                     axis.name,
-                    short_number(axis.values[best[k]]),
+                    coordinate_text(axis.values[best[k]]),
                     axis.unit()
                 ));
             }
@@ -431,7 +431,7 @@ impl Heatmap {
                 } else {
                     "deg"
                 };
-                format!("{name} = {} {unit}", short_number(*v))
+                format!("{name} = {} {unit}", coordinate_text(*v))
             })
             .collect();
         let title = if fixed.is_empty() {
@@ -584,8 +584,8 @@ impl Figure for Heatmap {
             .disable_mesh()
             .x_desc(label(&s.x))
             .y_desc(label(&s.y))
-            .x_label_formatter(&|v| short_number(*v))
-            .y_label_formatter(&|v| short_number(*v))
+            .x_label_formatter(&|v| coordinate_text(*v))
+            .y_label_formatter(&|v| coordinate_text(*v))
             .label_style((FONT, 14))
             .axis_desc_style((FONT, 15))
             .draw()?;
