@@ -18,10 +18,10 @@ seconds() {
 median() { printf '%s\n' "$@" | sort -g | sed -n 2p; }
 maps=() atlases=() refinements=()
 for run in 1 2 3; do
-    maps+=("$(seconds "$bin" map "$study" --output "$out/map" --force --quiet)")
-    atlases+=("$(seconds "$bin" atlas "$study" --output "$out/atlas" --force --quiet)")
+    maps+=("$(seconds "$bin" map "$study" --output "$out/map" --force --quiet --no-plots)")
+    atlases+=("$(seconds "$bin" atlas "$study" --output "$out/atlas" --force --quiet --no-plots)")
     # The atlas's own split: "done in T s (nodes N s, refinement R s)".
-    refinements+=("$("$bin" atlas "$study" --output "$out/atlas" --force 2>&1 >/dev/null |
+    refinements+=("$("$bin" atlas "$study" --output "$out/atlas" --force --no-plots 2>&1 >/dev/null |
         sed -n 's/.*refinement \([0-9.]*\) s.*/\1/p')")
 done
 m=$(median "${maps[@]}")

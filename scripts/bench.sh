@@ -53,7 +53,7 @@ run() { # $1 = name, $2 = study text, $3 = poses
     echo "$2" > "$work/$1.toml"
     for threads in 1 2; do
         rm -rf "$work/out"
-        /usr/bin/time -f '%e %M %U %S' -o "$work/time" "$bin" map "$work/$1.toml" --output "$work/out" --threads "$threads" --quiet
+        /usr/bin/time -f '%e %M %U %S' -o "$work/time" "$bin" map "$work/$1.toml" --output "$work/out" --threads "$threads" --quiet --no-plots
         read -r seconds rss_kb user system < "$work/time"
         bytes=$(du -sb "$work/out" | cut -f1)
         awk -v n="$1" -v t="$threads" -v s="$seconds" -v p="$3" -v b="$bytes" -v r="$rss_kb" -v c="$user" -v y="$system" \
