@@ -701,3 +701,26 @@ fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("no dynamics (no_ik_chain"));
 }
+
+/// hexa-model §7: gravity defaults to (0, 0, −9.81) m/s², in the preset and in a robot
+/// file whose [mass] table leaves it out; `gravity_m_s2` still sets any other value.
+#[test]
+fn gravity_defaults_to_the_contract_value_and_stays_settable() {
+    let paper = preset("paper").unwrap().mass.unwrap();
+    assert_eq!(paper.gravity, Vec3::new(0.0, 0.0, -9.81));
+    let text = std::fs::read_to_string(common::repo("tests/data/good/paper.toml")).unwrap();
+    let without: String = text
+        .lines()
+        .filter(|l| !l.starts_with("gravity_m_s2"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(without, text, "the fixture sets gravity_m_s2");
+    let robot = hexamap::robot::file::parse_str(&without, "no-gravity.toml").unwrap();
+    assert_eq!(robot.mass.unwrap().gravity, Vec3::new(0.0, 0.0, -9.81));
+    let standard = text.replace(
+        "gravity_m_s2 = [0, 0, -9.81]",
+        "gravity_m_s2 = [0, 0, -9.80665]",
+    );
+    let robot = hexamap::robot::file::parse_str(&standard, "standard.toml").unwrap();
+    assert_eq!(robot.mass.unwrap().gravity, Vec3::new(0.0, 0.0, -9.80665));
+}

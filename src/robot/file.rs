@@ -37,7 +37,7 @@
 //!     (about Gp, platform axes: `[Ixx, Iyy, Izz]` or `[Ixx, Iyy, Izz, Ixy, Ixz, Iyz]`,
 //!     tensor entries, Ixy = −∫xy dm), required;
 //!   - `payload_kg`, `payload_com_mm`, `payload_inertia_kg_m2` (optional, all three or none);
-//!   - `gravity_m_s2` (world frame, z up; default [0, 0, −9.80665]);
+//!   - `gravity_m_s2` (world frame, z up; default [0, 0, −9.81]);
 //!   - `wrench_n_nm = [fx, fy, fz, mx, my, mz]`: external wrench on the platform at Pc,
 //!     world axes (default zero);
 //!   - `assumption = "..."` (optional): says the values are assumed, shown in reports.

@@ -6,9 +6,10 @@ use super::{CHAINS, Vec3};
 use crate::units::mm;
 use nalgebra::{Matrix3, Vector6};
 
-/// Standard gravity (m/s², ISO 80000-3); the default gravity is (0, 0, −g₀) in the world
-/// frame, whose z axis points up.
-pub const STANDARD_GRAVITY: f64 = 9.80665;
+/// The default gravity's magnitude (m/s²), hexa-model §7: the default gravity is
+/// (0, 0, −9.81) in the world frame, whose z axis points up. Standard gravity (9.80665)
+/// or a local value is set with the robot file's `gravity_m_s2`.
+pub const DEFAULT_GRAVITY: f64 = 9.81;
 
 /// One arm (the actuated link from Ps to Pa) and the motor that drives it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,9 +105,9 @@ impl MassModel {
         }
     }
 
-    /// The default gravity, (0, 0, −9.80665) m/s².
+    /// The default gravity, (0, 0, −9.81) m/s² (hexa-model §7).
     pub fn default_gravity() -> Vec3 {
-        Vec3::new(0.0, 0.0, -STANDARD_GRAVITY)
+        Vec3::new(0.0, 0.0, -DEFAULT_GRAVITY)
     }
 }
 
@@ -119,7 +120,7 @@ pub fn principal_inertia(ixx: f64, iyy: f64, izz: f64) -> Matrix3<f64> {
 pub const PAPER_MASS_ASSUMPTION: &str = "assumed values, not the paper's (its masses and inertias are not in its text): \
 aluminium arms 0.6 kg with c_ml = 120 mm and 4.5e-3 kg·m² about e; servo rotors 2e-5 kg·m² behind a 10:1 gear; \
 carbon rods 0.15 kg with c_mh = 250 mm and 3.125e-3 kg·m² transverse; platform 0.5 kg at Gp = (0, 0, 80) mm \
-with inertia diag(6e-4, 6e-4, 8e-4) kg·m²; no payload; standard gravity; no external wrench";
+with inertia diag(6e-4, 6e-4, 8e-4) kg·m²; no payload; gravity 9.81 m/s²; no external wrench";
 
 /// The `paper` preset's mass model: documented assumptions, see [`PAPER_MASS_ASSUMPTION`].
 /// Lengths are given in mm, as a robot file gives them.
