@@ -575,7 +575,7 @@ fn dynamics_command_reports_an_unreachable_state_and_a_robot_without_masses() {
 
 #[test]
 fn point_to_point_motion_has_exact_rates_and_rests_at_both_ends() {
-    use hexamap::dynamics::trajectory::PointToPoint;
+    use hexamap::dynamics::trajectory::{PointToPoint, Trajectory};
     let start = Pose::from_mm_deg([0.0, 0.0, -450.0, 0.0, 0.0, 0.0]);
     let end = Pose::from_mm_deg([100.0, 50.0, -400.0, 5.0, -3.0, 10.0]);
     let motion = PointToPoint::new(start, end, 0.4).unwrap();

@@ -15,7 +15,9 @@
 
 pub mod newton_euler;
 pub mod report;
+pub mod spline;
 pub mod trajectory;
+pub mod trajectory_csv;
 pub mod virtual_work;
 
 pub use newton_euler::{
