@@ -32,7 +32,7 @@ pub enum Command {
     /// and reachability sign change along an edge, refined (atlas.csv, atlas-summary.json).
     Atlas(AtlasArgs),
     /// Inverse dynamics at one state: actuator torques and every joint force (Newton-Euler).
-    Dynamics(DynamicsArgs),
+    Dynamics(Box<DynamicsArgs>),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -201,11 +201,22 @@ pub struct FkArgs {
 
 #[derive(Debug, Args)]
 pub struct DynamicsArgs {
+    /// A dynamics study (TOML, see studies/paper-dynamics.toml): runs its trajectory and
+    /// writes dynamics.csv, dynamics.h5 and dynamics-summary.json into its output folder.
+    /// Without it, one state (--pose, --twist, --accel) or a --to motion.
+    #[arg(conflicts_with_all = ["pose", "to", "twist", "accel", "json", "wrench", "robot", "mode"])]
+    pub study: Option<std::path::PathBuf>,
+    /// With a study: overwrite an existing output.
+    #[arg(long, requires = "study")]
+    pub force: bool,
+    /// With a study: no printed summary (for scripts).
+    #[arg(long, requires = "study")]
+    pub quiet: bool,
     #[command(flatten)]
     pub robot: RobotArgs,
     /// The pose x,y,z,roll,pitch,yaw of the tool point Pc (mm, degrees).
-    #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
-    pub pose: [f64; 6],
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, required_unless_present = "study")]
+    pub pose: Option<[f64; 6]>,
     /// The platform twist vx,vy,vz,wx,wy,wz: velocity of Pc (mm/s) and angular velocity
     /// (deg/s), world axes.
     #[arg(long, value_parser = parse_six, allow_hyphen_values = true, default_value = "0,0,0,0,0,0")]
@@ -218,7 +229,8 @@ pub struct DynamicsArgs {
     /// instead of the robot file's.
     #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
     pub wrench: Option<[f64; 6]>,
-    /// Also compute the torques by virtual work and print the difference.
+    /// Also compute the torques by virtual work and print the difference (with a study:
+    /// per sample, as the study's `check = true`).
     #[arg(long)]
     pub check: bool,
     /// Print JSON instead of text.
@@ -235,8 +247,9 @@ pub struct DynamicsArgs {
     /// Samples of the --to motion, both ends included.
     #[arg(long, default_value_t = 101, requires = "to")]
     pub samples: usize,
-    /// CSV file for the --to motion (default: standard output).
-    #[arg(long, requires = "to")]
+    /// CSV file for the --to motion (default: standard output); with a study, the output
+    /// folder instead of the study's.
+    #[arg(long)]
     pub output: Option<std::path::PathBuf>,
 }
 

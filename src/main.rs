@@ -28,7 +28,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Map(args) => map(args),
         Command::Merge(args) => merge(args),
         Command::Atlas(args) => atlas(args),
-        Command::Dynamics(args) => dynamics(args),
+        Command::Dynamics(args) => dynamics(*args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -54,10 +54,38 @@ fn run(cli: Cli) -> Result<ExitCode> {
     }
 }
 
+/// `hexamap dynamics <study.toml>`: the study's trajectory through Newton-Euler, written
+/// to its output folder. Exit code 1 when some samples have no dynamics (they are in the
+/// files and the summary, with their times).
+fn dynamics_study(path: &std::path::Path, args: &cli::DynamicsArgs) -> Result<ExitCode> {
+    use hexamap::dynamics::{run, study::DynamicsStudy};
+    let mut study = DynamicsStudy::load(path)?;
+    study.check |= args.check;
+    let options = run::RunOptions {
+        folder: args.output.clone(),
+        force: args.force,
+    };
+    let (_, summary, files) = run::run_study(&study, &options)?;
+    if !args.quiet {
+        print!("{}", run::summary_text(&study, &summary));
+        for file in &files {
+            println!("wrote {}", file.display());
+        }
+    }
+    Ok(if summary.failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
 /// `hexamap dynamics`: one state through Newton-Euler (and virtual work with --check).
 /// Exit code 1 when the state has no dynamics (unreachable, singular).
 fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
     use hexamap::dynamics::{self, report::DynamicsReport, report::twist_from_edge};
+    if let Some(path) = &args.study {
+        return dynamics_study(path, &args);
+    }
     let (robot, mode) = load_robot(&args.robot)?;
     let mut mass = robot.mass.clone().with_context(|| {
         format!(
@@ -68,7 +96,7 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
     if let Some(w) = args.wrench {
         mass.external_wrench = nalgebra::Vector6::from_row_slice(&w);
     }
-    let pose = Pose::from_mm_deg(args.pose);
+    let pose = Pose::from_mm_deg(args.pose.context("--pose is needed without a study")?);
     if let Some(end) = args.to {
         let motion =
             dynamics::trajectory::PointToPoint::new(pose, Pose::from_mm_deg(end), args.duration)

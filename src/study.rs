@@ -228,7 +228,7 @@ impl Study {
 
 /// Adds "did you mean" to serde's "unknown field `x`, expected one of `a`, `b`" (and to
 /// its "unknown variant" messages, written the same way).
-fn with_suggestion(message: &str) -> String {
+pub fn with_suggestion(message: &str) -> String {
     let Some(rest) = ["unknown field `", "unknown variant `"]
         .iter()
         .find_map(|start| message.split(start).nth(1))
@@ -387,7 +387,7 @@ impl Study {
 
 /// The robot of `spec` with the robot-file keys of `robot.set` written over its own (see
 /// [`robot_file::source_table`]), validated as a robot file. Errors are whole messages.
-fn overridden_robot(spec: &str, set: &toml::Table) -> Result<Robot, String> {
+pub fn overridden_robot(spec: &str, set: &toml::Table) -> Result<Robot, String> {
     let (mut table, origin) =
         robot_file::source_table(spec).map_err(|e| format!("`robot.use`: {e}"))?;
     if set.contains_key("chain") && table.contains_key("hexa") && !set.contains_key("hexa") {

@@ -1,0 +1,657 @@
+//! `hexamap dynamics <study.toml>`: Newton-Euler at every sample time of a dynamics study,
+//! written as `dynamics.csv`, `dynamics.h5` and `dynamics-summary.json`.
+//!
+//! Every sample is a row, also one without dynamics (unreachable, singular): its `status`
+//! says why and its values are empty (CSV) or NaN (HDF5). Column names carry their units
+//! (`tau3_nm`, `f_b2_x_n`, `v_pa1_z_m_s`); vectors are in world axes, forces are exerted on
+//! the body named second (module [`super`]).
+
+use super::study::DynamicsStudy;
+use super::{Dynamics, DynamicsData, DynamicsError, Twist, energy, newton_euler_in, virtual_work};
+use crate::kinematics::Pose;
+use crate::robot::{CHAINS, Vec3};
+use crate::units::{to_deg, to_mm};
+use serde_json::{Value, json};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// One sample of a run.
+#[derive(Debug, Clone)]
+pub struct SampleResult {
+    /// Time (s).
+    pub t: f64,
+    pub pose: Pose,
+    pub twist: Twist,
+    pub rate: Twist,
+    pub outcome: Result<Dynamics, DynamicsError>,
+    /// Kinetic and potential energy (J), when the sample has dynamics.
+    pub energy: Option<(f64, f64)>,
+    /// The virtual-work torques (with `check`).
+    pub check: Option<Result<[f64; CHAINS], DynamicsError>>,
+    /// Σ τ_j θ̇_j + W_ext·ẋ (W): the power into the mechanism.
+    pub power: Option<f64>,
+}
+
+/// Runs Newton-Euler (and, with `study.check`, virtual work) at every sample time.
+pub fn evaluate(study: &DynamicsStudy) -> Vec<SampleResult> {
+    let mut data = DynamicsData::default();
+    let (robot, mass, mode) = (&study.robot, &study.mass, study.mode);
+    study
+        .times
+        .iter()
+        .map(|&t| {
+            let (pose, twist, rate) = study.trajectory.at(t);
+            let outcome = newton_euler_in(robot, mass, &pose, mode, &twist, &rate, &mut data)
+                .map(|()| data.dynamics);
+            let ok = outcome.is_ok();
+            let energy = ok
+                .then(|| energy(robot, mass, &pose, mode, &twist).ok())
+                .flatten();
+            let power = outcome.as_ref().ok().map(|d| {
+                d.chains.iter().map(|c| c.tau * c.theta_dot).sum::<f64>()
+                    + mass.external_wrench.dot(&twist)
+            });
+            let check = study
+                .check
+                .then(|| virtual_work(robot, mass, &pose, mode, &twist, &rate));
+            SampleResult {
+                t,
+                pose,
+                twist,
+                rate,
+                outcome,
+                energy,
+                check,
+                power,
+            }
+        })
+        .collect()
+}
+
+type Value64 = Box<dyn Fn(&SampleResult) -> Option<f64>>;
+/// A family of columns: name, unit suffix, units and the quantity of one chain.
+type Family<T> = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&super::ChainDynamics) -> T,
+);
+/// A family of platform columns.
+type PlatformFamily = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&Dynamics) -> Vec3,
+);
+
+/// A numeric column: name (units included), units (for HDF5) and its value in a sample.
+pub struct Column {
+    pub name: String,
+    pub units: &'static str,
+    pub value: Value64,
+}
+
+fn column(name: String, units: &'static str, value: Value64) -> Column {
+    Column { name, units, value }
+}
+
+/// The numeric columns, in file order; `status` (text) follows the pose columns. With
+/// `check`, the virtual-work torques and the largest difference from Newton-Euler's.
+pub fn columns(check: bool) -> Vec<Column> {
+    let mut out = vec![column("t_s".into(), "s", Box::new(|s| Some(s.t)))];
+    for (i, (name, units)) in [
+        ("x_mm", "mm"),
+        ("y_mm", "mm"),
+        ("z_mm", "mm"),
+        ("roll_deg", "deg"),
+        ("pitch_deg", "deg"),
+        ("yaw_deg", "deg"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        out.push(column(
+            name.into(),
+            units,
+            Box::new(move |s| Some(s.pose.to_mm_deg()[i])),
+        ));
+    }
+    // The twist and its rate, named as a trajectory CSV names them (the file reads back).
+    let twist_names = super::trajectory_csv::TWIST_COLUMNS;
+    let rate_names = super::trajectory_csv::RATE_COLUMNS;
+    for i in 0..6 {
+        let (units, edge): (&'static str, fn(f64) -> f64) = if i < 3 {
+            ("mm/s", to_mm)
+        } else {
+            ("deg/s", to_deg)
+        };
+        out.push(column(
+            twist_names[i].into(),
+            units,
+            Box::new(move |s| Some(edge(s.twist[i]))),
+        ));
+    }
+    for i in 0..6 {
+        let (units, edge): (&'static str, fn(f64) -> f64) = if i < 3 {
+            ("mm/s^2", to_mm)
+        } else {
+            ("deg/s^2", to_deg)
+        };
+        out.push(column(
+            rate_names[i].into(),
+            units,
+            Box::new(move |s| Some(edge(s.rate[i]))),
+        ));
+    }
+    let chain = |j: usize, f: fn(&super::ChainDynamics) -> f64| -> Value64 {
+        Box::new(move |s: &SampleResult| s.outcome.as_ref().ok().map(|d| f(&d.chains[j])))
+    };
+    let scalars: [Family<f64>; 5] = [
+        ("theta", "deg", "deg", |c| to_deg(c.theta)),
+        ("theta_dot", "deg_s", "deg/s", |c| to_deg(c.theta_dot)),
+        ("theta_ddot", "deg_s2", "deg/s^2", |c| to_deg(c.theta_ddot)),
+        ("tau", "nm", "N·m", |c| c.tau),
+        ("tau_motor", "nm", "N·m", |c| c.tau_motor),
+    ];
+    for (family, suffix, units, f) in scalars {
+        for j in 0..CHAINS {
+            out.push(column(
+                format!("{family}{}_{suffix}", j + 1),
+                units,
+                chain(j, f),
+            ));
+        }
+    }
+    // Joint forces: components, then the magnitude under the name of the one-state report.
+    let forces: [Family<Vec3>; 4] = [
+        ("f_b", "n", "N", |c| c.f_b),
+        ("f_c", "n", "N", |c| c.f_c),
+        ("f_a", "n", "N", |c| c.f_a),
+        ("m_a", "nm", "N·m", |c| c.m_a),
+    ];
+    for (family, suffix, units, f) in forces {
+        for j in 0..CHAINS {
+            for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+                let g = move |c: &super::ChainDynamics| f(c)[axis];
+                out.push(column(
+                    format!("{family}{}_{name}_{suffix}", j + 1),
+                    units,
+                    Box::new(move |s| s.outcome.as_ref().ok().map(|d| g(&d.chains[j]))),
+                ));
+            }
+            out.push(column(
+                format!("{family}{}_{suffix}", j + 1),
+                units,
+                Box::new(move |s| s.outcome.as_ref().ok().map(|d| f(&d.chains[j]).norm())),
+            ));
+        }
+    }
+    let kinematics: [Family<Vec3>; 10] = [
+        ("v_pi", "m_s", "m/s", |c| c.v_pi),
+        ("a_pi", "m_s2", "m/s^2", |c| c.a_pi),
+        ("v_pa", "m_s", "m/s", |c| c.v_pa),
+        ("a_pa", "m_s2", "m/s^2", |c| c.a_pa),
+        ("v_g_arm", "m_s", "m/s", |c| c.v_g_arm),
+        ("a_g_arm", "m_s2", "m/s^2", |c| c.a_g_arm),
+        ("v_g_rod", "m_s", "m/s", |c| c.v_g_rod),
+        ("a_g_rod", "m_s2", "m/s^2", |c| c.a_g_rod),
+        ("omega_rod", "rad_s", "rad/s", |c| c.omega_rod),
+        ("alpha_rod", "rad_s2", "rad/s^2", |c| c.alpha_rod),
+    ];
+    for (family, suffix, units, f) in kinematics {
+        for j in 0..CHAINS {
+            for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+                let g = move |c: &super::ChainDynamics| f(c)[axis];
+                out.push(column(
+                    format!("{family}{}_{name}_{suffix}", j + 1),
+                    units,
+                    Box::new(move |s| s.outcome.as_ref().ok().map(|d| g(&d.chains[j]))),
+                ));
+            }
+        }
+    }
+    let platform: [PlatformFamily; 2] = [
+        ("v_gp", "m_s", "m/s", |d| d.v_gp),
+        ("a_gp", "m_s2", "m/s^2", |d| d.a_gp),
+    ];
+    for (family, suffix, units, f) in platform {
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            out.push(column(
+                format!("{family}_{name}_{suffix}"),
+                units,
+                Box::new(move |s| s.outcome.as_ref().ok().map(|d| f(d)[axis])),
+            ));
+        }
+    }
+    out.push(column(
+        "kinetic_energy_j".into(),
+        "J",
+        Box::new(|s| s.energy.map(|e| e.0)),
+    ));
+    out.push(column(
+        "potential_energy_j".into(),
+        "J",
+        Box::new(|s| s.energy.map(|e| e.1)),
+    ));
+    out.push(column("power_w".into(), "W", Box::new(|s| s.power)));
+    if check {
+        for j in 0..CHAINS {
+            out.push(column(
+                format!("tau_vw{}_nm", j + 1),
+                "N·m",
+                Box::new(move |s| match &s.check {
+                    Some(Ok(vw)) => Some(vw[j]),
+                    _ => None,
+                }),
+            ));
+        }
+        out.push(column(
+            "check_difference_nm".into(),
+            "N·m",
+            Box::new(check_difference),
+        ));
+    }
+    out
+}
+
+/// max_j |τ_NE − τ_VW| (N·m), when both are there.
+fn check_difference(s: &SampleResult) -> Option<f64> {
+    match (&s.outcome, &s.check) {
+        (Ok(d), Some(Ok(vw))) => {
+            Some((0..CHAINS).fold(0.0f64, |a, j| a.max((d.chains[j].tau - vw[j]).abs())))
+        }
+        _ => None,
+    }
+}
+
+/// The status of a sample: `ok` or why it has no dynamics.
+pub fn status(s: &SampleResult) -> String {
+    match &s.outcome {
+        Ok(_) => "ok".to_string(),
+        Err(e) => e.status(),
+    }
+}
+
+/// Where the pose columns end: `status` is written after them.
+const STATUS_AFTER: usize = 7;
+
+/// Writes `dynamics.csv`.
+pub fn write_csv<W: Write>(
+    samples: &[SampleResult],
+    check: bool,
+    out: &mut W,
+) -> std::io::Result<()> {
+    let columns = columns(check);
+    let mut header: Vec<&str> = columns.iter().map(|c| c.name.as_str()).collect();
+    header.insert(STATUS_AFTER, "status");
+    writeln!(out, "{}", header.join(","))?;
+    let mut line = String::new();
+    for s in samples {
+        line.clear();
+        for (k, c) in columns.iter().enumerate() {
+            if k == STATUS_AFTER {
+                line.push_str(&status(s));
+                line.push(',');
+            }
+            if let Some(v) = (c.value)(s) {
+                // `+ 0.0` writes −0 as 0.
+                line.push_str(&(v + 0.0).to_string());
+            }
+            line.push(',');
+        }
+        line.pop();
+        writeln!(out, "{line}")?;
+    }
+    Ok(())
+}
+
+/// Writes `dynamics.h5`: one f64 dataset per numeric column (NaN where the CSV is empty)
+/// with a `units` attribute, `status` as 32-byte ASCII, and the text `attributes` on the
+/// file.
+pub fn write_hdf5(
+    samples: &[SampleResult],
+    check: bool,
+    path: &Path,
+    attributes: &[(&str, String)],
+) -> hdf5::Result<()> {
+    use hdf5::types::{FixedAscii, VarLenUnicode};
+    let file = hdf5::File::create(path)?;
+    let text_attr = |location: &hdf5::Location, name: &str, value: &str| -> hdf5::Result<()> {
+        let v: VarLenUnicode = value
+            .parse()
+            .map_err(|e| hdf5::Error::from(format!("attribute text: {e}")))?;
+        location
+            .new_attr::<VarLenUnicode>()
+            .create(name)?
+            .write_scalar(&v)
+    };
+    for c in columns(check) {
+        let values: Vec<f64> = samples
+            .iter()
+            .map(|s| (c.value)(s).unwrap_or(f64::NAN))
+            .collect();
+        let dataset = file
+            .new_dataset_builder()
+            .with_data(values.as_slice())
+            .create(c.name.as_str())?;
+        text_attr(&dataset, "units", c.units)?;
+    }
+    let statuses: Vec<FixedAscii<32>> = samples
+        .iter()
+        .map(|s| FixedAscii::from_ascii(status(s).as_bytes()).unwrap_or_default())
+        .collect();
+    let dataset = file
+        .new_dataset_builder()
+        .with_data(statuses.as_slice())
+        .create("status")?;
+    text_attr(&dataset, "units", "")?;
+    for (name, value) in attributes {
+        text_attr(&file, name, value)?;
+    }
+    file.close()
+}
+
+/// Peaks, RMS and failures of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    pub samples: usize,
+    pub ok: usize,
+    /// Samples without dynamics, with their time and status.
+    pub failed: Vec<(f64, String)>,
+    /// Per motor: the largest |τ_j| (N·m) and its time.
+    pub peak_tau: [(f64, f64); CHAINS],
+    /// Per motor: the RMS of τ_j over the samples with dynamics (N·m).
+    pub rms_tau: [f64; CHAINS],
+    /// Per joint type (f_b, f_c, f_a in N; m_a in N·m): the largest magnitude, its chain
+    /// (1 to 6) and time.
+    pub peak_force: [(f64, usize, f64); 4],
+    /// With `check`: the largest |τ_NE − τ_VW| (N·m), the same over the largest |τ_VW| of
+    /// its sample, and its time.
+    pub check: Option<(f64, f64, f64)>,
+}
+
+/// The joint types of [`RunSummary::peak_force`].
+pub const FORCE_TYPES: [(&str, &str); 4] =
+    [("f_b", "N"), ("f_c", "N"), ("f_a", "N"), ("m_a", "N·m")];
+
+pub fn summarise(samples: &[SampleResult]) -> RunSummary {
+    let mut summary = RunSummary {
+        samples: samples.len(),
+        ok: 0,
+        failed: Vec::new(),
+        peak_tau: [(0.0, 0.0); CHAINS],
+        rms_tau: [0.0; CHAINS],
+        peak_force: [(0.0, 0, 0.0); 4],
+        check: None,
+    };
+    for s in samples {
+        let d = match &s.outcome {
+            Ok(d) => d,
+            Err(e) => {
+                summary.failed.push((s.t, e.status()));
+                continue;
+            }
+        };
+        summary.ok += 1;
+        for (j, c) in d.chains.iter().enumerate() {
+            if c.tau.abs() > summary.peak_tau[j].0 {
+                summary.peak_tau[j] = (c.tau.abs(), s.t);
+            }
+            summary.rms_tau[j] += c.tau * c.tau;
+            for (k, v) in [c.f_b, c.f_c, c.f_a, c.m_a].iter().enumerate() {
+                if v.norm() > summary.peak_force[k].0 {
+                    summary.peak_force[k] = (v.norm(), j + 1, s.t);
+                }
+            }
+        }
+        if let (Some(diff), Some(Ok(vw))) = (check_difference(s), &s.check) {
+            let scale = vw.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let relative = if scale > 0.0 { diff / scale } else { diff };
+            if summary.check.is_none_or(|(worst, _, _)| diff > worst) {
+                summary.check = Some((diff, relative, s.t));
+            }
+        }
+    }
+    if summary.ok > 0 {
+        for r in &mut summary.rms_tau {
+            *r = (*r / summary.ok as f64).sqrt();
+        }
+    }
+    summary
+}
+
+/// The samples listed in `dynamics-summary.json` (the count is always whole).
+pub const LISTED_FAILURES: usize = 1000;
+
+/// `dynamics-summary.json`.
+pub fn summary_json(study: &DynamicsStudy, summary: &RunSummary, files: &[PathBuf]) -> Value {
+    let motors: Vec<Value> = (0..CHAINS)
+        .map(|j| {
+            json!({
+                "chain": j + 1,
+                "max_abs_tau_nm": summary.peak_tau[j].0,
+                "at_s": summary.peak_tau[j].1,
+                "rms_tau_nm": summary.rms_tau[j],
+            })
+        })
+        .collect();
+    let mut forces = serde_json::Map::new();
+    for ((name, units), (value, chain, t)) in FORCE_TYPES.iter().zip(&summary.peak_force) {
+        let key = if *units == "N" { "max_n" } else { "max_nm" };
+        forces.insert(
+            name.to_string(),
+            json!({key: value, "chain": chain, "at_s": t}),
+        );
+    }
+    let count = |prefix: &str| {
+        summary
+            .failed
+            .iter()
+            .filter(|(_, s)| s.starts_with(prefix))
+            .count()
+    };
+    let singular = count("serial_singular") + count("parallel_singular");
+    let listed: Vec<Value> = summary
+        .failed
+        .iter()
+        .take(LISTED_FAILURES)
+        .map(|(t, s)| json!({"t_s": t, "status": s}))
+        .collect();
+    json!({
+        "study": study.name,
+        "robot": study.robot.name,
+        "working_mode": study.mode.name(),
+        "mass_assumption": study.mass.assumption,
+        "gravity_m_s2": study.mass.gravity.as_slice(),
+        "wrench_n_nm": study.mass.external_wrench.as_slice(),
+        "trajectory": study.trajectory_type,
+        "duration_s": study.trajectory.duration(),
+        "samples": summary.samples,
+        "samples_ok": summary.ok,
+        "motors": motors,
+        "peak_forces": forces,
+        "failed": {
+            "count": summary.failed.len(),
+            "singular": singular,
+            "unreachable": summary.failed.len() - singular,
+            "samples": listed,
+        },
+        "check": summary.check.map(|(diff, relative, t)| json!({
+            "method": "virtual work",
+            "max_abs_difference_nm": diff,
+            "max_relative_difference": relative,
+            "at_s": t,
+        })),
+        "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+        "hexamap_version": env!("CARGO_PKG_VERSION"),
+    })
+}
+
+/// The printed summary.
+pub fn summary_text(study: &DynamicsStudy, summary: &RunSummary) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Study `{}`: robot `{}` ({}), {} trajectory of {:.4} s, {} samples, {} with dynamics",
+        study.name,
+        study.robot.name,
+        study.mode.name(),
+        study.trajectory_type,
+        study.trajectory.duration(),
+        summary.samples,
+        summary.ok
+    );
+    if let Some(note) = &study.mass.assumption {
+        let _ = writeln!(out, "Mass model: ASSUMPTION: {note}");
+    }
+    for j in 0..CHAINS {
+        let (peak, at) = summary.peak_tau[j];
+        let _ = writeln!(
+            out,
+            "motor {}: max |tau| {peak:.4} N·m at t = {at:.4} s, RMS {:.4} N·m",
+            j + 1,
+            summary.rms_tau[j]
+        );
+    }
+    for ((name, units), (value, chain, t)) in FORCE_TYPES.iter().zip(&summary.peak_force) {
+        let _ = writeln!(
+            out,
+            "largest {name}: {value:.4} {units} in chain {chain} at t = {t:.4} s"
+        );
+    }
+    if summary.failed.is_empty() {
+        let _ = writeln!(
+            out,
+            "every sample has dynamics (none unreachable or singular)"
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "{} samples without dynamics (unreachable or singular):",
+            summary.failed.len()
+        );
+        for (t, status) in summary.failed.iter().take(20) {
+            let _ = writeln!(out, "  t = {t} s: {status}");
+        }
+        if summary.failed.len() > 20 {
+            let _ = writeln!(
+                out,
+                "  ... (all listed in dynamics-summary.json and the status column)"
+            );
+        }
+    }
+    if let Some((diff, relative, t)) = summary.check {
+        let _ = writeln!(
+            out,
+            "check by virtual work: largest |tau_NE - tau_VW| {diff:.3e} N·m ({relative:.3e} relative) at t = {t} s"
+        );
+    }
+    out
+}
+
+/// Why a run could not write its files.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(
+        "output '{path}' already exists: pass --force to overwrite it, or choose another folder with --output"
+    )]
+    Exists { path: PathBuf },
+    #[error("writing '{path}': {cause}")]
+    Write { path: PathBuf, cause: String },
+}
+
+/// Options of [`run_study`].
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Output folder instead of the study's.
+    pub folder: Option<PathBuf>,
+    pub force: bool,
+}
+
+/// The files a run writes into `folder`.
+pub fn outputs(folder: &Path, formats: &[String]) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    if formats.iter().any(|f| f == "csv") {
+        files.push(folder.join("dynamics.csv"));
+    }
+    if formats.iter().any(|f| f == "hdf5") {
+        files.push(folder.join("dynamics.h5"));
+    }
+    files.push(folder.join("dynamics-summary.json"));
+    files
+}
+
+/// Runs `study` and writes its files (under temporary names, renamed when complete).
+pub fn run_study(
+    study: &DynamicsStudy,
+    options: &RunOptions,
+) -> Result<(Vec<SampleResult>, RunSummary, Vec<PathBuf>), RunError> {
+    let folder = options
+        .folder
+        .clone()
+        .unwrap_or_else(|| study.folder.clone());
+    let files = outputs(&folder, &study.formats);
+    if !options.force
+        && let Some(existing) = files.iter().find(|p| p.exists())
+    {
+        return Err(RunError::Exists {
+            path: existing.clone(),
+        });
+    }
+    let write_error = |path: &Path| {
+        let path = path.to_path_buf();
+        move |e: std::io::Error| RunError::Write {
+            path,
+            cause: e.to_string(),
+        }
+    };
+    std::fs::create_dir_all(&folder).map_err(write_error(&folder))?;
+    let samples = evaluate(study);
+    let summary = summarise(&samples);
+    for file in &files {
+        let partial = crate::io::partial(file);
+        match file.extension().and_then(|e| e.to_str()) {
+            Some("csv") => {
+                let mut out = std::io::BufWriter::new(
+                    std::fs::File::create(&partial).map_err(write_error(file))?,
+                );
+                write_csv(&samples, study.check, &mut out).map_err(write_error(file))?;
+                out.into_inner()
+                    .map_err(|e| write_error(file)(e.into_error()))?
+                    .sync_all()
+                    .map_err(write_error(file))?;
+            }
+            Some("h5") => {
+                let attributes = [
+                    ("study_toml", study.text.clone()),
+                    ("robot", study.robot.name.clone()),
+                    ("robot_toml", crate::robot::show::to_toml(&study.robot)),
+                    ("working_mode", study.mode.name().to_string()),
+                    ("trajectory", study.trajectory_type.clone()),
+                    (
+                        "mass_assumption",
+                        study.mass.assumption.clone().unwrap_or_default(),
+                    ),
+                    ("hexamap_version", env!("CARGO_PKG_VERSION").to_string()),
+                ];
+                write_hdf5(&samples, study.check, &partial, &attributes).map_err(|e| {
+                    RunError::Write {
+                        path: file.clone(),
+                        cause: e.to_string(),
+                    }
+                })?;
+            }
+            _ => {
+                let mut text = serde_json::to_string_pretty(&summary_json(study, &summary, &files))
+                    .unwrap_or_default();
+                text.push('\n');
+                std::fs::write(&partial, text).map_err(write_error(file))?;
+            }
+        }
+    }
+    for file in &files {
+        std::fs::rename(crate::io::partial(file), file).map_err(write_error(file))?;
+    }
+    Ok((samples, summary, files))
+}
