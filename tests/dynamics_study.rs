@@ -617,3 +617,21 @@ duration_s = 0.25
     assert_eq!(rows.trajectory_type, "csv");
     assert!((rows.trajectory.duration() - 0.3).abs() < 1e-12);
 }
+
+/// The shipped study: a pick-and-place cycle that stays in the workspace, at rest at both
+/// ends, with Newton-Euler and virtual work agreeing at every sample.
+#[test]
+fn the_shipped_paper_study_runs_every_sample() {
+    let study = DynamicsStudy::load(&repo("studies/paper-dynamics.toml")).unwrap();
+    assert!(study.check && study.mass.assumption.is_some());
+    assert_eq!(study.times.len(), 1351);
+    let samples = hexamap::dynamics::run::evaluate(&study);
+    let summary = hexamap::dynamics::run::summarise(&samples);
+    assert!(summary.failed.is_empty(), "{:?}", summary.failed);
+    let (diff, relative, _) = summary.check.unwrap();
+    assert!(relative < 1e-9, "{diff} {relative}");
+    for end in [&samples[0], &samples[samples.len() - 1]] {
+        assert!(end.twist.norm() < 1e-12 && end.rate.norm() < 1e-12);
+    }
+    assert!(summary.peak_tau.iter().all(|(tau, _)| *tau > 0.5));
+}

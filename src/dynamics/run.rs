@@ -544,7 +544,7 @@ pub fn summary_text(study: &DynamicsStudy, summary: &RunSummary) -> String {
     if let Some((diff, relative, t)) = summary.check {
         let _ = writeln!(
             out,
-            "check by virtual work: largest |tau_NE - tau_VW| {diff:.3e} N·m ({relative:.3e} relative) at t = {t} s"
+            "check by virtual work: largest |tau_NE - tau_VW| {diff:.3e} N·m ({relative:.3e} relative) at t = {t:.4} s"
         );
     }
     out
