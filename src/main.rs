@@ -138,6 +138,9 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
             ExitCode::from(1)
         });
     }
+    if args.output.is_some() {
+        bail!("--output needs --to (a CSV file for the motion) or a study (its output folder)");
+    }
     let (twist, rate) = (twist_from_edge(args.twist), twist_from_edge(args.accel));
     let result = dynamics::newton_euler(&robot, &mass, &pose, mode, &twist, &rate);
     let check = args

@@ -635,3 +635,41 @@ fn the_shipped_paper_study_runs_every_sample() {
     }
     assert!(summary.peak_tau.iter().all(|(tau, _)| *tau > 0.5));
 }
+
+/// The one-state flags still work without a study; a study takes none of them.
+#[test]
+fn the_study_argument_is_optional_and_excludes_the_one_state_flags() {
+    let one = hexamap()
+        .args(["dynamics", "--pose", "0,0,-450,0,0,0", "--json"])
+        .output()
+        .unwrap();
+    assert!(one.status.success());
+    let study = repo("studies/paper-dynamics.toml");
+    for flags in [
+        vec!["--pose", "0,0,-450,0,0,0"],
+        vec!["--robot", "stewartjs"],
+        vec!["--json"],
+        vec!["--to", "0,0,-400,0,0,0"],
+    ] {
+        let run = hexamap()
+            .arg("dynamics")
+            .arg(&study)
+            .args(&flags)
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(2), "{flags:?}");
+        assert!(
+            String::from_utf8_lossy(&run.stderr).contains("cannot be used with"),
+            "{flags:?}"
+        );
+    }
+    let neither = hexamap().arg("dynamics").output().unwrap();
+    assert_eq!(neither.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&neither.stderr).contains("--pose"));
+    let stray = hexamap()
+        .args(["dynamics", "--pose", "0,0,-450,0,0,0", "--output", "x.csv"])
+        .output()
+        .unwrap();
+    assert_eq!(stray.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&stray.stderr).contains("--output needs --to"));
+}
