@@ -367,6 +367,51 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
     }
     assert!(checked > 1100, "{checked}");
 
+    // The time, pose, twist and rate columns of dynamics.csv make a trajectory CSV (rates
+    // given, so each row is followed exactly): its run gives the same torques.
+    let written = std::fs::read_to_string(out.join("dynamics.csv")).unwrap();
+    let mut trajectory = String::new();
+    for line in written.lines() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let kept: Vec<&str> = cells[..20]
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != 7)
+            .map(|(_, c)| *c)
+            .collect();
+        trajectory.push_str(&kept.join(","));
+        trajectory.push('\n');
+    }
+    let replay_dir = path.parent().unwrap().join("replay");
+    std::fs::create_dir_all(&replay_dir).unwrap();
+    std::fs::write(replay_dir.join("motion.csv"), trajectory).unwrap();
+    let replay = replay_dir.join("replay.toml");
+    std::fs::write(
+        &replay,
+        format!(
+            "version = 1\nkind = \"dynamics\"\n[robot]\nuse = \"paper\"\n[trajectory]\ntype = \"csv\"\nfile = \"motion.csv\"\n[wrench]\nforce_n = [1.5, -2, -4]\nmoment_nm = [0.05, 0, 0.1]\n[output]\nfolder = \"{}\"\n",
+            replay_dir.join("out").display()
+        ),
+    )
+    .unwrap();
+    let replayed = DynamicsStudy::load(&replay).unwrap();
+    assert_eq!(replayed.times.len(), times.len());
+    let again = hexamap::dynamics::run::evaluate(&replayed);
+    for (k, s) in again.iter().enumerate() {
+        assert!((s.t - times[k]).abs() < 1e-12);
+        let d = s.outcome.as_ref().unwrap();
+        for j in 0..6 {
+            assert!(
+                (d.chains[j].tau - tau[j][k]).abs() <= 1e-9 * (1.0 + tau[j][k].abs()),
+                "t = {}: motor {} {} vs {}",
+                s.t,
+                j + 1,
+                d.chains[j].tau,
+                tau[j][k]
+            );
+        }
+    }
+
     // An existing output is refused, and replaced with --force.
     let again = hexamap().arg("dynamics").arg(&path).output().unwrap();
     assert_eq!(again.status.code(), Some(2));
