@@ -718,3 +718,32 @@ fn the_study_argument_is_optional_and_excludes_the_one_state_flags() {
     assert_eq!(stray.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&stray.stderr).contains("--output needs --to"));
 }
+
+/// `[robot.set]` reaches the mass model: a heavier platform at rest needs more torque, by
+/// exactly the static torque of the added mass (the torques are linear in the masses).
+#[test]
+fn robot_set_changes_the_mass_model() {
+    let text = |set: &str| {
+        format!(
+            "version = 1\nkind = \"dynamics\"\nsamples = 2\n[robot]\nuse = \"paper\"\n{set}\n[trajectory]\ntype = \"hold\"\npose = [10, -20, -450, 0, 0, 0]\nduration_s = 0.1\n"
+        )
+    };
+    let torques = |tag: &str, set: &str| {
+        let (path, _) = study_file(tag, &text(set));
+        let study = DynamicsStudy::load(&path).unwrap();
+        let samples = hexamap::dynamics::run::evaluate(&study);
+        (
+            study.mass.platform.mass,
+            samples[0].outcome.as_ref().unwrap().tau(),
+        )
+    };
+    let (m0, light) = torques("light", "");
+    let (m1, heavy) = torques("heavy", "[robot.set]\nmass.platform_kg = 1.5");
+    let (m2, heavier) = torques("heavier", "[robot.set]\nmass.platform_kg = 2.5");
+    assert_eq!((m0, m1, m2), (0.5, 1.5, 2.5));
+    for j in 0..6 {
+        assert!(heavy[j].abs() > light[j].abs());
+        // Equal steps of mass, equal steps of torque.
+        assert!(((heavier[j] - heavy[j]) - (heavy[j] - light[j])).abs() < 1e-12);
+    }
+}
