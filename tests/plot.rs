@@ -461,9 +461,14 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
             None => counts.push((y, usize::from(reached))),
         }
     }
+    // The most reachable slice, or the one nearest 0 of those within 2 % of it.
+    let most = counts.iter().map(|c| c.1).max().unwrap();
     let best = counts
         .iter()
-        .fold(counts[0], |b, c| if c.1 > b.1 { *c } else { b });
+        .filter(|c| c.1 as f64 >= 0.98 * most as f64)
+        .fold((f64::INFINITY, 0), |b, c| {
+            if c.0.abs() < b.0.abs() { *c } else { b }
+        });
     let picture = dir.join("cond.png");
     let map = out.to_str().unwrap();
     let args = ["plot", map, "--output", picture.to_str().unwrap()];

@@ -2,8 +2,9 @@
 //! `report.html`.
 //!
 //! - a map of a grid study with two or more axes: heatmaps of `cond` (log), `det_jx_n`,
-//!   `fe_min` and `in_band` on the slice with the most reachable cells (the metrics the
-//!   study wrote; a reduced map: `in_band_fraction` on the middle slice);
+//!   `fe_min` and `in_band` on the slice with the most reachable cells (nearest 0 among
+//!   those within 2 % of the most; the metrics the study wrote; a reduced map:
+//!   `in_band_fraction` on the middle slice);
 //! - an atlas of a grid study: `det_jx_n` on the slice with the most refined crossings,
 //!   evaluated there from the study, with the crossings on it marked by type;
 //! - a path study: [`path_pictures`], where the paper's Fig. 3 pictures go.

@@ -2,10 +2,11 @@
 //!
 //! A [`Slice`] is cut from a [`GridMap`]: two grid axes shown, every other grid axis
 //! fixed at one of its values (the one asked for, snapped to the nearest grid value, or
-//! by default the value whose slice has the most reachable cells). Unreachable cells are
-//! masked in [`MASK`]; eigenvalue metrics get the band limits drawn as cell edges, the
-//! in-band flags their boundary; an atlas's refined points on the slice are overlaid by
-//! type.
+//! by default the value whose slice has the most reachable cells, nearest 0 among those
+//! within 2 % of the most). Unreachable cells are masked in [`MASK`]; eigenvalue metrics
+//! get the band limits drawn as cell edges, the in-band flags their boundary; an atlas's
+//! refined points on the slice are overlaid by type. Flags and fractions are coloured on
+//! [0, 1] whatever the slice holds.
 
 use super::colour::{ColourMap, ColourScale, coordinate_text, draw_colour_bar, short_number};
 use super::data::{AtlasPoint, Axis, COORDINATES, GridMap, PointType};
@@ -187,7 +188,7 @@ impl Slice {
                 fixed_index[k] = Some(best[k]);
                 let axis = &map.axes[k];
                 notes.push(format!(
-                    "{}={} {} (the slice with the most reachable cells; choose with --at)",
+                    "{}={} {} (the slice with the most reachable cells, nearest 0 among those within 2 %; choose with --at)",
                     axis.name,
                     coordinate_text(axis.values[best[k]]),
                     axis.unit()
@@ -258,9 +259,14 @@ impl Slice {
     }
 }
 
-/// The fixed-axis indices (entries for the shown axes are meaningless) whose slice has
-/// the most reachable cells among those agreeing with the indices already fixed; ties go
-/// to the earliest.
+/// Slices with at least this share of the most reachable cells count as "as good": the
+/// one nearest zero among them is chosen, so a nearly symmetric workspace is cut at 0.
+pub const BEST_SLICE_SHARE: f64 = 0.98;
+
+/// The fixed-axis indices (entries for the shown axes are meaningless) of the default
+/// slice among those agreeing with the indices already fixed: of the slices with at
+/// least [`BEST_SLICE_SHARE`] of the most reachable cells, the one nearest zero (the
+/// least sum of |value| / axis span over the free axes; ties to the earliest).
 fn best_slice(
     map: &GridMap,
     reachable: &[f64],
@@ -290,14 +296,36 @@ fn best_slice(
         key[iy] = 0;
         *counts.entry(key).or_default() += usize::from(r > 0.0);
     }
-    let mut best: Option<(&Vec<usize>, usize)> = None;
+    let most = counts.values().copied().max().unwrap_or(0);
+    let distance = |key: &[usize]| -> f64 {
+        key.iter()
+            .enumerate()
+            .filter(|&(k, _)| k != ix && k != iy && fixed[k].is_none())
+            .map(|(k, &i)| {
+                let v = &map.axes[k].values;
+                let span = (v[v.len() - 1] - v[0]).abs().max(f64::MIN_POSITIVE);
+                v[i].abs() / span
+            })
+            .sum()
+    };
+    let mut best: Option<(&Vec<usize>, f64)> = None;
     for (key, &count) in &counts {
-        if best.is_none_or(|(_, c)| count > c) {
-            best = Some((key, count));
+        if (count as f64) < BEST_SLICE_SHARE * most as f64 {
+            continue;
+        }
+        let d = distance(key);
+        if best.is_none_or(|(_, b)| d < b) {
+            best = Some((key, d));
         }
     }
     best.map(|(k, _)| k.clone())
         .unwrap_or_else(|| vec![0; lengths.len()])
+}
+
+/// Whether a metric is a 0/1 flag or a fraction: its colour scale is [0, 1] whatever the
+/// values on the slice.
+pub fn is_unit_interval(metric: &str) -> bool {
+    metric == "reachable" || metric.starts_with("in_band") || metric.ends_with("_fraction")
 }
 
 /// Whether the colour scale of a metric defaults to log10 (`cond` spans decades).
@@ -400,13 +428,17 @@ impl Heatmap {
                 ),
             ));
         }
-        let scale = ColourScale::fitting(colour_map_for(&slice.metric), &slice.values, log)
-            .unwrap_or(ColourScale {
-                map: colour_map_for(&slice.metric),
-                low: 0.0,
-                high: 1.0,
-                log: false,
-            });
+        let unit = ColourScale {
+            map: colour_map_for(&slice.metric),
+            low: 0.0,
+            high: 1.0,
+            log: false,
+        };
+        let scale = if is_unit_interval(&slice.metric) && !log {
+            unit
+        } else {
+            ColourScale::fitting(unit.map, &slice.values, log).unwrap_or(unit)
+        };
         let shown = [
             coordinate_index(&slice.x.name).unwrap_or(0),
             coordinate_index(&slice.y.name).unwrap_or(1),
@@ -694,4 +726,71 @@ pub fn plot_map(options: &PlotOptions) -> Result<PlotOutcome, PlotError> {
         notes,
         points: heatmap.points.len(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn slice(metric: &str, values: Vec<f64>) -> Slice {
+        Slice {
+            metric: metric.into(),
+            units: "1".into(),
+            x: Axis {
+                name: "x".into(),
+                values: vec![0.0, 10.0, 20.0],
+            },
+            y: Axis {
+                name: "z".into(),
+                values: vec![-5.0, 5.0],
+            },
+            values,
+            fixed: vec![("y".into(), 0.0)],
+            notes: Vec::new(),
+            band: (1.0 / 9.0, 9.0),
+        }
+    }
+
+    #[test]
+    fn band_limits_are_drawn_between_the_cells_they_separate() {
+        // Row z = -5: 1, 10, 10; row z = 5: 1, 1, NaN (unreachable: no edge to it).
+        let s = slice("eig6", vec![1.0, 10.0, 10.0, 1.0, 1.0, f64::NAN]);
+        let h = Heatmap::new(s, false, &[]).unwrap();
+        let contours = h.contours();
+        assert_eq!(contours.len(), 2);
+        assert!(contours[0].segments.is_empty(), "nothing below 1/9");
+        let mut nine = contours[1].segments.clone();
+        nine.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(
+            nine,
+            vec![
+                // between (0,-5) and (10,-5): x = 5, z from -10 to 0
+                [(5.0, -10.0), (5.0, 0.0)],
+                // between (10,-5) and (10,5): z = 0, x from 5 to 15
+                [(5.0, 0.0), (15.0, 0.0)],
+            ]
+        );
+        // Not an eigenvalue: no band.
+        let h = Heatmap::new(slice("cond", vec![1.0; 6]), true, &[]).unwrap();
+        assert!(h.contours().is_empty());
+        // Flags: on [0, 1], their boundary at 1/2.
+        let h = Heatmap::new(slice("in_band", vec![0.0; 6]), false, &[]).unwrap();
+        assert_eq!((h.scale.low, h.scale.high), (0.0, 1.0));
+        assert_eq!(h.contours()[0].level, 0.5);
+    }
+
+    #[test]
+    fn atlas_points_off_the_slice_are_left_out() {
+        let on = AtlasPoint {
+            pose: [3.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            kind: PointType::Parallel,
+        };
+        let off = AtlasPoint {
+            pose: [3.0, 2.0, 1.0, 0.0, 0.0, 0.0],
+            kind: PointType::Serial,
+        };
+        let h = Heatmap::new(slice("cond", vec![1.0; 6]), false, &[on, off]).unwrap();
+        assert_eq!(h.points, vec![(3.0, 1.0, PointType::Parallel)]);
+        assert_eq!(h.title, "cond at y = 0 mm");
+    }
 }

@@ -15,7 +15,9 @@
 //! [`colour::draw_colour_bar`] for the bar beside a heatmap. [`MASK`] is the colour of
 //! cells with no value (unreachable poses). Heatmaps of map slices are in [`heatmap`],
 //! the data they read in [`data`], the default pictures of a run in [`defaults`] and the
-//! self-contained HTML page in [`report`].
+//! self-contained HTML page in [`report`]. A path study's pictures (Fig. 3) hook in at
+//! [`defaults::path_pictures`]; every [`defaults::Picture`] returned there is embedded in
+//! the run's report.
 
 pub mod colour;
 pub mod data;
