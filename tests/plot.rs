@@ -364,7 +364,11 @@ fn bad_plot_requests_name_the_option_and_the_fix() {
     let dir = common::fresh_dir("plot", "errors");
     let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
     let map = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["--metric", "status"],
+            "`status` is a text column: pick a number",
+        ),
         (&["--metric", "cnod"], "did you mean `cond`?"),
         (&["--axes", "x,roll"], "`roll` is not an axis of the grid"),
         (&["--at", "y=0"], "`y` is not a grid axis"),

@@ -78,6 +78,15 @@ impl Slice {
                 ),
             ));
         }
+        if crate::io::hdf5::units_of(&request.metric) == "text" {
+            return Err(option(
+                "--metric",
+                format!(
+                    "`{}` is a text column: pick a number, e.g. cond, det_jx_n, fe_min or in_band",
+                    request.metric
+                ),
+            ));
+        }
         if map.axes.len() < 2 {
             return Err(option(
                 "--axes",
