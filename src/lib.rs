@@ -7,6 +7,7 @@
 //! R = Rz(yaw)·Ry(pitch)·Rx(roll).
 
 pub mod atlas;
+pub mod dynamic_map;
 pub mod dynamics;
 pub mod home;
 pub mod io;

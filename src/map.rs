@@ -85,7 +85,12 @@ impl<'a> MapJob<'a> {
                 .folder
                 .clone()
                 .unwrap_or_else(|| study.folder.clone()),
-            layout: Layout::new(reduced, study.columns.as_deref(), study.precision),
+            layout: Layout::with_dynamics(
+                reduced,
+                study.columns.as_deref(),
+                &study.dynamic_columns,
+                study.precision,
+            ),
             csv: formats.iter().any(|f| f == "csv"),
             csv_part_rows: study.csv_part_rows,
             hdf5: formats.iter().any(|f| f == "hdf5").then_some(Hdf5Options {
@@ -478,6 +483,13 @@ impl MapJob<'_> {
         ];
         if let Some(set) = self.orientations {
             attributes.push(("orientation_count", Integer(set.len() as u64)));
+        }
+        if let Some(dynamics) = &self.settings.dynamics {
+            attributes.push(("dynamics_accel_mps2", Number(dynamics.accel)));
+            attributes.push((
+                "dynamics_angular_accel_degps2",
+                Number(crate::units::to_deg(dynamics.angular_accel)),
+            ));
         }
         if let Some(grid) = &self.grid {
             attributes.push((

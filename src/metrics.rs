@@ -11,6 +11,7 @@
 //! ([`ReductionMetrics`]), with the same kernels and so the same bits: it skips the
 //! singular values of J (`fe6`, `ve6`), the force directions and the full record.
 
+use crate::dynamic_map::{DynamicMetrics, DynamicSettings, fill_dynamics};
 use crate::jacobian::jacobian_rows;
 use crate::kinematics::inverse::solve_chains_into;
 use crate::kinematics::limits::check_limits;
@@ -72,6 +73,9 @@ pub struct MetricSettings {
     pub length: f64,
     pub band: Band,
     pub thresholds: Thresholds,
+    /// The dynamic metrics ([`crate::dynamic_map`]), computed after the kinematic ones
+    /// when set; `None` (the default) leaves them NaN and costs nothing.
+    pub dynamics: Option<DynamicSettings>,
 }
 
 impl MetricSettings {
@@ -81,6 +85,7 @@ impl MetricSettings {
             length: robot.arm_length(),
             band: Band::default(),
             thresholds: Thresholds::default(),
+            dynamics: None,
         }
     }
 }
@@ -149,6 +154,9 @@ pub struct Metrics {
     /// `ve6_1..6`: semi-axes of the velocity ellipsoid ẋᵀJᵀJẋ ≤ 1, their inverses, ascending.
     pub ve6: [f64; 6],
     pub singularity: Singularity,
+    /// `tau_hold_max_nm`, `tau_accel_max_nm`, `tau_hold1_nm` …: NaN unless
+    /// [`MetricSettings::dynamics`] is set.
+    pub dynamics: DynamicMetrics,
 }
 
 /// The result of one pose: its metrics, or why it cannot be reached.
@@ -558,6 +566,7 @@ fn finish<L: Lane>(
             fe6: pick(&fe6),
             ve6: pick(&ve6),
             singularity,
+            dynamics: DynamicMetrics::NONE,
         });
     }
 }
@@ -650,6 +659,9 @@ pub fn evaluate(
         excess: f64::NAN,
     })];
     finish::<f64>(robot, settings, &[&prepared], 1, &mut out, &[0]);
+    if let Some(dynamics) = &settings.dynamics {
+        fill_dynamics(robot, std::slice::from_ref(pose), mode, dynamics, &mut out);
+    }
     let [result] = out;
     result
 }
@@ -703,6 +715,10 @@ pub fn evaluate_batch(
         }
     }
     flush(&slots, &index, count, results);
+    // After the tuned kinematic batch, and only when asked for.
+    if let Some(dynamics) = &settings.dynamics {
+        fill_dynamics(robot, poses, mode, dynamics, results);
+    }
 }
 
 /// [`evaluate_batch`] for an orientation reduction: calls `each` with the

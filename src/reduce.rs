@@ -20,6 +20,7 @@
 //! | `fe_min_min` | the min over R of `fe_min`: the shortest zero-torque force semi-axis |
 //! | `det_jx_n_min_abs` | min over R of \|`det_jx_n`\|: the closest approach to a parallel (type II) singularity |
 //! | `ti_min_abs` | min over R and the six chains of \|`ti_j`\|: the closest approach to a serial (type I) singularity |
+//! | `tau_hold_max_max_nm`, `tau_accel_max_max_nm` | with `[dynamics]` in the study: the max over R of `tau_hold_max` and `tau_accel_max` ([`crate::dynamic_map`]), the worst orientation for the motors |
 //!
 //! Fractions count over the **whole set**: an unreachable orientation counts as not in
 //! band, so `in_band_fraction` ≤ `reachable_fraction` ≤ 1, and a fraction of 1 means
@@ -28,7 +29,9 @@
 //!
 //! A NaN metric at a reachable orientation (Jx exactly singular, where J⁻¹ does not
 //! exist) makes the position's min, mean or max of that metric NaN too: the worst case
-//! over the set is then undefined, not the worst of the remaining orientations.
+//! over the set is then undefined, not the worst of the remaining orientations. The same
+//! holds for the dynamic maxima at an orientation whose dynamics do not exist (a serial or
+//! parallel singularity: no finite torque holds it).
 //!
 //! Units are those of the per-pose metrics (SI, see [`crate::metrics::Metrics`]);
 //! orientations are stored in rad. Every value is a pure function of the per-pose results
@@ -36,6 +39,7 @@
 //! are bitwise equal to [`metrics::evaluate`], so reduced maps do not depend on batching
 //! or thread count.
 
+use crate::dynamic_map::{DynamicMetrics, DynamicsEvaluator};
 use crate::io::DOF;
 use crate::kinematics::Pose;
 use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
@@ -200,6 +204,10 @@ pub struct Reduced {
     pub det_jx_n_min_abs: f64,
     /// `ti_min_abs`: min over orientations and chains of |`ti_j`|.
     pub ti_min_abs: f64,
+    /// `tau_hold_max_max_nm`, `tau_accel_max_max_nm`: max of `tau_hold_max` and
+    /// `tau_accel_max` (N·m); NaN unless the dynamic metrics are computed.
+    pub tau_hold_max_max: f64,
+    pub tau_accel_max_max: f64,
 }
 
 /// The smaller of two values, NaN if either is (f64::min would skip the NaN).
@@ -244,6 +252,10 @@ struct Fold {
     fe_min: f64,
     det_min: f64,
     ti_min: f64,
+    /// Reachable orientations whose dynamic metrics were folded, and their maxima.
+    dynamic: usize,
+    tau_hold_max: f64,
+    tau_accel_max: f64,
 }
 
 impl Fold {
@@ -265,6 +277,9 @@ impl Fold {
             fe_min: inf,
             det_min: inf,
             ti_min: inf,
+            dynamic: 0,
+            tau_hold_max: -inf,
+            tau_accel_max: -inf,
         }
     }
 
@@ -290,6 +305,14 @@ impl Fold {
         for t in &m.ti {
             self.ti_min = min_nan(self.ti_min, t.abs());
         }
+    }
+
+    /// Adds the dynamic metrics of the next reachable orientation.
+    #[inline]
+    fn add_dynamics(&mut self, d: &DynamicMetrics) {
+        self.dynamic += 1;
+        self.tau_hold_max = max_nan(self.tau_hold_max, d.tau_hold_max);
+        self.tau_accel_max = max_nan(self.tau_accel_max, d.tau_accel_max);
     }
 
     /// The row of a set of `n` orientations.
@@ -318,6 +341,16 @@ impl Fold {
             fe_min_min: value(self.fe_min),
             det_jx_n_min_abs: value(self.det_min),
             ti_min_abs: value(self.ti_min),
+            tau_hold_max_max: if self.dynamic == 0 {
+                nan
+            } else {
+                self.tau_hold_max
+            },
+            tau_accel_max_max: if self.dynamic == 0 {
+                nan
+            } else {
+                self.tau_accel_max
+            },
         }
     }
 }
@@ -329,6 +362,7 @@ pub fn reduce(results: &[PoseResult]) -> Reduced {
     let mut fold = Fold::new();
     for m in results.iter().filter_map(|r| r.as_ref().ok()) {
         fold.add(&ReductionMetrics::from(m));
+        fold.add_dynamics(&m.dynamics);
     }
     fold.finish(results.len())
 }
@@ -349,6 +383,16 @@ pub fn reduce_position(
     let n = metrics::evaluate_batch_reduced(robot, set.poses_at(position), mode, settings, |m| {
         fold.add(m)
     });
+    // The dynamics after the tuned batch, and only when asked for: the reachable
+    // orientations again, in set order.
+    if let Some(dynamics) = settings.dynamics {
+        let mut evaluator = DynamicsEvaluator::new(robot, mode, dynamics);
+        for pose in set.poses_at(position) {
+            if let Some(d) = evaluator.at(&pose) {
+                fold.add_dynamics(&d);
+            }
+        }
+    }
     fold.finish(n)
 }
 
@@ -423,4 +467,11 @@ pub fn for_each_reduced(r: &Reduced, mut cell: impl FnMut(f64)) {
     for v in [r.fe_min_min, r.det_jx_n_min_abs, r.ti_min_abs] {
         cell(v);
     }
+}
+
+/// Calls `cell` with each dynamic value of `r`, in
+/// [`crate::dynamic_map::reduced_dynamic_columns`] order.
+pub fn for_each_reduced_dynamic(r: &Reduced, mut cell: impl FnMut(f64)) {
+    cell(r.tau_hold_max_max);
+    cell(r.tau_accel_max_max);
 }

@@ -34,6 +34,18 @@ struct StudyFile {
     #[serde(default)]
     output: OutputSection,
     atlas: Option<AtlasSection>,
+    dynamics: Option<DynamicsSection>,
+}
+
+/// Dynamic map metrics ([`crate::dynamic_map`]): which, and the acceleration magnitudes.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DynamicsSection {
+    metrics: Vec<String>,
+    /// a₀ of `tau_accel_max` (m/s², linear acceleration of Pc).
+    accel_mps2: Option<f64>,
+    /// α₀ of `tau_accel_max` (deg/s², angular acceleration), 0 by default.
+    angular_accel_degps2: Option<f64>,
 }
 
 /// `hexamap atlas`: how finely each crossing is refined along its grid edge.
@@ -185,6 +197,11 @@ pub struct Study {
     pub text: String,
     /// Refinement tolerances of `hexamap atlas` (`[atlas]`).
     pub atlas: crate::atlas::Tolerances,
+    /// The dynamic columns to write (`[dynamics] metrics`), in canonical order (of
+    /// [`crate::dynamic_map::dynamic_columns`], or of
+    /// [`crate::dynamic_map::reduced_dynamic_columns`] for a reduced map); empty without
+    /// `[dynamics]`. Their settings are `settings.dynamics`.
+    pub dynamic_columns: Vec<String>,
 }
 
 impl Study {
@@ -303,8 +320,15 @@ impl Study {
                 Some(orientation_set(section).map_err(|m| fail(format!("`orientations`: {m}")))?)
             }
         };
-        let settings =
+        let mut settings =
             settings(&parsed.metrics, &robot).map_err(|m| fail(format!("`metrics.{m}")))?;
+        let mut dynamic_columns = Vec::new();
+        if let Some(section) = &parsed.dynamics {
+            let (dynamics, columns) = dynamics(section, &robot, parsed.orientations.is_some())
+                .map_err(|m| fail(format!("`dynamics.{m}")))?;
+            settings.dynamics = Some(dynamics);
+            dynamic_columns = columns;
+        }
         let name = parsed.name.unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -367,6 +391,7 @@ impl Study {
             .map_err(|m| fail(format!("`atlas.{m}")))?;
         Ok(Study {
             atlas,
+            dynamic_columns,
             deflate_level,
             columns,
             precision,
@@ -641,6 +666,18 @@ fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, Strin
                 always.join(", ")
             ));
         }
+        if crate::dynamic_map::dynamic_columns().contains(name)
+            || crate::dynamic_map::reduced_dynamic_columns().contains(name)
+        {
+            return Err(format!(
+                "\"{name}\" is a dynamic column: request it in a [dynamics] table (`metrics = [{}]`) and remove it here",
+                crate::dynamic_map::DynamicMetric::ALL
+                    .iter()
+                    .map(|m| format!("\"{}\"", m.name()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
         if !canonical.contains(name) {
             let mut message = format!("unknown column \"{name}\"");
             if other.contains(name) || crate::io::POSE_COLUMNS.contains(&name.as_str()) {
@@ -668,6 +705,95 @@ fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, Strin
         .into_iter()
         .filter(|c| seen.contains(c.as_str()))
         .collect())
+}
+
+/// The `[dynamics]` settings and the columns they write (canonical order, reduced ones
+/// when `reduced`). Errors start with the key's name.
+fn dynamics(
+    section: &DynamicsSection,
+    robot: &Robot,
+    reduced: bool,
+) -> Result<(crate::dynamic_map::DynamicSettings, Vec<String>), String> {
+    use crate::dynamic_map::DynamicMetric;
+    let names: Vec<&str> = DynamicMetric::ALL.iter().map(|m| m.name()).collect();
+    let known = names
+        .iter()
+        .map(|n| format!("\"{n}\""))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if section.metrics.is_empty() {
+        return Err(format!(
+            "metrics` is empty: list at least one of {known}, or remove [dynamics]"
+        ));
+    }
+    let mut chosen = Vec::new();
+    for name in &section.metrics {
+        let Some(metric) = DynamicMetric::from_name(name) else {
+            let hint = match closest(name, names.iter().copied()) {
+                Some(best) => format!("did you mean \"{best}\"?"),
+                None => format!("use one of {known}"),
+            };
+            return Err(format!(
+                "metrics`: unknown dynamic metric \"{name}\" ({hint})"
+            ));
+        };
+        if chosen.contains(&metric) {
+            return Err(format!(
+                "metrics`: \"{name}\" is listed twice: list each metric once"
+            ));
+        }
+        if reduced && metric.reduced_column().is_none() {
+            return Err(format!(
+                "metrics`: \"{name}\" (one column per actuator) has no reduced form: with [orientations] use \"tau_hold_max\" (its max over the orientations) or remove [orientations]"
+            ));
+        }
+        chosen.push(metric);
+    }
+    if robot.mass.is_none() {
+        return Err(format!(
+            "metrics`: robot `{}` has no mass model, which {known} need: add a [mass] table to its robot file (see README, Inverse dynamics), use a robot with one (the `paper` preset has assumed masses), or remove [dynamics]",
+            robot.name
+        ));
+    }
+    let accel = chosen.contains(&DynamicMetric::TauAccelMax);
+    let magnitude = |key: &str, unit: &str, value: Option<f64>| match value {
+        Some(v) if !(v >= 0.0 && v.is_finite()) => Err(format!(
+            "{key}` = {v}: must be a finite number of {unit}, at least 0"
+        )),
+        Some(v) if !accel => Err(format!(
+            "{key}` = {v} is used only by \"tau_accel_max\": add it to `metrics` or remove `{key}`"
+        )),
+        other => Ok(other),
+    };
+    let linear = magnitude("accel_mps2", "m/s²", section.accel_mps2)?;
+    let angular = magnitude(
+        "angular_accel_degps2",
+        "deg/s²",
+        section.angular_accel_degps2,
+    )?;
+    let settings = crate::dynamic_map::DynamicSettings {
+        accel: match (accel, linear) {
+            (true, None) => {
+                return Err(
+                    "accel_mps2` is missing: \"tau_accel_max\" needs the magnitude of the platform's acceleration, e.g. `accel_mps2 = 10.0` (m/s²)".to_string(),
+                );
+            }
+            (_, value) => value.unwrap_or(0.0),
+        },
+        angular_accel: deg(angular.unwrap_or(0.0)),
+    };
+    let columns = DynamicMetric::ALL
+        .into_iter()
+        .filter(|m| chosen.contains(m))
+        .flat_map(|m| {
+            if reduced {
+                m.reduced_column().into_iter().collect()
+            } else {
+                m.columns()
+            }
+        })
+        .collect();
+    Ok((settings, columns))
 }
 
 /// Rows per part of a split `map.csv`, or `None` for one file. Errors start with the

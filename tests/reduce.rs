@@ -102,6 +102,8 @@ fn direct(results: &[PoseResult]) -> Reduced {
         fe_min_min: over(&|m| m.fe[0], false),
         det_jx_n_min_abs: over(&|m| m.det_jx_n.abs(), false),
         ti_min_abs: extreme(&ti, false),
+        tau_hold_max_max: over(&|m| m.dynamics.tau_hold_max, true),
+        tau_accel_max_max: over(&|m| m.dynamics.tau_accel_max, true),
     }
 }
 
@@ -493,6 +495,8 @@ fn columns_match_the_values_in_order() {
         fe_min_min: 0.0,
         det_jx_n_min_abs: 0.0,
         ti_min_abs: 0.0,
+        tau_hold_max_max: 0.0,
+        tau_accel_max_max: 0.0,
     };
     let r = Reduced {
         orientations: 101,

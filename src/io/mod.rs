@@ -4,9 +4,12 @@
 pub mod csv;
 pub mod hdf5;
 
+use crate::dynamic_map::{
+    DYNAMIC_COLUMN_COUNT, dynamic_columns, for_each_dynamic, reduced_dynamic_columns,
+};
 use crate::kinematics::Pose;
 use crate::metrics::{Metrics, PoseResult};
-use crate::reduce::for_each_reduced;
+use crate::reduce::{for_each_reduced, for_each_reduced_dynamic};
 use crate::sweep::Chunk;
 use crate::units::to_deg;
 
@@ -111,7 +114,9 @@ pub const STATUS_COLUMN: usize = POSE_COLUMNS.len() + 1;
 /// Every cell of a per-pose row as an f64, in [`columns`] order: the flags 0 or 1, the two
 /// text columns NaN (the writer takes them from the result), every metric NaN for an
 /// unreachable pose. The same cells as [`for_each_cell`] (tested), without a call per
-/// cell: the HDF5 writer's fast path. `out` holds `columns().len()` values.
+/// cell: the HDF5 writer's fast path. `out` holds `columns().len()` values, or
+/// `columns().len()` + [`DYNAMIC_COLUMN_COUNT`] for the dynamic columns too (in
+/// [`dynamic_columns`] order, after `singularity`).
 pub fn row_numbers(pose: &Pose, result: &PoseResult, out: &mut [f64]) {
     let nan = f64::NAN;
     out[..POSE_COLUMNS.len()].copy_from_slice(&pose.to_mm_deg());
@@ -146,6 +151,13 @@ pub fn row_numbers(pose: &Pose, result: &PoseResult, out: &mut [f64]) {
     put(&m.fe6);
     put(&m.ve6);
     put(&[nan]);
+    // The dynamic columns, for a caller whose row holds them (see `Layout::full_columns`).
+    if out.len() > at {
+        for_each_dynamic(&m.dynamics, |v| {
+            out[at] = v;
+            at += 1;
+        });
+    }
 }
 
 /// Calls `cell` with each value of a full row (pose, reachable, status, metrics); an
@@ -181,12 +193,20 @@ pub enum Precision {
     F32,
 }
 
-/// The columns a map writes: every column of its rows (per pose, or per position when
-/// reduced), or the pose columns, `reachable` and `status` plus a selection of the
-/// metrics; and how floats are stored. Shared by the CSV and HDF5 writers so both hold
-/// exactly the same columns.
+/// The columns a map writes: every kinematic column of its rows (per pose, or per
+/// position when reduced), or the pose columns, `reachable` and `status` plus a selection
+/// of them; then the dynamic columns requested, if any; and how floats are stored.
+/// Shared by the CSV and HDF5 writers so both hold exactly the same columns.
+///
+/// The canonical order is [`Layout::full_columns`]: the kinematic columns ([`columns`] or
+/// [`reduced_map_columns`]), then the dynamic ones ([`dynamic_columns`] or
+/// [`reduced_dynamic_columns`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
+    /// Whether the writers take every row cell by cell ([`Layout::for_each_cell`]) rather
+    /// than through their per-pose fast path ([`row_numbers`] over [`columns`]): true for
+    /// reduced maps, and for per-pose maps with dynamic columns, which that fast path does
+    /// not index yet. Whether rows are positions is [`Layout::positions`].
     pub reduced: bool,
     pub precision: Precision,
     /// Names of the written columns, in canonical order.
@@ -195,34 +215,79 @@ pub struct Layout {
     slots: Vec<Option<usize>>,
     /// How many leading columns (the pose) are always stored as f64.
     exact: usize,
+    /// Rows are positions reduced over an orientation set.
+    positions: bool,
 }
 
 impl Layout {
-    /// Every canonical column when `selected` is `None`; else the always-written ones and
+    /// Every kinematic column when `selected` is `None`; else the always-written ones and
     /// the selected metrics (names already validated by the study; unknown names are
-    /// ignored).
+    /// ignored). No dynamic column.
     pub fn new(reduced: bool, selected: Option<&[String]>, precision: Precision) -> Layout {
-        let (canonical, fixed) = if reduced {
-            (reduced_map_columns(), 3)
-        } else {
-            (columns(), POSE_COLUMNS.len() + 2)
-        };
+        Layout::with_dynamics(reduced, selected, &[], precision)
+    }
+
+    /// [`Layout::new`] plus the dynamic columns named in `dynamic` (validated by the
+    /// study; unknown names are ignored).
+    pub fn with_dynamics(
+        reduced: bool,
+        selected: Option<&[String]>,
+        dynamic: &[String],
+        precision: Precision,
+    ) -> Layout {
+        let fixed = if reduced { 3 } else { POSE_COLUMNS.len() + 2 };
+        let kinematic = Layout::kinematic_count(reduced);
         let mut names = Vec::new();
-        let mut slots = Vec::with_capacity(canonical.len());
-        for (k, name) in canonical.into_iter().enumerate() {
-            let keep = k < fixed || selected.is_none_or(|s| s.contains(&name));
+        let mut slots = Vec::new();
+        for (k, name) in Layout::full_columns(reduced).into_iter().enumerate() {
+            let keep = if k >= kinematic {
+                dynamic.contains(&name)
+            } else {
+                k < fixed || selected.is_none_or(|s| s.contains(&name))
+            };
             slots.push(keep.then_some(names.len()));
             if keep {
                 names.push(name);
             }
         }
+        let has_dynamic = slots[kinematic..].iter().any(Option::is_some);
         Layout {
-            reduced,
+            reduced: reduced || has_dynamic,
             precision,
             names,
             slots,
             exact: if reduced { 3 } else { POSE_COLUMNS.len() },
+            positions: reduced,
         }
+    }
+
+    /// Every column a map of this kind may write, in canonical order.
+    pub fn full_columns(reduced: bool) -> Vec<String> {
+        let mut names = if reduced {
+            reduced_map_columns()
+        } else {
+            columns()
+        };
+        names.extend(if reduced {
+            reduced_dynamic_columns()
+        } else {
+            dynamic_columns()
+        });
+        names
+    }
+
+    /// How many of [`Layout::full_columns`] are kinematic (the rest are dynamic).
+    fn kinematic_count(reduced: bool) -> usize {
+        if reduced {
+            3 + crate::reduce::reduced_column_count()
+        } else {
+            POSE_COLUMNS.len() + 2 + metric_column_count()
+        }
+    }
+
+    /// Whether rows are positions reduced over an orientation set (else poses).
+    pub fn positions(&self) -> bool {
+        self.positions
     }
 
     /// For every written column, its index among the canonical ones.
@@ -261,13 +326,19 @@ impl Layout {
             k += 1;
         };
         let pose = &chunk.poses[i];
-        if self.reduced {
+        if self.positions {
             for v in &pose.to_mm_deg()[..3] {
                 visit(Some(Value::Number(*v)));
             }
             for_each_reduced(&chunk.reduced[i], |v| visit(Some(Value::Number(v))));
+            for_each_reduced_dynamic(&chunk.reduced[i], |v| visit(Some(Value::Number(v))));
         } else {
-            for_each_cell(pose, &chunk.results[i], visit);
+            let result = &chunk.results[i];
+            for_each_cell(pose, result, &mut visit);
+            match result {
+                Ok(m) => for_each_dynamic(&m.dynamics, |v| visit(Some(Value::Number(v)))),
+                Err(_) => (0..DYNAMIC_COLUMN_COUNT).for_each(|_| visit(None)),
+            }
         }
     }
 }
