@@ -751,7 +751,7 @@ fn dynamics(
     }
     if robot.mass.is_none() {
         return Err(format!(
-            "metrics`: robot `{}` has no mass model, which {known} need: add a [mass] table to its robot file (see README, Inverse dynamics), use a robot with one (the `paper` preset has assumed masses), or remove [dynamics]",
+            "metrics`: robot `{}` has no mass model, which the dynamic metrics need: add a [mass] table to its robot file (see README, Inverse dynamics), use a robot with one (the `paper` preset has assumed masses), or remove [dynamics]",
             robot.name
         ));
     }

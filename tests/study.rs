@@ -234,3 +234,50 @@ fn csv_parts_hold_a_spreadsheet_of_rows_unless_told_otherwise() {
     );
     assert_eq!(largest.csv_part_rows, Some(MAX_CSV_PART_ROWS));
 }
+
+#[test]
+fn dynamics_tables_give_settings_and_columns_in_canonical_order() {
+    let robot = "[robot]\nuse = \"paper\"";
+    let off = study("dyn-off", robot, "");
+    assert!(off.settings.dynamics.is_none() && off.dynamic_columns.is_empty());
+    let hold = study(
+        "dyn-hold",
+        robot,
+        "[dynamics]\nmetrics = [\"tau_hold\", \"tau_hold_max\"]",
+    );
+    let mut want = vec!["tau_hold_max_nm".to_string()];
+    want.extend((1..=CHAINS).map(|j| format!("tau_hold{j}_nm")));
+    assert_eq!(hold.dynamic_columns, want);
+    let settings = hold.settings.dynamics.unwrap();
+    assert_eq!((settings.accel, settings.angular_accel), (0.0, 0.0));
+    let accel = study(
+        "dyn-accel",
+        robot,
+        "[dynamics]\nmetrics = [\"tau_accel_max\"]\naccel_mps2 = 7.5\nangular_accel_degps2 = 180",
+    );
+    assert_eq!(accel.dynamic_columns, ["tau_accel_max_nm"]);
+    let settings = accel.settings.dynamics.unwrap();
+    assert_eq!(settings.accel, 7.5);
+    assert_eq!(settings.angular_accel, deg(180.0));
+    // The kinematic selection is independent of the dynamic one.
+    let both = study(
+        "dyn-both",
+        robot,
+        "[dynamics]\nmetrics = [\"tau_hold_max\"]\n[output]\ncolumns = [\"cond\"]",
+    );
+    assert_eq!(both.columns.unwrap(), ["cond"]);
+    assert_eq!(both.dynamic_columns, ["tau_hold_max_nm"]);
+}
+
+#[test]
+fn reduced_dynamics_take_the_max_columns() {
+    let path = temp_dir("dyn-reduced").join("study.toml");
+    let text = "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = 0\nto = 20\nsteps = 3\n[orientations]\nyaw = [-10, 10, 3]\n[dynamics]\nmetrics = [\"tau_accel_max\", \"tau_hold_max\"]\naccel_mps2 = 3\n";
+    std::fs::write(&path, text).unwrap();
+    let study = Study::load(&path).unwrap();
+    assert_eq!(
+        study.dynamic_columns,
+        ["tau_hold_max_max_nm", "tau_accel_max_max_nm"]
+    );
+    assert_eq!(study.settings.dynamics.unwrap().accel, 3.0);
+}

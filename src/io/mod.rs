@@ -360,6 +360,92 @@ mod tests {
     use crate::metrics::{MetricSettings, evaluate};
     use crate::robot::{Vec3, presets};
 
+    /// A layout with dynamic columns: the kinematic ones, then the dynamic ones; its
+    /// rows go cell by cell, and `row_numbers` into a row that long gives the same cells
+    /// (the writers' fast path, once it indexes [`Layout::full_columns`]).
+    #[test]
+    fn dynamic_layouts_add_their_columns_after_the_kinematic_ones() {
+        let robot = presets::preset("paper").expect("the paper preset");
+        let mut settings = MetricSettings::for_robot(&robot);
+        assert_eq!(
+            Layout::with_dynamics(false, None, &[], Precision::F64),
+            Layout::new(false, None, Precision::F64)
+        );
+        assert_eq!(Layout::new(false, None, Precision::F64).names, columns());
+        assert!(!Layout::new(false, None, Precision::F64).reduced);
+        settings.dynamics = Some(crate::dynamic_map::DynamicSettings {
+            accel: 5.0,
+            angular_accel: 0.0,
+        });
+        let poses: Vec<Pose> = (0..40)
+            .map(|k| {
+                let t = k as f64 / 40.0;
+                Pose::new(
+                    Vec3::new(0.9 * t - 0.45, 0.05 * t, -0.45),
+                    Vec3::new(0.1 * t, 0.0, -0.2 * t),
+                )
+            })
+            .collect();
+        let results: Vec<_> = poses
+            .iter()
+            .map(|p| evaluate(&robot, p, robot.mode, &settings))
+            .collect();
+        let reachable = results.iter().filter(|r| r.is_ok()).count();
+        assert!(reachable > 10 && reachable < 40, "{reachable} of 40");
+        let chunk = Chunk {
+            first: 0,
+            poses,
+            results,
+            reduced: Vec::new(),
+        };
+        let dynamic = dynamic_columns();
+        let layout = Layout::with_dynamics(false, None, &dynamic, Precision::F64);
+        assert!(layout.reduced && !layout.positions());
+        assert_eq!(layout.names, Layout::full_columns(false));
+        assert_eq!(layout.names.len(), columns().len() + DYNAMIC_COLUMN_COUNT);
+        for i in 0..chunk.poses.len() {
+            let mut fast = vec![0.0; layout.names.len()];
+            row_numbers(&chunk.poses[i], &chunk.results[i], &mut fast);
+            let mut seen = 0;
+            layout.for_each_cell(&chunk, i, |c, value| {
+                let want = match value {
+                    None | Some(Value::Text(_)) => f64::NAN,
+                    Some(Value::Number(v)) => v,
+                    Some(Value::Flag(b)) => f64::from(u8::from(b)),
+                };
+                assert!(
+                    want.to_bits() == fast[c].to_bits() || (want.is_nan() && fast[c].is_nan()),
+                    "pose {i}, column {}: {want} != {}",
+                    layout.names[c],
+                    fast[c]
+                );
+                seen += 1;
+            });
+            assert_eq!(seen, layout.names.len());
+            if let Ok(m) = &chunk.results[i] {
+                assert_eq!(fast[columns().len()], m.dynamics.tau_hold_max);
+                assert!(m.dynamics.tau_accel_max > m.dynamics.tau_hold_max);
+            }
+        }
+        // A selection of dynamic columns, with a selection of kinematic ones.
+        let some = Layout::with_dynamics(
+            false,
+            Some(&["cond".to_string()]),
+            &["tau_accel_max_nm".to_string()],
+            Precision::F64,
+        );
+        assert_eq!(some.names[8..], ["cond", "tau_accel_max_nm"]);
+        let reduced = Layout::with_dynamics(
+            true,
+            None,
+            &["tau_hold_max_max_nm".to_string()],
+            Precision::F64,
+        );
+        assert!(reduced.positions());
+        assert_eq!(reduced.names.last().unwrap(), "tau_hold_max_max_nm");
+        assert_eq!(reduced.names.len(), reduced_map_columns().len() + 1);
+    }
+
     /// The fast path gives every cell `for_each_cell` gives, reachable or not.
     #[test]
     fn row_numbers_are_the_cells_of_for_each_cell() {
