@@ -292,3 +292,52 @@ pub fn fill_dynamics(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::solve_chains;
+    use crate::robot::presets::preset;
+
+    /// Where Newton-Euler has no answer (here chain 2's rod made parallel to its arm: a
+    /// serial singularity), every dynamic value is NaN, not a number from a bad solve.
+    #[test]
+    fn singular_poses_have_no_dynamic_values() {
+        let robot = preset("paper").unwrap();
+        let mass = robot.mass.clone().unwrap();
+        let pose = Pose::from_mm_deg([30.0, -20.0, -450.0, 0.0, 0.0, 0.0]);
+        let mut ik = solve_chains(&robot, &pose, robot.mode).unwrap();
+        let settings = DynamicSettings {
+            accel: 10.0,
+            angular_accel: 0.0,
+        };
+        let mut scratch = DynamicsData::default().dynamics;
+        let fine = dynamic_metrics(&robot, &mass, &ik, &settings, &mut scratch);
+        assert!(fine.tau_accel_max > fine.tau_hold_max && fine.tau_hold_max > 0.0);
+        ik.h[1] = ik.l[1] * (robot.chains[1].h / robot.chains[1].l);
+        assert_eq!(
+            accel_response(&robot, &mass, &ik, false, &mut scratch),
+            Err(DynamicsError::SerialSingularity { chain: 2 })
+        );
+        let none = dynamic_metrics(&robot, &mass, &ik, &settings, &mut scratch);
+        assert!(none.tau_hold.iter().all(|t| t.is_nan()));
+        assert!(none.tau_hold_max.is_nan() && none.tau_accel_max.is_nan());
+    }
+
+    /// Without a mass model the evaluator gives NaN values for reachable poses and `None`
+    /// for unreachable ones.
+    #[test]
+    fn no_mass_model_gives_nan_and_unreachable_gives_none() {
+        let mut robot = preset("paper").unwrap();
+        robot.mass = None;
+        let settings = DynamicSettings {
+            accel: 1.0,
+            angular_accel: 0.0,
+        };
+        let mut evaluator = DynamicsEvaluator::new(&robot, robot.mode, settings);
+        let at = evaluator.at(&Pose::from_mm_deg([0.0, 0.0, -450.0, 0.0, 0.0, 0.0]));
+        assert!(at.unwrap().tau_hold_max.is_nan());
+        let far = Pose::from_mm_deg([0.0, 0.0, -2000.0, 0.0, 0.0, 0.0]);
+        assert_eq!(evaluator.at(&far), None);
+    }
+}

@@ -537,3 +537,40 @@ fn the_shipped_dynamic_study_runs() {
     }
     assert!(out.join("map.h5").exists());
 }
+
+/// Two shards merged give the files of one run, dynamic columns included.
+#[test]
+fn sharded_dynamic_maps_merge_into_the_one_run_files() {
+    let dir = fresh_dir("dynamic-maps", "shards");
+    let study = repo("studies/paper-dynamic-map.toml");
+    let (one, parts) = (dir.join("one"), dir.join("parts"));
+    run_map(&study, &one, 2);
+    for shard in ["1/2", "2/2"] {
+        hexamap()
+            .args(["map", study.to_str().unwrap(), "--output"])
+            .arg(&parts)
+            .args(["--shard", shard, "--quiet"])
+            .assert()
+            .success();
+    }
+    hexamap()
+        .args(["merge", study.to_str().unwrap(), "--output"])
+        .arg(&parts)
+        .arg("--quiet")
+        .assert()
+        .success();
+    let read = |d: &Path| std::fs::read_to_string(d.join("map.csv")).unwrap();
+    assert_eq!(read(&one), read(&parts));
+    let v = python(
+        r#"
+import json, sys
+import h5py, numpy as np
+a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
+same = sorted(a.keys()) == sorted(b.keys()) and all(
+    np.array_equal(a[k][()], b[k][()], equal_nan=a[k].dtype.kind == "f") for k in a.keys())
+print(json.dumps({"same": bool(same), "tau": "tau_accel_max_nm" in a}))
+"#,
+        &[&one.join("map.h5"), &parts.join("map.h5")],
+    );
+    assert_eq!(v, serde_json::json!({"same": true, "tau": true}));
+}
