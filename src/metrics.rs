@@ -10,6 +10,9 @@
 //! [`evaluate_batch_reduced`] computes only what an orientation reduction reads
 //! ([`ReductionMetrics`]), with the same kernels and so the same bits: it skips the
 //! singular values of J (`fe6`, `ve6`), the force directions and the full record.
+//!
+//! The dynamic metrics ([`crate::dynamic_map`]) are filled in after the batch, pose by
+//! pose, only when [`MetricSettings::dynamics`] is set; otherwise they stay NaN.
 
 use crate::dynamic_map::{DynamicMetrics, DynamicSettings, fill_dynamics};
 use crate::jacobian::jacobian_rows;
