@@ -77,7 +77,8 @@ pub fn encode_rows_into(layout: &Layout, chunk: &Chunk, bytes: &mut Vec<u8>) {
 /// the same text as [`format_row`] (tested), without a call per cell.
 fn format_pose_rows(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk) {
     let canonical = layout.canonical_indices();
-    let names = super::columns();
+    let names = Layout::full_columns(false);
+    let singularity = super::singularity_column();
     let flags: Vec<bool> = canonical
         .iter()
         .map(|&j| {
@@ -101,7 +102,7 @@ fn format_pose_rows(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk) {
                     Ok(_) => out.extend_from_slice(b"ok"),
                     Err(why) => out.extend_from_slice(why.status().as_bytes()),
                 }
-            } else if j == names.len() - 1 {
+            } else if j == singularity {
                 if let Ok(m) = result {
                     out.extend_from_slice(m.singularity.name().as_bytes());
                 }
@@ -330,7 +331,11 @@ mod tests {
     #[test]
     fn fast_rows_are_the_cell_by_cell_rows() {
         let robot = presets::preset("paper").expect("the paper preset");
-        let settings = MetricSettings::for_robot(&robot);
+        let mut settings = MetricSettings::for_robot(&robot);
+        settings.dynamics = Some(crate::dynamic_map::DynamicSettings {
+            accel: 5.0,
+            angular_accel: 0.0,
+        });
         let poses: Vec<Pose> = (0..40)
             .map(|k| {
                 let t = k as f64 / 40.0;
@@ -351,9 +356,17 @@ mod tests {
             reduced: Vec::new(),
         };
         let some = ["det_jx", "in_band_t", "cond", "singularity"].map(String::from);
-        for selected in [None, Some(&some[..])] {
+        let all_dynamic = crate::dynamic_map::dynamic_columns();
+        let one_dynamic = ["tau_accel_max_nm".to_string()];
+        let dynamic: [&[String]; 3] = [&[], &one_dynamic, &all_dynamic];
+        for (selected, dynamic) in [None, Some(&some[..])]
+            .into_iter()
+            .zip(dynamic.iter().cycle())
+            .chain([(None, &dynamic[2])])
+        {
             for precision in [Precision::F64, Precision::F32] {
-                let layout = Layout::new(false, selected, precision);
+                let layout = Layout::with_dynamics(false, selected, dynamic, precision);
+                assert_eq!(layout.names.len(), layout.canonical_indices().len());
                 let mut slow = Vec::new();
                 for i in 0..chunk.poses.len() {
                     format_row(&mut slow, &layout, &chunk, i);

@@ -106,6 +106,10 @@ pub fn units_of(column: &str) -> &'static str {
         "fe_min" | "fe_mid" | "fe_max" => return "N per N·m",
         _ => {}
     }
+    if column.starts_with("tau_") && column.ends_with("_nm") {
+        // The dynamic map metrics: actuator torques.
+        return "N·m";
+    }
     if let Some(k) = column
         .strip_prefix("theta")
         .and_then(|r| r.strip_suffix("_deg"))
@@ -370,7 +374,7 @@ impl Hdf5Encoder {
         offsets: &[usize],
     ) -> Result<(), String> {
         let canonical = self.layout.canonical_indices();
-        let mut numbers = vec![0.0; super::columns().len()];
+        let mut numbers = vec![0.0; Layout::full_columns(false).len()];
         for (i, (pose, result)) in chunk.poses.iter().zip(&chunk.results).enumerate() {
             super::row_numbers(pose, result, &mut numbers);
             for (c, (&j, kind)) in canonical.iter().zip(&self.kinds).enumerate() {

@@ -111,6 +111,12 @@ pub fn for_each_metric(m: &Metrics, mut cell: impl FnMut(Value)) {
 /// Index of the `status` column in [`columns`].
 pub const STATUS_COLUMN: usize = POSE_COLUMNS.len() + 1;
 
+/// Index of the `singularity` column (text) among [`columns`]: the last kinematic one,
+/// followed by the dynamic columns in [`Layout::full_columns`].
+pub fn singularity_column() -> usize {
+    POSE_COLUMNS.len() + 1 + metric_column_count()
+}
+
 /// Every cell of a per-pose row as an f64, in [`columns`] order: the flags 0 or 1, the two
 /// text columns NaN (the writer takes them from the result), every metric NaN for an
 /// unreachable pose. The same cells as [`for_each_cell`] (tested), without a call per
@@ -203,10 +209,7 @@ pub enum Precision {
 /// [`reduced_dynamic_columns`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
-    /// Whether the writers take every row cell by cell ([`Layout::for_each_cell`]) rather
-    /// than through their per-pose fast path ([`row_numbers`] over [`columns`]): true for
-    /// reduced maps, and for per-pose maps with dynamic columns, which that fast path does
-    /// not index yet. Whether rows are positions is [`Layout::positions`].
+    /// Rows are positions reduced over an orientation set (else poses).
     pub reduced: bool,
     pub precision: Precision,
     /// Names of the written columns, in canonical order.
@@ -215,8 +218,6 @@ pub struct Layout {
     slots: Vec<Option<usize>>,
     /// How many leading columns (the pose) are always stored as f64.
     exact: usize,
-    /// Rows are positions reduced over an orientation set.
-    positions: bool,
 }
 
 impl Layout {
@@ -250,14 +251,12 @@ impl Layout {
                 names.push(name);
             }
         }
-        let has_dynamic = slots[kinematic..].iter().any(Option::is_some);
         Layout {
-            reduced: reduced || has_dynamic,
+            reduced,
             precision,
             names,
             slots,
             exact: if reduced { 3 } else { POSE_COLUMNS.len() },
-            positions: reduced,
         }
     }
 
@@ -283,11 +282,6 @@ impl Layout {
         } else {
             POSE_COLUMNS.len() + 2 + metric_column_count()
         }
-    }
-
-    /// Whether rows are positions reduced over an orientation set (else poses).
-    pub fn positions(&self) -> bool {
-        self.positions
     }
 
     /// For every written column, its index among the canonical ones.
@@ -326,7 +320,7 @@ impl Layout {
             k += 1;
         };
         let pose = &chunk.poses[i];
-        if self.positions {
+        if self.reduced {
             for v in &pose.to_mm_deg()[..3] {
                 visit(Some(Value::Number(*v)));
             }
@@ -360,9 +354,9 @@ mod tests {
     use crate::metrics::{MetricSettings, evaluate};
     use crate::robot::{Vec3, presets};
 
-    /// A layout with dynamic columns: the kinematic ones, then the dynamic ones; its
-    /// rows go cell by cell, and `row_numbers` into a row that long gives the same cells
-    /// (the writers' fast path, once it indexes [`Layout::full_columns`]).
+    /// A layout with dynamic columns: the kinematic ones, then the dynamic ones; and
+    /// `row_numbers` into a row that long gives the cells of `for_each_cell` (the writers'
+    /// per-pose fast path).
     #[test]
     fn dynamic_layouts_add_their_columns_after_the_kinematic_ones() {
         let robot = presets::preset("paper").expect("the paper preset");
@@ -400,7 +394,8 @@ mod tests {
         };
         let dynamic = dynamic_columns();
         let layout = Layout::with_dynamics(false, None, &dynamic, Precision::F64);
-        assert!(layout.reduced && !layout.positions());
+        assert!(!layout.reduced);
+        assert_eq!(columns()[singularity_column()], "singularity");
         assert_eq!(layout.names, Layout::full_columns(false));
         assert_eq!(layout.names.len(), columns().len() + DYNAMIC_COLUMN_COUNT);
         for i in 0..chunk.poses.len() {
@@ -441,7 +436,7 @@ mod tests {
             &["tau_hold_max_max_nm".to_string()],
             Precision::F64,
         );
-        assert!(reduced.positions());
+        assert!(reduced.reduced);
         assert_eq!(reduced.names.last().unwrap(), "tau_hold_max_max_nm");
         assert_eq!(reduced.names.len(), reduced_map_columns().len() + 1);
     }
