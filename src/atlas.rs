@@ -948,7 +948,12 @@ pub fn run_study(
     let job = AtlasJob {
         robot: &study.robot,
         mode: study.mode,
-        settings: study.settings,
+        // The atlas reads kinematic metrics only: a map study's [dynamics] would cost
+        // Newton-Euler runs at every node for nothing.
+        settings: MetricSettings {
+            dynamics: None,
+            ..study.settings
+        },
         sampler: &study.sampler,
         tolerances: study.atlas,
     };

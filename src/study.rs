@@ -277,6 +277,19 @@ impl Study {
         };
         let text = std::fs::read_to_string(path)
             .map_err(|e| fail(format!("cannot read the study file ({e}): check the path")))?;
+        // A dynamics study (src/dynamics/study.rs) is another kind of file: say which command
+        // runs it rather than which of its keys a map study does not know.
+        if let Ok(table) = text.parse::<toml::Table>()
+            && let Some(kind) = table.get("kind").and_then(|k| k.as_str())
+        {
+            return Err(fail(if kind == "dynamics" {
+                "`kind` = \"dynamics\": this is a dynamics study, run it with `hexamap dynamics <study.toml>`".to_string()
+            } else {
+                format!(
+                    "`kind` = \"{kind}\": a map study has no `kind` (a dynamics study has `kind = \"dynamics\"`)"
+                )
+            }));
+        }
         let parsed: StudyFile =
             toml::from_str(&text).map_err(|e| fail(with_suggestion(&e.to_string())))?;
         if parsed.version != 1 {
