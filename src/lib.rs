@@ -15,6 +15,7 @@ pub mod kinematics;
 pub mod linalg;
 pub mod map;
 pub mod metrics;
+pub mod plot;
 pub mod reduce;
 pub mod report;
 pub mod robot;

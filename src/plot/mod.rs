@@ -1,0 +1,3 @@
+//! Pictures. (Placeholder until the plotting infrastructure lands from part 1.)
+
+pub mod robot;
