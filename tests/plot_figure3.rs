@@ -137,3 +137,163 @@ fn outline_bounds_and_touches_the_projected_ellipsoid() {
         assert!(largest > 0.98, "the outline is too large: {largest}");
     }
 }
+
+/// Decodes a PNG file into (width, height).
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = png::Decoder::new(std::io::BufReader::new(file));
+    let mut reader = decoder.read_info().expect("a valid PNG header");
+    let mut buffer = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buffer).expect("valid PNG data");
+    (info.width, info.height)
+}
+
+/// The SVG's root width and height, parsed by Python's XML parser.
+fn svg_size(path: &std::path::Path) -> (u32, u32) {
+    let out = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(
+            "import sys, xml.etree.ElementTree as ET\n\
+             r = ET.parse(sys.argv[1]).getroot()\n\
+             assert r.tag.endswith('svg'), r.tag\n\
+             print(r.get('width'), r.get('height'), len(list(r.iter())))",
+        )
+        .arg(path)
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let v: Vec<u32> = text
+        .split_whitespace()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert!(
+        v[2] > 50,
+        "an SVG with almost nothing in it: {} elements",
+        v[2]
+    );
+    (v[0], v[1])
+}
+
+fn fig3_data() -> hexamap::plot::figure3::Figure3Data {
+    let file = common::repo("studies/paper-fig3.toml");
+    let study = hexamap::study::Study::load(&file).unwrap();
+    hexamap::plot::figure3::Figure3Data::from_study(&study, &file, None).unwrap()
+}
+
+#[test]
+fn semi_axes_plot_shows_fe_min_falling_to_the_type_ii_singularity() {
+    use hexamap::plot::figure3::SemiAxesFigure;
+    let data = fig3_data();
+    let figure = SemiAxesFigure { data: &data };
+    let series = figure.series();
+    assert_eq!(
+        series.each_ref().map(|(name, _)| *name),
+        ["fe_min", "fe_mid", "fe_max"]
+    );
+    // Every pose of the path is reachable: one unbroken line of 201 points each.
+    for (name, runs) in &series {
+        assert_eq!(runs.len(), 1, "{name}");
+        assert_eq!(runs[0].len(), 201, "{name}");
+    }
+    let fe_min = &series[0].1[0];
+    assert_eq!(fe_min[0].0, 0.0);
+    assert_eq!(fe_min[200].0, 200.0);
+    // The smallest semi-axis falls all the way from the start to the singularity...
+    let (lowest, _) = fe_min
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .unwrap();
+    let s_low = fe_min[lowest].0;
+    assert!(
+        (190.0..197.0).contains(&s_low),
+        "lowest fe_min at s = {s_low} mm"
+    );
+    for w in fe_min[..=lowest].windows(2) {
+        assert!(w[1].1 < w[0].1, "fe_min rises at s = {} mm", w[1].0);
+    }
+    assert!(fe_min[lowest].1 < 0.01 * fe_min[0].1);
+    // ... where det_jx_n changes sign (the type II singularity).
+    let det = &figure.det_series()[0];
+    let crossing = det.windows(2).position(|w| w[0].1 * w[1].1 < 0.0).unwrap();
+    assert!((det[crossing].0 - s_low).abs() <= 1.0);
+    let singular = data.parallel_singularities();
+    assert_eq!(singular.len(), 1);
+    assert!((singular[0] - det[crossing].0).abs() <= 1.0, "{singular:?}");
+    // The plotted values are the map's: the same numbers the library's metrics give.
+    let robot = preset("paper").unwrap();
+    let settings = MetricSettings::for_robot(&robot);
+    for &(s, v) in fe_min.iter().step_by(25) {
+        let pose = Pose::from_mm_deg([s, 0.0, -350.0, 0.0, 0.0, 0.0]);
+        let e = ForceEllipsoid::at(&robot, &pose, robot.mode, &settings).unwrap();
+        assert!((e.semi_axes[0] - v).abs() <= 1e-12 * v.max(1.0), "s = {s}");
+    }
+}
+
+#[test]
+fn default_snapshots_are_start_middle_and_end_with_a_stated_scale() {
+    let data = fig3_data();
+    let s: Vec<f64> = data.snapshots.iter().map(|s| s.s_mm).collect();
+    assert_eq!(s, [0.0, 100.0, 200.0]);
+    for snap in &data.snapshots {
+        assert!((snap.ellipsoid.centre - snap.points.pc).norm() < 1e-15);
+    }
+    // The largest drawn semi-axis fits next to the 500 mm rods: 7.1 N per N·m at 30 mm.
+    assert_eq!(data.scale, 0.03);
+    assert_eq!(
+        data.scale_text(),
+        "ellipsoid scale: 1 N per N·m drawn as 30 mm"
+    );
+}
+
+#[test]
+fn pictures_are_valid_png_and_svg_of_the_requested_size() {
+    use hexamap::plot::Size;
+    use hexamap::plot::figure3::write_figures;
+    let data = fig3_data();
+    let dir = common::fresh_dir("plot-figure3", "sizes");
+    let robot_size = Size {
+        width: 1200,
+        height: 500,
+    };
+    let axes_size = Size {
+        width: 640,
+        height: 480,
+    };
+    let files = write_figures(&data, &dir, &["png", "svg"], robot_size, axes_size).unwrap();
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "fig3-robot.png",
+            "fig3-semi-axes.png",
+            "fig3-robot.svg",
+            "fig3-semi-axes.svg"
+        ]
+    );
+    assert_eq!(png_size(&files[0]), (1200, 500));
+    assert_eq!(png_size(&files[1]), (640, 480));
+    assert_eq!(svg_size(&files[2]), (1200, 500));
+    assert_eq!(svg_size(&files[3]), (640, 480));
+}
+
+#[test]
+fn a_study_that_is_not_a_path_is_refused_naming_the_file() {
+    let file = common::repo("studies/paper-slice.toml");
+    let study = hexamap::study::Study::load(&file).unwrap();
+    let error = hexamap::plot::figure3::Figure3Data::from_study(&study, &file, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains("paper-slice.toml") && error.contains("kind = \"path\""),
+        "{error}"
+    );
+}

@@ -20,6 +20,7 @@
 pub mod colour;
 
 // Part 2 (issue 6): the paper's Fig. 3 and the dynamics plots.
+pub mod figure3;
 pub mod robot;
 
 use plotters::coord::Shift;
