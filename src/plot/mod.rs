@@ -18,6 +18,10 @@
 //! self-contained HTML page in [`report`].
 
 pub mod colour;
+pub mod data;
+pub mod defaults;
+pub mod heatmap;
+pub mod report;
 
 // Part 2 (issue 6): the paper's Fig. 3 and the dynamics plots.
 pub mod figure3;
