@@ -297,3 +297,52 @@ fn a_study_that_is_not_a_path_is_refused_naming_the_file() {
         "{error}"
     );
 }
+
+#[test]
+fn the_fig3_study_run_leaves_both_pictures_and_reports_them() {
+    let dir = common::fresh_dir("plot-figure3", "run");
+    let out = common::hexamap()
+        .arg("map")
+        .arg(common::repo("studies/paper-fig3.toml"))
+        .arg("--output")
+        .arg(&dir)
+        .args(["--formats", "csv", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    use hexamap::plot::figure3::{ROBOT_SIZE, SEMI_AXES_SIZE};
+    let robot = dir.join("fig3-robot.png");
+    let axes = dir.join("fig3-semi-axes.png");
+    assert_eq!(png_size(&robot), (ROBOT_SIZE.width, ROBOT_SIZE.height));
+    assert_eq!(
+        png_size(&axes),
+        (SEMI_AXES_SIZE.width, SEMI_AXES_SIZE.height)
+    );
+    // The run's report embeds them (as images, not links to the files).
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        report.contains("zero-torque force ellipsoid"),
+        "no Fig. 3 caption"
+    );
+    assert!(report.matches("data:image/png;base64,").count() >= 2);
+    // The map's own fe_min column is what the semi-axes picture draws.
+    let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (x, fe_min) = (col("x_mm"), col("fe_min"));
+    let data = fig3_data();
+    let drawn = &hexamap::plot::figure3::SemiAxesFigure { data: &data }.series()[0].1[0];
+    for (line, &(s, v)) in lines.zip(drawn) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (xs, fs): (f64, f64) = (cells[x].parse().unwrap(), cells[fe_min].parse().unwrap());
+        assert!(
+            (xs - s).abs() < 1e-9 && (fs - v).abs() <= 1e-12 * v.max(1.0),
+            "{line}"
+        );
+    }
+}

@@ -92,10 +92,9 @@ pub fn map_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotErr
 }
 
 /// The pictures of a path study (the paper's Fig. 3: the robot with its force ellipsoids
-/// and the semi-axes along the path). Drawn by `plot::figure3` when it lands; until then
-/// a path run has only its report.
-pub fn path_pictures(_folder: &Path, _study: &Study) -> Result<Vec<Picture>, PlotError> {
-    Ok(Vec::new())
+/// and the semi-axes along the path), drawn by `plot::figure3`.
+pub fn path_pictures(folder: &Path, study: &Study) -> Result<Vec<Picture>, PlotError> {
+    super::figure3::path_pictures(folder, study)
 }
 
 /// Default pictures and report of a finished `hexamap atlas` run written into `folder`.

@@ -7,6 +7,7 @@
 //! path has a few hundred poses: recomputing is cheaper than reading the map back), and
 //! [`write_pictures`] renders both pictures into a run's output folder.
 
+use super::defaults::Picture;
 use super::robot::{ForceEllipsoid, Part, RobotPoints, Segment, View};
 use super::{DrawError, FONT, Figure, PlotError, Size, render};
 use crate::kinematics::Pose;
@@ -633,14 +634,29 @@ pub const SEMI_AXES_SIZE: Size = Size {
     height: 700,
 };
 
-/// The default Fig. 3 pictures of a path study's run (PNG), into `folder`.
-pub fn write_pictures(
-    study: &Study,
-    study_file: &Path,
-    folder: &Path,
-) -> Result<Vec<PathBuf>, PlotError> {
-    let data = Figure3Data::from_study(study, study_file, None)?;
-    write_figures(&data, folder, &["png"], ROBOT_SIZE, SEMI_AXES_SIZE)
+/// The default Fig. 3 pictures of a path study's finished run, into its output `folder`
+/// (PNG, captioned for the run's report): the hook `plot::defaults::path_pictures` calls.
+pub fn path_pictures(folder: &Path, study: &Study) -> Result<Vec<Picture>, PlotError> {
+    // Errors name the study as the run stored it.
+    let data = Figure3Data::from_study(study, &folder.join("study.toml"), None)?;
+    let files = write_figures(&data, folder, &["png"], ROBOT_SIZE, SEMI_AXES_SIZE)?;
+    let captions = [
+        format!(
+            "The robot at s = {} mm with the zero-torque force ellipsoid at Pc ({})",
+            data.snapshots
+                .iter()
+                .map(|s| fmt_number((s.s_mm * 10.0).round() / 10.0))
+                .collect::<Vec<_>>()
+                .join(", "),
+            data.scale_text()
+        ),
+        "fe_min, fe_mid and fe_max along the path, det_jx_n below (the paper's Fig. 3)".into(),
+    ];
+    Ok(files
+        .into_iter()
+        .zip(captions)
+        .map(|(path, caption)| Picture { path, caption })
+        .collect())
 }
 
 #[cfg(test)]
