@@ -36,6 +36,10 @@ pub enum Command {
     /// Heatmap of one metric on a 2-D slice of a grid study's map (PNG or SVG), with an
     /// atlas's singularity points overlaid if given.
     Plot(PlotArgs),
+    /// Pictures of a dynamics time series (a CSV of `dynamics --to ... --output` or a
+    /// dynamics run's dynamics.csv): the six torques against time and the joint-force
+    /// magnitudes per joint type.
+    PlotDynamics(PlotDynamicsArgs),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -146,6 +150,25 @@ pub struct PlotArgs {
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "900x700")]
     pub size: hexamap::plot::Size,
+}
+
+#[derive(Debug, Args)]
+pub struct PlotDynamicsArgs {
+    /// The dynamics CSV (columns t_s, status, tau1_nm .., f_b1_n .., f_c1_n .., f_a1_n ..,
+    /// m_a1_nm ..).
+    pub csv: std::path::PathBuf,
+    /// Folder for dynamics-torques.<ext> and dynamics-forces.<ext> (default: the CSV's).
+    #[arg(long)]
+    pub output: Option<std::path::PathBuf>,
+    /// Picture formats, e.g. `--formats png,svg`.
+    #[arg(long, value_delimiter = ',', value_parser = ["png", "svg"], default_value = "png")]
+    pub formats: Vec<String>,
+    /// Size of the torque picture in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1000x600")]
+    pub torques_size: hexamap::plot::Size,
+    /// Size of the force picture in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1400x1000")]
+    pub forces_size: hexamap::plot::Size,
 }
 
 fn parse_axes(text: &str) -> Result<(String, String), String> {

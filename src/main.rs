@@ -33,6 +33,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Atlas(args) => atlas(args),
         Command::Dynamics(args) => dynamics(args),
         Command::Plot(args) => plot(args),
+        Command::PlotDynamics(args) => plot_dynamics(args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -509,5 +510,30 @@ fn plot(args: PlotArgs) -> Result<ExitCode> {
         eprintln!("{} atlas points on the slice", outcome.points);
     }
     eprintln!("wrote {}", outcome.output.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hexamap plot-dynamics`: the torque and joint-force pictures of a dynamics CSV.
+fn plot_dynamics(args: cli::PlotDynamicsArgs) -> Result<ExitCode> {
+    let folder = match &args.output {
+        Some(folder) => folder.clone(),
+        None => match args.csv.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        },
+    };
+    std::fs::create_dir_all(&folder)
+        .with_context(|| format!("creating the output folder '{}'", folder.display()))?;
+    let extensions: Vec<&str> = args.formats.iter().map(String::as_str).collect();
+    let files = hexamap::plot::dynamics::write_figures(
+        &args.csv,
+        &folder,
+        &extensions,
+        args.torques_size,
+        args.forces_size,
+    )?;
+    for file in files {
+        eprintln!("wrote {}", file.display());
+    }
     Ok(ExitCode::SUCCESS)
 }

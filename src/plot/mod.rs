@@ -24,6 +24,7 @@ pub mod heatmap;
 pub mod report;
 
 // Part 2 (issue 6): the paper's Fig. 3 and the dynamics plots.
+pub mod dynamics;
 pub mod figure3;
 pub mod robot;
 
