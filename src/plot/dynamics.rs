@@ -101,8 +101,13 @@ impl DynamicsSeries {
                 })
             };
             let t = number(t_col)?;
+            if !t.is_finite() {
+                return Err(input(format!(
+                    "line {line}, column `t_s`: the time must be a finite number of seconds, got {t}"
+                )));
+            }
             if let Some(&last) = series.t.last()
-                && !(t > last)
+                && t <= last
             {
                 return Err(input(format!(
                     "line {line}: time {t} s does not come after {last} s: the samples must be in increasing time"
