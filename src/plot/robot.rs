@@ -254,11 +254,12 @@ pub struct View {
 }
 
 impl Default for View {
-    /// Seen from the front-right and slightly above: azimuth −60°, elevation 20°.
+    /// Seen from the front-right and slightly above: azimuth −75°, elevation 22° (no base
+    /// edge of the `paper` preset lies along the line of sight).
     fn default() -> Self {
         View {
-            azimuth: (-60f64).to_radians(),
-            elevation: 20f64.to_radians(),
+            azimuth: (-75f64).to_radians(),
+            elevation: 22f64.to_radians(),
         }
     }
 }
