@@ -40,6 +40,9 @@ pub enum Command {
     /// dynamics run's dynamics.csv): the six torques against time and the joint-force
     /// magnitudes per joint type.
     PlotDynamics(PlotDynamicsArgs),
+    /// The paper's Fig. 3 pictures of a path study (the robot with its force ellipsoids
+    /// at chosen points, the semi-axes along the path), without running the map.
+    PlotFig3(PlotFig3Args),
     /// Robot geometry: show a preset or robot file, list the presets.
     Robot {
         #[command(subcommand)]
@@ -169,6 +172,43 @@ pub struct PlotDynamicsArgs {
     /// Size of the force picture in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1400x1000")]
     pub forces_size: hexamap::plot::Size,
+}
+
+#[derive(Debug, Args)]
+pub struct PlotFig3Args {
+    /// The path study (TOML), e.g. studies/paper-fig3.toml.
+    pub study: std::path::PathBuf,
+    /// Path coordinates (mm from the path's start) where the robot is drawn, e.g.
+    /// `--at 0,150,190`; each snaps to the nearest reachable pose (default: start,
+    /// middle, end).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub at: Option<Vec<f64>>,
+    /// The view of the robot as azimuth,elevation (degrees).
+    #[arg(long, value_parser = parse_view, allow_hyphen_values = true, default_value = "-75,22")]
+    pub view: (f64, f64),
+    /// Folder for fig3-robot.<ext> and fig3-semi-axes.<ext> (default: the study's output).
+    #[arg(long)]
+    pub output: Option<std::path::PathBuf>,
+    /// Picture formats, e.g. `--formats png,svg`.
+    #[arg(long, value_delimiter = ',', value_parser = ["png", "svg"], default_value = "png")]
+    pub formats: Vec<String>,
+    /// Size of the robot picture in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1500x620")]
+    pub robot_size: hexamap::plot::Size,
+    /// Size of the semi-axes picture in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1000x700")]
+    pub axes_size: hexamap::plot::Size,
+}
+
+fn parse_view(text: &str) -> Result<(f64, f64), String> {
+    match parse_numbers(text)?.as_slice() {
+        [az, el] if el.abs() <= 90.0 => Ok((*az, *el)),
+        [_, _] => Err("the elevation must be within -90..90 degrees, e.g. -75,22".into()),
+        other => Err(format!(
+            "expected azimuth,elevation (2 numbers, degrees), got {}",
+            other.len()
+        )),
+    }
 }
 
 fn parse_axes(text: &str) -> Result<(String, String), String> {

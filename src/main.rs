@@ -34,6 +34,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Dynamics(args) => dynamics(args),
         Command::Plot(args) => plot(args),
         Command::PlotDynamics(args) => plot_dynamics(args),
+        Command::PlotFig3(args) => plot_fig3(args),
         Command::Robot {
             command: RobotCommand::Show { robot, toml },
         } => {
@@ -538,6 +539,44 @@ fn plot_dynamics(args: cli::PlotDynamicsArgs) -> Result<ExitCode> {
         args.torques_size,
         args.forces_size,
     )?;
+    for file in files {
+        eprintln!("wrote {}", file.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hexamap plot-fig3`: the Fig. 3 pictures of a path study at chosen points.
+fn plot_fig3(args: cli::PlotFig3Args) -> Result<ExitCode> {
+    use hexamap::plot::figure3::{Figure3Data, write_figures};
+    let study = hexamap::study::Study::load(&args.study)?;
+    let data = Figure3Data::from_study(&study, &args.study, args.at.as_deref())?;
+    let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
+    std::fs::create_dir_all(&folder)
+        .with_context(|| format!("creating the output folder '{}'", folder.display()))?;
+    let view = hexamap::plot::robot::View {
+        azimuth: args.view.0.to_radians(),
+        elevation: args.view.1.to_radians(),
+    };
+    let extensions: Vec<&str> = args.formats.iter().map(String::as_str).collect();
+    let files = write_figures(
+        &data,
+        view,
+        &folder,
+        &extensions,
+        args.robot_size,
+        args.axes_size,
+    )?;
+    for snapshot in &data.snapshots {
+        let e = &snapshot.ellipsoid;
+        println!(
+            "s = {:.3} mm: fe_min {:.6}, fe_mid {:.6}, fe_max {:.6} (N per N·m)",
+            snapshot.s_mm, e.semi_axes[0], e.semi_axes[1], e.semi_axes[2]
+        );
+    }
+    for s in data.parallel_singularities() {
+        println!("det_jx_n changes sign at s = {s:.3} mm (type II)");
+    }
+    println!("{}", data.scale_text());
     for file in files {
         eprintln!("wrote {}", file.display());
     }

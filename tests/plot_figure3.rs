@@ -265,7 +265,15 @@ fn pictures_are_valid_png_and_svg_of_the_requested_size() {
         width: 640,
         height: 480,
     };
-    let files = write_figures(&data, &dir, &["png", "svg"], robot_size, axes_size).unwrap();
+    let files = write_figures(
+        &data,
+        View::default(),
+        &dir,
+        &["png", "svg"],
+        robot_size,
+        axes_size,
+    )
+    .unwrap();
     let names: Vec<String> = files
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
@@ -345,4 +353,59 @@ fn the_fig3_study_run_leaves_both_pictures_and_reports_them() {
             "{line}"
         );
     }
+}
+
+#[test]
+fn plot_fig3_draws_the_chosen_points() {
+    let dir = common::fresh_dir("plot-figure3", "cli");
+    let out = common::hexamap()
+        .arg("plot-fig3")
+        .arg(common::repo("studies/paper-fig3.toml"))
+        .args(["--at", "0,150,193.4", "--output"])
+        .arg(&dir)
+        .args([
+            "--formats",
+            "svg",
+            "--robot-size",
+            "900x400",
+            "--view",
+            "-30,15",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // Snapped to the path's 1 mm points; the crossing between 193 and 194 mm.
+    assert!(
+        stdout.contains("s = 150.000 mm: fe_min 0.127438"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("s = 193.000 mm: fe_min 0.001324"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("det_jx_n changes sign at s = 193.5"),
+        "{stdout}"
+    );
+    assert_eq!(svg_size(&dir.join("fig3-robot.svg")), (900, 400));
+    assert_eq!(svg_size(&dir.join("fig3-semi-axes.svg")), (1000, 700));
+    // Not a path study: exit code 2 and the reason.
+    let out = common::hexamap()
+        .arg("plot-fig3")
+        .arg(common::repo("studies/paper-slice.toml"))
+        .arg("--output")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("paper-slice.toml") && stderr.contains("path study"),
+        "{stderr}"
+    );
 }

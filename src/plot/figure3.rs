@@ -141,6 +141,14 @@ impl Figure3Data {
         let (first, last) = (s_mm[0], s_mm[s_mm.len() - 1]);
         let default = [first, 0.5 * (first + last), last];
         let wanted = at.unwrap_or(&default);
+        if let Some(bad) = wanted.iter().find(|s| !s.is_finite()) {
+            return Err(format!(
+                "the drawn points must be finite path coordinates in mm, got {bad}"
+            ));
+        }
+        if wanted.is_empty() {
+            return Err("no drawn point: give at least one path coordinate".into());
+        }
         let reachable: Vec<usize> = (0..poses.len()).filter(|&i| results[i].is_ok()).collect();
         if reachable.is_empty() {
             return Err("no pose of the path is reachable: there is nothing to draw".into());
@@ -597,10 +605,12 @@ impl Figure for SemiAxesFigure<'_> {
 pub const ROBOT_PICTURE: &str = "fig3-robot";
 pub const SEMI_AXES_PICTURE: &str = "fig3-semi-axes";
 
-/// Renders both Fig. 3 pictures of `data` into `folder` as `fig3-robot.<ext>` and
-/// `fig3-semi-axes.<ext>`, one pair per extension (`png`, `svg`); returns the files.
+/// Renders both Fig. 3 pictures of `data` into `folder` as `fig3-robot.<ext>` (the robot
+/// seen in `view`) and `fig3-semi-axes.<ext>`, one pair per extension (`png`, `svg`);
+/// returns the files.
 pub fn write_figures(
     data: &Figure3Data,
+    view: View,
     folder: &Path,
     extensions: &[&str],
     robot_size: Size,
@@ -609,14 +619,7 @@ pub fn write_figures(
     let mut files = Vec::new();
     for ext in extensions {
         let robot = folder.join(format!("{ROBOT_PICTURE}.{ext}"));
-        render(
-            &RobotFigure {
-                data,
-                view: View::default(),
-            },
-            &robot,
-            robot_size,
-        )?;
+        render(&RobotFigure { data, view }, &robot, robot_size)?;
         let axes = folder.join(format!("{SEMI_AXES_PICTURE}.{ext}"));
         render(&SemiAxesFigure { data }, &axes, axes_size)?;
         files.extend([robot, axes]);
@@ -639,7 +642,14 @@ pub const SEMI_AXES_SIZE: Size = Size {
 pub fn path_pictures(folder: &Path, study: &Study) -> Result<Vec<Picture>, PlotError> {
     // Errors name the study as the run stored it.
     let data = Figure3Data::from_study(study, &folder.join("study.toml"), None)?;
-    let files = write_figures(&data, folder, &["png"], ROBOT_SIZE, SEMI_AXES_SIZE)?;
+    let files = write_figures(
+        &data,
+        View::default(),
+        folder,
+        &["png"],
+        ROBOT_SIZE,
+        SEMI_AXES_SIZE,
+    )?;
     let captions = [
         format!(
             "The robot at s = {} mm with the zero-torque force ellipsoid at Pc ({})",
