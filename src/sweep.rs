@@ -53,8 +53,9 @@ pub trait ChunkEncoder: Send + Sync {
 pub struct BufferPool(std::sync::Arc<std::sync::Mutex<Vec<Vec<u8>>>>);
 
 impl BufferPool {
-    /// Buffers kept at most (more than the chunks in flight on a large machine).
-    pub const KEPT: usize = 256;
+    /// Buffers kept at most: the chunks in flight on a 16-core machine. Buffers in use
+    /// are those in flight, so a pool holds more only if given buffers it did not lend.
+    pub const KEPT: usize = 64;
 
     /// An empty buffer, with the capacity of one given back if there is one.
     pub fn take(&self) -> Vec<u8> {

@@ -267,9 +267,12 @@ pub struct Hdf5Encoder {
     /// Rows per HDF5 chunk.
     chunk: usize,
     level: u8,
-    /// Buffers the map gives back once written.
-    buffers: BufferPool,
 }
+
+/// Encoded chunks given back by the maps once written, for the encoders' next chunks. One
+/// for the process: a map joined from segments writes through several [`Hdf5Map`]s while
+/// the workers keep the one encoder.
+static BUFFERS: std::sync::LazyLock<BufferPool> = std::sync::LazyLock::new(BufferPool::default);
 
 impl Hdf5Encoder {
     /// The encoder of a map of `rows` rows in chunks of `chunk_size` rows (shortened to
@@ -282,7 +285,6 @@ impl Hdf5Encoder {
             layout: layout.clone(),
             chunk: (chunk_size as u64).min(rows.max(1)).max(1) as usize,
             level,
-            buffers: BufferPool::default(),
         }
     }
 
@@ -420,7 +422,7 @@ impl ChunkEncoder for Hdf5Encoder {
             out.extend_from_slice(message.as_bytes());
             out
         };
-        let mut out = self.buffers.take();
+        let mut out = BUFFERS.take();
         if self.level == 0 {
             // The raw columns go straight into the output, between their length prefixes.
             let offsets = match self.raw_columns(chunk, &mut out, 1, 8) {
@@ -833,7 +835,7 @@ impl ChunkSink for Hdf5Map {
             Ok(())
         })?;
         drop(parts);
-        self.encoder.buffers.give(encoded);
+        BUFFERS.give(encoded);
         Ok(())
     }
 }
