@@ -100,5 +100,11 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group! {
+    name = benches;
+    // Text reports only: criterion's plots would need a font registered with plotters,
+    // which hexamap's pictures enable with fonts of their own.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
 criterion_main!(benches);

@@ -136,7 +136,7 @@ fn reduced(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
+    config = Criterion::default().without_plots().sample_size(30).measurement_time(std::time::Duration::from_secs(4));
     targets = bench
 }
 criterion_main!(benches);
