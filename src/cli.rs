@@ -348,6 +348,10 @@ pub struct DynamicsArgs {
     /// With a study: no printed summary (for scripts).
     #[arg(long, requires = "study")]
     pub quiet: bool,
+    /// With a study: no pictures (dynamics-torques.png, dynamics-forces.png) and no
+    /// dynamics-report.html.
+    #[arg(long, requires = "study")]
+    pub no_plots: bool,
     #[command(flatten)]
     pub robot: RobotArgs,
     /// The pose x,y,z,roll,pitch,yaw of the tool point Pc (mm, degrees).

@@ -80,6 +80,13 @@ fn dynamics_study(path: &std::path::Path, args: &cli::DynamicsArgs) -> Result<Ex
             println!("wrote {}", file.display());
         }
     }
+    if !args.no_plots {
+        let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
+        report_pictures(
+            hexamap::plot::defaults::dynamics_pictures(&folder, &study),
+            args.quiet,
+        );
+    }
     Ok(if summary.failed.is_empty() {
         ExitCode::SUCCESS
     } else {

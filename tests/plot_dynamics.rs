@@ -290,3 +290,48 @@ fn plot_dynamics_writes_both_pictures_beside_the_csv() {
         assert!(dir.join(name).is_file(), "{name}");
     }
 }
+
+/// A dynamics study run draws its torques and forces and a report that embeds both
+/// (decodable PNGs, no outside reference); `--no-plots` draws nothing.
+#[test]
+fn a_dynamics_run_writes_its_pictures_and_report() {
+    let dir = common::fresh_dir("plot-dynamics", "run");
+    let study = common::repo("studies/paper-dynamics.toml");
+    for (tag, extra) in [("plots", None), ("none", Some("--no-plots"))] {
+        let out = dir.join(tag);
+        common::hexamap()
+            .arg("dynamics")
+            .arg(&study)
+            .arg("--output")
+            .arg(&out)
+            .args(["--force", "--quiet"])
+            .args(extra)
+            .assert()
+            .success();
+        let pictures = [
+            "dynamics-torques.png",
+            "dynamics-forces.png",
+            "dynamics-report.html",
+        ];
+        if extra.is_some() {
+            assert!(pictures.iter().all(|p| !out.join(p).exists()));
+            continue;
+        }
+        for picture in &pictures[..2] {
+            let file = std::fs::File::open(out.join(picture)).unwrap();
+            let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+                .read_info()
+                .expect("a PNG header");
+            let mut buffer = vec![0; reader.output_buffer_size()];
+            let info = reader.next_frame(&mut buffer).expect("PNG data");
+            assert!(info.width >= 400 && info.height >= 300, "{picture}");
+        }
+        let html = std::fs::read_to_string(out.join(pictures[2])).unwrap();
+        assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 2);
+        assert!(
+            !html.contains("http"),
+            "the report refers to nothing outside"
+        );
+        assert!(html.contains("paper-dynamics"));
+    }
+}

@@ -155,6 +155,27 @@ pub fn atlas_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotE
     Ok(out)
 }
 
+/// The default pictures of a dynamics run in `folder` (the torques, the joint forces) and
+/// `dynamics-report.html` with them and the summary.
+pub fn dynamics_pictures(
+    folder: &Path,
+    study: &crate::dynamics::study::DynamicsStudy,
+) -> Result<RunPictures, PlotError> {
+    let mut out = RunPictures {
+        pictures: super::dynamics::run_pictures(folder)?,
+        ..RunPictures::default()
+    };
+    let summary = read_json(&folder.join("dynamics-summary.json"))?;
+    out.report = Some(super::report::write_report(
+        &folder.join("dynamics-report.html"),
+        &format!("hexamap dynamics: {}", study.name),
+        study.description.as_deref(),
+        &summary,
+        &out.pictures,
+    )?);
+    Ok(out)
+}
+
 fn to_edge_unit(name: &str, si: f64) -> f64 {
     if ["x", "y", "z"].contains(&name) {
         crate::units::to_mm(si)
