@@ -593,6 +593,39 @@ impl MapJob<'_> {
         summary
     }
 
+    /// `--resume` of a folder without a checkpoint: fine when it holds this study's
+    /// complete map (a run killed after its map was written, e.g. while drawing its
+    /// pictures), which is then the outcome; an error otherwise.
+    fn already_complete(&self, folder: &Path) -> Result<MapOutcome, MapError> {
+        let no_checkpoint = || MapError::NoCheckpoint {
+            folder: folder.to_path_buf(),
+        };
+        let files = self.outputs();
+        if !files.iter().all(|f| f.exists()) {
+            return Err(no_checkpoint());
+        }
+        let saved =
+            std::fs::read_to_string(folder.join("study.toml")).map_err(|_| no_checkpoint())?;
+        if saved != self.study_text {
+            return Err(MapError::Changed {
+                folder: folder.to_path_buf(),
+            });
+        }
+        let summary = std::fs::read_to_string(folder.join("summary.json"))
+            .ok()
+            .and_then(|text| serde_json::from_str(&text).ok())
+            .ok_or_else(no_checkpoint)?;
+        Ok(MapOutcome {
+            end: SweepEnd::Complete,
+            summary,
+            files,
+            warnings: vec![format!(
+                "'{}' already holds the complete map of this study: nothing was left to resume",
+                folder.display()
+            )],
+        })
+    }
+
     /// Runs the sweep (or resumes a stopped one when `resume`); `progress` gets the rows
     /// written so far. A stop request ends it at a chunk boundary with a checkpoint.
     pub fn run(
@@ -608,6 +641,9 @@ impl MapJob<'_> {
         let chunks = self.chunk_range();
         let rows = self.row_range();
         let layout = &self.layout;
+        if resume && !checkpoint_path.exists() {
+            return self.already_complete(&folder);
+        }
         let (mut csv, mut segments, mut summary, first_chunk, start_time) = if resume {
             let text =
                 std::fs::read_to_string(&checkpoint_path).map_err(|_| MapError::NoCheckpoint {

@@ -754,7 +754,9 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     ] {
         assert!(header.contains(name), "h5dump shows no {name}");
     }
-    // A finished run leaves nothing to resume.
+    // A finished run leaves nothing to resume: --resume says so, succeeds (the run may
+    // have been killed while drawing its pictures) and leaves the map as it was.
+    let before = std::fs::read(out.join("map.h5")).unwrap();
     let err = hexamap()
         .args([
             "map",
@@ -763,17 +765,19 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
             out.to_str().unwrap(),
             "--resume",
             "--quiet",
+            "--no-plots",
         ])
         .assert()
-        .code(2)
+        .success()
         .get_output()
         .stderr
         .clone();
     assert!(
         String::from_utf8(err)
             .unwrap()
-            .contains("nothing to resume")
+            .contains("already holds the complete map of this study: nothing was left to resume")
     );
+    assert!(std::fs::read(out.join("map.h5")).unwrap() == before);
 }
 
 /// Compares every dataset of two HDF5 maps with h5py (NaN equal to NaN, strings exactly)
