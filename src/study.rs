@@ -267,6 +267,30 @@ pub fn with_suggestion(message: &str) -> String {
     }
 }
 
+/// A study's name (its file's stem unless given), output folder (`output/<name>` unless
+/// given) and formats (CSV unless given, each one of [`FORMATS`]): the same for map and
+/// dynamics studies.
+pub fn name_and_output(
+    path: &Path,
+    name: Option<String>,
+    folder: Option<String>,
+    formats: Option<Vec<String>>,
+) -> Result<(String, PathBuf, Vec<String>), String> {
+    let name = name.unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
+    let folder = PathBuf::from(folder.unwrap_or_else(|| format!("output/{name}")));
+    let formats = formats.unwrap_or_else(|| vec!["csv".to_string()]);
+    if let Some(f) = formats.iter().find(|f| !FORMATS.contains(&f.as_str())) {
+        return Err(format!(
+            "`output.formats`: unknown format \"{f}\": use one of {FORMATS:?}"
+        ));
+    }
+    Ok((name, folder, formats))
+}
+
 impl Study {
     /// Reads and validates `path`.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -342,28 +366,13 @@ impl Study {
             settings.dynamics = Some(dynamics);
             dynamic_columns = columns;
         }
-        let name = parsed.name.unwrap_or_else(|| {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        });
-        let folder = PathBuf::from(
-            parsed
-                .output
-                .folder
-                .unwrap_or_else(|| format!("output/{name}")),
-        );
-        let formats = parsed
-            .output
-            .formats
-            .unwrap_or_else(|| vec!["csv".to_string()]);
-        for f in &formats {
-            if !FORMATS.contains(&f.as_str()) {
-                return Err(fail(format!(
-                    "`output.formats`: unknown format \"{f}\": use one of {FORMATS:?}"
-                )));
-            }
-        }
+        let (name, folder, formats) = name_and_output(
+            path,
+            parsed.name,
+            parsed.output.folder,
+            parsed.output.formats,
+        )
+        .map_err(&fail)?;
         let deflate_level = parsed
             .output
             .deflate_level

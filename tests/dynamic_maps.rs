@@ -362,19 +362,7 @@ fn run_map(study: &Path, out: &Path, threads: usize) {
 }
 
 fn python(script: &str, args: &[&Path]) -> serde_json::Value {
-    let out = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .arg("-c")
-        .arg(script)
-        .args(args)
-        .output()
-        .expect("python3 runs (scripts/setup.sh installs h5py and numpy)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::python_json(script, args)
 }
 
 /// Every CSV column against the HDF5 dataset of the same name (Python's csv and h5py).

@@ -14,19 +14,7 @@ use std::path::{Path, PathBuf};
 
 /// Runs a Python script (argv: the paths) that prints JSON.
 fn python(script: &str, args: &[&Path]) -> Value {
-    let out = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .arg("-c")
-        .arg(script)
-        .args(args)
-        .output()
-        .expect("python3 runs (scripts/setup.sh installs h5py and numpy)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    common::python_json(script, args)
 }
 
 /// Writes `text` as `study.toml` in a fresh folder whose output is `out/` beside it.

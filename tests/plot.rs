@@ -165,7 +165,7 @@ fn map_runs_write_default_pictures_and_a_self_contained_report() {
         assert_eq!(decode_png(&png_path).0, 900);
         images += 1;
     }
-    assert_eq!(images, 4);
+    assert_eq!(images, hexamap::plot::defaults::MAP_METRICS.len());
     // The summary figures are in it.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

@@ -26,7 +26,7 @@ use super::trajectory_csv::{self, SplineEnds};
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;
 use crate::robot::{Robot, Vec3, WorkingMode, file as robot_file};
-use crate::study::{FORMATS, StudyError, overridden_robot, with_suggestion};
+use crate::study::{StudyError, name_and_output, overridden_robot, with_suggestion};
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -465,28 +465,13 @@ impl DynamicsStudy {
         let trajectory = build(&parsed.trajectory, "trajectory", None, base).map_err(&fail)?;
         let times =
             sample_times(parsed.samples, parsed.dt_s, trajectory.as_ref()).map_err(&fail)?;
-        let name = parsed.name.unwrap_or_else(|| {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        });
-        let folder = PathBuf::from(
-            parsed
-                .output
-                .folder
-                .unwrap_or_else(|| format!("output/{name}")),
-        );
-        let formats = parsed
-            .output
-            .formats
-            .unwrap_or_else(|| vec!["csv".to_string()]);
-        for f in &formats {
-            if !FORMATS.contains(&f.as_str()) {
-                return Err(fail(format!(
-                    "`output.formats`: unknown format \"{f}\": use one of {FORMATS:?}"
-                )));
-            }
-        }
+        let (name, folder, formats) = name_and_output(
+            path,
+            parsed.name,
+            parsed.output.folder,
+            parsed.output.formats,
+        )
+        .map_err(&fail)?;
         Ok(DynamicsStudy {
             name,
             description: parsed.description,

@@ -34,8 +34,17 @@ pub struct RunPictures {
     pub notes: Vec<String>,
 }
 
-/// The metrics drawn for a (not reduced) grid map, in order.
-pub const MAP_METRICS: [&str; 4] = ["cond", "det_jx_n", "fe_min", "in_band"];
+/// The metrics drawn for a (not reduced) grid map, in order. The subspace bands too: on
+/// the `paper` preset the full band fails almost everywhere (hexa-model §6) while the
+/// translational and rotational ones show where the robot is well conditioned.
+pub const MAP_METRICS: [&str; 6] = [
+    "cond",
+    "det_jx_n",
+    "fe_min",
+    "in_band",
+    "in_band_t",
+    "in_band_r",
+];
 
 /// Maps with more cells than this get no default pictures (each picture reads whole
 /// columns: 400 MB of f64 at this size); `hexamap plot` still draws them.
