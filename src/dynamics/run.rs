@@ -95,6 +95,29 @@ fn column(name: String, units: &'static str, value: Value64) -> Column {
     Column { name, units, value }
 }
 
+/// The x, y, z columns of a per-chain vector family for every chain (`f_b1_x_n`, ...),
+/// each chain's magnitude after them (`f_b1_n`) when `magnitude`.
+fn push_vector_columns(out: &mut Vec<Column>, family: Family<Vec3>, magnitude: bool) {
+    let (family, suffix, units, f) = family;
+    for j in 0..CHAINS {
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            let g = move |c: &super::ChainDynamics| f(c)[axis];
+            out.push(column(
+                format!("{family}{}_{name}_{suffix}", j + 1),
+                units,
+                Box::new(move |s| s.outcome.as_ref().ok().map(|d| g(&d.chains[j]))),
+            ));
+        }
+        if magnitude {
+            out.push(column(
+                format!("{family}{}_{suffix}", j + 1),
+                units,
+                Box::new(move |s| s.outcome.as_ref().ok().map(|d| f(&d.chains[j]).norm())),
+            ));
+        }
+    }
+}
+
 /// The numeric columns, in file order; `status` (text) follows the pose columns. With
 /// `check`, the virtual-work torques and the largest difference from Newton-Euler's.
 pub fn columns(check: bool) -> Vec<Column> {
@@ -169,22 +192,8 @@ pub fn columns(check: bool) -> Vec<Column> {
         ("f_a", "n", "N", |c| c.f_a),
         ("m_a", "nm", "N·m", |c| c.m_a),
     ];
-    for (family, suffix, units, f) in forces {
-        for j in 0..CHAINS {
-            for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-                let g = move |c: &super::ChainDynamics| f(c)[axis];
-                out.push(column(
-                    format!("{family}{}_{name}_{suffix}", j + 1),
-                    units,
-                    Box::new(move |s| s.outcome.as_ref().ok().map(|d| g(&d.chains[j]))),
-                ));
-            }
-            out.push(column(
-                format!("{family}{}_{suffix}", j + 1),
-                units,
-                Box::new(move |s| s.outcome.as_ref().ok().map(|d| f(&d.chains[j]).norm())),
-            ));
-        }
+    for family in forces {
+        push_vector_columns(&mut out, family, true);
     }
     let kinematics: [Family<Vec3>; 10] = [
         ("v_pi", "m_s", "m/s", |c| c.v_pi),
@@ -198,17 +207,8 @@ pub fn columns(check: bool) -> Vec<Column> {
         ("omega_rod", "rad_s", "rad/s", |c| c.omega_rod),
         ("alpha_rod", "rad_s2", "rad/s^2", |c| c.alpha_rod),
     ];
-    for (family, suffix, units, f) in kinematics {
-        for j in 0..CHAINS {
-            for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-                let g = move |c: &super::ChainDynamics| f(c)[axis];
-                out.push(column(
-                    format!("{family}{}_{name}_{suffix}", j + 1),
-                    units,
-                    Box::new(move |s| s.outcome.as_ref().ok().map(|d| g(&d.chains[j]))),
-                ));
-            }
-        }
+    for family in kinematics {
+        push_vector_columns(&mut out, family, false);
     }
     let platform: [PlatformFamily; 2] = [
         ("v_gp", "m_s", "m/s", |d| d.v_gp),
