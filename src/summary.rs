@@ -1,6 +1,7 @@
 //! The summary of a map, accumulated chunk by chunk in sampler order: counts, the global
-//! conditioning index, the extremes of every per-DOF index and where they occur, the
-//! workspace measure of position grids and the grid edges across which det Jx changes sign.
+//! conditioning index, the extremes of every per-DOF index (and of the dynamic torques,
+//! when computed) and where they occur, the workspace measure of position grids and the
+//! grid edges across which det Jx changes sign.
 
 use crate::io::DOF;
 use crate::kinematics::Pose;
@@ -45,6 +46,10 @@ pub struct Summary {
     inverse_cond_sum: u128,
     /// (min, max) per family and DOF: fcap, vcap, fmax, vmax, stiff.
     extremes: Vec<[Option<(Extreme, Extreme)>; 6]>,
+    /// (min, max) of `tau_hold_max` and `tau_accel_max` (their max over orientations in
+    /// a reduced map), when the study computes them.
+    #[serde(default)]
+    torques: [Option<(Extreme, Extreme)>; 2],
     /// Signs of det_jx for the last `stride of the first axis` poses (0: unreachable).
     recent_signs: VecDeque<i8>,
     sign_changes: u64,
@@ -59,6 +64,47 @@ pub struct Summary {
 const FIXED_ONE: f64 = 18_446_744_073_709_551_616.0;
 
 const FAMILIES: [&str; 5] = ["fcap", "vcap", "fmax", "vmax", "stiff"];
+
+/// Notes `value` at `index` in the (min, max) of `slot`; non-finite values (a metric
+/// that does not exist there) are left out.
+fn note(slot: &mut Option<(Extreme, Extreme)>, value: f64, index: u64, pose: &Pose) {
+    if !value.is_finite() {
+        return;
+    }
+    let here = Extreme {
+        value,
+        index,
+        pose: pose.coordinates(),
+    };
+    match slot {
+        None => *slot = Some((here, here)),
+        Some((lo, hi)) => {
+            if value < lo.value {
+                *lo = here;
+            }
+            if value > hi.value {
+                *hi = here;
+            }
+        }
+    }
+}
+
+/// Joins the (min, max) of a later part of the sweep into `slot`. Strict comparisons: on
+/// a tie the earlier pose stays, as in one run.
+fn merge_extremes(slot: &mut Option<(Extreme, Extreme)>, later: &Option<(Extreme, Extreme)>) {
+    match (slot.as_mut(), later) {
+        (_, None) => {}
+        (None, Some(o)) => *slot = Some(*o),
+        (Some((lo, hi)), Some((olo, ohi))) => {
+            if olo.value < lo.value {
+                *lo = *olo;
+            }
+            if ohi.value > hi.value {
+                *hi = *ohi;
+            }
+        }
+    }
+}
 
 fn family(m: &Metrics, k: usize) -> &[f64; 6] {
     match k {
@@ -79,6 +125,7 @@ impl Summary {
             in_band: [0; 3],
             inverse_cond_sum: 0,
             extremes: vec![[None; 6]; FAMILIES.len()],
+            torques: [None; 2],
             recent_signs: VecDeque::new(),
             sign_changes: 0,
             reduced: false,
@@ -110,8 +157,12 @@ impl Summary {
                 self.add_inverse_cond(m.cond);
                 for k in 0..FAMILIES.len() {
                     for (d, &value) in family(m, k).iter().enumerate() {
-                        self.extreme(k, d, value, index, pose);
+                        note(&mut self.extremes[k][d], value, index, pose);
                     }
+                }
+                let torques = [m.dynamics.tau_hold_max, m.dynamics.tau_accel_max];
+                for (slot, value) in self.torques.iter_mut().zip(torques) {
+                    note(slot, value, index, pose);
                 }
                 m.det_jx.signum() as i8
             }
@@ -181,46 +232,13 @@ impl Summary {
         self.fully_reachable += later.fully_reachable;
         for (mine, theirs) in self.extremes.iter_mut().zip(&later.extremes) {
             for (slot, other) in mine.iter_mut().zip(theirs) {
-                match (slot.as_mut(), other) {
-                    (_, None) => {}
-                    (None, Some(o)) => *slot = Some(*o),
-                    // Strict comparisons: on a tie the earlier pose stays, as in one run.
-                    (Some((lo, hi)), Some((olo, ohi))) => {
-                        if olo.value < lo.value {
-                            *lo = *olo;
-                        }
-                        if ohi.value > hi.value {
-                            *hi = *ohi;
-                        }
-                    }
-                }
+                merge_extremes(slot, other);
             }
+        }
+        for (slot, other) in self.torques.iter_mut().zip(&later.torques) {
+            merge_extremes(slot, other);
         }
         self.recent_signs = later.recent_signs.clone();
-    }
-
-    /// Notes the extremes of one family value at `index`.
-    fn extreme(&mut self, k: usize, d: usize, value: f64, index: u64, pose: &Pose) {
-        if !value.is_finite() {
-            return;
-        }
-        let here = Extreme {
-            value,
-            index,
-            pose: pose.coordinates(),
-        };
-        let slot = &mut self.extremes[k][d];
-        match slot {
-            None => *slot = Some((here, here)),
-            Some((lo, hi)) => {
-                if value < lo.value {
-                    *lo = here;
-                }
-                if value > hi.value {
-                    *hi = here;
-                }
-            }
-        }
     }
 
     /// One position of a reduced map: counted when any orientation is reachable, in a
@@ -255,8 +273,12 @@ impl Summary {
         ];
         for (k, values) in families.iter().enumerate() {
             for (d, &value) in values.iter().enumerate() {
-                self.extreme(k, d, value, index, pose);
+                note(&mut self.extremes[k][d], value, index, pose);
             }
+        }
+        let torques = [row.tau_hold_max_max, row.tau_accel_max_max];
+        for (slot, value) in self.torques.iter_mut().zip(torques) {
+            note(slot, value, index, pose);
         }
     }
 
@@ -327,6 +349,19 @@ impl Summary {
                         json!({ "min": extreme(lo), "max": extreme(hi) }),
                     );
                 }
+            }
+        }
+        let torque_names = if self.reduced {
+            ["tau_hold_max_max_nm", "tau_accel_max_max_nm"]
+        } else {
+            ["tau_hold_max_nm", "tau_accel_max_nm"]
+        };
+        for (slot, name) in self.torques.iter().zip(torque_names) {
+            if let Some((lo, hi)) = slot {
+                object.insert(
+                    name.into(),
+                    json!({ "min": extreme(lo), "max": extreme(hi) }),
+                );
             }
         }
         Value::Object(object)

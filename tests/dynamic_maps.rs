@@ -562,3 +562,80 @@ print(json.dumps({"same": bool(same), "tau": "tau_accel_max_nm" in a}))
     );
     assert_eq!(v, serde_json::json!({"same": true, "tau": true}));
 }
+
+/// The (min, max) of `column` in `map.csv` with the row of the first occurrence of each,
+/// empty cells left out.
+fn column_extremes(csv: &Path, column: &str) -> ((f64, u64), (f64, u64)) {
+    let mut reader = csv::Reader::from_path(csv).unwrap();
+    let k = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == column)
+        .unwrap_or_else(|| panic!("no column {column}"));
+    let mut lo = (f64::INFINITY, 0);
+    let mut hi = (f64::NEG_INFINITY, 0);
+    for (row, record) in reader.records().enumerate() {
+        let cell = record.unwrap()[k].to_string();
+        if cell.is_empty() {
+            continue;
+        }
+        let v: f64 = cell.parse().unwrap();
+        if v < lo.0 {
+            lo = (v, row as u64);
+        }
+        if v > hi.0 {
+            hi = (v, row as u64);
+        }
+    }
+    (lo, hi)
+}
+
+/// summary.json gives the smallest and largest torque of the map and where they occur,
+/// per pose and reduced, as the CSV columns have them.
+#[test]
+fn the_summary_gives_the_torque_extremes_of_the_map() {
+    let dir = fresh_dir("dynamic-maps", "summary");
+    let reduced = dir.join("reduced.toml");
+    std::fs::write(
+        &reduced,
+        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -400\nto = 400\nsteps = 60\n[orientations]\nroll = [-10, 10, 3]\n[dynamics]\nmetrics = [\"tau_accel_max\", \"tau_hold_max\"]\naccel_mps2 = 5.0\n[output]\nformats = [\"csv\"]\n",
+    )
+    .unwrap();
+    let cases = [
+        (
+            repo("studies/paper-dynamic-map.toml"),
+            ["tau_hold_max_nm", "tau_accel_max_nm"],
+        ),
+        (reduced, ["tau_hold_max_max_nm", "tau_accel_max_max_nm"]),
+    ];
+    for (k, (study, columns)) in cases.iter().enumerate() {
+        let out = dir.join(format!("out-{k}"));
+        run_map(study, &out, 2);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        for column in columns {
+            let ((lo, lo_row), (hi, hi_row)) = column_extremes(&out.join("map.csv"), column);
+            let entry = &summary[*column];
+            assert!(lo.is_finite() && hi > lo, "{column}: {lo} {hi}");
+            assert_eq!(
+                entry["min"]["value"].as_f64(),
+                Some(lo),
+                "{column}: {entry}"
+            );
+            assert_eq!(
+                entry["max"]["value"].as_f64(),
+                Some(hi),
+                "{column}: {entry}"
+            );
+            assert_eq!(entry["min"]["index"].as_u64(), Some(lo_row), "{column}");
+            assert_eq!(entry["max"]["index"].as_u64(), Some(hi_row), "{column}");
+        }
+    }
+    // A map without [dynamics] has no torque entries.
+    let out = dir.join("plain");
+    run_map(&repo("studies/paper-fig3.toml"), &out, 2);
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(!summary.contains("tau_"), "{summary}");
+}
