@@ -201,6 +201,11 @@ pub struct MapOutcome {
     /// Things the user should know about a complete map (too many rows for a
     /// spreadsheet, nothing reachable).
     pub warnings: Vec<String>,
+    /// The rows this run evaluated: fewer than the map's after a resume, none when there
+    /// was nothing left to do or for a merge.
+    pub rows_evaluated: u64,
+    /// The outputs were complete already (`--resume` with nothing left) and are untouched.
+    pub unchanged: bool,
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
@@ -623,6 +628,8 @@ impl MapJob<'_> {
                 "'{}' already holds the complete map of this study: nothing was left to resume",
                 folder.display()
             )],
+            rows_evaluated: 0,
+            unchanged: true,
         })
     }
 
@@ -819,6 +826,8 @@ impl MapJob<'_> {
                     summary: summary.to_json(),
                     files: Vec::new(),
                     warnings: Vec::new(),
+                    rows_evaluated: (next - first_chunk) * self.chunk_size as u64,
+                    unchanged: false,
                 });
             }
             // Complete: every output gets its final name.
@@ -883,6 +892,11 @@ impl MapJob<'_> {
                 warnings: self.warnings(&summary_json),
                 summary: summary_json,
                 files,
+                rows_evaluated: rows.end
+                    - (first_chunk * self.chunk_size as u64)
+                        .min(self.source.len())
+                        .max(rows.start),
+                unchanged: false,
             })
         };
         after_start().map_err(|error| MapError::Resumable {
@@ -1053,6 +1067,8 @@ impl MapJob<'_> {
             warnings: unsharded.warnings(&summary_json),
             summary: summary_json,
             files,
+            rows_evaluated: 0,
+            unchanged: false,
         })
     }
 
