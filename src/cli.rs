@@ -377,9 +377,10 @@ pub struct DynamicsArgs {
     #[arg(long)]
     pub json: bool,
     /// Run a point-to-point motion from --pose to this pose x,y,z,roll,pitch,yaw (mm,
-    /// degrees), quintic time law, at rest at both ends, and write its time series as CSV
-    /// (--twist and --accel are then not used).
-    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, conflicts_with_all = ["twist", "accel", "check", "json"])]
+    /// degrees), quintic time law, at rest at both ends, and write its time series as CSV,
+    /// with the columns of a dynamics study's dynamics.csv (--twist and --accel are then not
+    /// used; --check adds the virtual-work torques).
+    #[arg(long, value_parser = parse_six, allow_hyphen_values = true, conflicts_with_all = ["twist", "accel", "json"])]
     pub to: Option<[f64; 6]>,
     /// Duration of the --to motion (s).
     #[arg(long, default_value_t = 0.5, requires = "to")]

@@ -128,16 +128,16 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
             )),
             None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
         };
-        let summary = dynamics::trajectory::write_series(
-            &robot,
-            &mass,
-            mode,
-            &motion,
-            args.samples,
-            &mut sink,
-        )
-        .and_then(|s| sink.flush().map(|_| s))
-        .context("writing the time series")?;
+        let samples = args.samples.max(2);
+        let times: Vec<f64> = (0..samples)
+            .map(|k| args.duration * k as f64 / (samples - 1) as f64)
+            .collect();
+        let series =
+            dynamics::run::evaluate_trajectory(&robot, &mass, mode, &motion, &times, args.check);
+        dynamics::run::write_csv(&series, args.check, &mut sink)
+            .and_then(|()| sink.flush())
+            .context("writing the time series")?;
+        let summary = dynamics::run::summarise(&series);
         for (j, ((peak, at), rms)) in summary.peak_tau.iter().zip(&summary.rms_tau).enumerate() {
             eprintln!(
                 "motor {}: peak |tau| {peak:.4} N·m at t = {at:.4} s, RMS {rms:.4} N·m",
@@ -352,11 +352,16 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         );
         return Ok(ExitCode::from(3));
     }
-    if !args.quiet {
+    if !args.quiet && outcome.rows_evaluated > 0 {
         let seconds = started.elapsed().as_secs_f64();
         eprintln!(
-            "done in {seconds:.2} s ({:.0} rows/s)",
-            total as f64 / seconds
+            "done in {seconds:.2} s ({:.0} rows/s{})",
+            outcome.rows_evaluated as f64 / seconds,
+            if outcome.rows_evaluated < total {
+                format!(", {} rows resumed", outcome.rows_evaluated)
+            } else {
+                String::new()
+            }
         );
     }
     report_outcome(&outcome, args.quiet);
@@ -392,8 +397,9 @@ fn report_outcome(outcome: &hexamap::map::MapOutcome, quiet: bool) {
     if quiet {
         return;
     }
+    let verb = if outcome.unchanged { "kept" } else { "wrote" };
     for file in &outcome.files {
-        eprintln!("wrote {}", file.display());
+        eprintln!("{verb} {}", file.display());
     }
     let s = &outcome.summary;
     for key in [

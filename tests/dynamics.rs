@@ -661,12 +661,12 @@ fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 22);
     let header: Vec<&str> = lines[0].split(',').collect();
-    assert_eq!(
-        header.len(),
-        hexamap::dynamics::trajectory::series_header().len()
-    );
+    // The columns of a study's dynamics.csv: the numeric ones and `status`.
+    let columns = hexamap::dynamics::run::columns(false);
+    assert_eq!(header.len(), columns.len() + 1);
     assert_eq!(&header[..3], ["t_s", "x_mm", "y_mm"]);
     assert!(header.contains(&"tau6_nm") && header.contains(&"m_a1_nm"));
+    assert!(header.contains(&"f_c3_y_n") && header.contains(&"power_w"));
     let status = header.iter().position(|c| *c == "status").unwrap();
     assert!(
         lines[1..]

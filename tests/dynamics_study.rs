@@ -270,7 +270,11 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
                 (0, 0.0f64),
                 |a, (k, v)| if v.abs() > a.1 { (k, v.abs()) } else { a },
             );
-        let rms = (tau.iter().map(|v| v * v).sum::<f64>() / tau.len() as f64).sqrt();
+        // Over time, by the trapezoid rule.
+        let integral: f64 = (1..tau.len())
+            .map(|k| 0.5 * (tau[k - 1].powi(2) + tau[k].powi(2)) * (times[k] - times[k - 1]))
+            .sum();
+        let rms = (integral / (times[times.len() - 1] - times[0])).sqrt();
         let motor = &summary["motors"][j];
         assert_eq!(motor["max_abs_tau_nm"].as_f64().unwrap(), max);
         assert_eq!(motor["at_s"].as_f64().unwrap(), times[k_max]);
@@ -469,6 +473,30 @@ fn an_unreachable_stretch_is_reported_with_its_times() {
         assert_eq!(entry["status"], *s);
         assert!(stdout.contains(&format!("t = {t} s: {s}")), "{stdout}");
     }
+    // The RMS torque covers only the intervals whose two ends have dynamics.
+    let t = |r: &Vec<&str>| r[0].parse::<f64>().unwrap();
+    let kept: Vec<(f64, f64, f64, f64)> = rows
+        .windows(2)
+        .filter(|w| w[0][status] == "ok" && w[1][status] == "ok")
+        .map(|w| {
+            let (a, b): (f64, f64) = (w[0][tau].parse().unwrap(), w[1][tau].parse().unwrap());
+            (t(&w[0]), t(&w[1]), a, b)
+        })
+        .collect();
+    let time: f64 = kept.iter().map(|(t0, t1, _, _)| t1 - t0).sum();
+    let integral: f64 = kept
+        .iter()
+        .map(|(t0, t1, a, b)| 0.5 * (a * a + b * b) * (t1 - t0))
+        .sum();
+    // One stretch of n failed samples leaves out n + 1 intervals of 0.01 s.
+    assert!(
+        (time - (0.3 - 0.01 * (failed.len() + 1) as f64)).abs() < 1e-9,
+        "{time}"
+    );
+    assert!((summary["rms_time_s"].as_f64().unwrap() - time).abs() < 1e-12);
+    let rms = (integral / time).sqrt();
+    let written = summary["motors"][0]["rms_tau_nm"].as_f64().unwrap();
+    assert!((written - rms).abs() <= 1e-12 * rms, "{written} vs {rms}");
     // And each is unreachable indeed, each reported sample reachable.
     let study = DynamicsStudy::load(&repo("tests/data/good/dynamics-csv.toml")).unwrap();
     for (k, &t) in study.times.iter().enumerate() {
@@ -733,5 +761,68 @@ fn robot_set_changes_the_mass_model() {
         assert!(heavy[j].abs() > light[j].abs());
         // Equal steps of mass, equal steps of torque.
         assert!(((heavier[j] - heavy[j]) - (heavy[j] - light[j])).abs() < 1e-12);
+    }
+}
+
+/// The RMS torque is over time: on unevenly spaced trajectory rows, each sample weighs
+/// by the time it covers (trapezoid rule), which the plain mean of τ² would not give.
+#[test]
+fn rms_torque_weighs_uneven_samples_by_time() {
+    let (path, out) = study_file(
+        "uneven",
+        "version = 1\nkind = \"dynamics\"\n[robot]\nuse = \"paper\"\n[trajectory]\ntype = \"csv\"\nfile = \"motion.csv\"\n[output]\nformats = [\"csv\"]\nfolder = \"OUTPUT\"\n",
+    );
+    std::fs::write(
+        path.parent().unwrap().join("motion.csv"),
+        "t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n0,0,0,-450,0,0,0\n0.01,2,0,-449,0,0,0\n0.02,6,1,-447,0,0,1\n0.1,60,10,-430,2,0,5\n0.3,80,20,-420,3,1,8\n0.31,81,20,-420,3,1,8\n0.5,0,0,-450,0,0,0\n",
+    )
+    .unwrap();
+    let run = hexamap()
+        .arg("dynamics")
+        .arg(&path)
+        .args(["--quiet", "--no-plots"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = std::fs::read_to_string(out.join("dynamics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 7);
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("dynamics-summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["rms_time_s"].as_f64().unwrap(), 0.5);
+    for j in 1..=6 {
+        let c = header
+            .iter()
+            .position(|h| *h == format!("tau{j}_nm"))
+            .unwrap();
+        let integral: f64 = rows
+            .windows(2)
+            .map(|w| 0.5 * (w[0][c].powi(2) + w[1][c].powi(2)) * (w[1][0] - w[0][0]))
+            .sum();
+        let over_time = (integral / 0.5).sqrt();
+        let per_sample =
+            (rows.iter().map(|r| r[c].powi(2)).sum::<f64>() / rows.len() as f64).sqrt();
+        let written = summary["motors"][j - 1]["rms_tau_nm"].as_f64().unwrap();
+        assert!(
+            (written - over_time).abs() <= 1e-12 * over_time,
+            "motor {j}: {written} vs {over_time}"
+        );
+        assert!(
+            (per_sample - over_time).abs() > 0.01 * over_time,
+            "motor {j}: the rows are too even to tell the two apart"
+        );
     }
 }

@@ -7,9 +7,11 @@
 //! the body named second (module [`super`]).
 
 use super::study::DynamicsStudy;
+use super::trajectory::Trajectory;
 use super::{Dynamics, DynamicsData, DynamicsError, Twist, energy, newton_euler_in, virtual_work};
 use crate::kinematics::Pose;
-use crate::robot::{CHAINS, Vec3};
+use crate::robot::mass::MassModel;
+use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{to_deg, to_mm};
 use serde_json::{Value, json};
 use std::io::Write;
@@ -34,13 +36,30 @@ pub struct SampleResult {
 
 /// Runs Newton-Euler (and, with `study.check`, virtual work) at every sample time.
 pub fn evaluate(study: &DynamicsStudy) -> Vec<SampleResult> {
+    evaluate_trajectory(
+        &study.robot,
+        &study.mass,
+        study.mode,
+        study.trajectory.as_ref(),
+        &study.times,
+        study.check,
+    )
+}
+
+/// Runs Newton-Euler (and, with `check`, virtual work) along `trajectory` at `times`.
+pub fn evaluate_trajectory(
+    robot: &Robot,
+    mass: &MassModel,
+    mode: WorkingMode,
+    trajectory: &dyn Trajectory,
+    times: &[f64],
+    check: bool,
+) -> Vec<SampleResult> {
     let mut data = DynamicsData::default();
-    let (robot, mass, mode) = (&study.robot, &study.mass, study.mode);
-    study
-        .times
+    times
         .iter()
         .map(|&t| {
-            let (pose, twist, rate) = study.trajectory.at(t);
+            let (pose, twist, rate) = trajectory.at(t);
             let outcome = newton_euler_in(robot, mass, &pose, mode, &twist, &rate, &mut data)
                 .map(|()| data.dynamics);
             let ok = outcome.is_ok();
@@ -51,9 +70,7 @@ pub fn evaluate(study: &DynamicsStudy) -> Vec<SampleResult> {
                 d.chains.iter().map(|c| c.tau * c.theta_dot).sum::<f64>()
                     + mass.external_wrench.dot(&twist)
             });
-            let check = study
-                .check
-                .then(|| virtual_work(robot, mass, &pose, mode, &twist, &rate));
+            let check = check.then(|| virtual_work(robot, mass, &pose, mode, &twist, &rate));
             SampleResult {
                 t,
                 pose,
@@ -360,8 +377,10 @@ pub struct RunSummary {
     pub failed: Vec<(f64, String)>,
     /// Per motor: the largest |τ_j| (N·m) and its time.
     pub peak_tau: [(f64, f64); CHAINS],
-    /// Per motor: the RMS of τ_j over the samples with dynamics (N·m).
+    /// Per motor: the RMS of τ_j over time (N·m), see [`rms_over_time`].
     pub rms_tau: [f64; CHAINS],
+    /// The time the RMS covers (s): the intervals whose two ends have dynamics.
+    pub rms_time: f64,
     /// Per joint type (f_b, f_c, f_a in N; m_a in N·m): the largest magnitude, its chain
     /// (1 to 6) and time.
     pub peak_force: [(f64, usize, f64); 4],
@@ -381,6 +400,7 @@ pub fn summarise(samples: &[SampleResult]) -> RunSummary {
         failed: Vec::new(),
         peak_tau: [(0.0, 0.0); CHAINS],
         rms_tau: [0.0; CHAINS],
+        rms_time: 0.0,
         peak_force: [(0.0, 0, 0.0); 4],
         check: None,
     };
@@ -397,7 +417,6 @@ pub fn summarise(samples: &[SampleResult]) -> RunSummary {
             if c.tau.abs() > summary.peak_tau[j].0 {
                 summary.peak_tau[j] = (c.tau.abs(), s.t);
             }
-            summary.rms_tau[j] += c.tau * c.tau;
             for (k, v) in [c.f_b, c.f_c, c.f_a, c.m_a].iter().enumerate() {
                 if v.norm() > summary.peak_force[k].0 {
                     summary.peak_force[k] = (v.norm(), j + 1, s.t);
@@ -412,12 +431,43 @@ pub fn summarise(samples: &[SampleResult]) -> RunSummary {
             }
         }
     }
-    if summary.ok > 0 {
-        for r in &mut summary.rms_tau {
-            *r = (*r / summary.ok as f64).sqrt();
+    let taus: Vec<(f64, Option<[f64; CHAINS]>)> = samples
+        .iter()
+        .map(|s| {
+            let tau = s.outcome.as_ref().ok();
+            (s.t, tau.map(|d| std::array::from_fn(|j| d.chains[j].tau)))
+        })
+        .collect();
+    (summary.rms_tau, summary.rms_time) = rms_over_time(&taus);
+    summary
+}
+
+/// The root mean square of each τ_j over time, √(∫τ_j² dt / T), by the trapezoid rule
+/// over the intervals between consecutive samples that both have dynamics (T is their
+/// total length, also returned): samples need not be equally spaced, and an interval
+/// touching a sample without dynamics counts for nothing. With no such interval (a single
+/// sample with dynamics, or none), the RMS over the samples that have one, and T = 0.
+pub fn rms_over_time(samples: &[(f64, Option<[f64; CHAINS]>)]) -> ([f64; CHAINS], f64) {
+    let mut integral = [0.0; CHAINS];
+    let mut time = 0.0;
+    for pair in samples.windows(2) {
+        if let [(t0, Some(a)), (t1, Some(b))] = pair {
+            let dt = t1 - t0;
+            time += dt;
+            for j in 0..CHAINS {
+                integral[j] += 0.5 * (a[j] * a[j] + b[j] * b[j]) * dt;
+            }
         }
     }
-    summary
+    if time > 0.0 {
+        return (integral.map(|i| (i / time).sqrt()), time);
+    }
+    let with: Vec<&[f64; CHAINS]> = samples.iter().filter_map(|(_, t)| t.as_ref()).collect();
+    if with.is_empty() {
+        return ([0.0; CHAINS], 0.0);
+    }
+    let mean_square = |j: usize| with.iter().map(|t| t[j] * t[j]).sum::<f64>() / with.len() as f64;
+    (std::array::from_fn(|j| mean_square(j).sqrt()), 0.0)
 }
 
 /// The samples listed in `dynamics-summary.json` (the count is always whole).
@@ -469,6 +519,7 @@ pub fn summary_json(study: &DynamicsStudy, summary: &RunSummary, files: &[PathBu
         "samples": summary.samples,
         "samples_ok": summary.ok,
         "motors": motors,
+        "rms_time_s": summary.rms_time,
         "peak_forces": forces,
         "failed": {
             "count": summary.failed.len(),
