@@ -7,6 +7,7 @@
 //! 5. each arm's Newton equation gives f_a, its Euler equation about Ps the bearing moment
 //!    m_a (⊥ e) and the actuator torque τ (about e).
 
+use super::lanes::{Scalars, Vectors};
 use super::{DynamicsError, SINGULAR, Twist};
 use crate::kinematics::Pose;
 use crate::kinematics::inverse::{IkSolution, solve_chains_into};
@@ -143,55 +144,87 @@ pub fn newton_euler_at(
     let alpha = Vec3::new(rate[3], rate[4], rate[5]);
     let g = mass.gravity;
     let out = &mut result.chains;
-    let mut h_unit = [Vec3::zeros(); CHAINS];
-    // The rods' perpendicular forces on the platform.
-    let mut fb_perp = [Vec3::zeros(); CHAINS];
+    // The chains run side by side in SIMD lanes ([`Vectors`], [`Scalars`]); each formula is
+    // the one of a single chain.
+    let e = Vectors::from_fn(|j| robot.chains[j].e);
+    let arm_length = Scalars::from_fn(|j| robot.chains[j].l);
+    let rod_length = Scalars::from_fn(|j| robot.chains[j].h);
+    let rod_mass = Scalars::from_fn(|j| mass.rods[j].mass);
+    let rod_c_mh = Scalars::from_fn(|j| mass.rods[j].c_mh);
+    let rod_inertia = Scalars::from_fn(|j| mass.rods[j].inertia);
+    let arm_c_ml = Scalars::from_fn(|j| mass.arms[j].c_ml);
+    let (b, l, h) = (
+        Vectors::from_fn(|j| ik.b[j]),
+        Vectors::from_fn(|j| ik.l[j]),
+        Vectors::from_fn(|j| ik.h[j]),
+    );
+    let (v_all, w_all, a_all, alpha_all, g_all) = (
+        Vectors::splat(v),
+        Vectors::splat(w),
+        Vectors::splat(a),
+        Vectors::splat(alpha),
+        Vectors::splat(g),
+    );
 
-    // Steps 1-3, chain by chain.
+    // Steps 1-3.
+    let wb = w_all.cross(&b);
+    let v_pi = v_all + wb;
+    let a_pi = a_all + alpha_all.cross(&b) + w_all.cross(&wb);
+    // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
+    let el = e.cross(&l);
+    let jq = h.dot(&el);
+    let limit = Scalars::splat(SINGULAR) * arm_length * rod_length;
+    let (jq_chains, limit) = (jq.to_array(), limit.to_array());
+    if let Some(j) = (0..CHAINS).find(|&j| jq_chains[j].abs() <= limit[j]) {
+        return Err(DynamicsError::SerialSingularity { chain: j + 1 });
+    }
+    let theta_dot = h.dot(&v_pi) / jq;
+    let v_pa = el * theta_dot;
+    let dv = v_pi - v_pa;
+    // d²|h|²/dt² = 0: h·(a_Pi − a_Pa) + |v_Pi − v_Pa|² = 0, a_Pa = θ̈ e×l − θ̇² l.
+    let td2 = theta_dot * theta_dot;
+    let theta_ddot = (h.dot(&a_pi) + td2 * h.dot(&l) + dv.norm_squared()) / jq;
+    let a_pa = el * theta_ddot - l * td2;
+    let da = a_pi - a_pa;
+    let h2 = h.norm_squared();
+    let inv_h2 = h2.recip();
+    let omega_rod = h.cross(&dv) * inv_h2;
+    let alpha_rod = h.cross(&da) * inv_h2;
+    let h_unit = h / h2.sqrt();
+    let rg = h_unit * rod_c_mh;
+    let wr = omega_rod.cross(&rg);
+    let v_g_rod = v_pa + wr;
+    let a_g_rod = a_pa + alpha_rod.cross(&rg) + omega_rod.cross(&wr);
+    // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
+    // (ω × Iω = 0 for a slender rod turning about a transverse axis). The rods'
+    // perpendicular forces on the platform follow.
+    let moment = rg.cross(&((g_all - a_g_rod) * rod_mass)) - alpha_rod * rod_inertia;
+    let fb_perp = moment.cross(&h) * inv_h2;
+    // The arm's centre of mass.
+    let rl = l / arm_length * arm_c_ml;
+    let erl = e.cross(&rl);
+    let v_g_arm = erl * theta_dot;
+    let a_g_arm = erl * theta_ddot - rl * td2;
+    let (theta_dot_c, theta_ddot_c) = (theta_dot.to_array(), theta_ddot.to_array());
+    let (v_pi, a_pi, v_pa, a_pa) = (
+        v_pi.to_array(),
+        a_pi.to_array(),
+        v_pa.to_array(),
+        a_pa.to_array(),
+    );
+    let (omega_rod, alpha_rod) = (omega_rod.to_array(), alpha_rod.to_array());
+    let (v_g_rod_c, a_g_rod_c) = (v_g_rod.to_array(), a_g_rod.to_array());
+    let (v_g_arm_c, a_g_arm_c) = (v_g_arm.to_array(), a_g_arm.to_array());
     for j in 0..CHAINS {
-        let chain = &robot.chains[j];
-        let (b, l, h) = (ik.b[j], ik.l[j], ik.h[j]);
         let c = &mut out[j];
         c.theta = ik.theta[j];
-        let wb = w.cross(&b);
-        c.v_pi = v + wb;
-        c.a_pi = a + alpha.cross(&b) + w.cross(&wb);
-        // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
-        let el = chain.e.cross(&l);
-        let jq = h.dot(&el);
-        if jq.abs() <= SINGULAR * chain.l * chain.h {
-            return Err(DynamicsError::SerialSingularity { chain: j + 1 });
-        }
-        c.theta_dot = h.dot(&c.v_pi) / jq;
-        c.v_pa = el * c.theta_dot;
-        let dv = c.v_pi - c.v_pa;
-        // d²|h|²/dt² = 0: h·(a_Pi − a_Pa) + |v_Pi − v_Pa|² = 0, a_Pa = θ̈ e×l − θ̇² l.
-        let td2 = c.theta_dot * c.theta_dot;
-        c.theta_ddot = (h.dot(&c.a_pi) + td2 * h.dot(&l) + dv.norm_squared()) / jq;
-        c.a_pa = el * c.theta_ddot - l * td2;
-        let da = c.a_pi - c.a_pa;
-        let h2 = h.norm_squared();
-        let inv_h2 = 1.0 / h2;
-        c.omega_rod = h.cross(&dv) * inv_h2;
-        c.alpha_rod = h.cross(&da) * inv_h2;
-        let hn = h / h2.sqrt();
-        h_unit[j] = hn;
-        let rod = &mass.rods[j];
-        let rg = hn * rod.c_mh;
-        let wr = c.omega_rod.cross(&rg);
-        c.v_g_rod = c.v_pa + wr;
-        c.a_g_rod = c.a_pa + c.alpha_rod.cross(&rg) + c.omega_rod.cross(&wr);
-        // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
-        // (ω × Iω = 0 for a slender rod turning about a transverse axis).
-        let moment = rg.cross(&((g - c.a_g_rod) * rod.mass)) - c.alpha_rod * rod.inertia;
-        fb_perp[j] = moment.cross(&h) * inv_h2;
-        // The arm's centre of mass.
-        let ln = l / chain.l;
-        let rl = ln * mass.arms[j].c_ml;
-        let erl = chain.e.cross(&rl);
-        c.v_g_arm = erl * c.theta_dot;
-        c.a_g_arm = erl * c.theta_ddot - rl * td2;
+        (c.theta_dot, c.theta_ddot) = (theta_dot_c[j], theta_ddot_c[j]);
+        (c.v_pi, c.a_pi, c.v_pa, c.a_pa) = (v_pi[j], a_pi[j], v_pa[j], a_pa[j]);
+        (c.omega_rod, c.alpha_rod) = (omega_rod[j], alpha_rod[j]);
+        (c.v_g_rod, c.a_g_rod) = (v_g_rod_c[j], a_g_rod_c[j]);
+        (c.v_g_arm, c.a_g_arm) = (v_g_arm_c[j], a_g_arm_c[j]);
     }
+    let (h_unit_c, fb_perp_c) = (h_unit.to_array(), fb_perp.to_array());
 
     // Step 4: the platform (with its payload) about Pc, world axes.
     let body = mass.carried();
@@ -208,11 +241,12 @@ pub fn newton_euler_at(
     let mut m = [[0.0; 7]; 6];
     let (mut rf, mut rm) = (force, moment);
     for j in 0..CHAINS {
-        let bh = ik.b[j].cross(&h_unit[j]);
-        rf -= fb_perp[j];
-        rm -= ik.b[j].cross(&fb_perp[j]);
+        let (unit, perp) = (h_unit_c[j], fb_perp_c[j]);
+        let bh = ik.b[j].cross(&unit);
+        rf -= perp;
+        rm -= ik.b[j].cross(&perp);
         for k in 0..3 {
-            m[k][j] = h_unit[j][k];
+            m[k][j] = unit[k];
             m[k + 3][j] = bh[k];
         }
     }
@@ -223,23 +257,27 @@ pub fn newton_euler_at(
     let s = solve6(m).ok_or(DynamicsError::ParallelSingularity)?;
 
     // Step 5: f_c from each rod's Newton equation, then the arm.
+    let arm_mass = Scalars::from_fn(|j| mass.arms[j].mass);
+    let arm_inertia = Scalars::from_fn(|j| mass.arms[j].inertia);
+    let gear = Scalars::from_fn(|j| mass.arms[j].gear_ratio);
+    let rotor = Scalars::from_fn(|j| mass.arms[j].rotor_inertia);
+    let f_b = h_unit * Scalars::from_fn(|j| s[j]) + fb_perp;
+    let f_c = f_b + (a_g_rod - g_all) * rod_mass;
+    let arm_force = (a_g_arm - g_all) * arm_mass;
+    let f_a = f_c + arm_force;
+    // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
+    let rl = l * (arm_c_ml / arm_length);
+    let required = e * (arm_inertia * theta_ddot) + rl.cross(&arm_force) + l.cross(&f_c);
+    let tau_arm = e.dot(&required);
+    let m_a = required - e * tau_arm;
+    let tau = tau_arm + gear * gear * rotor * theta_ddot;
+    let tau_motor = tau / gear;
+    let [f_b, f_c, f_a, m_a] = [f_b, f_c, f_a, m_a].map(Vectors::to_array);
+    let (tau, tau_motor) = (tau.to_array(), tau_motor.to_array());
     for j in 0..CHAINS {
-        let chain = &robot.chains[j];
         let c = &mut out[j];
-        let (rod, arm) = (&mass.rods[j], &mass.arms[j]);
-        c.f_b = h_unit[j] * s[j] + fb_perp[j];
-        c.f_c = c.f_b + (c.a_g_rod - g) * rod.mass;
-        c.f_a = c.f_c + (c.a_g_arm - g) * arm.mass;
-        // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
-        let rl = ik.l[j] * (arm.c_ml / chain.l);
-        let required = chain.e * (arm.inertia * c.theta_ddot)
-            + rl.cross(&((c.a_g_arm - g) * arm.mass))
-            + ik.l[j].cross(&c.f_c);
-        let tau_arm = chain.e.dot(&required);
-        c.m_a = required - chain.e * tau_arm;
-        let n = arm.gear_ratio;
-        c.tau = tau_arm + n * n * arm.rotor_inertia * c.theta_ddot;
-        c.tau_motor = c.tau / n;
+        (c.f_b, c.f_c, c.f_a, c.m_a) = (f_b[j], f_c[j], f_a[j], m_a[j]);
+        (c.tau, c.tau_motor) = (tau[j], tau_motor[j]);
     }
 
     let gp_own = rot * mass.platform.com;
@@ -268,7 +306,9 @@ fn solve6(mut m: [[f64; 7]; 6]) -> Option<[f64; 6]> {
         if m[p][k].abs().partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
-        m.swap(k, p);
+        if p != k {
+            m.swap(k, p);
+        }
         let inv = 1.0 / m[k][k];
         for i in k + 1..6 {
             let f = m[i][k] * inv;
