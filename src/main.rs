@@ -358,7 +358,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
             "done in {seconds:.2} s ({:.0} rows/s{})",
             outcome.rows_evaluated as f64 / seconds,
             if outcome.rows_evaluated < total {
-                format!(", {} rows resumed", outcome.rows_evaluated)
+                format!(", the {} rows left", outcome.rows_evaluated)
             } else {
                 String::new()
             }

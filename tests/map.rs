@@ -764,7 +764,6 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
             "--output",
             out.to_str().unwrap(),
             "--resume",
-            "--quiet",
             "--no-plots",
         ])
         .assert()
@@ -772,10 +771,14 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
         .get_output()
         .stderr
         .clone();
+    let err = String::from_utf8(err).unwrap();
     assert!(
-        String::from_utf8(err)
-            .unwrap()
-            .contains("already holds the complete map of this study: nothing was left to resume")
+        err.contains("already holds the complete map of this study: nothing was left to resume")
+    );
+    // It claims no run and no writing.
+    assert!(
+        err.contains("kept ") && !err.contains("wrote ") && !err.contains("done in"),
+        "{err}"
     );
     assert!(std::fs::read(out.join("map.h5")).unwrap() == before);
 }
