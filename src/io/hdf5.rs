@@ -366,9 +366,16 @@ impl Hdf5Encoder {
     }
 }
 
+/// Rows gathered before they are scattered to the columns: eight f64 cells are one cache
+/// line of a column.
+const ROW_BLOCK: usize = 8;
+
 impl Hdf5Encoder {
     /// The per-pose rows of `chunk` into the raw column chunks: every row's cells as f64
-    /// at once ([`super::row_numbers`]), then scattered to the written columns.
+    /// at once ([`super::row_numbers`]), [`ROW_BLOCK`] rows at a time, then scattered
+    /// column by column. Row by row, the columns' cells lie a chunk apart and map to the
+    /// same few cache sets, so every store missed; a block writes each column's cache line
+    /// in one go.
     fn fill_pose_rows(
         &self,
         chunk: &Chunk,
@@ -376,34 +383,58 @@ impl Hdf5Encoder {
         offsets: &[usize],
     ) -> Result<(), String> {
         let canonical = self.layout.canonical_indices();
-        let mut numbers = vec![0.0; Layout::full_columns(false).len()];
-        for (i, (pose, result)) in chunk.poses.iter().zip(&chunk.results).enumerate() {
-            super::row_numbers(pose, result, &mut numbers);
+        let width = Layout::full_columns(false).len();
+        let mut numbers = vec![0.0; width * ROW_BLOCK];
+        let rows: Vec<_> = chunk.poses.iter().zip(&chunk.results).collect();
+        for (block, first) in rows.chunks(ROW_BLOCK).zip((0..).step_by(ROW_BLOCK)) {
+            for ((pose, result), cells) in block.iter().zip(numbers.chunks_exact_mut(width)) {
+                super::row_numbers(pose, result, cells);
+            }
+            let cells = |j: usize| {
+                numbers
+                    .chunks_exact(width)
+                    .take(block.len())
+                    .map(move |r| r[j])
+            };
             for (c, (&j, kind)) in canonical.iter().zip(&self.kinds).enumerate() {
-                let at = offsets[c] + i * kind.size();
-                let v = numbers[j];
+                let at = offsets[c] + first * kind.size();
                 match kind {
-                    Kind::Number => raw[at..at + 8].copy_from_slice(&v.to_ne_bytes()),
-                    Kind::Single => raw[at..at + 4].copy_from_slice(&(v as f32).to_ne_bytes()),
-                    Kind::Flag => raw[at] = u8::from(v == 1.0),
-                    Kind::Text => {
-                        let status;
-                        let text = match (j == super::STATUS_COLUMN, result) {
-                            (true, Ok(_)) => "ok",
-                            (true, Err(why)) => {
-                                status = why.status();
-                                status.as_str()
-                            }
-                            (false, Ok(m)) => m.singularity.name(),
-                            (false, Err(_)) => "",
-                        };
-                        if text.len() > TEXT_WIDTH || !text.is_ascii() {
-                            return Err(format!(
-                                "column {} cannot store {text:?} (at most {TEXT_WIDTH} ASCII bytes)",
-                                self.layout.names[c]
-                            ));
+                    Kind::Number => {
+                        for (cell, v) in raw[at..].chunks_exact_mut(8).zip(cells(j)) {
+                            cell.copy_from_slice(&v.to_ne_bytes());
                         }
-                        raw[at..at + text.len()].copy_from_slice(text.as_bytes());
+                    }
+                    Kind::Single => {
+                        for (cell, v) in raw[at..].chunks_exact_mut(4).zip(cells(j)) {
+                            cell.copy_from_slice(&(v as f32).to_ne_bytes());
+                        }
+                    }
+                    Kind::Flag => {
+                        for (cell, v) in raw[at..].iter_mut().zip(cells(j)) {
+                            *cell = u8::from(v == 1.0);
+                        }
+                    }
+                    Kind::Text => {
+                        for (i, (_, result)) in block.iter().enumerate() {
+                            let status;
+                            let text = match (j == super::STATUS_COLUMN, result) {
+                                (true, Ok(_)) => "ok",
+                                (true, Err(why)) => {
+                                    status = why.status();
+                                    status.as_str()
+                                }
+                                (false, Ok(m)) => m.singularity.name(),
+                                (false, Err(_)) => "",
+                            };
+                            if text.len() > TEXT_WIDTH || !text.is_ascii() {
+                                return Err(format!(
+                                    "column {} cannot store {text:?} (at most {TEXT_WIDTH} ASCII bytes)",
+                                    self.layout.names[c]
+                                ));
+                            }
+                            let cell = at + i * TEXT_WIDTH;
+                            raw[cell..cell + text.len()].copy_from_slice(text.as_bytes());
+                        }
                     }
                 }
             }
