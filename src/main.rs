@@ -128,7 +128,14 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
             )),
             None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
         };
-        let samples = args.samples.max(2);
+        let max = dynamics::study::MAX_SAMPLES;
+        if !(2..=max).contains(&args.samples) {
+            bail!(
+                "--samples {}: use 2 to {max} (both ends included; a longer motion belongs in a dynamics study)",
+                args.samples
+            );
+        }
+        let samples = args.samples;
         let times: Vec<f64> = (0..samples)
             .map(|k| args.duration * k as f64 / (samples - 1) as f64)
             .collect();

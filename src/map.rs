@@ -668,6 +668,15 @@ impl MapJob<'_> {
             {
                 return Err(MapError::Changed { folder });
             }
+            if !(chunks.start..=chunks.end).contains(&saved.next_chunk) {
+                return Err(MapError::BadCheckpoint {
+                    path: checkpoint_path.clone(),
+                    message: format!(
+                        "next_chunk {} lies outside this run's chunks {}..{}",
+                        saved.next_chunk, chunks.start, chunks.end
+                    ),
+                });
+            }
             let left =
                 (chunks.end - saved.next_chunk) as f64 / (chunks.end - chunks.start).max(1) as f64;
             self.check_space(&folder, self.space_needed(estimate, left))?;
@@ -893,9 +902,7 @@ impl MapJob<'_> {
                 summary: summary_json,
                 files,
                 rows_evaluated: rows.end
-                    - (first_chunk * self.chunk_size as u64)
-                        .min(self.source.len())
-                        .max(rows.start),
+                    - (first_chunk * self.chunk_size as u64).min(self.source.len()),
                 unchanged: false,
             })
         };

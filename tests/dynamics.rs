@@ -700,6 +700,24 @@ fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
         "{text}"
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("no dynamics (no_ik_chain"));
+
+    // The series is held in memory: its length is bounded as a study's is.
+    for samples in ["1", "200001"] {
+        let out = hexamap()
+            .args([
+                "dynamics",
+                "--pose",
+                "0,0,-450,0,0,0",
+                "--to",
+                "0,0,-400,0,0,0",
+            ])
+            .args(["--samples", samples])
+            .output()
+            .unwrap();
+        assert!(!out.status.success() && out.stdout.is_empty());
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("use 2 to 200000"), "{stderr}");
+    }
 }
 
 /// hexa-model §7: gravity defaults to (0, 0, −9.81) m/s², in the preset and in a robot
@@ -723,4 +741,71 @@ fn gravity_defaults_to_the_contract_value_and_stays_settable() {
     );
     let robot = hexamap::robot::file::parse_str(&standard, "standard.toml").unwrap();
     assert_eq!(robot.mass.unwrap().gravity, Vec3::new(0.0, 0.0, -9.80665));
+}
+
+/// The SIMD-lane Newton-Euler (this version) gives bit for bit what the chain-by-chain
+/// code gave: the values below were printed by `hexamap dynamics --robot paper --pose ...
+/// --twist ... --accel ... --json` built from commit b863dce, before the lanes (its JSON
+/// holds every float to the last digit).
+#[test]
+fn newton_euler_gives_the_chain_by_chain_code_s_bits() {
+    use hexamap::dynamics::report::twist_from_edge;
+    let robot = preset("paper").unwrap();
+    let mass = robot.mass.clone().unwrap();
+    type Case = ([f64; 6], [f64; 6], [f64; 6], [f64; 6], [f64; 3], [f64; 3]);
+    let cases: [Case; 2] = [
+        (
+            [20.0, -10.0, -440.0, 3.0, -2.0, 5.0],
+            [500.0, -300.0, 200.0, 30.0, -20.0, 40.0],
+            [8000.0, 5000.0, -3000.0, 500.0, 300.0, -400.0],
+            [
+                -2.183443551958526,
+                -1.7598538698819066,
+                -0.10267191811495356,
+                0.23035341191520067,
+                -1.9684572501205564,
+                -2.7103619812650614,
+            ],
+            [0.7760044827376811, 0.4527951135187751, 0.04518694120697725],
+            [
+                0.0006462947850891243,
+                0.00037313846814707174,
+                -0.0009889717373106482,
+            ],
+        ),
+        (
+            [-120.0, 80.0, -520.0, -8.0, 6.0, -12.0],
+            [-900.0, 400.0, -250.0, -60.0, 45.0, 30.0],
+            [-4000.0, 9000.0, 6000.0, -700.0, 200.0, 900.0],
+            [
+                -4.025732435898797,
+                -3.9729523846070127,
+                -0.19457332796876411,
+                -3.211245265771937,
+                -0.5328945402086088,
+                1.6209115919378552,
+            ],
+            [-5.53356602999551, -7.7500487049018965, 5.739258367642979],
+            [
+                -0.6304231887929159,
+                -0.36397499775297204,
+                0.9331290591719406,
+            ],
+        ),
+    ];
+    for (pose, twist, accel, tau, f_c4, m_a4) in cases {
+        let d = newton_euler(
+            &robot,
+            &mass,
+            &Pose::from_mm_deg(pose),
+            robot.mode,
+            &twist_from_edge(twist),
+            &twist_from_edge(accel),
+        )
+        .unwrap();
+        assert_eq!(d.tau().map(f64::to_bits), tau.map(f64::to_bits), "{pose:?}");
+        let c = &d.chains[3];
+        assert_eq!(c.f_c.as_slice(), f_c4.as_slice(), "{pose:?}");
+        assert_eq!(c.m_a.as_slice(), m_a4.as_slice(), "{pose:?}");
+    }
 }

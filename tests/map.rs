@@ -479,6 +479,27 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
             ])
             .assert()
             .code(2);
+        // A checkpoint whose next chunk lies outside the run is refused, not trusted.
+        let path = out.join(hexamap::map::CHECKPOINT);
+        let kept = std::fs::read_to_string(&path).unwrap();
+        // (Edited as text: the summary holds integers wider than serde_json's Value.)
+        let at = kept.find("\"next_chunk\":").unwrap() + "\"next_chunk\":".len();
+        let end = at + kept[at..].find(|c: char| !c.is_ascii_digit()).unwrap();
+        let edited = format!("{}999999{}", &kept[..at], &kept[end..]);
+        std::fs::write(&path, edited).unwrap();
+        let refused = hexamap()
+            .args(["map", study.to_str().unwrap(), "--output"])
+            .arg(&out)
+            .args(["--quiet", "--resume"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(!refused.status.success(), "{stderr}");
+        assert!(
+            stderr.contains("next_chunk 999999 lies outside"),
+            "{stderr}"
+        );
+        std::fs::write(&path, kept).unwrap();
         hexamap()
             .args([
                 "map",

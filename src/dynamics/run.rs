@@ -447,9 +447,11 @@ pub fn summarise(samples: &[SampleResult]) -> RunSummary {
 /// total length, also returned): samples need not be equally spaced, and an interval
 /// touching a sample without dynamics counts for nothing. With no such interval (a single
 /// sample with dynamics, or none), the RMS over the samples that have one, and T = 0.
+/// The times must not decrease (a study's and `--to`'s never do).
 pub fn rms_over_time(samples: &[(f64, Option<[f64; CHAINS]>)]) -> ([f64; CHAINS], f64) {
     let mut integral = [0.0; CHAINS];
     let mut time = 0.0;
+    debug_assert!(samples.windows(2).all(|w| w[0].0 <= w[1].0));
     for pair in samples.windows(2) {
         if let [(t0, Some(a)), (t1, Some(b))] = pair {
             let dt = t1 - t0;
