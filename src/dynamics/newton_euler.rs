@@ -205,6 +205,7 @@ pub fn newton_euler_at(
     let erl = e.cross(&rl);
     let v_g_arm = erl * theta_dot;
     let a_g_arm = erl * theta_ddot - rl * td2;
+    // Out to the chains; `_c` names the per-chain copy of lanes step 5 still uses.
     let (theta_dot_c, theta_ddot_c) = (theta_dot.to_array(), theta_ddot.to_array());
     let (v_pi, a_pi, v_pa, a_pa) = (
         v_pi.to_array(),
