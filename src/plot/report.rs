@@ -25,7 +25,8 @@ pub fn escape(text: &str) -> String {
     out
 }
 
-/// A JSON value as a short text: numbers in at most 6 significant digits, arrays joined.
+/// A JSON value as a short text: numbers in at most 6 significant digits, arrays joined,
+/// objects as "(key value, ...)" (one a motor, say) so no JSON syntax reaches the page.
 fn value_text(value: &Value) -> String {
     match value {
         Value::Number(n) => match (n.as_u64(), n.as_i64(), n.as_f64()) {
@@ -34,7 +35,26 @@ fn value_text(value: &Value) -> String {
             (_, _, Some(f)) => format_float(f),
             _ => n.to_string(),
         },
-        Value::Array(items) => items.iter().map(value_text).collect::<Vec<_>>().join(", "),
+        Value::Array(items) => {
+            let separator = if items.iter().any(Value::is_object) {
+                "; "
+            } else {
+                ", "
+            };
+            items
+                .iter()
+                .map(value_text)
+                .collect::<Vec<_>>()
+                .join(separator)
+        }
+        Value::Object(fields) => format!(
+            "({})",
+            fields
+                .iter()
+                .map(|(k, v)| format!("{k} {}", value_text(v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
         Value::String(s) => s.clone(),
         Value::Null => "—".into(),
         other => other.to_string(),
@@ -194,5 +214,17 @@ mod tests {
         assert_eq!(get("poses"), "580");
         assert_eq!(get("cond"), "min 1.5 at (0, 1); max 2.00000e7 at (2, 3)");
         assert_eq!(get("global_conditioning_index"), "0.032243");
+        // A dynamics summary's lists of objects and objects of objects read as text.
+        let summary = serde_json::json!({
+            "motors": [{"chain": 1, "rms_tau_nm": 2.25}, {"chain": 2, "rms_tau_nm": 0.9540000000000001}],
+            "peak_forces": {"f_a": {"chain": 3, "max_n": 22.5}},
+        });
+        let rows = summary_rows(&summary);
+        let get = |k: &str| rows.iter().find(|r| r.0 == k).unwrap().1.clone();
+        assert_eq!(
+            get("motors"),
+            "(chain 1, rms_tau_nm 2.25); (chain 2, rms_tau_nm 0.954)"
+        );
+        assert_eq!(get("peak_forces"), "f_a: (chain 3, max_n 22.5)");
     }
 }
