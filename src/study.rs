@@ -58,13 +58,38 @@ struct AtlasSection {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RobotSection {
+pub(crate) struct RobotSection {
     /// A preset name or a robot file, relative to the study file.
     #[serde(rename = "use")]
-    robot: String,
+    pub(crate) robot: String,
     mode: Option<String>,
     /// Robot-file keys that replace those of the robot in `use`.
     set: Option<toml::Table>,
+}
+
+impl RobotSection {
+    /// The robot and working mode of a study's `[robot]`, for a study file in `base`
+    /// (map and dynamics studies alike). Errors are whole messages.
+    pub(crate) fn load(&self, base: &Path) -> Result<(Robot, WorkingMode), String> {
+        // A robot file is looked up beside the study unless the name works as it is (a
+        // preset, or a path from the working directory).
+        let spec = if robot_file::load(&self.robot).is_ok() || !base.join(&self.robot).exists() {
+            self.robot.clone()
+        } else {
+            base.join(&self.robot).display().to_string()
+        };
+        let robot = match &self.set {
+            None => robot_file::load(&spec).map_err(|e| format!("`robot.use`: {e}"))?,
+            Some(set) => overridden_robot(&spec, set)?,
+        };
+        let mode = match &self.mode {
+            None => robot.mode,
+            Some(name) => WorkingMode::from_name(name).ok_or_else(|| {
+                format!("`robot.mode` = \"{name}\": use \"elbow-out\" or \"elbow-in\"")
+            })?,
+        };
+        Ok((robot, mode))
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -323,24 +348,7 @@ impl Study {
             )));
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        let robot_spec = &parsed.robot.robot;
-        let spec = if robot_file::load(robot_spec).is_ok() || !base.join(robot_spec).exists() {
-            robot_spec.clone()
-        } else {
-            base.join(robot_spec).display().to_string()
-        };
-        let robot = match &parsed.robot.set {
-            None => robot_file::load(&spec).map_err(|e| fail(format!("`robot.use`: {e}")))?,
-            Some(set) => overridden_robot(&spec, set).map_err(fail)?,
-        };
-        let mode = match &parsed.robot.mode {
-            None => robot.mode,
-            Some(name) => WorkingMode::from_name(name).ok_or_else(|| {
-                fail(format!(
-                    "`robot.mode` = \"{name}\": use \"elbow-out\" or \"elbow-in\""
-                ))
-            })?,
-        };
+        let (robot, mode) = parsed.robot.load(base).map_err(fail)?;
         let sampler =
             sampler(&parsed.sampler, base).map_err(|m| fail(format!("`sampler`: {m}")))?;
         let orientations = match &parsed.orientations {

@@ -25,8 +25,8 @@ use super::trajectory::{Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajecto
 use super::trajectory_csv::{self, SplineEnds};
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;
-use crate::robot::{Robot, Vec3, WorkingMode, file as robot_file};
-use crate::study::{StudyError, name_and_output, overridden_robot, with_suggestion};
+use crate::robot::{Robot, Vec3, WorkingMode};
+use crate::study::{RobotSection, StudyError, name_and_output, with_suggestion};
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -54,15 +54,6 @@ struct DynamicsFile {
     wrench: Option<WrenchSection>,
     #[serde(default)]
     output: OutputSection,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RobotSection {
-    #[serde(rename = "use")]
-    robot: String,
-    mode: Option<String>,
-    set: Option<toml::Table>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -426,24 +417,7 @@ impl DynamicsStudy {
             )));
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        let spec = &parsed.robot.robot;
-        let spec = if robot_file::load(spec).is_ok() || !base.join(spec).exists() {
-            spec.clone()
-        } else {
-            base.join(spec).display().to_string()
-        };
-        let robot = match &parsed.robot.set {
-            None => robot_file::load(&spec).map_err(|e| fail(format!("`robot.use`: {e}")))?,
-            Some(set) => overridden_robot(&spec, set).map_err(&fail)?,
-        };
-        let mode = match &parsed.robot.mode {
-            None => robot.mode,
-            Some(name) => WorkingMode::from_name(name).ok_or_else(|| {
-                fail(format!(
-                    "`robot.mode` = \"{name}\": use \"elbow-out\" or \"elbow-in\""
-                ))
-            })?,
-        };
+        let (robot, mode) = parsed.robot.load(base).map_err(&fail)?;
         let mut mass = robot.mass.clone().ok_or_else(|| {
             fail(format!(
                 "`robot.use`: robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics), or set one with [robot.set.mass]",
