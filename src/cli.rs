@@ -73,8 +73,8 @@ pub struct MapArgs {
     /// Output folder instead of the study's.
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: one per core).
+    #[arg(long, value_parser = parse_threads)]
     pub threads: Option<usize>,
     /// Overwrite an existing output (or a stopped run).
     #[arg(long)]
@@ -108,8 +108,8 @@ pub struct AtlasArgs {
     /// Output folder instead of the study's.
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 (default: one per core).
+    #[arg(long, value_parser = parse_threads)]
     pub threads: Option<usize>,
     /// Overwrite an existing atlas.
     #[arg(long)]
@@ -415,6 +415,19 @@ fn parse_six(text: &str) -> Result<[f64; 6], String> {
             values.len()
         )
     })
+}
+
+/// Most worker threads accepted: more than any machine's cores, and each thread keeps
+/// chunks in flight, so a mistyped count would take the memory with it.
+pub const MAX_THREADS: usize = 1024;
+
+fn parse_threads(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "expected a whole number of threads from 1 to {MAX_THREADS} (leave it out for one per core)"
+        )),
+    }
 }
 
 fn parse_band(text: &str) -> Result<(f64, f64), String> {

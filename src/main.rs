@@ -272,9 +272,6 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     use std::sync::atomic::AtomicBool;
 
     let study = Study::load(&args.study)?;
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
     if args
         .checkpoint_seconds
         .is_some_and(|s| !(s >= 0.0 && s.is_finite()))
@@ -454,9 +451,6 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
 
 fn atlas(args: AtlasArgs) -> Result<ExitCode> {
     let study = hexamap::study::Study::load(&args.study)?;
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
     let options = hexamap::atlas::AtlasOptions {
         folder: args.output.clone(),
         threads: args.threads,
