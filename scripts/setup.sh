@@ -12,7 +12,7 @@ run() {
 }
 
 missing=()
-for p in libhdf5-dev hdf5-tools pkg-config; do
+for p in libhdf5-dev hdf5-tools pkg-config strace; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 need_python=false

@@ -248,6 +248,18 @@ struct Checkpoint {
     csv: Option<CsvPosition>,
     hdf5_segments: Vec<Segment>,
     summary: Summary,
+    /// Set once every chunk is written, before the outputs get their final names: a run
+    /// killed from then on resumes by finishing the names, not by writing again.
+    #[serde(default)]
+    finishing: Option<Finishing>,
+}
+
+/// The last step of a run, from its checkpoint.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct Finishing {
+    /// The HDF5 segment that already is the whole, finished map, to be renamed `map.h5`
+    /// (a run that never closed a segment); without it the segments are joined.
+    finished_segment: Option<String>,
 }
 
 /// What a finished shard leaves for `hexamap merge`.
@@ -640,6 +652,50 @@ impl MapJob<'_> {
         resume: bool,
         estimate: &Estimate,
         stop: &AtomicBool,
+        progress: impl FnMut(u64),
+    ) -> Result<MapOutcome, MapError> {
+        let folder = self.output_folder();
+        if !resume || folder.join(CHECKPOINT).exists() {
+            return self.sweep_and_finish(resume, estimate, stop, progress);
+        }
+        if self.outputs().iter().all(|f| f.exists()) || !Self::has_run_leftovers(&folder) {
+            return self.already_complete(&folder);
+        }
+        // Killed before its first checkpoint: nothing was finished, so it starts again.
+        let mut outcome = self.sweep_and_finish(false, estimate, stop, progress)?;
+        outcome.warnings.insert(
+            0,
+            format!(
+                "'{}' holds a run stopped before its first checkpoint: it started again from the beginning",
+                folder.display()
+            ),
+        );
+        Ok(outcome)
+    }
+
+    /// Whether `folder` is what a run leaves before its first checkpoint: empty (just
+    /// created), or holding the temporary files a run writes before its outputs are
+    /// complete (a `.….partial` file or an HDF5 segment).
+    fn has_run_leftovers(folder: &Path) -> bool {
+        let Ok(entries) = std::fs::read_dir(folder) else {
+            return false;
+        };
+        let names: Vec<String> = entries
+            .flatten()
+            .map(|entry| entry.file_name().to_string_lossy().into_owned())
+            .collect();
+        names.is_empty()
+            || names.iter().any(|name| {
+                name.starts_with(SEGMENT_PREFIX)
+                    || (name.starts_with('.') && name.ends_with(".partial"))
+            })
+    }
+
+    fn sweep_and_finish(
+        &self,
+        resume: bool,
+        estimate: &Estimate,
+        stop: &AtomicBool,
         mut progress: impl FnMut(u64),
     ) -> Result<MapOutcome, MapError> {
         let folder = self.output_folder();
@@ -648,9 +704,6 @@ impl MapJob<'_> {
         let chunks = self.chunk_range();
         let rows = self.row_range();
         let layout = &self.layout;
-        if resume && !checkpoint_path.exists() {
-            return self.already_complete(&folder);
-        }
         let (mut csv, mut segments, mut summary, first_chunk, start_time) = if resume {
             let text =
                 std::fs::read_to_string(&checkpoint_path).map_err(|_| MapError::NoCheckpoint {
@@ -676,6 +729,14 @@ impl MapJob<'_> {
                         saved.next_chunk, chunks.start, chunks.end
                     ),
                 });
+            }
+            if saved.finishing.is_some() && saved.next_chunk == chunks.end {
+                return self
+                    .finish_outputs(&folder, &saved, unix_now(), 0)
+                    .map_err(|error| MapError::Resumable {
+                        folder: folder.clone(),
+                        error: Box::new(error),
+                    });
             }
             let left =
                 (chunks.end - saved.next_chunk) as f64 / (chunks.end - chunks.start).max(1) as f64;
@@ -735,7 +796,6 @@ impl MapJob<'_> {
                 message: e.to_string(),
             })?;
         let sweep = self.sweep(self.chunk_size);
-        let h5_path = folder.join("map.h5");
         let hdf5_error_path = |path: &Path| {
             let path = path.to_path_buf();
             move |cause: std::io::Error| MapError::Io { path, cause }
@@ -781,13 +841,14 @@ impl MapJob<'_> {
                 csv: csv_at,
                 hdf5_segments: segments.clone(),
                 summary: summary.clone(),
+                finishing: None,
             })
         };
         // A checkpoint before the first chunk, so a failure at any point can be resumed.
         checkpoint(first_chunk, &mut csv, &mut current, &mut segments, &summary)?;
         progress((first_chunk * self.chunk_size as u64).min(self.source.len()) - rows.start);
         let resumable_folder = folder.clone();
-        let after_start = || -> Result<MapOutcome, MapError> {
+        let mut after_start = || -> Result<MapOutcome, MapError> {
             let next = sweep.stream(
                 &pool,
                 first_chunk..chunks.end,
@@ -839,76 +900,151 @@ impl MapJob<'_> {
                     unchanged: false,
                 });
             }
-            // Complete: every output gets its final name.
-            let summary_json = summary.to_json();
-            let reachable = summary_json["reachable"].as_u64().unwrap_or(0);
-            let mut files = Vec::new();
-            if let Some(options) = self.hdf5 {
-                let finals = [("reachable_count", AttributeValue::Integer(reachable))];
+            // Complete. Every output is closed and a checkpoint says so before any gets
+            // its final name, so a crash from here on resumes by finishing the names.
+            let mut finished_segment = None;
+            if self.hdf5.is_some() {
                 let whole = segments.is_empty()
                     && current
                         .as_ref()
                         .is_some_and(|(_, from)| *from == chunks.start);
-                if whole {
-                    let (map, from) = current.take().expect("checked");
-                    map.finish(rows.end - rows.start, &finals)?;
-                    let segment = folder.join(format!("{SEGMENT_PREFIX}{from:012}"));
-                    std::fs::rename(&segment, &h5_path).map_err(io_error(&h5_path))?;
-                } else {
-                    if let Some((map, from)) = current.take() {
+                if let Some((map, from)) = current.take() {
+                    let file = format!("{SEGMENT_PREFIX}{from:012}");
+                    if whole {
+                        map.finish(rows.end - rows.start, &self.hdf5_finals(&summary))?;
+                        finished_segment = Some(file);
+                    } else {
                         map.close()?;
                         segments.push(Segment {
-                            file: format!("{SEGMENT_PREFIX}{from:012}"),
+                            file,
                             from,
                             to: chunks.end,
                         });
                     }
-                    let mut joined = self.create_hdf5(&partial(&h5_path), options, start_time)?;
-                    for segment in &segments {
-                        joined
-                            .copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
-                    }
-                    joined.finish(rows.end - rows.start, &finals)?;
-                    std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
-                    for segment in &segments {
-                        let _ = std::fs::remove_file(folder.join(&segment.file));
-                    }
                 }
-                files.push(h5_path);
             }
-            if let Some(csv) = csv {
-                files.extend(csv.finish().map_err(io_error(&folder.join("map.csv")))?);
-            }
-            if let Some(shard) = self.shard {
-                let record = ShardRecord {
-                    digest: digest.clone(),
-                    shard,
-                    pose_count: self.source.len(),
-                    chunk_size: self.chunk_size,
-                    chunks: chunks.clone(),
-                    rows: rows.clone(),
-                    start_time_unix_s: start_time,
-                    summary: summary.clone(),
-                };
-                let path = folder.join(SHARD_RECORD);
-                write_atomically(&path, &serde_json::to_string(&record).expect("JSON"))?;
-                files.push(path);
-            }
-            files.extend(self.write_summary_and_study(&folder, &summary_json)?);
-            let _ = std::fs::remove_file(&checkpoint_path);
-            Ok(MapOutcome {
-                end: SweepEnd::Complete,
-                warnings: self.warnings(&summary_json),
-                summary: summary_json,
-                files,
-                rows_evaluated: rows.end
-                    - (first_chunk * self.chunk_size as u64).min(self.source.len()),
-                unchanged: false,
-            })
+            let csv_at = match csv.take() {
+                Some(csv) => {
+                    let path = csv.current_path();
+                    Some(csv.close().map_err(io_error(&path))?)
+                }
+                None => None,
+            };
+            let finishing = Checkpoint {
+                digest: digest.clone(),
+                pose_count: self.source.len(),
+                chunk_size: self.chunk_size,
+                chunks: chunks.clone(),
+                next_chunk: chunks.end,
+                csv: csv_at,
+                hdf5_segments: segments.clone(),
+                summary: summary.clone(),
+                finishing: Some(Finishing { finished_segment }),
+            };
+            self.write_checkpoint(&finishing)?;
+            let evaluated =
+                rows.end - (first_chunk * self.chunk_size as u64).min(self.source.len());
+            self.finish_outputs(&folder, &finishing, start_time, evaluated)
         };
         after_start().map_err(|error| MapError::Resumable {
             folder: resumable_folder,
             error: Box::new(error),
+        })
+    }
+
+    /// The attributes only a complete map has.
+    fn hdf5_finals(&self, summary: &Summary) -> [(&'static str, AttributeValue); 1] {
+        let reachable = summary.to_json()["reachable"].as_u64().unwrap_or(0);
+        [("reachable_count", AttributeValue::Integer(reachable))]
+    }
+
+    /// Gives every output of a finished run its final name, from its finishing checkpoint,
+    /// then writes the summary and the study and removes the checkpoint. Safe to repeat
+    /// after a crash at any step: a file is renamed only while its temporary name exists,
+    /// and segments are removed only once `map.h5` holds them.
+    fn finish_outputs(
+        &self,
+        folder: &Path,
+        saved: &Checkpoint,
+        start_time: f64,
+        rows_evaluated: u64,
+    ) -> Result<MapOutcome, MapError> {
+        let rows = self.row_range();
+        let summary_json = saved.summary.to_json();
+        let mut files = Vec::new();
+        if let Some(options) = self.hdf5 {
+            let h5_path = folder.join("map.h5");
+            let finished = saved
+                .finishing
+                .as_ref()
+                .and_then(|f| f.finished_segment.as_ref());
+            match finished {
+                Some(file) => {
+                    let segment = folder.join(file);
+                    if segment.exists() {
+                        std::fs::rename(&segment, &h5_path).map_err(io_error(&h5_path))?;
+                    }
+                }
+                // A missing segment was removed after the join was renamed: done.
+                None if saved
+                    .hdf5_segments
+                    .iter()
+                    .all(|s| folder.join(&s.file).exists()) =>
+                {
+                    let mut joined = self.create_hdf5(&partial(&h5_path), options, start_time)?;
+                    for segment in &saved.hdf5_segments {
+                        joined
+                            .copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
+                    }
+                    joined.finish(rows.end - rows.start, &self.hdf5_finals(&saved.summary))?;
+                    std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
+                }
+                None => {}
+            }
+            for segment in &saved.hdf5_segments {
+                let _ = std::fs::remove_file(folder.join(&segment.file));
+            }
+            if !h5_path.exists() {
+                return Err(MapError::Io {
+                    path: h5_path,
+                    cause: std::io::Error::new(
+                        std::io::ErrorKind::NotFound,
+                        "neither the map nor the segments it is joined from are there",
+                    ),
+                });
+            }
+            files.push(h5_path);
+        }
+        if let Some(at) = saved.csv {
+            files.extend(
+                CsvMap::finish_parts(folder, self.part_rows(), at.part)
+                    .map_err(io_error(&folder.join("map.csv")))?,
+            );
+        }
+        if let Some(shard) = self.shard {
+            let record = ShardRecord {
+                digest: saved.digest.clone(),
+                shard,
+                pose_count: self.source.len(),
+                chunk_size: self.chunk_size,
+                chunks: saved.chunks.clone(),
+                rows: rows.clone(),
+                start_time_unix_s: start_time,
+                summary: saved.summary.clone(),
+            };
+            let path = folder.join(SHARD_RECORD);
+            write_atomically(&path, &serde_json::to_string(&record).expect("JSON"))?;
+            files.push(path);
+        }
+        files.extend(self.write_summary_and_study(folder, &summary_json)?);
+        let _ = std::fs::remove_file(folder.join(CHECKPOINT));
+        Ok(MapOutcome {
+            end: SweepEnd::Complete,
+            warnings: self.warnings(&summary_json),
+            summary: summary_json,
+            files,
+            rows_evaluated,
+            unchanged: false,
         })
     }
 

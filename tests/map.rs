@@ -1311,3 +1311,119 @@ fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
     assert!(joined == want, "the parts do not join into the whole map");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A grid of three chunks, for runs killed at chosen system calls.
+const THREE_CHUNKS: &str = r#"
+version = 1
+name = "small-grid"
+[robot]
+use = "paper"
+[sampler]
+kind = "grid"
+fixed = [0, 0, 0, 0, 0, 0]
+[[sampler.axis]]
+coordinate = "z"
+from = -700
+to = -300
+steps = 12
+[[sampler.axis]]
+coordinate = "y"
+from = -250
+to = 250
+steps = 25
+[[sampler.axis]]
+coordinate = "x"
+from = -250
+to = 250
+steps = 40
+[output]
+formats = ["csv", "hdf5"]
+[output.csv]
+split = true
+part_rows = 5000
+"#;
+
+/// `kill -9` at any moment, the last steps included (renaming the outputs, removing the
+/// segments, writing the summary): strace delivers SIGKILL at the n-th rename, then the
+/// n-th unlink, of a run, for every n until the run gets through; each killed run is
+/// resumed, and must end with exactly the files of an uninterrupted run.
+#[test]
+fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
+    let dir = temp_dir("kill-at-syscall");
+    let study = dir.join("small.toml");
+    std::fs::write(&study, THREE_CHUNKS).unwrap();
+    let reference = dir.join("reference");
+    let run = run_map(
+        &study,
+        &reference,
+        &["--checkpoint-seconds", "0", "--no-plots"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let files = |folder: &Path| {
+        let mut names: Vec<String> = std::fs::read_dir(folder)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    let parts = ["map-001.csv", "map-002.csv", "map-003.csv"];
+    assert!(
+        files(&reference).iter().any(|f| f == parts[2]),
+        "{:?}",
+        files(&reference)
+    );
+    let mut kills = 0;
+    for calls in ["rename,renameat,renameat2", "unlink,unlinkat"] {
+        for n in 1.. {
+            let out = dir.join(format!("killed-{}-{n}", &calls[..6]));
+            let traced = std::process::Command::new("strace")
+                .args(["-f", "-qq", "-o", "/dev/null", "-e"])
+                .arg(format!("inject={calls}:signal=KILL:when={n}"))
+                .arg(assert_cmd::cargo::cargo_bin("hexamap"))
+                .args([
+                    "map",
+                    study.to_str().unwrap(),
+                    "--output",
+                    out.to_str().unwrap(),
+                ])
+                .args(["--quiet", "--no-plots", "--checkpoint-seconds", "0"])
+                .output()
+                .expect("strace runs (scripts/setup.sh installs it)");
+            if traced.status.success() {
+                assert!(n > 3, "{calls}: only {n} calls: the run was never killed");
+                break;
+            }
+            kills += 1;
+            let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
+            if !out.exists() {
+                // Killed before its folder was made (checking the parent is writable).
+                let message = String::from_utf8_lossy(&resumed.stderr);
+                assert!(message.contains("run without --resume"), "{message}");
+                continue;
+            }
+            assert!(
+                resumed.status.success(),
+                "{calls} #{n}: resume failed: {}",
+                String::from_utf8_lossy(&resumed.stderr)
+            );
+            assert_eq!(files(&out), files(&reference), "{calls} #{n}");
+            for name in parts.iter().chain(&["summary.json"]) {
+                assert!(
+                    std::fs::read(out.join(name)).unwrap()
+                        == std::fs::read(reference.join(name)).unwrap(),
+                    "{calls} #{n}: {name} differs"
+                );
+            }
+            same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    }
+    assert!(kills >= 10, "{kills} kills");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -280,13 +280,37 @@ impl CsvMap {
     }
 
     /// Flushes, syncs and renames every part to its final name; returns the final paths.
-    pub fn finish(mut self) -> std::io::Result<Vec<PathBuf>> {
+    pub fn finish(self) -> std::io::Result<Vec<PathBuf>> {
+        let (folder, part_rows) = (self.folder.clone(), self.part_rows);
+        let at = self.close()?;
+        Self::finish_parts(&folder, part_rows, at.part)
+    }
+
+    /// Flushes and syncs the map, still under its temporary names, and returns where it
+    /// ends; [`CsvMap::finish_parts`] then gives it its final names.
+    pub fn close(mut self) -> std::io::Result<CsvPosition> {
         self.out.flush()?;
         self.out.get_ref().sync_all()?;
+        self.at.bytes = self.out.get_ref().metadata()?.len();
+        Ok(self.at)
+    }
+
+    /// Renames parts 1 ..= `parts` of a closed map in `folder` to their final names. A
+    /// part already renamed (a crash in between) is taken as it is, so this can be
+    /// repeated.
+    pub fn finish_parts(
+        folder: &Path,
+        part_rows: Option<u64>,
+        parts: u32,
+    ) -> std::io::Result<Vec<PathBuf>> {
         let mut files = Vec::new();
-        for part in 1..=self.at.part {
-            let path = Self::path_of(&self.folder, self.part_rows, part);
-            std::fs::rename(partial(&path), &path)?;
+        for part in 1..=parts {
+            let path = Self::path_of(folder, part_rows, part);
+            match std::fs::rename(partial(&path), &path) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound && path.exists() => {}
+                Err(e) => return Err(e),
+            }
             files.push(path);
         }
         Ok(files)
