@@ -97,6 +97,10 @@ impl<'a> MapJob<'a> {
                 deflate_level: study.deflate_level,
             }),
             study_text: study.text.clone(),
+            inputs_digest: match &study.sampler {
+                crate::sampling::Sampler::List(_) => poses_digest(&study.sampler),
+                _ => String::new(),
+            },
             threads: options
                 .threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
@@ -137,6 +141,9 @@ pub struct MapJob<'a> {
     pub hdf5: Option<Hdf5Options>,
     /// The study file's text, kept beside the outputs for reproducibility.
     pub study_text: String,
+    /// A digest of what the run reads besides the study text: a list sampler's poses, so
+    /// that an edited list file is noticed on resume and merge as an edited study is.
+    pub inputs_digest: String,
     pub threads: usize,
     pub chunk_size: usize,
     pub force: bool,
@@ -175,7 +182,7 @@ pub enum MapError {
     #[error("checkpoint '{path}' cannot be read ({message}): start over with --force")]
     BadCheckpoint { path: PathBuf, message: String },
     #[error(
-        "the study, robot or settings changed since the run in '{folder}' was stopped: resuming would mix two studies; start over with --force"
+        "the study (or its pose list), robot or settings changed since the run in '{folder}' was stopped: resuming would mix two studies; start over with --force"
     )]
     Changed { folder: PathBuf },
     #[error("the map needs about {} but '{}' has {} free: free some space, write elsewhere with --output, or shrink the study", size(*needed), folder.display(), size(*available))]
@@ -298,6 +305,21 @@ fn digest(parts: &[&str]) -> String {
         for byte in part.bytes().chain([0xff]) {
             hash ^= u64::from(byte);
             hash = hash.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("{hash:016x}")
+}
+
+/// [`digest`] of every pose of `source`, bit for bit.
+fn poses_digest(source: &dyn PoseSource) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for i in 0..source.len() {
+        let pose = source.pose(i);
+        for v in pose.position.iter().chain(pose.rpy.iter()) {
+            for byte in v.to_bits().to_le_bytes() {
+                hash ^= u64::from(byte);
+                hash = hash.wrapping_mul(0x0100_0000_01b3);
+            }
         }
     }
     format!("{hash:016x}")
@@ -558,6 +580,7 @@ impl MapJob<'_> {
         let robot = crate::robot::show::to_toml(self.robot);
         digest(&[
             &self.study_text,
+            &self.inputs_digest,
             &robot,
             self.mode.name(),
             &format!("{:?}", self.settings),
@@ -1230,6 +1253,7 @@ impl MapJob<'_> {
             csv_part_rows: self.csv_part_rows,
             hdf5: self.hdf5,
             study_text: self.study_text.clone(),
+            inputs_digest: self.inputs_digest.clone(),
             threads: self.threads,
             chunk_size: self.chunk_size,
             force: self.force,

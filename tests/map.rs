@@ -1427,3 +1427,63 @@ fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
     assert!(kills >= 10, "{kills} kills");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A list sampler's poses are part of the run: a list file edited between a stop and
+/// `--resume` (same rows count, one value changed) is refused as an edited study is.
+#[test]
+fn an_edited_pose_list_is_refused_on_resume() {
+    let dir = temp_dir("edited-list");
+    let mut list = String::from("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n");
+    for k in 0..12_000 {
+        list += &format!("{},{},-450,0,0,0\n", k % 100, k / 100);
+    }
+    std::fs::write(dir.join("poses.csv"), &list).unwrap();
+    let study = dir.join("list.toml");
+    std::fs::write(
+        &study,
+        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"list\"\nfile = \"poses.csv\"\n[output]\nformats = [\"csv\"]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    // Killed at its third checkpoint's rename: two chunks of three are done.
+    let killed = std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null", "-e"])
+        .arg("inject=rename,renameat,renameat2:signal=KILL:when=3")
+        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
+        .args([
+            "map",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .args([
+            "--quiet",
+            "--no-plots",
+            "--checkpoint-seconds",
+            "0",
+            "--threads",
+            "1",
+        ])
+        .output()
+        .expect("strace runs (scripts/setup.sh installs it)");
+    assert!(!killed.status.success());
+    assert!(out.join(hexamap::map::CHECKPOINT).exists());
+    std::fs::write(
+        dir.join("poses.csv"),
+        list.replacen("\n5,0,-450", "\n5,0,-451", 1),
+    )
+    .unwrap();
+    let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
+    assert_eq!(resumed.status.code(), Some(2), "{resumed:?}");
+    let message = String::from_utf8_lossy(&resumed.stderr);
+    assert!(message.contains("changed since the run"), "{message}");
+    // The list as it was resumes.
+    std::fs::write(dir.join("poses.csv"), &list).unwrap();
+    let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
