@@ -316,19 +316,22 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     if !args.quiet {
         let mut sizes = Vec::new();
         if job.csv {
-            sizes.push(format!("{:.1} MB of CSV", estimate.bytes as f64 / 1e6));
+            sizes.push(format!("{} of CSV", hexamap::map::size(estimate.bytes)));
         }
         if job.hdf5.is_some() {
             sizes.push(format!(
-                "{:.1} MB of HDF5",
-                estimate.hdf5_bytes as f64 / 1e6
+                "{} of HDF5",
+                hexamap::map::size(estimate.hdf5_bytes)
             ));
         }
+        if sizes.is_empty() {
+            sizes.push("no map file (formats = [], the summary only)".into());
+        }
         eprintln!(
-            "estimated: {} rows, {}, {:.1} s",
+            "estimated: {} rows, {}, {}",
             estimate.rows,
             sizes.join(", "),
-            estimate.seconds
+            hexamap::map::duration(estimate.seconds)
         );
     }
     if let Some(warning) = job.spreadsheet_warning() {

@@ -14,9 +14,10 @@ use crate::io::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
 use crate::io::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
 use crate::io::{Layout, partial};
 use crate::metrics::MetricSettings;
+use crate::reduce::OrientationSet;
 use crate::robot::{Robot, WorkingMode};
 use crate::summary::{GridShape, Summary};
-use crate::sweep::{ChunkEncoder, ChunkSink, Flow, PoseSource, Sweep, SweepEnd};
+use crate::sweep::{Chunk, ChunkEncoder, ChunkSink, Flow, PoseSource, Sweep, SweepEnd};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -223,7 +224,8 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
 }
 
 /// A size for people: `2.5 MB`, `512 kB`, `1.2 GB`.
-fn size(bytes: u64) -> String {
+/// A byte count as people read it: "498.3 MB", "110 kB" (rounded up below 1 MB).
+pub fn size(bytes: u64) -> String {
     let b = bytes as f64;
     if b >= 1e9 {
         format!("{:.1} GB", b / 1e9)
@@ -231,6 +233,18 @@ fn size(bytes: u64) -> String {
         format!("{:.1} MB", b / 1e6)
     } else {
         format!("{:.0} kB", (b / 1e3).ceil())
+    }
+}
+
+/// A duration as people read it: "0.4 s", "2 min 5 s", "8.5 h".
+pub fn duration(seconds: f64) -> String {
+    if seconds < 60.0 {
+        format!("{seconds:.1} s")
+    } else if seconds < 3600.0 {
+        let whole = seconds.round() as u64;
+        format!("{} min {} s", whole / 60, whole % 60)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
     }
 }
 
@@ -349,10 +363,25 @@ pub struct Estimate {
     pub seconds: f64,
 }
 
-/// Rows (poses or positions) evaluated to estimate a run, in blocks of consecutive rows.
-const ESTIMATE_SAMPLES: u64 = 1024;
-const ESTIMATE_BLOCK: u64 = 64;
-const ESTIMATE_POSES: u64 = 100_000;
+/// Rows sampled to estimate a per-pose run, in blocks of eight (the evaluator's batch),
+/// and positions sampled to estimate a reduced one, each over its orientations thinned to
+/// keep the sample near [`ESTIMATE_POSES`] poses: well under a second either way.
+const ESTIMATE_ROWS: u64 = 2048;
+const ESTIMATE_BLOCK: u64 = 8;
+const ESTIMATE_POSITIONS: u64 = 64;
+const ESTIMATE_POSES: u64 = 200_000;
+
+/// Where sample `k` of `count` falls in `0..blocks`: every block when there are no more
+/// than `count`, else the golden-ratio sequence, which spreads the samples evenly without
+/// locking onto a grid's rows or planes the way a fixed stride can.
+fn sample_block(k: u64, count: u64, blocks: u64) -> u64 {
+    if blocks <= count {
+        return k;
+    }
+    let golden = 0.618_033_988_749_894_9;
+    let at = (0.5 + k as f64 * golden).fract();
+    ((at * blocks as f64) as u64).min(blocks - 1)
+}
 
 impl MapJob<'_> {
     fn sweep(&self, chunk_size: usize) -> Sweep<'_> {
@@ -399,38 +428,74 @@ impl MapJob<'_> {
         }
     }
 
-    /// Evaluates an evenly spread sample of the study on this thread and scales it up:
-    /// the output size and the run time, before anything is written.
+    /// Evaluates a sample of this job's rows spread over all of them, on this thread, and
+    /// scales it up: the output size and the run time, before anything is written. A
+    /// reduced row's sample runs over every n-th orientation, its time scaled by n.
     pub fn estimate(&self) -> Estimate {
-        let rows = self.row_range().end - self.row_range().start;
-        let all = self.source.len();
-        // Blocks of consecutive rows, so the sample runs on the batched path as the sweep
-        // does, spread evenly over the study; about half a million poses at most, so the
-        // estimate takes well under a second.
-        let poses_per_row = self.orientations.map_or(1, |set| set.len() as u64);
-        let budget = (ESTIMATE_POSES / poses_per_row).clamp(8, ESTIMATE_SAMPLES);
-        let block = ESTIMATE_BLOCK.min(budget).min(all.max(1));
-        let blocks = (all / block).clamp(1, budget / block);
-        let sweep = self.sweep(block as usize);
-        let hdf5 = self
-            .hdf5
-            .map(|o| Hdf5Encoder::new(&self.layout, all, block as usize, o.deflate_level));
-        let started = std::time::Instant::now();
-        let (mut bytes, mut hdf5_bytes) = (0, 0);
-        let chunk_count = sweep.chunk_count();
-        for k in 0..blocks {
-            let chunk = sweep.chunk(k * chunk_count / blocks);
-            if self.csv {
-                bytes += crate::io::csv::encode_rows(&self.layout, &chunk).len() as u64;
-            }
-            if let Some(encoder) = &hdf5 {
-                hdf5_bytes += encoder.encode(&chunk).len() as u64;
-            }
-        }
-        let sampled = (blocks * block).min(all.max(1));
-        let per_row = started.elapsed().as_secs_f64() / sampled as f64;
+        let range = self.row_range();
+        let rows = range.end - range.start;
         let header = if self.csv { 4096 } else { 0 };
         let metadata = if self.hdf5.is_some() { 1 << 20 } else { 0 };
+        let (thinned, time_scale) = match self.orientations {
+            None => (None, 1.0),
+            Some(set) => {
+                let every = (set.len() as u64 * ESTIMATE_POSITIONS)
+                    .div_ceil(ESTIMATE_POSES)
+                    .max(1) as usize;
+                let kept: Vec<[f64; 3]> = set.as_slice().iter().step_by(every).copied().collect();
+                let scale = set.len() as f64 / kept.len() as f64;
+                let subset = OrientationSet::from_list(kept).expect("a subset of a valid set");
+                (Some(subset), scale)
+            }
+        };
+        let (block, wanted) = match thinned {
+            None => (ESTIMATE_BLOCK, ESTIMATE_ROWS / ESTIMATE_BLOCK),
+            Some(_) => (1, ESTIMATE_POSITIONS),
+        };
+        let blocks = rows.div_ceil(block);
+        let count = wanted.min(blocks);
+        if count == 0 {
+            return Estimate {
+                rows,
+                bytes: header,
+                hdf5_bytes: metadata,
+                seconds: 0.0,
+            };
+        }
+        let sweep = Sweep {
+            orientations: thinned.as_ref(),
+            ..self.sweep(block as usize)
+        };
+        // The sampled rows, evaluated block by block, then encoded as one chunk: closer to
+        // a real chunk's compression than many small ones.
+        let started = std::time::Instant::now();
+        let mut sample = Chunk {
+            first: 0,
+            poses: Vec::new(),
+            results: Vec::new(),
+            reduced: Vec::new(),
+        };
+        for k in 0..count {
+            let row = range.start + sample_block(k, count, blocks) * block;
+            let chunk = sweep.chunk(row / block);
+            sample.poses.extend(chunk.poses);
+            sample.results.extend(chunk.results);
+            sample.reduced.extend(chunk.reduced);
+        }
+        let evaluating = started.elapsed().as_secs_f64() * time_scale;
+        let started = std::time::Instant::now();
+        let sampled = sample.poses.len() as u64;
+        let bytes = if self.csv {
+            crate::io::csv::encode_rows(&self.layout, &sample).len() as u64
+        } else {
+            0
+        };
+        let hdf5_bytes = self.hdf5.map_or(0, |o| {
+            let encoder =
+                Hdf5Encoder::new(&self.layout, sampled, sampled as usize, o.deflate_level);
+            encoder.encode(&sample).len() as u64
+        });
+        let per_row = (evaluating + started.elapsed().as_secs_f64()) / sampled as f64;
         Estimate {
             rows,
             bytes: bytes * rows / sampled + header,

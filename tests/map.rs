@@ -1487,3 +1487,67 @@ fn an_edited_pose_list_is_refused_on_resume() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Bytes from a size as `map` prints it ("7.4 MB", "312 kB").
+fn printed_bytes(text: &str) -> f64 {
+    let (number, unit) = text.trim().split_once(' ').expect("a number and a unit");
+    let scale = match unit {
+        "kB" => 1e3,
+        "MB" => 1e6,
+        "GB" => 1e9,
+        other => panic!("unit {other} in {text}"),
+    };
+    number.parse::<f64>().unwrap() * scale
+}
+
+/// The estimate printed before a run is close to the CSV it then writes, for a per-pose
+/// slice whose reachable region is a fraction of the grid and for a reduced study whose
+/// estimate thins the orientations: the disk-space check relies on it.
+#[test]
+fn the_printed_estimate_is_close_to_the_map_written() {
+    let dir = temp_dir("estimate");
+    let slice = "[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"y\"\nfrom = -600\nto = 600\nsteps = 121\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -600\nto = 600\nsteps = 121\n";
+    let reduced = "[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -800\nto = -300\nsteps = 6\n[[sampler.axis]]\ncoordinate = \"y\"\nfrom = -400\nto = 400\nsteps = 6\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -400\nto = 400\nsteps = 6\n[orientations]\nroll = [-20, 20, 15]\npitch = [-20, 20, 15]\nyaw = [-20, 20, 15]\n";
+    for (name, sampler) in [("slice", slice), ("reduced", reduced)] {
+        let study = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &study,
+            format!(
+                "version = 1\n[robot]\nuse = \"paper\"\n{sampler}[output]\nformats = [\"csv\"]\n"
+            ),
+        )
+        .unwrap();
+        let out = dir.join(name);
+        let run = hexamap()
+            .args([
+                "map",
+                study.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .arg("--no-plots")
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        let line = stderr
+            .lines()
+            .find(|l| l.starts_with("estimated:"))
+            .unwrap_or_else(|| panic!("no estimate in {stderr}"));
+        let csv = line
+            .split(", ")
+            .find_map(|part| part.strip_suffix(" of CSV"))
+            .unwrap_or_else(|| panic!("no CSV size in {line}"));
+        let estimated = printed_bytes(csv);
+        let real = std::fs::metadata(out.join("map.csv")).unwrap().len() as f64;
+        assert!(
+            (estimated / real - 1.0).abs() < 0.15,
+            "{name}: estimated {estimated} bytes, wrote {real}: {line}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
