@@ -46,8 +46,11 @@ out_args=()
 [[ -n $output ]] && out_args=(--output "$output")
 
 # Where the study writes (printed by hexamap; also where the Slurm logs go).
+# As hexamap chooses it: [output] folder, else output/<name> (the study's top-level name,
+# before any [section]), else output/<file name without .toml>.
 folder=${output:-$(sed -n 's/^folder *= *"\(.*\)"/\1/p' "$study" | head -1)}
-folder=${folder:-output/$(basename "$study" .toml)}
+name=$(awk '/^[[:space:]]*\[/ { exit } match($0, /^name *= *"[^"]*"/) { sub(/^name *= *"/, ""); sub(/".*$/, ""); print; exit }' "$study")
+folder=${folder:-output/${name:-$(basename "$study" .toml)}}
 mkdir -p "$folder/slurm-logs"
 
 # Shards already finished are not rerun.

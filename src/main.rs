@@ -1,5 +1,30 @@
 //! The `hexamap` binary: parse, run, report, exit code.
 
+/// `eprintln!` that cannot panic: a closed stderr (a log pipe gone, `2>&1 | head`) must
+/// not stop a run or replace its exit code.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// `println!` that cannot panic, for the same reason.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// `print!` that cannot panic, for the same reason.
+macro_rules! put {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 mod cli;
 mod progress;
 
@@ -20,7 +45,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            note!("error: {error:#}");
             ExitCode::from(2)
         }
     }
@@ -41,7 +66,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             command: RobotCommand::Show { robot, toml },
         } => {
             let robot = file::load(&robot)?;
-            print!(
+            put!(
                 "{}",
                 if toml {
                     show::to_toml(&robot)
@@ -55,7 +80,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             command: RobotCommand::List,
         } => {
             for name in presets::PRESET_NAMES {
-                println!("{name}");
+                say!("{name}");
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -75,9 +100,9 @@ fn dynamics_study(path: &std::path::Path, args: &cli::DynamicsArgs) -> Result<Ex
     };
     let (_, summary, files) = run::run_study(&study, &options)?;
     if !args.quiet {
-        print!("{}", run::summary_text(&study, &summary));
+        put!("{}", run::summary_text(&study, &summary));
         for file in &files {
-            println!("wrote {}", file.display());
+            say!("wrote {}", file.display());
         }
     }
     if !args.no_plots {
@@ -146,13 +171,13 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
             .context("writing the time series")?;
         let summary = dynamics::run::summarise(&series);
         for (j, ((peak, at), rms)) in summary.peak_tau.iter().zip(&summary.rms_tau).enumerate() {
-            eprintln!(
+            note!(
                 "motor {}: peak |tau| {peak:.4} N·m at t = {at:.4} s, RMS {rms:.4} N·m",
                 j + 1
             );
         }
         for (t, status) in &summary.failed {
-            eprintln!("t = {t} s: no dynamics ({status})");
+            note!("t = {t} s: no dynamics ({status})");
         }
         return Ok(if summary.failed.is_empty() {
             ExitCode::SUCCESS
@@ -179,12 +204,12 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
         check: check.as_ref(),
     };
     if args.json {
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&report.json()).context("writing JSON")?
         );
     } else {
-        print!("{}", report.text());
+        put!("{}", report.text());
     }
     Ok(if result.is_ok() {
         ExitCode::SUCCESS
@@ -227,12 +252,12 @@ fn pose(args: PoseArgs) -> Result<ExitCode> {
         result: &result,
     };
     if args.json {
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&report.json()).context("writing JSON")?
         );
     } else {
-        print!("{}", report.text());
+        put!("{}", report.text());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -252,12 +277,12 @@ fn fk(args: FkArgs) -> Result<ExitCode> {
     let result = forward_kinematics(&robot, &theta, &guess, &options);
     let ok = result.is_ok();
     if args.json {
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&report::fk_json(&result)).context("writing JSON")?
         );
     } else {
-        print!("{}", report::fk_text(&result));
+        put!("{}", report::fk_text(&result));
     }
     Ok(if ok {
         ExitCode::SUCCESS
@@ -290,7 +315,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     let rows = job.row_range();
     let total = rows.end - rows.start;
     if !args.quiet {
-        eprintln!(
+        note!(
             "study {}: {} {} ({} sampler){}, robot {} ({}), {} threads -> {}",
             study.name,
             total,
@@ -327,7 +352,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         if sizes.is_empty() {
             sizes.push("no map file (formats = [], the summary only)".into());
         }
-        eprintln!(
+        note!(
             "estimated: {} rows, {}, {}",
             estimate.rows,
             sizes.join(", "),
@@ -335,9 +360,14 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         );
     }
     if let Some(warning) = job.spreadsheet_warning() {
-        eprintln!("warning: {warning}");
+        note!("warning: {warning}");
     }
-    let mut progress = Progress::new(total, "rows", args.quiet);
+    let mut progress = Progress::new(total, "rows", args.quiet).with_poses_per_unit(
+        study
+            .orientations
+            .as_ref()
+            .map_or(1, |set| set.len() as u64),
+    );
     static STOP: AtomicBool = AtomicBool::new(false);
     ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::Relaxed))
         .context("installing the Ctrl-C / SIGTERM handler")?;
@@ -345,7 +375,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     let outcome = job.run(args.resume, &estimate, &STOP, |done| progress.set(done))?;
     progress.finish();
     if let hexamap::sweep::SweepEnd::Stopped { next } = outcome.end {
-        eprintln!(
+        note!(
             "stopped after {} of {total} rows; continue with: hexamap map {} --resume{}{}",
             next - rows.start,
             args.study.display(),
@@ -361,7 +391,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     }
     if !args.quiet && outcome.rows_evaluated > 0 {
         let seconds = started.elapsed().as_secs_f64();
-        eprintln!(
+        note!(
             "done in {seconds:.2} s ({:.0} rows/s{})",
             outcome.rows_evaluated as f64 / seconds,
             if outcome.rows_evaluated < total {
@@ -382,7 +412,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     if let Some(shard) = args.shard
         && !args.quiet
     {
-        eprintln!(
+        note!(
             "shard {}/{} done; when every shard is, join them with: hexamap merge {}{}",
             shard.index,
             shard.count,
@@ -399,14 +429,14 @@ fn map(args: MapArgs) -> Result<ExitCode> {
 /// Prints a finished map's warnings (always), files and headline figures.
 fn report_outcome(outcome: &hexamap::map::MapOutcome, quiet: bool) {
     for warning in &outcome.warnings {
-        eprintln!("warning: {warning}");
+        note!("warning: {warning}");
     }
     if quiet {
         return;
     }
     let verb = if outcome.unchanged { "kept" } else { "wrote" };
     for file in &outcome.files {
-        eprintln!("{verb} {}", file.display());
+        note!("{verb} {}", file.display());
     }
     let s = &outcome.summary;
     for key in [
@@ -425,10 +455,10 @@ fn report_outcome(outcome: &hexamap::map::MapOutcome, quiet: bool) {
         "det_jx_sign_change_edges",
     ] {
         if let Some(value) = s.get(key) {
-            println!("{key:<28} {value}");
+            say!("{key:<28} {value}");
         }
     }
-    println!("(every per-DOF extreme and where it occurs: summary.json)");
+    say!("(every per-DOF extreme and where it occurs: summary.json)");
 }
 
 fn merge(args: MergeArgs) -> Result<ExitCode> {
@@ -467,14 +497,14 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
             .with_context(|| format!("atlas of '{}'", args.study.display()))?;
     progress.finish();
     if !args.quiet {
-        eprintln!(
+        note!(
             "done in {:.2} s (nodes {:.2} s, refinement {:.2} s)",
             started.elapsed().as_secs_f64(),
             atlas.seconds_nodes,
             atlas.seconds_refining
         );
         for file in &files {
-            eprintln!("wrote {}", file.display());
+            note!("wrote {}", file.display());
         }
         for key in [
             "nodes",
@@ -485,7 +515,7 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
             "near_singular",
         ] {
             if let Some(value) = summary.get(key) {
-                println!("{key:<16} {value}");
+                say!("{key:<16} {value}");
             }
         }
     }
@@ -508,7 +538,7 @@ fn report_pictures(
     let pictures = match pictures {
         Ok(pictures) => pictures,
         Err(error) => {
-            eprintln!("warning: no pictures (the data are written): {error}");
+            note!("warning: no pictures (the data are written): {error}");
             return;
         }
     };
@@ -516,13 +546,13 @@ fn report_pictures(
         return;
     }
     for note in &pictures.notes {
-        eprintln!("note: {note}");
+        note!("note: {note}");
     }
     for picture in &pictures.pictures {
-        eprintln!("wrote {}", picture.path.display());
+        note!("wrote {}", picture.path.display());
     }
     if let Some(report) = &pictures.report {
-        eprintln!("wrote {}", report.display());
+        note!("wrote {}", report.display());
     }
 }
 
@@ -545,12 +575,12 @@ fn plot(args: PlotArgs) -> Result<ExitCode> {
     };
     let outcome = hexamap::plot::heatmap::plot_map(&options)?;
     for note in &outcome.notes {
-        eprintln!("note: {note}");
+        note!("note: {note}");
     }
     if options.atlas.is_some() {
-        eprintln!("{} atlas points on the slice", outcome.points);
+        note!("{} atlas points on the slice", outcome.points);
     }
-    eprintln!("wrote {}", outcome.output.display());
+    note!("wrote {}", outcome.output.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -574,7 +604,7 @@ fn plot_dynamics(args: cli::PlotDynamicsArgs) -> Result<ExitCode> {
         args.forces_size,
     )?;
     for file in files {
-        eprintln!("wrote {}", file.display());
+        note!("wrote {}", file.display());
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -602,17 +632,20 @@ fn plot_fig3(args: cli::PlotFig3Args) -> Result<ExitCode> {
     )?;
     for snapshot in &data.snapshots {
         let e = &snapshot.ellipsoid;
-        println!(
+        say!(
             "s = {:.3} mm: fe_min {:.6}, fe_mid {:.6}, fe_max {:.6} (N per N·m)",
-            snapshot.s_mm, e.semi_axes[0], e.semi_axes[1], e.semi_axes[2]
+            snapshot.s_mm,
+            e.semi_axes[0],
+            e.semi_axes[1],
+            e.semi_axes[2]
         );
     }
     for s in data.parallel_singularities() {
-        println!("det_jx_n changes sign at s = {s:.3} mm (type II)");
+        say!("det_jx_n changes sign at s = {s:.3} mm (type II)");
     }
-    println!("{}", data.scale_text());
+    say!("{}", data.scale_text());
     for file in files {
-        eprintln!("wrote {}", file.display());
+        note!("wrote {}", file.display());
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -2,7 +2,7 @@
 //! every few seconds otherwise (logs, batch jobs), nothing with --quiet.
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::time::{Duration, Instant};
 
 /// Seconds between plain progress lines.
@@ -14,6 +14,10 @@ pub struct Progress {
     last_line: Instant,
     total: u64,
     unit: &'static str,
+    /// The first count seen and when: a resumed run's rate counts only its own work.
+    start: Option<(u64, Instant)>,
+    /// Poses a unit stands for (a reduced row's orientations), shown as poses/s.
+    poses_per_unit: u64,
 }
 
 impl Progress {
@@ -34,14 +38,50 @@ impl Progress {
             last_line: Instant::now(),
             total,
             unit,
+            start: None,
+            poses_per_unit: 1,
         }
+    }
+
+    /// Each unit stands for `poses` poses (a reduced row's orientations): plain lines then
+    /// give poses/s too.
+    pub fn with_poses_per_unit(mut self, poses: u64) -> Progress {
+        self.poses_per_unit = poses.max(1);
+        self
+    }
+
+    /// A plain progress line: done, percentage, rate and time left.
+    fn line(&self, done: u64) -> String {
+        let mut text = format!("{done}/{} {}", self.total, self.unit);
+        if self.total > 0 {
+            text += &format!(" ({:.1} %)", 100.0 * done as f64 / self.total as f64);
+        }
+        if let Some((first, at)) = self.start {
+            let seconds = at.elapsed().as_secs_f64();
+            let rate = (done - first.min(done)) as f64 / seconds;
+            if seconds > 0.0 && rate > 0.0 {
+                text += &format!(", {rate:.0} {}/s", self.unit);
+                if self.poses_per_unit > 1 {
+                    text += &format!(" ({:.0} poses/s)", rate * self.poses_per_unit as f64);
+                }
+                if done < self.total {
+                    let left = (self.total - done) as f64 / rate;
+                    text += &format!(", ETA {}", hexamap::map::duration(left));
+                }
+            }
+        }
+        text
     }
 
     /// `done` units are finished.
     pub fn set(&mut self, done: u64) {
         self.bar.set_position(done);
+        if self.start.is_none() {
+            self.start = Some((done, Instant::now()));
+        }
         if self.plain && (self.last_line.elapsed() >= LINE_EVERY || done == self.total) {
-            eprintln!("{done}/{} {}", self.total, self.unit);
+            // A closed stderr (a log pipe gone) must not stop the run.
+            let _ = writeln!(std::io::stderr(), "{}", self.line(done));
             self.last_line = Instant::now();
         }
     }

@@ -1105,6 +1105,40 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Without an output folder on its command line or in the study, the script looks where
+/// hexamap writes: `output/<name>` for a study with a top-level `name`.
+#[test]
+fn slurm_array_script_finds_the_folder_of_a_named_study() {
+    let dir = temp_dir("slurm-name");
+    let name = format!("slurm-name-{}", std::process::id());
+    let study = dir.join("file-stem.toml");
+    std::fs::write(
+        &study,
+        format!("version = 1\nname = \"{name}\"\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = 0\nto = 10\nsteps = 3\n"),
+    )
+    .unwrap();
+    let dry = std::process::Command::new("bash")
+        .arg(repo("scripts/slurm-array.sh"))
+        .args([study.to_str().unwrap(), "2"])
+        .env("HEXAMAP_DRY_RUN", "1")
+        .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(repo(&format!("output/{name}")));
+    assert!(
+        dry.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dry.stderr)
+    );
+    let commands = String::from_utf8_lossy(&dry.stdout);
+    assert!(
+        commands.contains(&format!("outputs in output/{name}")),
+        "{commands}"
+    );
+    assert!(!commands.contains("output/file-stem"), "{commands}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
     let dir = temp_dir("unreachable");
@@ -1548,6 +1582,54 @@ fn the_printed_estimate_is_close_to_the_map_written() {
             (estimated / real - 1.0).abs() < 0.15,
             "{name}: estimated {estimated} bytes, wrote {real}: {line}"
         );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Grid and path points stand for the round values of their study: a 10 mm grid from
+/// -860 mm and a 1.2° roll axis (which computed in SI gave `-330.00000000000006` and
+/// `-22.799999999999997`), and a path in 0.5 mm steps, are written as round numbers in
+/// the CSV and in the HDF5 map.
+#[test]
+fn grid_and_path_coordinates_are_written_as_the_round_values_they_stand_for() {
+    let dir = temp_dir("round");
+    let grid = "[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -860\nto = 300\nstep = 10\n[[sampler.axis]]\ncoordinate = \"roll\"\nfrom = -24\nto = 24\nsteps = 41\n";
+    let path = "[sampler]\nkind = \"path\"\nfrom = [-50, 10, -450, 0, -3, 0]\nto = [50, 10, -350, 0, 3, 0]\npoints = 201\n";
+    for (name, sampler) in [("grid", grid), ("path", path)] {
+        let study = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &study,
+            format!("version = 1\n[robot]\nuse = \"paper\"\n{sampler}[output]\nformats = [\"csv\", \"hdf5\"]\n"),
+        )
+        .unwrap();
+        let out = dir.join(name);
+        let run = run_map(&study, &out, &["--no-plots"]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let v = common::python_json(
+            r#"
+import csv, json, sys, h5py
+with open(sys.argv[1], newline="") as f:
+    rows = list(csv.DictReader(f))
+names = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
+# A round value has at most 3 decimals here; noise shows 10 or more digits.
+ugly = [r[n] for r in rows for n in names if len(r[n].split(".")[-1]) > 3]
+h5 = h5py.File(sys.argv[2], "r")
+h5_ugly = [(n, i) for n in names for i, x in enumerate(h5[n][()]) if x != float(rows[i][n])]
+print(json.dumps({"rows": len(rows), "ugly": ugly[:5], "h5_ugly": h5_ugly[:5],
+                  "z": sorted({float(r["z_mm"]) for r in rows})[:3]}))
+"#,
+            &[&out.join("map.csv"), &out.join("map.h5")],
+        );
+        assert_eq!(v["ugly"], serde_json::json!([]), "{name}: {v}");
+        assert_eq!(v["h5_ugly"], serde_json::json!([]), "{name}: {v}");
+        if name == "grid" {
+            assert_eq!(v["rows"], 117 * 41, "{v}");
+            assert_eq!(v["z"], serde_json::json!([-860.0, -850.0, -840.0]), "{v}");
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

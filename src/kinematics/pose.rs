@@ -1,7 +1,7 @@
 //! Platform pose: position of the tool point Pc and roll-pitch-yaw orientation.
 
 use crate::robot::Vec3;
-use crate::units::{deg, mm, to_deg, to_mm};
+use crate::units::{deg, mm, written_deg, written_mm};
 use nalgebra::Matrix3;
 
 /// Pose of the platform frame o-xyz in the world frame: Pc (m) and roll, pitch, yaw (rad),
@@ -26,16 +26,17 @@ impl Pose {
         }
     }
 
-    /// `[x, y, z]` in mm and `[roll, pitch, yaw]` in degrees.
+    /// `[x, y, z]` in mm and `[roll, pitch, yaw]` in degrees, as written (round when a
+    /// round value loads back to the same pose, see [`written_mm`]).
     pub fn to_mm_deg(&self) -> [f64; 6] {
         let (p, a) = (self.position, self.rpy);
         [
-            to_mm(p.x),
-            to_mm(p.y),
-            to_mm(p.z),
-            to_deg(a.x),
-            to_deg(a.y),
-            to_deg(a.z),
+            written_mm(p.x),
+            written_mm(p.y),
+            written_mm(p.z),
+            written_deg(a.x),
+            written_deg(a.y),
+            written_deg(a.z),
         ]
     }
 

@@ -2,6 +2,7 @@
 
 use super::{COORDINATES, SamplingError, check_finite, check_index, coordinate_index, edge_value};
 use crate::kinematics::pose::Pose;
+use crate::units::{snapped, to_deg, to_mm};
 
 /// The largest number of points on one grid axis.
 pub const MAX_AXIS_POINTS: u64 = 100_000_000;
@@ -43,8 +44,21 @@ impl AxisRange {
         Ok(AxisRange::new(coordinate_index(name)?, from, to, spacing))
     }
 
-    /// The values of the axis, validated.
+    /// The values of the axis, validated, each the SI image of the round study value it
+    /// stands for when it is one (see [`crate::units::snapped`]).
     fn values(&self) -> Result<Vec<f64>, SamplingError> {
+        let mut values = self.raw_values()?;
+        let millimetres = self.coordinate < 3;
+        let edge = |v: f64| if millimetres { to_mm(v) } else { to_deg(v) };
+        let scale = edge(self.from).abs().max(edge(self.to).abs());
+        for v in &mut values {
+            *v = snapped(*v, millimetres, scale);
+        }
+        Ok(values)
+    }
+
+    /// The values of the axis as computed, validated.
+    fn raw_values(&self) -> Result<Vec<f64>, SamplingError> {
         let c = self.coordinate;
         if c >= 6 {
             return Err(SamplingError::CoordinateIndex { index: c });

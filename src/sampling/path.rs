@@ -2,10 +2,12 @@
 
 use super::{SamplingError, check_finite, check_index};
 use crate::kinematics::pose::Pose;
+use crate::units::{snapped, to_deg, to_mm};
 
 /// `points` poses (>= 2) from `start` to `end`: point `k` at `t = k/(points − 1)` has
 /// every coordinate (x, y, z, roll, pitch, yaw) `start + t·(end − start)`, and the last
-/// point is `end` exactly. Roll, pitch and yaw are interpolated as numbers, not along a
+/// point is `end` exactly; a point off a round value only by floating-point noise is
+/// moved onto it ([`crate::units::snapped`]). Roll, pitch and yaw are interpolated as numbers, not along a
 /// geodesic of rotations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Path {
@@ -84,7 +86,15 @@ impl Path {
         }
         let mut c = [0.0; 6];
         for k in 0..6 {
-            c[k] = self.start[k] + t * (self.end[k] - self.start[k]);
+            let value = self.start[k] + t * (self.end[k] - self.start[k]);
+            // The round study value a point stands for, as on a grid axis.
+            let (a, b) = (self.start[k], self.end[k]);
+            let scale = if k < 3 {
+                to_mm(a).abs().max(to_mm(b).abs())
+            } else {
+                to_deg(a).abs().max(to_deg(b).abs())
+            };
+            c[k] = snapped(value, k < 3, scale);
         }
         Pose::from_coordinates(c)
     }
