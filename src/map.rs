@@ -178,6 +178,10 @@ pub enum MapError {
         "'{folder}' holds a stopped run: continue it with --resume, or start over with --force"
     )]
     Stopped { folder: PathBuf },
+    #[error(
+        "another hexamap run is writing '{folder}' (it holds {LOCK}): wait for it to end or stop it, or choose another folder with --output"
+    )]
+    Busy { folder: PathBuf },
     #[error("nothing to resume in '{folder}' (no checkpoint): run without --resume")]
     NoCheckpoint { folder: PathBuf },
     #[error("checkpoint '{path}' cannot be read ({message}): start over with --force")]
@@ -298,6 +302,32 @@ struct ShardRecord {
 
 /// Name of the checkpoint file in the output folder.
 pub const CHECKPOINT: &str = ".hexamap-checkpoint.json";
+
+/// The file a run holds locked while it writes its folder; removed when the run ends well.
+pub const LOCK: &str = ".hexamap.lock";
+
+/// Locks `folder` for this run if it exists (`None` if not yet): a second run into the
+/// same folder is refused instead of writing over the first one's files. The lock is the
+/// kernel's (flock), so a killed run leaves none behind.
+fn lock_folder(folder: &Path) -> Result<Option<std::fs::File>, MapError> {
+    if !folder.is_dir() {
+        return Ok(None);
+    }
+    let path = folder.join(LOCK);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(io_error(&path))?;
+    match file.try_lock() {
+        Ok(()) => Ok(Some(file)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(MapError::Busy {
+            folder: folder.to_path_buf(),
+        }),
+        Err(std::fs::TryLockError::Error(cause)) => Err(MapError::Io { path, cause }),
+    }
+}
 
 /// Name of the record a finished shard leaves in its folder.
 pub const SHARD_RECORD: &str = "shard.json";
@@ -743,14 +773,37 @@ impl MapJob<'_> {
         progress: impl FnMut(u64),
     ) -> Result<MapOutcome, MapError> {
         let folder = self.output_folder();
+        let mut lock = lock_folder(&folder)?;
+        let outcome = self.run_locked(resume, estimate, stop, progress, &mut lock);
+        // A run refused before it started leaves the folder as it found it.
+        if lock.is_some() && matches!(&outcome, Err(e) if !matches!(e, MapError::Resumable { .. }))
+        {
+            let _ = std::fs::remove_file(folder.join(LOCK));
+        }
+        outcome
+    }
+
+    fn run_locked(
+        &self,
+        resume: bool,
+        estimate: &Estimate,
+        stop: &AtomicBool,
+        progress: impl FnMut(u64),
+        lock: &mut Option<std::fs::File>,
+    ) -> Result<MapOutcome, MapError> {
+        let folder = self.output_folder();
         if !resume || folder.join(CHECKPOINT).exists() {
-            return self.sweep_and_finish(resume, estimate, stop, progress);
+            return self.sweep_and_finish(resume, estimate, stop, progress, lock);
         }
         if self.outputs().iter().all(|f| f.exists()) || !Self::has_run_leftovers(&folder) {
-            return self.already_complete(&folder);
+            let outcome = self.already_complete(&folder);
+            if outcome.is_ok() {
+                let _ = std::fs::remove_file(folder.join(LOCK));
+            }
+            return outcome;
         }
         // Killed before its first checkpoint: nothing was finished, so it starts again.
-        let mut outcome = self.sweep_and_finish(false, estimate, stop, progress)?;
+        let mut outcome = self.sweep_and_finish(false, estimate, stop, progress, lock)?;
         outcome.warnings.insert(
             0,
             format!(
@@ -771,6 +824,7 @@ impl MapJob<'_> {
         let names: Vec<String> = entries
             .flatten()
             .map(|entry| entry.file_name().to_string_lossy().into_owned())
+            .filter(|name| name != LOCK)
             .collect();
         names.is_empty()
             || names.iter().any(|name| {
@@ -785,6 +839,7 @@ impl MapJob<'_> {
         estimate: &Estimate,
         stop: &AtomicBool,
         mut progress: impl FnMut(u64),
+        lock: &mut Option<std::fs::File>,
     ) -> Result<MapOutcome, MapError> {
         let folder = self.output_folder();
         let checkpoint_path = folder.join(CHECKPOINT);
@@ -857,6 +912,9 @@ impl MapJob<'_> {
             }
             self.check_space(&folder, self.space_needed(estimate, 1.0))?;
             std::fs::create_dir_all(&folder).map_err(io_error(&folder))?;
+            if lock.is_none() {
+                *lock = lock_folder(&folder)?;
+            }
             let _ = std::fs::remove_file(&checkpoint_path);
             let _ = std::fs::remove_file(folder.join(SHARD_RECORD));
             Self::remove_stray_segments(&folder, &[]);
@@ -1126,6 +1184,7 @@ impl MapJob<'_> {
         }
         files.extend(self.write_summary_and_study(folder, &summary_json)?);
         let _ = std::fs::remove_file(folder.join(CHECKPOINT));
+        let _ = std::fs::remove_file(folder.join(LOCK));
         Ok(MapOutcome {
             end: SweepEnd::Complete,
             warnings: self.warnings(&summary_json),

@@ -52,9 +52,14 @@ pub fn written_deg(value_rad: f64) -> f64 {
     written(value_rad, to_deg, deg, DEG_RESOLUTION)
 }
 
+/// Floating-point noise of `from + k·step` and of the unit conversion, relative to the
+/// largest magnitude involved: a few rounding errors. An arbitrary value lies this close
+/// to a round one (1 nm, 1e-9°) about once in a million.
+const NOISE: f64 = 8.0 * f64::EPSILON;
+
 /// A computed SI value (a grid point, `from + k·step`) moved to the SI image of the round
-/// edge value it stands for, when it is off that only by floating-point noise: under
-/// 1e-12 of `scale` (the axis' largest magnitude, in edge units). Then −860 mm + 53·10 mm
+/// edge value it stands for, when it is off that only by floating-point noise ([`NOISE`]
+/// of `scale`, the axis' largest magnitude in edge units). Then −860 mm + 53·10 mm
 /// is exactly `mm(-330.0)`, and written as `-330`.
 pub fn snapped(si: f64, millimetres: bool, scale: f64) -> f64 {
     let (plain, resolution) = if millimetres {
@@ -63,7 +68,7 @@ pub fn snapped(si: f64, millimetres: bool, scale: f64) -> f64 {
         (to_deg(si), DEG_RESOLUTION)
     };
     let round = (plain * resolution).round() / resolution;
-    if !round.is_finite() || (round - plain).abs() > 1e-12 * scale.abs().max(1.0) {
+    if !round.is_finite() || (round - plain).abs() > NOISE * scale.abs().max(1.0) {
         si
     } else if millimetres {
         mm(round)

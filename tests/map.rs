@@ -1633,3 +1633,37 @@ print(json.dumps({"rows": len(rows), "ugly": ugly[:5], "h5_ugly": h5_ugly[:5],
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A second run into a folder another run is writing is refused, whatever its flags,
+/// and the first run ends as if alone; the lock is gone with it.
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
+    let dir = temp_dir("busy");
+    let study = dir.join("long.toml");
+    std::fs::write(&study, with_formats(LONG_GRID, r#"["csv"]"#)).unwrap();
+    let reference = dir.join("reference");
+    assert!(
+        run_map(&study, &reference, &["--no-plots"])
+            .status
+            .success()
+    );
+    let out = dir.join("out");
+    let mut first = start_long_run(&study, &out, false);
+    wait_for_checkpoint(&out);
+    for flags in [&["--force"][..], &["--resume"], &[]] {
+        let second = run_map(&study, &out, flags);
+        let message = String::from_utf8_lossy(&second.stderr);
+        assert!(!second.status.success(), "{flags:?}: {message}");
+        assert!(
+            message.contains("another hexamap run is writing") && message.contains("--output"),
+            "{flags:?}: {message}"
+        );
+    }
+    assert!(first.wait().unwrap().success());
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap()
+    );
+    assert!(!out.join(hexamap::map::LOCK).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -85,9 +85,16 @@ fn grid_end_points_are_exact_and_values_are_not_accumulated() {
         assert_eq!(values.len(), n as usize);
         assert_eq!(values[0], from);
         assert_eq!(*values.last().unwrap(), to);
+        // Each point from its index (not accumulated), moved at most by rounding noise
+        // onto the round value it stands for.
         let delta = (to - from) / (n - 1) as f64;
+        let scale = from.abs().max(to.abs());
         for (k, v) in values.iter().enumerate().take(n as usize - 1) {
-            assert_eq!(*v, from + k as f64 * delta, "point {k}");
+            let formula = from + k as f64 * delta;
+            assert!(
+                (v - formula).abs() <= 4.0 * f64::EPSILON * scale,
+                "point {k}: {v} {formula}"
+            );
         }
         assert!(values.windows(2).all(|w| w[0] < w[1]));
         assert_eq!(grid.pose(0).coordinates()[1], from);
@@ -108,18 +115,21 @@ fn step_based_grids_stop_at_the_last_point_within_the_range() {
     assert_eq!(v.len(), 5);
     assert_eq!(v[0], -0.1);
     assert!((v[4] - 0.1).abs() < 1e-15);
-    // 3 · 0.1 = 0.30000000000000004 > 0.3 but within 1e-9 · step: kept.
-    assert_eq!(values(0.0, 0.3, 0.1), [0.0, 0.1, 0.2, 0.30000000000000004]);
+    // 3 · 0.1 = 0.30000000000000004 > 0.3 but within 1e-9 · step: kept, as the 300 mm
+    // it stands for.
+    assert_eq!(values(0.0, 0.3, 0.1), [0.0, 0.1, 0.2, mm(300.0)]);
     // The last point below `to` when the step does not divide the range.
     assert_eq!(values(0.0, 0.1, 0.03), [0.0, 0.03, 0.06, 0.09]);
     // A step larger than the range, or an empty range: just `from`.
     assert_eq!(values(0.2, 0.25, 1.0), [0.2]);
     assert_eq!(values(0.2, 0.2, 0.01), [0.2]);
-    // Values are from + k·step, not accumulated.
+    // Values are from + k·step, not accumulated, each the image of the whole millimetre
+    // it stands for (the formula alone is off it for some k).
     let v = values(-0.5, 0.5, 0.001);
     assert_eq!(v.len(), 1001);
+    assert!((0..1001).any(|k| -0.5 + k as f64 * 0.001 != mm(k as f64 - 500.0)));
     for (k, x) in v.iter().enumerate() {
-        assert_eq!(*x, -0.5 + k as f64 * 0.001);
+        assert_eq!(*x, mm(k as f64 - 500.0), "point {k}");
     }
 }
 

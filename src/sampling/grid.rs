@@ -51,8 +51,13 @@ impl AxisRange {
         let millimetres = self.coordinate < 3;
         let edge = |v: f64| if millimetres { to_mm(v) } else { to_deg(v) };
         let scale = edge(self.from).abs().max(edge(self.to).abs());
-        for v in &mut values {
+        // The ends are the study's own values; the points between are computed.
+        let last = values.len() - 1;
+        for v in &mut values[1..last.max(1)] {
             *v = snapped(*v, millimetres, scale);
+        }
+        if last > 0 && matches!(self.spacing, Spacing::Step(_)) {
+            values[last] = snapped(values[last], millimetres, scale);
         }
         Ok(values)
     }
