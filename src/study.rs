@@ -235,17 +235,17 @@ impl Study {
         let axes = self.sampler.grid_axes()?;
         let lengths = axes.iter().map(|a| a.values.len()).collect();
         let positions_only = axes.iter().all(|a| a.coordinate < 3);
-        let position_spacing = positions_only.then(|| {
-            axes.iter()
-                .map(|a| {
-                    if a.values.len() > 1 {
-                        a.values[1] - a.values[0]
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        });
+        // The spacing of every axis with more than one point: an axis of one point is a
+        // fixed coordinate, and gives the map no extent (a 1-point z and a 21-point x make
+        // a line, not an area of zero).
+        let position_spacing = positions_only
+            .then(|| {
+                axes.iter()
+                    .filter(|a| a.values.len() > 1)
+                    .map(|a| a.values[1] - a.values[0])
+                    .collect::<Vec<f64>>()
+            })
+            .filter(|spacing| !spacing.is_empty());
         Some(GridShape {
             axes: axes
                 .iter()
@@ -257,9 +257,9 @@ impl Study {
                 .iter()
                 .map(|a| {
                     let unit = if a.coordinate < 3 {
-                        crate::units::to_mm
+                        crate::units::written_mm
                     } else {
-                        crate::units::to_deg
+                        crate::units::written_deg
                     };
                     a.values.iter().map(|&v| unit(v)).collect()
                 })

@@ -1667,3 +1667,29 @@ fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
     assert!(!out.join(hexamap::map::LOCK).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An axis of one point is a fixed coordinate: a 1-point z with a 21-point x is a line
+/// of 21 × 10 mm, not an area of zero.
+#[test]
+fn a_one_point_axis_gives_the_map_no_extent() {
+    let dir = temp_dir("one-point-axis");
+    let study = dir.join("line.toml");
+    std::fs::write(
+        &study,
+        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -450\nto = -400\nsteps = 1\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -100\nto = 100\nsteps = 21\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    assert!(run_map(&study, &out, &["--no-plots"]).status.success());
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["reachable"], 21, "{summary}");
+    let length = summary["workspace_length_m"].as_f64().expect("a length");
+    assert!((length - 0.21).abs() < 1e-12, "{summary}");
+    assert!(summary.get("workspace_area_m2").is_none(), "{summary}");
+    assert_eq!(
+        summary["grid_axis_values"]["z_mm"],
+        serde_json::json!([-450.0])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
