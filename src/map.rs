@@ -187,9 +187,9 @@ pub enum MapError {
     #[error("checkpoint '{path}' cannot be read ({message}): start over with --force")]
     BadCheckpoint { path: PathBuf, message: String },
     #[error(
-        "the study (or its pose list), robot or settings changed since the run in '{folder}' was stopped: resuming would mix two studies; start over with --force"
+        "the {what} changed since the run in '{folder}' was stopped: resuming would mix two studies; undo the change, or start over with --force"
     )]
-    Changed { folder: PathBuf },
+    Changed { folder: PathBuf, what: String },
     #[error("the map needs about {} but '{}' has {} free: free some space, write elsewhere with --output, or shrink the study", size(*needed), folder.display(), size(*available))]
     DiskFull {
         folder: PathBuf,
@@ -277,6 +277,9 @@ struct Checkpoint {
     /// killed from then on resumes by finishing the names, not by writing again.
     #[serde(default)]
     finishing: Option<Finishing>,
+    /// The digest's parts, to name what changed.
+    #[serde(default)]
+    digests: Option<Digests>,
 }
 
 /// The last step of a run, from its checkpoint.
@@ -285,6 +288,33 @@ struct Finishing {
     /// The HDF5 segment that already is the whole, finished map, to be renamed `map.h5`
     /// (a run that never closed a segment); without it the segments are joined.
     finished_segment: Option<String>,
+}
+
+/// The digests of a run's inputs, part by part.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Digests {
+    study: String,
+    pose_list: String,
+    robot: String,
+    settings: String,
+}
+
+impl Digests {
+    /// What differs from `now`, in words: the first part that changed.
+    fn changed(saved: Option<&Digests>, now: &Digests) -> String {
+        let Some(saved) = saved else {
+            return "study (or its pose list), robot or settings".into();
+        };
+        if saved.study != now.study {
+            "study file (its text, comments included)".into()
+        } else if saved.pose_list != now.pose_list {
+            "pose list file".into()
+        } else if saved.robot != now.robot {
+            "robot (its file, or the working mode)".into()
+        } else {
+            "settings (metrics, columns, formats or chunk size)".into()
+        }
+    }
 }
 
 /// What a finished shard leaves for `hexamap merge`.
@@ -671,18 +701,24 @@ impl MapJob<'_> {
         )?)
     }
 
+    /// What the run reads, digested part by part (to say which part changed).
+    fn digests(&self) -> Digests {
+        Digests {
+            study: digest(&[&self.study_text]),
+            pose_list: self.inputs_digest.clone(),
+            robot: digest(&[&crate::robot::show::to_toml(self.robot), self.mode.name()]),
+            settings: digest(&[
+                &format!("{:?}", self.settings),
+                &format!("{:?}", self.layout),
+                &format!("{:?} {:?} {:?}", self.csv, self.csv_part_rows, self.hdf5),
+                &self.chunk_size.to_string(),
+            ]),
+        }
+    }
+
     fn digest(&self) -> String {
-        let robot = crate::robot::show::to_toml(self.robot);
-        digest(&[
-            &self.study_text,
-            &self.inputs_digest,
-            &robot,
-            self.mode.name(),
-            &format!("{:?}", self.settings),
-            &format!("{:?}", self.layout),
-            &format!("{:?} {:?} {:?}", self.csv, self.csv_part_rows, self.hdf5),
-            &self.chunk_size.to_string(),
-        ])
+        let d = self.digests();
+        digest(&[&d.study, &d.pose_list, &d.robot, &d.settings])
     }
 
     fn write_checkpoint(&self, checkpoint: &Checkpoint) -> Result<(), MapError> {
@@ -744,6 +780,7 @@ impl MapJob<'_> {
         if saved != self.study_text {
             return Err(MapError::Changed {
                 folder: folder.to_path_buf(),
+                what: "study file (its text, comments included)".into(),
             });
         }
         let summary = std::fs::read_to_string(folder.join("summary.json"))
@@ -862,7 +899,12 @@ impl MapJob<'_> {
                 || saved.chunk_size != self.chunk_size
                 || saved.chunks != chunks
             {
-                return Err(MapError::Changed { folder });
+                let what = if saved.digest != digest {
+                    Digests::changed(saved.digests.as_ref(), &self.digests())
+                } else {
+                    "number of poses".into()
+                };
+                return Err(MapError::Changed { folder, what });
             }
             if !(chunks.start..=chunks.end).contains(&saved.next_chunk) {
                 return Err(MapError::BadCheckpoint {
@@ -988,6 +1030,7 @@ impl MapJob<'_> {
                 hdf5_segments: segments.clone(),
                 summary: summary.clone(),
                 finishing: None,
+                digests: Some(self.digests()),
             })
         };
         // A checkpoint before the first chunk, so a failure at any point can be resumed.
@@ -1086,6 +1129,7 @@ impl MapJob<'_> {
                 hdf5_segments: segments.clone(),
                 summary: summary.clone(),
                 finishing: Some(Finishing { finished_segment }),
+                digests: Some(self.digests()),
             };
             self.write_checkpoint(&finishing)?;
             let evaluated =

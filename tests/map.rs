@@ -583,10 +583,10 @@ fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
         .get_output()
         .stderr
         .clone();
+    let err = String::from_utf8(err).unwrap();
     assert!(
-        String::from_utf8(err)
-            .unwrap()
-            .contains("changed since the run")
+        err.contains("the study file (its text, comments included) changed since the run"),
+        "{err}"
     );
     let empty = dir.join("empty");
     let err = hexamap()
@@ -1510,7 +1510,10 @@ fn an_edited_pose_list_is_refused_on_resume() {
     let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
     assert_eq!(resumed.status.code(), Some(2), "{resumed:?}");
     let message = String::from_utf8_lossy(&resumed.stderr);
-    assert!(message.contains("changed since the run"), "{message}");
+    assert!(
+        message.contains("the pose list file changed since the run"),
+        "{message}"
+    );
     // The list as it was resumes.
     std::fs::write(dir.join("poses.csv"), &list).unwrap();
     let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
