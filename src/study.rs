@@ -292,6 +292,148 @@ pub fn with_suggestion(message: &str) -> String {
     }
 }
 
+/// The error inside `[sampler]` located at its key. serde reads the sampler (a tagged
+/// enum) from a buffer, so its errors point at the `[sampler]` header and a type error
+/// does not name its key; each grid axis, then the section, is read again on its own,
+/// and a key whose removal changes the error is the one at fault. `None` when the
+/// sampler is not where the study fails.
+fn sampler_error(text: &str) -> Option<String> {
+    let table: toml::Table = text.parse().ok()?;
+    let sampler = table.get("sampler")?.as_table()?;
+    let culprit = |t: &toml::Table, read: &dyn Fn(toml::Value) -> Result<(), String>| {
+        let message = read(toml::Value::Table(t.clone())).err()?;
+        if let Some(unknown) = unknown_field(&message) {
+            return Some((message.clone(), Some(unknown.to_string())));
+        }
+        let key = t.keys().find(|k| {
+            let mut without = t.clone();
+            without.remove(*k);
+            read(toml::Value::Table(without)).err().as_ref() != Some(&message)
+        });
+        Some((message, key.cloned()))
+    };
+    let read_axis = |v: toml::Value| {
+        AxisSection::deserialize(v)
+            .map(|_| ())
+            .map_err(|e| e.message().to_string())
+    };
+    let axes = sampler.get("axis").and_then(|a| a.as_array());
+    for (k, axis) in axes.into_iter().flatten().enumerate() {
+        let Some(axis) = axis.as_table() else {
+            continue;
+        };
+        if let Some((message, key)) = culprit(axis, &read_axis) {
+            let at = key
+                .as_deref()
+                .and_then(|key| line_of_key(text, "[[sampler.axis]]", k, key));
+            return Some(located(
+                "sampler.axis",
+                Some(k),
+                key.as_deref(),
+                at,
+                &message,
+            ));
+        }
+    }
+    let read_sampler = |v: toml::Value| {
+        SamplerSection::deserialize(v)
+            .map(|_| ())
+            .map_err(|e| e.message().to_string())
+    };
+    let (message, key) = culprit(sampler, &read_sampler)?;
+    let at = key
+        .as_deref()
+        .and_then(|key| line_of_key(text, "[sampler]", 0, key));
+    // A key of another kind of sampler is not a typo: say whose it is.
+    let owners: Vec<&str> = SAMPLER_KEYS
+        .iter()
+        .filter(|(_, keys)| key.as_deref().is_some_and(|k| keys.contains(&k)))
+        .map(|(kind, _)| *kind)
+        .collect();
+    if let (Some(key), false) = (&key, owners.is_empty()) {
+        let kind = sampler.get("kind").and_then(|k| k.as_str()).unwrap_or("?");
+        return Some(format!(
+            "`sampler` (line {}): `{key}` is a key of {} samplers, not of `kind = \"{kind}\"`: remove it, or change `kind`",
+            at.map_or("?".to_string(), |l| l.to_string()),
+            owners
+                .iter()
+                .map(|o| format!("`{o}`"))
+                .collect::<Vec<_>>()
+                .join(" and ")
+        ));
+    }
+    Some(located("sampler", None, key.as_deref(), at, &message))
+}
+
+/// The keys of each kind of sampler (besides `kind`), as [`SamplerSection`] reads them.
+const SAMPLER_KEYS: [(&str, &[&str]); 5] = [
+    ("grid", &["fixed", "axis"]),
+    ("path", &["from", "to", "points"]),
+    ("random", &["low", "high", "count", "seed"]),
+    ("sobol", &["low", "high", "count", "skip", "seed"]),
+    ("list", &["file"]),
+];
+
+/// The name in serde's "unknown field `name`, expected …".
+fn unknown_field(message: &str) -> Option<&str> {
+    message.strip_prefix("unknown field `")?.split('`').next()
+}
+
+/// "`sampler.axis` 2, `steps` (line 14): invalid type: …".
+fn located(
+    section: &str,
+    axis: Option<usize>,
+    key: Option<&str>,
+    line: Option<usize>,
+    message: &str,
+) -> String {
+    let mut place = format!("`{section}`");
+    if let Some(k) = axis {
+        place += &format!(" {} (the {} `[[{section}]]`)", k + 1, ordinal(k + 1));
+    }
+    // An unknown key names itself in the message.
+    if let Some(key) = key.filter(|key| !message.contains(&format!("`{key}`"))) {
+        place += &format!(", `{key}`");
+    }
+    if let Some(line) = line {
+        place += &format!(" (line {line})");
+    }
+    format!("{place}: {}", with_suggestion(message))
+}
+
+fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (1, 11) | (2, 12) | (3, 13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
+/// The 1-based line of `key = …` in the `nth` (0-based) table headed `header`.
+fn line_of_key(text: &str, header: &str, nth: usize, key: &str) -> Option<usize> {
+    let mut count = 0;
+    let mut inside = false;
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.starts_with('[') {
+            let this = line.split('#').next().unwrap_or_default().trim() == header;
+            if this {
+                count += 1;
+            }
+            inside = this && count == nth + 1;
+        } else if inside
+            && let Some((name, _)) = line.split_once('=')
+            && name.trim().trim_matches('"') == key
+        {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
 /// A study's name (its file's stem unless given), output folder (`output/<name>` unless
 /// given) and formats (CSV unless given, each one of [`FORMATS`]): the same for map and
 /// dynamics studies.
@@ -339,8 +481,12 @@ impl Study {
                 )
             }));
         }
-        let parsed: StudyFile =
-            toml::from_str(&text).map_err(|e| fail(with_suggestion(&e.to_string())))?;
+        let parsed: StudyFile = toml::from_str(&text).map_err(|e| {
+            fail(match sampler_error(&text) {
+                Some(located) => located,
+                None => with_suggestion(&e.to_string()),
+            })
+        })?;
         if parsed.version != 1 {
             return Err(fail(format!(
                 "`version` = {} is not supported: this hexamap reads version 1",
