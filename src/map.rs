@@ -374,29 +374,26 @@ const SEGMENT_PREFIX: &str = ".map.h5.segment-";
 
 /// FNV-1a, 64 bits: enough to notice that a study or robot changed between run and resume.
 fn digest(parts: &[&str]) -> String {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for part in parts {
-        for byte in part.bytes().chain([0xff]) {
-            hash ^= u64::from(byte);
-            hash = hash.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    format!("{hash:016x}")
+    let bytes = parts.iter().flat_map(|part| part.bytes().chain([0xff]));
+    format!("{:016x}", fnv1a(bytes))
+}
+
+fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |hash, byte| {
+        (hash ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// [`digest`] of every pose of `source`, bit for bit.
 fn poses_digest(source: &dyn PoseSource) -> String {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for i in 0..source.len() {
-        let pose = source.pose(i);
-        for v in pose.position.iter().chain(pose.rpy.iter()) {
-            for byte in v.to_bits().to_le_bytes() {
-                hash ^= u64::from(byte);
-                hash = hash.wrapping_mul(0x0100_0000_01b3);
-            }
-        }
-    }
-    format!("{hash:016x}")
+    let bytes = (0..source.len()).flat_map(|i| {
+        source
+            .pose(i)
+            .coordinates()
+            .into_iter()
+            .flat_map(|v| v.to_bits().to_le_bytes())
+    });
+    format!("{:016x}", fnv1a(bytes))
 }
 
 fn unix_now() -> f64 {

@@ -32,14 +32,25 @@ const DEG_RESOLUTION: f64 = 1e9;
 /// to the same bits, the plain conversion otherwise. −0.33 m is `-330`, not the
 /// `-330.00000000000006` that m → mm rounding can give, and what is written always loads
 /// back to the value evaluated.
-fn written(si: f64, to_edge: fn(f64) -> f64, from_edge: fn(f64) -> f64, scale: f64) -> f64 {
+fn written(si: f64, to_edge: fn(f64) -> f64, from_edge: fn(f64) -> f64, resolution: f64) -> f64 {
     let plain = to_edge(si);
-    let round = (plain * scale).round() / scale;
+    let round = nearest_round(plain, resolution);
     if round != plain && round.is_finite() && from_edge(round) == si {
         round
     } else {
         plain
     }
+}
+
+/// The multiple of 1/`resolution` nearest to `value` (correctly rounded: an integer over
+/// an exact power of ten).
+fn nearest_round(value: f64, resolution: f64) -> f64 {
+    (value * resolution).round() / resolution
+}
+
+/// An SI value in edge units: millimetres (positions) or degrees (angles).
+pub fn edge(si: f64, millimetres: bool) -> f64 {
+    if millimetres { to_mm(si) } else { to_deg(si) }
 }
 
 /// Metres to the millimetres written in maps and reports ([`written`]).
@@ -62,12 +73,13 @@ const NOISE: f64 = 8.0 * f64::EPSILON;
 /// of `scale`, the axis' largest magnitude in edge units). Then −860 mm + 53·10 mm
 /// is exactly `mm(-330.0)`, and written as `-330`.
 pub fn snapped(si: f64, millimetres: bool, scale: f64) -> f64 {
-    let (plain, resolution) = if millimetres {
-        (to_mm(si), MM_RESOLUTION)
+    let resolution = if millimetres {
+        MM_RESOLUTION
     } else {
-        (to_deg(si), DEG_RESOLUTION)
+        DEG_RESOLUTION
     };
-    let round = (plain * resolution).round() / resolution;
+    let plain = edge(si, millimetres);
+    let round = nearest_round(plain, resolution);
     if !round.is_finite() || (round - plain).abs() > NOISE * scale.abs().max(1.0) {
         si
     } else if millimetres {

@@ -1377,6 +1377,31 @@ split = true
 part_rows = 5000
 "#;
 
+/// `hexamap map` of `study` into `out`, checkpointing after every chunk, that strace
+/// kills (SIGKILL) at its `n`-th call of one of `calls` (e.g. "unlink,unlinkat").
+fn map_killed_at(
+    study: &Path,
+    out: &Path,
+    calls: &str,
+    n: usize,
+    extra: &[&str],
+) -> std::process::Output {
+    std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null", "-e"])
+        .arg(format!("inject={calls}:signal=KILL:when={n}"))
+        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
+        .args([
+            "map",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--no-plots", "--checkpoint-seconds", "0"])
+        .args(extra)
+        .output()
+        .expect("strace runs (scripts/setup.sh installs it)")
+}
+
 /// `kill -9` at any moment, the last steps included (renaming the outputs, removing the
 /// segments, writing the summary): strace delivers SIGKILL at the n-th rename, then the
 /// n-th unlink, of a run, for every n until the run gets through; each killed run is
@@ -1416,19 +1441,7 @@ fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
     for calls in ["rename,renameat,renameat2", "unlink,unlinkat"] {
         for n in 1.. {
             let out = dir.join(format!("killed-{}-{n}", &calls[..6]));
-            let traced = std::process::Command::new("strace")
-                .args(["-f", "-qq", "-o", "/dev/null", "-e"])
-                .arg(format!("inject={calls}:signal=KILL:when={n}"))
-                .arg(assert_cmd::cargo::cargo_bin("hexamap"))
-                .args([
-                    "map",
-                    study.to_str().unwrap(),
-                    "--output",
-                    out.to_str().unwrap(),
-                ])
-                .args(["--quiet", "--no-plots", "--checkpoint-seconds", "0"])
-                .output()
-                .expect("strace runs (scripts/setup.sh installs it)");
+            let traced = map_killed_at(&study, &out, calls, n, &[]);
             if traced.status.success() {
                 assert!(n > 3, "{calls}: only {n} calls: the run was never killed");
                 break;
@@ -1480,26 +1493,13 @@ fn an_edited_pose_list_is_refused_on_resume() {
     .unwrap();
     let out = dir.join("out");
     // Killed at its third checkpoint's rename: two chunks of three are done.
-    let killed = std::process::Command::new("strace")
-        .args(["-f", "-qq", "-o", "/dev/null", "-e"])
-        .arg("inject=rename,renameat,renameat2:signal=KILL:when=3")
-        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-        ])
-        .args([
-            "--quiet",
-            "--no-plots",
-            "--checkpoint-seconds",
-            "0",
-            "--threads",
-            "1",
-        ])
-        .output()
-        .expect("strace runs (scripts/setup.sh installs it)");
+    let killed = map_killed_at(
+        &study,
+        &out,
+        "rename,renameat,renameat2",
+        3,
+        &["--threads", "1"],
+    );
     assert!(!killed.status.success());
     assert!(out.join(hexamap::map::CHECKPOINT).exists());
     std::fs::write(

@@ -2,7 +2,7 @@
 
 use super::{COORDINATES, SamplingError, check_finite, check_index, coordinate_index, edge_value};
 use crate::kinematics::pose::Pose;
-use crate::units::{snapped, to_deg, to_mm};
+use crate::units::{edge, snapped};
 
 /// The largest number of points on one grid axis.
 pub const MAX_AXIS_POINTS: u64 = 100_000_000;
@@ -49,8 +49,9 @@ impl AxisRange {
     fn values(&self) -> Result<Vec<f64>, SamplingError> {
         let mut values = self.raw_values()?;
         let millimetres = self.coordinate < 3;
-        let edge = |v: f64| if millimetres { to_mm(v) } else { to_deg(v) };
-        let scale = edge(self.from).abs().max(edge(self.to).abs());
+        let scale = edge(self.from, millimetres)
+            .abs()
+            .max(edge(self.to, millimetres).abs());
         // The ends are the study's own values; the points between are computed.
         let last = values.len() - 1;
         for v in &mut values[1..last.max(1)] {

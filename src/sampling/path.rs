@@ -2,7 +2,7 @@
 
 use super::{SamplingError, check_finite, check_index};
 use crate::kinematics::pose::Pose;
-use crate::units::{snapped, to_deg, to_mm};
+use crate::units::{edge, snapped};
 
 /// `points` poses (>= 2) from `start` to `end`: point `k` at `t = k/(points − 1)` has
 /// every coordinate (x, y, z, roll, pitch, yaw) `start + t·(end − start)`, and the last
@@ -88,13 +88,11 @@ impl Path {
         for k in 0..6 {
             let value = self.start[k] + t * (self.end[k] - self.start[k]);
             // The round study value a point stands for, as on a grid axis.
-            let (a, b) = (self.start[k], self.end[k]);
-            let scale = if k < 3 {
-                to_mm(a).abs().max(to_mm(b).abs())
-            } else {
-                to_deg(a).abs().max(to_deg(b).abs())
-            };
-            c[k] = snapped(value, k < 3, scale);
+            let millimetres = k < 3;
+            let scale = edge(self.start[k], millimetres)
+                .abs()
+                .max(edge(self.end[k], millimetres).abs());
+            c[k] = snapped(value, millimetres, scale);
         }
         Pose::from_coordinates(c)
     }
