@@ -3,10 +3,10 @@
 //! `cargo bench --bench pose`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hexamap::jacobian::jacobians;
+use hexamap::kinematics::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
+use hexamap::metrics::reduced::{OrientationSet, evaluate_position, reduce};
 use hexamap::metrics::{MetricSettings, evaluate, evaluate_batch};
-use hexamap::reduce::{OrientationSet, evaluate_position, reduce};
 use hexamap::robot::Vec3;
 use hexamap::robot::presets::preset;
 use std::hint::black_box;

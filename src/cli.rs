@@ -92,7 +92,7 @@ pub struct MapArgs {
     /// Run only part i of N of the study (1 <= i <= N), into `shard-i-of-N/` in the
     /// output folder; join the parts with `hexamap merge`.
     #[arg(long, value_name = "i/N")]
-    pub shard: Option<hexamap::map::Shard>,
+    pub shard: Option<hexamap::run::map::Shard>,
     /// Output formats instead of the study's, e.g. `--formats csv,hdf5`.
     #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
     pub formats: Option<Vec<String>>,

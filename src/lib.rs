@@ -6,22 +6,15 @@
 //! [v_Pc; ω] and wrenches [f; m_Pc], both in world axes. Orientation is roll-pitch-yaw,
 //! R = Rz(yaw)·Ry(pitch)·Rx(roll).
 
-pub mod atlas;
-pub mod dynamic_map;
 pub mod dynamics;
-pub mod home;
-pub mod io;
-pub mod jacobian;
 pub mod kinematics;
 pub mod linalg;
-pub mod map;
 pub mod metrics;
-pub mod plot;
-pub mod reduce;
-pub mod report;
 pub mod robot;
 pub mod sampling;
-pub mod study;
-pub mod summary;
-pub mod sweep;
 pub mod units;
+
+pub mod input;
+pub mod output;
+pub mod plot;
+pub mod run;

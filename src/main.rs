@@ -34,10 +34,12 @@ use cli::{
     AtlasArgs, Cli, Command, FkArgs, MapArgs, MergeArgs, PlotArgs, PoseArgs, RobotArgs,
     RobotCommand,
 };
+use hexamap::input::robot_file as file;
 use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
 use hexamap::metrics::{Band, MetricSettings, Thresholds, evaluate};
-use hexamap::robot::{Robot, WorkingMode, file, presets, show};
-use hexamap::{report, units};
+use hexamap::output::{report, robot_show as show};
+use hexamap::robot::{Robot, WorkingMode, presets};
+use hexamap::units;
 use progress::Progress;
 use std::process::ExitCode;
 
@@ -91,7 +93,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
 /// to its output folder. Exit code 1 when some samples have no dynamics (they are in the
 /// files and the summary, with their times).
 fn dynamics_study(path: &std::path::Path, args: &cli::DynamicsArgs) -> Result<ExitCode> {
-    use hexamap::dynamics::{run, study::DynamicsStudy};
+    use hexamap::input::dynamics_study::DynamicsStudy;
+    use hexamap::run::dynamics as run;
     let mut study = DynamicsStudy::load(path)?;
     study.check |= args.check;
     let options = run::RunOptions {
@@ -122,7 +125,8 @@ fn dynamics_study(path: &std::path::Path, args: &cli::DynamicsArgs) -> Result<Ex
 /// `hexamap dynamics`: one state through Newton-Euler (and virtual work with --check).
 /// Exit code 1 when the state has no dynamics (unreachable, singular).
 fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
-    use hexamap::dynamics::{self, report::DynamicsReport, report::twist_from_edge};
+    use hexamap::dynamics;
+    use hexamap::output::dynamics_report::{DynamicsReport, twist_from_edge};
     if let Some(path) = &args.study {
         return dynamics_study(path, &args);
     }
@@ -153,7 +157,7 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
             )),
             None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
         };
-        let max = dynamics::study::MAX_SAMPLES;
+        let max = hexamap::input::dynamics_study::MAX_SAMPLES;
         if !(2..=max).contains(&args.samples) {
             bail!(
                 "--samples {}: use 2 to {max} (both ends included; a longer motion belongs in a dynamics study)",
@@ -164,12 +168,13 @@ fn dynamics(args: cli::DynamicsArgs) -> Result<ExitCode> {
         let times: Vec<f64> = (0..samples)
             .map(|k| args.duration * k as f64 / (samples - 1) as f64)
             .collect();
-        let series =
-            dynamics::run::evaluate_trajectory(&robot, &mass, mode, &motion, &times, args.check);
-        dynamics::run::write_csv(&series, args.check, &mut sink)
+        let series = hexamap::run::dynamics::evaluate_trajectory(
+            &robot, &mass, mode, &motion, &times, args.check,
+        );
+        hexamap::run::dynamics::write_csv(&series, args.check, &mut sink)
             .and_then(|()| sink.flush())
             .context("writing the time series")?;
-        let summary = dynamics::run::summarise(&series);
+        let summary = hexamap::run::dynamics::summarise(&series);
         for (j, ((peak, at), rms)) in summary.peak_tau.iter().zip(&summary.rms_tau).enumerate() {
             note!(
                 "motor {}: peak |tau| {peak:.4} N·m at t = {at:.4} s, RMS {rms:.4} N·m",
@@ -292,8 +297,8 @@ fn fk(args: FkArgs) -> Result<ExitCode> {
 }
 
 fn map(args: MapArgs) -> Result<ExitCode> {
-    use hexamap::map::{MapJob, RunOptions};
-    use hexamap::study::Study;
+    use hexamap::input::study::Study;
+    use hexamap::run::map::{MapJob, RunOptions};
     use std::sync::atomic::AtomicBool;
 
     let study = Study::load(&args.study)?;
@@ -341,12 +346,15 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     if !args.quiet {
         let mut sizes = Vec::new();
         if job.csv {
-            sizes.push(format!("{} of CSV", hexamap::map::size(estimate.bytes)));
+            sizes.push(format!(
+                "{} of CSV",
+                hexamap::run::map::size(estimate.bytes)
+            ));
         }
         if job.hdf5.is_some() {
             sizes.push(format!(
                 "{} of HDF5",
-                hexamap::map::size(estimate.hdf5_bytes)
+                hexamap::run::map::size(estimate.hdf5_bytes)
             ));
         }
         if sizes.is_empty() {
@@ -356,7 +364,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
             "estimated: {} rows, {}, {}",
             estimate.rows,
             sizes.join(", "),
-            hexamap::map::duration(estimate.seconds)
+            hexamap::run::map::duration(estimate.seconds)
         );
     }
     if let Some(warning) = job.spreadsheet_warning() {
@@ -374,7 +382,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     let started = std::time::Instant::now();
     let outcome = job.run(args.resume, &estimate, &STOP, |done| progress.set(done))?;
     progress.finish();
-    if let hexamap::sweep::SweepEnd::Stopped { next } = outcome.end {
+    if let hexamap::run::sweep::SweepEnd::Stopped { next } = outcome.end {
         note!(
             "stopped after {} of {total} rows; continue with: hexamap map {} --resume{}{}",
             next - rows.start,
@@ -427,7 +435,7 @@ fn map(args: MapArgs) -> Result<ExitCode> {
 }
 
 /// Prints a finished map's warnings (always), files and headline figures.
-fn report_outcome(outcome: &hexamap::map::MapOutcome, quiet: bool) {
+fn report_outcome(outcome: &hexamap::run::map::MapOutcome, quiet: bool) {
     for warning in &outcome.warnings {
         note!("warning: {warning}");
     }
@@ -462,8 +470,8 @@ fn report_outcome(outcome: &hexamap::map::MapOutcome, quiet: bool) {
 }
 
 fn merge(args: MergeArgs) -> Result<ExitCode> {
-    use hexamap::map::{MapJob, RunOptions};
-    let study = hexamap::study::Study::load(&args.study)?;
+    use hexamap::run::map::{MapJob, RunOptions};
+    let study = hexamap::input::study::Study::load(&args.study)?;
     let options = RunOptions {
         folder: args.output.clone(),
         formats: args.formats.clone(),
@@ -483,8 +491,8 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
 }
 
 fn atlas(args: AtlasArgs) -> Result<ExitCode> {
-    let study = hexamap::study::Study::load(&args.study)?;
-    let options = hexamap::atlas::AtlasOptions {
+    let study = hexamap::input::study::Study::load(&args.study)?;
+    let options = hexamap::run::atlas::AtlasOptions {
         folder: args.output.clone(),
         threads: args.threads,
         formats: args.formats.clone(),
@@ -493,7 +501,7 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
     let started = std::time::Instant::now();
     let mut progress = Progress::new(study.sampler.len(), "nodes", args.quiet);
     let (atlas, summary, files) =
-        hexamap::atlas::run_study(&study, &options, &mut |done| progress.set(done))
+        hexamap::run::atlas::run_study(&study, &options, &mut |done| progress.set(done))
             .with_context(|| format!("atlas of '{}'", args.study.display()))?;
     progress.finish();
     if !args.quiet {
@@ -612,7 +620,7 @@ fn plot_dynamics(args: cli::PlotDynamicsArgs) -> Result<ExitCode> {
 /// `hexamap plot-fig3`: the Fig. 3 pictures of a path study at chosen points.
 fn plot_fig3(args: cli::PlotFig3Args) -> Result<ExitCode> {
     use hexamap::plot::figure3::{Figure3Data, write_figures};
-    let study = hexamap::study::Study::load(&args.study)?;
+    let study = hexamap::input::study::Study::load(&args.study)?;
     let data = Figure3Data::from_study(&study, &args.study, args.at.as_deref())?;
     let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
     std::fs::create_dir_all(&folder)

@@ -66,7 +66,7 @@ impl Progress {
                 }
                 if done < self.total {
                     let left = (self.total - done) as f64 / rate;
-                    text += &format!(", ETA {}", hexamap::map::duration(left));
+                    text += &format!(", ETA {}", hexamap::run::map::duration(left));
                 }
             }
         }

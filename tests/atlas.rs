@@ -546,7 +546,7 @@ fn cone_boundaries_sit_on_the_cone() {
         &dir.join("o"),
         &["--formats", "csv"],
     );
-    let robot = hexamap::robot::file::load(robot_file.to_str().unwrap()).unwrap();
+    let robot = hexamap::input::robot_file::load(robot_file.to_str().unwrap()).unwrap();
     let mut count = [0usize; 2];
     for r in rows.iter().filter(|r| r["limit"].starts_with("cone_")) {
         let at_arm = r["limit"].starts_with("cone_pa");

@@ -6,11 +6,11 @@
 mod common;
 
 use common::{Rng, fresh_dir, hexamap, random_pose, reachable_poses, repo};
-use hexamap::dynamic_map::{DynamicSettings, accel_response};
 use hexamap::dynamics::{DynamicsData, Twist, newton_euler, newton_euler_in};
 use hexamap::kinematics::Pose;
+use hexamap::metrics::dynamic::{DynamicSettings, accel_response};
+use hexamap::metrics::reduced::{OrientationSet, reduce, reduce_position};
 use hexamap::metrics::{MetricSettings, evaluate, evaluate_batch};
-use hexamap::reduce::{OrientationSet, reduce, reduce_position};
 use hexamap::robot::mass::MassModel;
 use hexamap::robot::presets::preset;
 use hexamap::robot::{CHAINS, Robot, Vec3};
@@ -105,7 +105,7 @@ fn holding_torques_include_the_external_wrench() {
     mass.external_wrench = nalgebra::Vector6::new(0.0, 0.0, -20.0, 0.0, 0.0, 0.0);
     let with = tau_at(&robot, &mass, &pose, &Twist::zeros());
     let ik = hexamap::kinematics::solve_chains(&robot, &pose, robot.mode).unwrap();
-    let j = hexamap::jacobian::jacobians(&robot, &ik).j();
+    let j = hexamap::kinematics::jacobian::jacobians(&robot, &ik).j();
     // Power: τ·θ̇ + F·ẋ = 0 for the wrench's share, so Δτ = −J⁻ᵀ F.
     let delta = -(j.transpose().try_inverse().unwrap() * mass.external_wrench);
     for k in 0..CHAINS {

@@ -375,7 +375,7 @@ fn paper_at_rest_holds_six_equal_torques_equal_to_virtual_work_and_the_energy_gr
     let vw = virtual_work(&robot, &mass, &pose, robot.mode, &zero, &zero).unwrap();
     // Jᵀτ = ∇V, τ = J⁻ᵀ∇V, with ∇V from the energy alone.
     let ik = solve_chains(&robot, &pose, robot.mode).unwrap();
-    let j = hexamap::jacobian::jacobians(&robot, &ik).j();
+    let j = hexamap::kinematics::jacobian::jacobians(&robot, &ik).j();
     let grad = potential_gradient(&robot, &mass, &pose);
     let from_energy = j.transpose().lu().solve(&grad).unwrap();
     let scale = max_abs(&vw);
@@ -662,7 +662,7 @@ fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
     assert_eq!(lines.len(), 22);
     let header: Vec<&str> = lines[0].split(',').collect();
     // The columns of a study's dynamics.csv: the numeric ones and `status`.
-    let columns = hexamap::dynamics::run::columns(false);
+    let columns = hexamap::run::dynamics::columns(false);
     assert_eq!(header.len(), columns.len() + 1);
     assert_eq!(&header[..3], ["t_s", "x_mm", "y_mm"]);
     assert!(header.contains(&"tau6_nm") && header.contains(&"m_a1_nm"));
@@ -733,13 +733,13 @@ fn gravity_defaults_to_the_contract_value_and_stays_settable() {
         .map(|l| format!("{l}\n"))
         .collect();
     assert_ne!(without, text, "the fixture sets gravity_m_s2");
-    let robot = hexamap::robot::file::parse_str(&without, "no-gravity.toml").unwrap();
+    let robot = hexamap::input::robot_file::parse_str(&without, "no-gravity.toml").unwrap();
     assert_eq!(robot.mass.unwrap().gravity, Vec3::new(0.0, 0.0, -9.81));
     let standard = text.replace(
         "gravity_m_s2 = [0, 0, -9.81]",
         "gravity_m_s2 = [0, 0, -9.80665]",
     );
-    let robot = hexamap::robot::file::parse_str(&standard, "standard.toml").unwrap();
+    let robot = hexamap::input::robot_file::parse_str(&standard, "standard.toml").unwrap();
     assert_eq!(robot.mass.unwrap().gravity, Vec3::new(0.0, 0.0, -9.80665));
 }
 
@@ -749,7 +749,7 @@ fn gravity_defaults_to_the_contract_value_and_stays_settable() {
 /// holds every float to the last digit).
 #[test]
 fn newton_euler_gives_the_chain_by_chain_code_s_bits() {
-    use hexamap::dynamics::report::twist_from_edge;
+    use hexamap::output::dynamics_report::twist_from_edge;
     let robot = preset("paper").unwrap();
     let mass = robot.mass.clone().unwrap();
     type Case = ([f64; 6], [f64; 6], [f64; 6], [f64; 6], [f64; 3], [f64; 3]);

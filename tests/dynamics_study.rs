@@ -6,8 +6,8 @@
 mod common;
 
 use common::{fresh_dir, hexamap, repo};
-use hexamap::dynamics::study::DynamicsStudy;
 use hexamap::dynamics::{newton_euler, virtual_work};
+use hexamap::input::dynamics_study::DynamicsStudy;
 use hexamap::kinematics::solve_chains;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -202,8 +202,9 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
     assert_eq!(back["units"]["a_pa3_x_m_s2"], "m/s^2");
     let study_text = std::fs::read_to_string(&path).unwrap();
     assert_eq!(back["study_toml"], study_text.as_str());
-    let robot = hexamap::robot::file::parse_str(back["robot_toml"].as_str().unwrap(), "robot_toml")
-        .unwrap();
+    let robot =
+        hexamap::input::robot_file::parse_str(back["robot_toml"].as_str().unwrap(), "robot_toml")
+            .unwrap();
     assert_eq!(
         robot.chains,
         hexamap::robot::presets::preset("paper").unwrap().chains
@@ -388,7 +389,7 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
     .unwrap();
     let replayed = DynamicsStudy::load(&replay).unwrap();
     assert_eq!(replayed.times.len(), times.len());
-    let again = hexamap::dynamics::run::evaluate(&replayed);
+    let again = hexamap::run::dynamics::evaluate(&replayed);
     for (k, s) in again.iter().enumerate() {
         assert!((s.t - times[k]).abs() < 1e-12);
         let d = s.outcome.as_ref().unwrap();
@@ -686,8 +687,8 @@ fn the_shipped_paper_study_runs_every_sample() {
     let study = DynamicsStudy::load(&repo("studies/paper-dynamics.toml")).unwrap();
     assert!(study.check && study.mass.assumption.is_some());
     assert_eq!(study.times.len(), 1351);
-    let samples = hexamap::dynamics::run::evaluate(&study);
-    let summary = hexamap::dynamics::run::summarise(&samples);
+    let samples = hexamap::run::dynamics::evaluate(&study);
+    let summary = hexamap::run::dynamics::summarise(&samples);
     assert!(summary.failed.is_empty(), "{:?}", summary.failed);
     let (diff, relative, _) = summary.check.unwrap();
     assert!(relative < 1e-9, "{diff} {relative}");
@@ -747,7 +748,7 @@ fn robot_set_changes_the_mass_model() {
     let torques = |tag: &str, set: &str| {
         let (path, _) = study_file(tag, &text(set));
         let study = DynamicsStudy::load(&path).unwrap();
-        let samples = hexamap::dynamics::run::evaluate(&study);
+        let samples = hexamap::run::dynamics::evaluate(&study);
         (
             study.mass.platform.mass,
             samples[0].outcome.as_ref().unwrap().tau(),

@@ -10,7 +10,7 @@ use hexamap::dynamics::trajectory::{
     Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajectory, angular_from_rpy,
     rpy_rates_from_angular,
 };
-use hexamap::dynamics::trajectory_csv::{self, SplineEnds};
+use hexamap::input::trajectory_csv::{self, SplineEnds};
 use hexamap::kinematics::Pose;
 use hexamap::robot::Vec3;
 

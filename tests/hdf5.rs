@@ -4,19 +4,19 @@
 
 mod common;
 
-use hexamap::io::csv::CsvMap;
-use hexamap::io::hdf5::{AttributeValue, Hdf5Map, Hdf5MapError, Hdf5Options, units_of};
 use hexamap::metrics::MetricSettings;
+use hexamap::output::csv::CsvMap;
+use hexamap::output::hdf5::{AttributeValue, Hdf5Map, Hdf5MapError, Hdf5Options, units_of};
 use hexamap::robot::presets::preset;
+use hexamap::run::sweep::{ChunkSink, Sweep, SweepEnd};
 use hexamap::sampling::{AxisRange, Grid, Sampler, Spacing};
-use hexamap::sweep::{ChunkSink, Sweep, SweepEnd};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 /// Every per-pose column, stored as f64.
-fn layout() -> hexamap::io::Layout {
-    hexamap::io::Layout::new(false, None, hexamap::io::Precision::F64)
+fn layout() -> hexamap::output::Layout {
+    hexamap::output::Layout::new(false, None, hexamap::output::Precision::F64)
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
@@ -157,7 +157,7 @@ fn hdf5_maps_equal_the_csv_in_h5py_with_the_standard_filters_and_attributes() {
     let dir = temp_dir("compare");
     let poses = write_maps(&dir, 2);
     assert_ne!(poses % CHUNK as u64, 0, "the last chunk is partial");
-    let columns = hexamap::io::columns();
+    let columns = hexamap::output::columns();
     for (file, compressed) in [("map.h5", true), ("raw.h5", false)] {
         let v = python(COMPARE, &[&dir.join("map.csv"), &dir.join(file)]);
         assert_eq!(v["rows"], poses, "{file}");
@@ -237,7 +237,7 @@ fn h5dump_lists_every_dataset_its_filters_and_the_attributes() {
     };
     let path = dir.join("map.h5");
     let header = dump(&["-H", "-p", path.to_str().unwrap()]);
-    for name in hexamap::io::columns() {
+    for name in hexamap::output::columns() {
         assert!(header.contains(&format!("DATASET \"{name}\"")), "{name}");
     }
     for attribute in [
@@ -371,7 +371,7 @@ fn bad_options_and_an_unfinished_map_are_errors() {
 
 #[test]
 fn every_column_has_units() {
-    for name in hexamap::io::columns() {
+    for name in hexamap::output::columns() {
         assert!(!units_of(&name).is_empty(), "{name}");
     }
     assert_eq!(units_of("x_mm"), "mm");

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{Rng, random_geometry, random_pose, reachable_poses};
-use hexamap::jacobian::jacobians;
+use hexamap::kinematics::jacobian::jacobians;
 use hexamap::kinematics::limits::segment_distance;
 use hexamap::kinematics::pose::rotation_from_rpy;
 use hexamap::kinematics::{

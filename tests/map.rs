@@ -61,7 +61,7 @@ fn fig3_study_writes_a_map_that_python_reads_and_that_equals_hexamap_pose() {
         .iter()
         .map(|h| h.as_str().unwrap().to_string())
         .collect();
-    assert_eq!(header, hexamap::io::columns());
+    assert_eq!(header, hexamap::output::columns());
     for name in [
         "x_mm",
         "theta3_deg",
@@ -426,7 +426,7 @@ fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child
 }
 
 fn wait_for_checkpoint(out: &Path) {
-    let checkpoint = out.join(hexamap::map::CHECKPOINT);
+    let checkpoint = out.join(hexamap::run::map::CHECKPOINT);
     for _ in 0..600 {
         if checkpoint.exists() {
             return;
@@ -480,7 +480,7 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
             .assert()
             .code(2);
         // A checkpoint whose next chunk lies outside the run is refused, not trusted.
-        let path = out.join(hexamap::map::CHECKPOINT);
+        let path = out.join(hexamap::run::map::CHECKPOINT);
         let kept = std::fs::read_to_string(&path).unwrap();
         // (Edited as text: the summary holds integers wider than serde_json's Value.)
         let at = kept.find("\"next_chunk\":").unwrap() + "\"next_chunk\":".len();
@@ -554,7 +554,7 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
         std::fs::read(out.join("summary.json")).unwrap(),
         want_summary
     );
-    assert!(!out.join(hexamap::map::CHECKPOINT).exists());
+    assert!(!out.join(hexamap::run::map::CHECKPOINT).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -683,7 +683,7 @@ print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < f
         .next()
         .unwrap()
         .to_string();
-    assert_eq!(header, hexamap::io::reduced_map_columns().join(","));
+    assert_eq!(header, hexamap::output::reduced_map_columns().join(","));
 }
 
 /// Runs a Python script on an output folder (without HDF5 file locks), returning what
@@ -752,7 +752,7 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
-        hexamap::io::columns().len()
+        hexamap::output::columns().len()
     );
     assert_eq!(v["study"].as_str().unwrap(), text);
     assert_eq!(v["grid_shape"], serde_json::json!([21, 25, 25]));
@@ -831,7 +831,7 @@ fn same_datasets(a: &Path, b: &Path) {
     let v = common::python_json(SAME_DATASETS, &[a, b]);
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
-        hexamap::io::columns().len(),
+        hexamap::output::columns().len(),
         "{v}"
     );
     assert_eq!(v["differ"], serde_json::json!([]), "datasets differ: {v}");
@@ -1019,7 +1019,7 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
-        hexamap::io::reduced_map_columns().len()
+        hexamap::output::reduced_map_columns().len()
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1179,8 +1179,8 @@ fn a_csv_longer_than_a_spreadsheet_is_announced_before_the_run() {
     };
     for (count, warned) in [(1_048_575u64, false), (1_048_576, true)] {
         std::fs::write(&study, text(count)).unwrap();
-        let loaded = hexamap::study::Study::load(&study).unwrap();
-        let job = hexamap::map::MapJob::for_study(&loaded, &Default::default());
+        let loaded = hexamap::input::study::Study::load(&study).unwrap();
+        let job = hexamap::run::map::MapJob::for_study(&loaded, &Default::default());
         let warning = job.spreadsheet_warning();
         assert_eq!(warning.is_some(), warned, "{count} rows: {warning:?}");
         if let Some(w) = warning {
@@ -1265,7 +1265,7 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
         assert!(size(&out, "map.h5") < size(&full, "map.h5"), "{tag}");
         if tag == "columns" {
             // Canonical order, whatever the order in the study.
-            let expected: Vec<&str> = hexamap::io::POSE_COLUMNS
+            let expected: Vec<&str> = hexamap::output::POSE_COLUMNS
                 .into_iter()
                 .chain(["reachable", "status", "det_jx", "cond", "stiff_z", "fe_min"])
                 .collect();
@@ -1501,7 +1501,7 @@ fn an_edited_pose_list_is_refused_on_resume() {
         &["--threads", "1"],
     );
     assert!(!killed.status.success());
-    assert!(out.join(hexamap::map::CHECKPOINT).exists());
+    assert!(out.join(hexamap::run::map::CHECKPOINT).exists());
     std::fs::write(
         dir.join("poses.csv"),
         list.replacen("\n5,0,-450", "\n5,0,-451", 1),
@@ -1667,7 +1667,7 @@ fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
         std::fs::read(out.join("map.csv")).unwrap()
             == std::fs::read(reference.join("map.csv")).unwrap()
     );
-    assert!(!out.join(hexamap::map::LOCK).exists());
+    assert!(!out.join(hexamap::run::map::LOCK).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

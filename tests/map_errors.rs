@@ -290,7 +290,7 @@ fn wait_until(run: &mut Running, what: &str, mut ready: impl FnMut() -> bool) {
 
 /// The chunk a checkpoint in `out` resumes from, if there is one.
 fn checkpoint_chunk(out: &Path) -> Option<u64> {
-    let text = std::fs::read_to_string(out.join(hexamap::map::CHECKPOINT)).ok()?;
+    let text = std::fs::read_to_string(out.join(hexamap::run::map::CHECKPOINT)).ok()?;
     let value: serde_json::Value = serde_json::from_str(&text).ok()?;
     value["next_chunk"].as_u64()
 }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{random_geometry, reachable_poses};
-use hexamap::jacobian::jacobians;
+use hexamap::kinematics::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{
     MetricSettings, Metrics, ReductionMetrics, Singularity, evaluate, evaluate_batch,

@@ -3,7 +3,7 @@
 
 mod common;
 
-use hexamap::jacobian::jacobians;
+use hexamap::kinematics::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::MetricSettings;
 use hexamap::plot::robot::{ForceEllipsoid, Part, RobotPoints, View};
@@ -181,7 +181,7 @@ fn svg_size(path: &std::path::Path) -> (u32, u32) {
 
 fn fig3_data() -> hexamap::plot::figure3::Figure3Data {
     let file = common::repo("studies/paper-fig3.toml");
-    let study = hexamap::study::Study::load(&file).unwrap();
+    let study = hexamap::input::study::Study::load(&file).unwrap();
     hexamap::plot::figure3::Figure3Data::from_study(&study, &file, None).unwrap()
 }
 
@@ -296,7 +296,7 @@ fn pictures_are_valid_png_and_svg_of_the_requested_size() {
 #[test]
 fn a_study_that_is_not_a_path_is_refused_naming_the_file() {
     let file = common::repo("studies/paper-slice.toml");
-    let study = hexamap::study::Study::load(&file).unwrap();
+    let study = hexamap::input::study::Study::load(&file).unwrap();
     let error = hexamap::plot::figure3::Figure3Data::from_study(&study, &file, None)
         .unwrap_err()
         .to_string();

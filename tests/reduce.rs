@@ -6,11 +6,11 @@ mod common;
 
 use common::Rng;
 use hexamap::kinematics::Pose;
-use hexamap::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
-use hexamap::reduce::{
+use hexamap::metrics::reduced::{
     MAX_ORIENTATIONS, OrientationSet, OrientationSetError, Reduced, evaluate_position,
     for_each_reduced, reduce, reduce_position, reduced_column_count, reduced_columns,
 };
+use hexamap::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
 use hexamap::robot::presets::preset;
 use hexamap::robot::{Robot, Vec3};
 

@@ -1,12 +1,14 @@
 //! Robot files: the good ones load to the robots they describe, `to_toml` round-trips,
 //! and every bad one gives the error its `.expected` file names.
 
-use hexamap::home::home_pose;
+use hexamap::input::robot_file::{
+    RobotError, from_table, load, parse_str, source_table, table_keys,
+};
 use hexamap::kinematics::{Pose, solve_chains};
-use hexamap::robot::file::{RobotError, from_table, load, parse_str, source_table, table_keys};
+use hexamap::metrics::home::home_pose;
+use hexamap::output::robot_show::{describe, parametric_toml, to_toml};
 use hexamap::robot::parametric::{Pairing, ParametricHexa};
 use hexamap::robot::presets::{PRESET_NAMES, paper_geometry, preset, stewartjs_home_height};
-use hexamap::robot::show::{describe, parametric_toml, to_toml};
 use hexamap::robot::{CHAINS, Limits, Robot, Vec3, WorkingMode};
 use hexamap::units::{deg, mm, to_deg};
 use std::path::{Path, PathBuf};

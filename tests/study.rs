@@ -2,10 +2,10 @@
 //! `Study` exposes. (Bad studies and their messages: `tests/data/bad/studies`, walked by
 //! `tests/map.rs`.)
 
-use hexamap::io::{Precision, metric_columns};
+use hexamap::input::study::{MAX_CSV_PART_ROWS, Study};
+use hexamap::output::{Precision, metric_columns};
 use hexamap::robot::presets::preset;
 use hexamap::robot::{CHAINS, Robot};
-use hexamap::study::{MAX_CSV_PART_ROWS, Study};
 use hexamap::units::{deg, mm};
 use std::path::{Path, PathBuf};
 
@@ -92,7 +92,7 @@ fn a_robot_file_next_to_the_study_can_be_overridden() {
     assert!(text.contains("\nl_mm = 150\n"));
     let edited = text.replace("\nl_mm = 150\n", "\nl_mm = 310\n");
     let origin = dir.join("robot.toml").display().to_string();
-    let expected = hexamap::robot::file::parse_str(&edited, &origin).unwrap();
+    let expected = hexamap::input::robot_file::parse_str(&edited, &origin).unwrap();
     assert_eq!(expected.name, "robot", "the file's stem");
     assert!(expected.chains.iter().all(|c| c.l == mm(310.0)));
     assert_same_bits(&robot, &expected, "crossed with l = 310 mm");
@@ -159,7 +159,7 @@ fn a_cone_set_on_a_parametric_robot_centres_its_mounting_axes() {
     );
     let text = std::fs::read_to_string(good_robot("paper.toml")).unwrap()
         + "\n[limits]\ncone_pa_deg = 40\n";
-    let expected = hexamap::robot::file::parse_str(&text, "paper.toml").unwrap();
+    let expected = hexamap::input::robot_file::parse_str(&text, "paper.toml").unwrap();
     assert_same_bits(&robot, &expected, "paper with a cone at Pa");
     assert_ne!(
         robot.limits.pa_axis,

@@ -15,12 +15,8 @@
 
 mod lanes;
 pub mod newton_euler;
-pub mod report;
-pub mod run;
 pub mod spline;
-pub mod study;
 pub mod trajectory;
-pub mod trajectory_csv;
 pub mod virtual_work;
 
 pub use newton_euler::{

@@ -9,7 +9,7 @@
 //! Newton-Euler module: the two share only the inverse kinematics and J.
 
 use super::{DynamicsError, SINGULAR, Twist};
-use crate::jacobian::jacobians;
+use crate::kinematics::jacobian::jacobians;
 use crate::kinematics::{Pose, solve_chains};
 use crate::robot::mass::{MassModel, RigidMass};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};

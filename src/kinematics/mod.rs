@@ -2,6 +2,7 @@
 
 pub mod forward;
 pub mod inverse;
+pub mod jacobian;
 pub mod limits;
 pub mod pose;
 

@@ -517,7 +517,7 @@ pub fn read_atlas(path: &Path) -> Result<Vec<AtlasPoint>, PlotError> {
             coordinates.push(values);
         }
         let types = dataset("type")?
-            .read_raw::<hdf5::types::FixedAscii<{ crate::io::hdf5::TEXT_WIDTH }>>()
+            .read_raw::<hdf5::types::FixedAscii<{ crate::output::hdf5::TEXT_WIDTH }>>()
             .map_err(|e| input(&path, format!("dataset `type`: {e}")))?;
         for (row, t) in types.iter().enumerate() {
             let kind = PointType::parse(t.as_str()).ok_or_else(|| {

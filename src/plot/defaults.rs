@@ -12,10 +12,10 @@
 use super::data::{AtlasPoint, Axis, COORDINATES, GridMap, read_atlas};
 use super::heatmap::{Heatmap, Slice, SliceRequest, log_by_default};
 use super::{PlotError, Size, render};
+use crate::input::study::Study;
 use crate::kinematics::Pose;
 use crate::metrics::{MetricSettings, evaluate};
 use crate::sampling::Sampler;
-use crate::study::Study;
 use std::path::{Path, PathBuf};
 
 /// A picture written for a run, with its caption.
@@ -168,7 +168,7 @@ pub fn atlas_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotE
 /// `dynamics-report.html` with them and the summary.
 pub fn dynamics_pictures(
     folder: &Path,
-    study: &crate::dynamics::study::DynamicsStudy,
+    study: &crate::input::dynamics_study::DynamicsStudy,
 ) -> Result<RunPictures, PlotError> {
     let mut out = RunPictures {
         pictures: super::dynamics::run_pictures(folder)?,

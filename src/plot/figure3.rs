@@ -10,11 +10,11 @@
 use super::defaults::Picture;
 use super::robot::{ForceEllipsoid, Part, RobotPoints, Segment, View};
 use super::{DrawError, FONT, Figure, PlotError, Size, render};
+use crate::input::study::Study;
 use crate::kinematics::Pose;
 use crate::metrics::{MetricSettings, evaluate};
 use crate::robot::{Robot, Vec3, WorkingMode};
 use crate::sampling::Sampler;
-use crate::study::Study;
 use crate::units::to_mm;
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -78,7 +78,7 @@ impl Slice {
                 ),
             ));
         }
-        if crate::io::hdf5::units_of(&request.metric) == "text" {
+        if crate::output::hdf5::units_of(&request.metric) == "text" {
             return Err(option(
                 "--metric",
                 format!(
@@ -226,7 +226,7 @@ impl Slice {
             })
             .collect();
         Ok(Slice {
-            units: crate::io::hdf5::units_of(&request.metric).to_string(),
+            units: crate::output::hdf5::units_of(&request.metric).to_string(),
             metric: request.metric.clone(),
             x: map.axes[ix].clone(),
             y: map.axes[iy].clone(),

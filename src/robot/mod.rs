@@ -5,11 +5,9 @@
 //! All quantities are SI and every vector is in the world frame, except `bp`
 //! and `pi_axis`, which are fixed in the platform frame.
 
-pub mod file;
 pub mod mass;
 pub mod parametric;
 pub mod presets;
-pub mod show;
 
 use nalgebra::Vector3;
 

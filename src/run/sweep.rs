@@ -9,8 +9,8 @@
 //! thread count.
 
 use crate::kinematics::Pose;
+use crate::metrics::reduced::{OrientationSet, Reduced, reduce_position};
 use crate::metrics::{MetricSettings, PoseResult, evaluate_batch};
-use crate::reduce::{OrientationSet, Reduced, reduce_position};
 use crate::robot::{Robot, WorkingMode};
 use std::sync::atomic::{AtomicBool, Ordering};
 

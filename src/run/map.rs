@@ -10,14 +10,14 @@
 //! Shards (`--shard i/N`) are runs over a contiguous range of chunks, written into
 //! `shard-i-of-N/` with the state their merge needs.
 
-use crate::io::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
-use crate::io::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
-use crate::io::{Layout, partial};
 use crate::metrics::MetricSettings;
-use crate::reduce::OrientationSet;
+use crate::metrics::reduced::OrientationSet;
+use crate::output::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
+use crate::output::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
+use crate::output::{Layout, partial};
 use crate::robot::{Robot, WorkingMode};
-use crate::summary::{GridShape, Summary};
-use crate::sweep::{Chunk, ChunkEncoder, ChunkSink, Flow, PoseSource, Sweep, SweepEnd};
+use crate::run::summary::{GridShape, Summary};
+use crate::run::sweep::{Chunk, ChunkEncoder, ChunkSink, Flow, PoseSource, Sweep, SweepEnd};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -72,7 +72,7 @@ pub struct RunOptions {
 
 impl<'a> MapJob<'a> {
     /// The job that runs `study` with `options`.
-    pub fn for_study(study: &'a crate::study::Study, options: &RunOptions) -> MapJob<'a> {
+    pub fn for_study(study: &'a crate::input::study::Study, options: &RunOptions) -> MapJob<'a> {
         let formats = options.formats.as_ref().unwrap_or(&study.formats);
         let reduced = study.orientations.is_some();
         MapJob {
@@ -106,7 +106,7 @@ impl<'a> MapJob<'a> {
                 .threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
             chunk_size: match &study.orientations {
-                None => crate::sweep::DEFAULT_CHUNK,
+                None => crate::run::sweep::DEFAULT_CHUNK,
                 Some(set) => Sweep::reduced_chunk(set.len()),
             },
             force: options.force,
@@ -129,7 +129,7 @@ pub struct MapJob<'a> {
     pub settings: MetricSettings,
     pub source: &'a dyn PoseSource,
     /// Orientations nested in every position (a reduced map), or none.
-    pub orientations: Option<&'a crate::reduce::OrientationSet>,
+    pub orientations: Option<&'a crate::metrics::reduced::OrientationSet>,
     pub grid: Option<GridShape>,
     /// The study's output folder (shards write into a folder inside it).
     pub folder: PathBuf,
@@ -197,7 +197,7 @@ pub enum MapError {
         available: u64,
     },
     #[error(transparent)]
-    Hdf5(#[from] crate::io::hdf5::Hdf5MapError),
+    Hdf5(#[from] crate::output::hdf5::Hdf5MapError),
     #[error("could not start {threads} worker threads: {message}")]
     Threads { threads: usize, message: String },
     #[error("cannot merge '{folder}': {message}")]
@@ -543,7 +543,7 @@ impl MapJob<'_> {
         let started = std::time::Instant::now();
         let sampled = sample.poses.len() as u64;
         let bytes = if self.csv {
-            crate::io::csv::encode_rows(&self.layout, &sample).len() as u64
+            crate::output::csv::encode_rows(&self.layout, &sample).len() as u64
         } else {
             0
         };
@@ -632,7 +632,7 @@ impl MapJob<'_> {
         let mut attributes = vec![
             ("study_toml", Text(self.study_text.clone())),
             ("robot_name", Text(self.robot.name.clone())),
-            ("robot_toml", Text(crate::robot::show::to_toml(self.robot))),
+            ("robot_toml", Text(crate::output::robot_show::to_toml(self.robot))),
             ("robot_chains_si", Numbers(chains)),
             ("robot_chains_layout", Text("per chain: ps(3), e(3), r(3), bp(3), l, h; m and unit vectors, world frame except bp (platform frame)".into())),
             ("working_mode", Text(self.mode.name().into())),
@@ -703,7 +703,10 @@ impl MapJob<'_> {
         Digests {
             study: digest(&[&self.study_text]),
             pose_list: self.inputs_digest.clone(),
-            robot: digest(&[&crate::robot::show::to_toml(self.robot), self.mode.name()]),
+            robot: digest(&[
+                &crate::output::robot_show::to_toml(self.robot),
+                self.mode.name(),
+            ]),
             settings: digest(&[
                 &format!("{:?}", self.settings),
                 &format!("{:?}", self.layout),

@@ -1,8 +1,8 @@
 //! Human-readable and TOML renderings of a robot's derived geometry.
 
-use super::mass::MassModel;
-use super::parametric::ParametricHexa;
-use super::{CHAINS, Robot, Vec3, WorkingMode};
+use crate::robot::mass::MassModel;
+use crate::robot::parametric::ParametricHexa;
+use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{deg, mm, to_deg, to_mm};
 use std::fmt::Write;
 

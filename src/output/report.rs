@@ -1,7 +1,7 @@
 //! What `hexamap pose` and `hexamap fk` print: a readable report or one JSON object
 //! whose keys are the metric names of hexa-model §6.
 
-use crate::jacobian::jacobians;
+use crate::kinematics::jacobian::jacobians;
 use crate::kinematics::{ForwardError, ForwardSolution, Pose, solve_chains};
 use crate::metrics::{MetricSettings, Metrics, PoseResult};
 use crate::robot::{Robot, WorkingMode};
@@ -9,9 +9,9 @@ use crate::units::{to_deg, to_mm};
 use serde_json::{Value, json};
 use std::fmt::Write;
 
-pub use crate::home::home_pose;
+pub use crate::metrics::home::home_pose;
 
-use crate::io::DOF as DOF_NAMES;
+use crate::output::DOF as DOF_NAMES;
 
 /// One evaluated pose, ready to print.
 pub struct PoseReport<'a> {

@@ -1,7 +1,7 @@
 //! Dynamics study files (TOML, `version = 1`, `kind = "dynamics"`): a robot with its mass
 //! model, a trajectory, how it is sampled, an optional external wrench and the outputs of
 //! `hexamap dynamics <study.toml>`. Errors name the file, the field and the fix, like map
-//! studies ([`crate::study`]), whose robot section this one shares.
+//! studies ([`crate::input::study`]), whose robot section this one shares.
 //!
 //! ```toml
 //! version = 1
@@ -21,12 +21,12 @@
 //! formats = ["csv", "hdf5"]
 //! ```
 
-use super::trajectory::{Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajectory};
-use super::trajectory_csv::{self, SplineEnds};
+use crate::dynamics::trajectory::{Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajectory};
+use crate::input::study::{RobotSection, StudyError, name_and_output, with_suggestion};
+use crate::input::trajectory_csv::{self, SplineEnds};
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;
 use crate::robot::{Robot, Vec3, WorkingMode};
-use crate::study::{RobotSection, StudyError, name_and_output, with_suggestion};
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

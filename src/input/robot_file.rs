@@ -20,13 +20,13 @@
 //!     axis the file does not give is centred on its rod (kinematics::limits::
 //!     centred_mounting_axes). Default: x = y = 0, zero orientation and the
 //!     best-conditioned z of the longest stretch of the central axis that the robot
-//!     reaches in its mode within its actuator ranges, see [`crate::home::home_pose`]. The home pose is used, and must be reachable, only when the
+//!     reaches in its mode within its actuator ranges, see [`crate::metrics::home::home_pose`]. The home pose is used, and must be reachable, only when the
 //!     file gives `home_mm_deg` or sets a cone; otherwise the mounting axes the file does
 //!     not give keep the defaults of [`Limits::none`] (they matter only for the cones).
 //! - `[stiffness]` (optional): `actuator_nm_per_rad` = one number for every chain or an
 //!   array of six (N·m/rad, > 0). Default [`DEFAULT_ACTUATOR_STIFFNESS`].
 //! - `[mass]` (optional): the mass model for inverse dynamics (hexa-model §7), see
-//!   [`super::mass`]. Masses in kg, lengths in mm, inertias in kg·m²:
+//!   [`crate::robot::mass`]. Masses in kg, lengths in mm, inertias in kg·m²:
 //!   - `arm_kg`, `c_ml_mm` (centre of mass from Ps along the arm), `arm_inertia_kg_m2`
 //!     (about the centre of mass, axis parallel to e), required; `rotor_inertia_kg_m2`
 //!     (motor rotor, default 0) and `gear_ratio` (motor turns per arm turn, default 1);
@@ -72,13 +72,13 @@
 //!   (platform frame), unit vectors: the mounting axes of the joints at Pa and Pi;
 //! - optional `stiffness_nm_per_rad` (overrides `[stiffness]`).
 
-use super::mass::{ArmMass, MassModel, RigidMass, RodMass};
-use super::parametric::{Pairing, ParametricHexa};
-use super::presets::{DEFAULT_ACTUATOR_STIFFNESS, PRESET_NAMES, preset};
-use super::{CHAINS, Chain, Limits, Robot, Vec3, WorkingMode};
 use crate::kinematics::inverse::{IkSolution, Unreachable, solve_chains};
 use crate::kinematics::limits::centred_mounting_axes;
 use crate::kinematics::pose::Pose;
+use crate::robot::mass::{ArmMass, MassModel, RigidMass, RodMass};
+use crate::robot::parametric::{Pairing, ParametricHexa};
+use crate::robot::presets::{DEFAULT_ACTUATOR_STIFFNESS, PRESET_NAMES, preset};
+use crate::robot::{CHAINS, Chain, Limits, Robot, Vec3, WorkingMode};
 use crate::units::{deg, mm};
 use nalgebra::{Matrix3, Vector6};
 use std::path::Path;
@@ -178,24 +178,24 @@ pub fn from_table(table: &Table, origin: &str) -> Result<Robot, RobotError> {
 
 /// The robot file behind a preset name or a file path, as a TOML table in its own form,
 /// and the origin to load it with: a file as written; the `paper` preset in the
-/// parametric form ([`super::show::parametric_toml`], with its `[mass]` table), every other preset as
-/// [`super::show::to_toml`] writes it. [`from_table`] gives back exactly the robot of
+/// parametric form ([`crate::output::robot_show::parametric_toml`], with its `[mass]` table), every other preset as
+/// [`crate::output::robot_show::to_toml`] writes it. [`from_table`] gives back exactly the robot of
 /// [`load`] (tested bit for bit), so a caller can edit the table first.
 pub fn source_table(spec: &str) -> Result<(Table, String), RobotError> {
     let (text, origin) = if let Some(robot) = preset(spec) {
         let text = match spec {
             "paper" => {
-                let mut text = super::show::parametric_toml(
+                let mut text = crate::output::robot_show::parametric_toml(
                     &robot.name,
                     robot.mode,
-                    &super::presets::paper_geometry(),
+                    &crate::robot::presets::paper_geometry(),
                 );
                 if let Some(mass) = &robot.mass {
-                    text.push_str(&super::show::mass_toml(mass));
+                    text.push_str(&crate::output::robot_show::mass_toml(mass));
                 }
                 text
             }
-            _ => super::show::to_toml(&robot),
+            _ => crate::output::robot_show::to_toml(&robot),
         };
         (text, spec.to_string())
     } else if Path::new(spec).is_file() {
@@ -1451,7 +1451,7 @@ impl Reader<'_> {
                     ),
                 )
             }),
-            None => crate::home::home_pose(robot, robot.mode)
+            None => crate::metrics::home::home_pose(robot, robot.mode)
                 .and_then(|pose| reach_within_ranges(robot, &pose).ok())
                 .ok_or_else(|| {
                     self.invalid(
@@ -1534,7 +1534,7 @@ mod tests {
     #[test]
     fn default_home_of_paper_is_on_the_central_axis_and_reachable() {
         let robot = preset("paper").unwrap();
-        let home = crate::home::home_pose(&robot, robot.mode).unwrap();
+        let home = crate::metrics::home::home_pose(&robot, robot.mode).unwrap();
         assert_eq!((home.position.x, home.position.y), (0.0, 0.0));
         assert!(reach_within_ranges(&robot, &home).is_ok());
     }

@@ -1,13 +1,14 @@
 //! Study files (TOML, `version = 1`): a complete, reproducible map job, read and
 //! validated into a [`Study`]. Errors name the file, the field and the fix.
 
+use crate::input::robot_file;
+use crate::metrics::reduced::OrientationSet;
 use crate::metrics::{Band, MetricSettings, Thresholds};
-use crate::reduce::OrientationSet;
-use crate::robot::{Robot, WorkingMode, file as robot_file};
+use crate::robot::{Robot, WorkingMode};
+use crate::run::summary::GridShape;
 use crate::sampling::{
     AxisRange, COORDINATES, Grid, PoseList, RandomBox, Sampler, SobolBox, Spacing,
 };
-use crate::summary::GridShape;
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -37,7 +38,7 @@ struct StudyFile {
     dynamics: Option<DynamicsSection>,
 }
 
-/// Dynamic map metrics ([`crate::dynamic_map`]): which, and the acceleration magnitudes.
+/// Dynamic map metrics ([`crate::metrics::dynamic`]): which, and the acceleration magnitudes.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DynamicsSection {
@@ -207,24 +208,24 @@ pub struct Study {
     pub formats: Vec<String>,
     /// HDF5 deflate level (0 to 9).
     pub deflate_level: u8,
-    /// The metric columns to write, in the canonical order (of [`crate::io::metric_columns`],
-    /// or of [`crate::reduce::reduced_columns`] for a reduced map) whatever the order of
+    /// The metric columns to write, in the canonical order (of [`crate::output::metric_columns`],
+    /// or of [`crate::metrics::reduced::reduced_columns`] for a reduced map) whatever the order of
     /// the study's list; `None` writes them all. The pose columns (the position of a
     /// reduced map) and, per pose, `reachable` and `status` are always written and
     /// never listed here.
     pub columns: Option<Vec<String>>,
     /// How map floats are stored (`output.precision`).
-    pub precision: crate::io::Precision,
+    pub precision: crate::output::Precision,
     /// Data rows of each part of a split `map.csv` (`map-001.csv`, ...), at most
     /// [`MAX_CSV_PART_ROWS`]; `None` writes one `map.csv`.
     pub csv_part_rows: Option<u64>,
     /// The file's text, stored with the outputs.
     pub text: String,
     /// Refinement tolerances of `hexamap atlas` (`[atlas]`).
-    pub atlas: crate::atlas::Tolerances,
+    pub atlas: crate::run::atlas::Tolerances,
     /// The dynamic columns to write (`[dynamics] metrics`), in canonical order (of
-    /// [`crate::dynamic_map::dynamic_columns`], or of
-    /// [`crate::dynamic_map::reduced_dynamic_columns`] for a reduced map); empty without
+    /// [`crate::metrics::dynamic::dynamic_columns`], or of
+    /// [`crate::metrics::dynamic::reduced_dynamic_columns`] for a reduced map); empty without
     /// `[dynamics]`. Their settings are `settings.dynamics`.
     pub dynamic_columns: Vec<String>,
 }
@@ -530,7 +531,7 @@ impl Study {
         let deflate_level = parsed
             .output
             .deflate_level
-            .unwrap_or(crate::io::hdf5::DEFAULT_DEFLATE_LEVEL);
+            .unwrap_or(crate::output::hdf5::DEFAULT_DEFLATE_LEVEL);
         if deflate_level > 9 {
             return Err(fail(format!(
                 "`output.deflate_level` = {deflate_level}: use 0 (uncompressed) to 9"
@@ -544,8 +545,8 @@ impl Study {
             ),
         };
         let precision = match parsed.output.precision.as_deref() {
-            None | Some("f64") => crate::io::Precision::F64,
-            Some("f32") => crate::io::Precision::F32,
+            None | Some("f64") => crate::output::Precision::F64,
+            Some("f32") => crate::output::Precision::F32,
             Some(other) => {
                 return Err(fail(format!(
                     "`output.precision` = \"{other}\": use \"f64\" (the default, exact) or \"f32\" (half the size, about 7 significant digits)"
@@ -616,9 +617,14 @@ pub fn overridden_robot(spec: &str, set: &toml::Table) -> Result<Robot, String> 
 /// it; refused when that form would not give back exactly the same robot.
 fn explicit_form(table: &toml::Table, origin: &str) -> Result<toml::Table, String> {
     let robot = robot_file::from_table(table, origin).map_err(|e| format!("`robot.use`: {e}"))?;
-    let explicit: toml::Table = crate::robot::show::to_toml(&robot).parse().map_err(|e| {
-        format!("`robot.set.chain`: cannot write robot `{origin}` in the explicit form: {e}")
-    })?;
+    let explicit: toml::Table =
+        crate::output::robot_show::to_toml(&robot)
+            .parse()
+            .map_err(|e| {
+                format!(
+                    "`robot.set.chain`: cannot write robot `{origin}` in the explicit form: {e}"
+                )
+            })?;
     match robot_file::from_table(&explicit, origin) {
         // Debug shows every f64 in its shortest round-trip form: equal text, equal bits.
         Ok(back) if format!("{back:?}") == format!("{robot:?}") => Ok(explicit),
@@ -823,14 +829,14 @@ fn closest<'c>(word: &str, candidates: impl Iterator<Item = &'c str>) -> Option<
 /// The metric columns of `list` in the canonical order, checked: every name a column of
 /// the map (per pose, or reduced when `reduced`), none always written, none twice.
 fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, String> {
-    let per_pose = crate::io::metric_columns();
-    let per_position = crate::reduce::reduced_columns();
+    let per_pose = crate::output::metric_columns();
+    let per_position = crate::metrics::reduced::reduced_columns();
     let (canonical, other) = if reduced {
         (per_position, per_pose)
     } else {
         (per_pose, per_position)
     };
-    let mut always = crate::io::POSE_COLUMNS[..if reduced { 3 } else { 6 }].to_vec();
+    let mut always = crate::output::POSE_COLUMNS[..if reduced { 3 } else { 6 }].to_vec();
     if !reduced {
         always.extend(["reachable", "status"]);
     }
@@ -842,12 +848,12 @@ fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, Strin
                 always.join(", ")
             ));
         }
-        if crate::dynamic_map::dynamic_columns().contains(name)
-            || crate::dynamic_map::reduced_dynamic_columns().contains(name)
+        if crate::metrics::dynamic::dynamic_columns().contains(name)
+            || crate::metrics::dynamic::reduced_dynamic_columns().contains(name)
         {
             return Err(format!(
                 "\"{name}\" is a dynamic column: request it in a [dynamics] table (`metrics = [{}]`) and remove it here",
-                crate::dynamic_map::DynamicMetric::ALL
+                crate::metrics::dynamic::DynamicMetric::ALL
                     .iter()
                     .map(|m| format!("\"{}\"", m.name()))
                     .collect::<Vec<_>>()
@@ -856,7 +862,7 @@ fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, Strin
         }
         if !canonical.contains(name) {
             let mut message = format!("unknown column \"{name}\"");
-            if other.contains(name) || crate::io::POSE_COLUMNS.contains(&name.as_str()) {
+            if other.contains(name) || crate::output::POSE_COLUMNS.contains(&name.as_str()) {
                 message.push_str(if reduced {
                     ": with [orientations] the map has one row a position, with the reduced columns"
                 } else {
@@ -889,8 +895,8 @@ fn dynamics(
     section: &DynamicsSection,
     robot: &Robot,
     reduced: bool,
-) -> Result<(crate::dynamic_map::DynamicSettings, Vec<String>), String> {
-    use crate::dynamic_map::DynamicMetric;
+) -> Result<(crate::metrics::dynamic::DynamicSettings, Vec<String>), String> {
+    use crate::metrics::dynamic::DynamicMetric;
     let names: Vec<&str> = DynamicMetric::ALL.iter().map(|m| m.name()).collect();
     let known = names
         .iter()
@@ -947,7 +953,7 @@ fn dynamics(
         "deg/s²",
         section.angular_accel_degps2,
     )?;
-    let settings = crate::dynamic_map::DynamicSettings {
+    let settings = crate::metrics::dynamic::DynamicSettings {
         accel: match (accel, linear) {
             (true, None) => {
                 return Err(
@@ -989,8 +995,8 @@ fn csv_part_rows(section: &CsvSection) -> Result<Option<u64>, String> {
 }
 
 /// The `[atlas]` tolerances, defaults where absent. Errors start with the key's name.
-fn atlas_tolerances(section: AtlasSection) -> Result<crate::atlas::Tolerances, String> {
-    let defaults = crate::atlas::Tolerances::default();
+fn atlas_tolerances(section: AtlasSection) -> Result<crate::run::atlas::Tolerances, String> {
+    let defaults = crate::run::atlas::Tolerances::default();
     let positive = |name: &str, unit: &str, value: Option<f64>, default: f64| match value {
         None => Ok(default),
         Some(v) if v > 0.0 && v.is_finite() => Ok(v),
@@ -998,7 +1004,7 @@ fn atlas_tolerances(section: AtlasSection) -> Result<crate::atlas::Tolerances, S
             "{name}` = {v}: must be a positive number of {unit} (default {default})"
         )),
     };
-    Ok(crate::atlas::Tolerances {
+    Ok(crate::run::atlas::Tolerances {
         mm: positive("tolerance_mm", "mm", section.tolerance_mm, defaults.mm)?,
         deg: positive(
             "tolerance_deg",

@@ -3,11 +3,11 @@
 //! when computed) and where they occur, the workspace measure of position grids and the
 //! grid edges across which det Jx changes sign.
 
-use crate::io::DOF;
 use crate::kinematics::Pose;
 use crate::metrics::Metrics;
-use crate::reduce::Reduced;
-use crate::sweep::{Chunk, ChunkSink};
+use crate::metrics::reduced::Reduced;
+use crate::output::DOF;
+use crate::run::sweep::{Chunk, ChunkSink};
 use serde_json::{Map, Value, json};
 use std::collections::VecDeque;
 

@@ -8,7 +8,7 @@
 //! [`CsvMap::finish`], so a file with its final name is always whole.
 
 use super::{Layout, Precision, Value, partial};
-use crate::sweep::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
+use crate::run::sweep::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -356,7 +356,7 @@ mod tests {
     fn fast_rows_are_the_cell_by_cell_rows() {
         let robot = presets::preset("paper").expect("the paper preset");
         let mut settings = MetricSettings::for_robot(&robot);
-        settings.dynamics = Some(crate::dynamic_map::DynamicSettings {
+        settings.dynamics = Some(crate::metrics::dynamic::DynamicSettings {
             accel: 5.0,
             angular_accel: 0.0,
         });
@@ -380,7 +380,7 @@ mod tests {
             reduced: Vec::new(),
         };
         let some = ["det_jx", "in_band_t", "cond", "singularity"].map(String::from);
-        let all_dynamic = crate::dynamic_map::dynamic_columns();
+        let all_dynamic = crate::metrics::dynamic::dynamic_columns();
         let one_dynamic = ["tau_accel_max_nm".to_string()];
         let dynamic: [&[String]; 3] = [&[], &one_dynamic, &all_dynamic];
         for (selected, dynamic) in [None, Some(&some[..])]

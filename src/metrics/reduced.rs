@@ -20,7 +20,7 @@
 //! | `fe_min_min` | the min over R of `fe_min`: the shortest zero-torque force semi-axis |
 //! | `det_jx_n_min_abs` | min over R of \|`det_jx_n`\|: the closest approach to a parallel (type II) singularity |
 //! | `ti_min_abs` | min over R and the six chains of \|`ti_j`\|: the closest approach to a serial (type I) singularity |
-//! | `tau_hold_max_max_nm`, `tau_accel_max_max_nm` | with `[dynamics]` in the study: the max over R of `tau_hold_max` and `tau_accel_max` ([`crate::dynamic_map`]), the worst orientation for the motors |
+//! | `tau_hold_max_max_nm`, `tau_accel_max_max_nm` | with `[dynamics]` in the study: the max over R of `tau_hold_max` and `tau_accel_max` ([`crate::metrics::dynamic`]), the worst orientation for the motors |
 //!
 //! Fractions count over the **whole set**: an unreachable orientation counts as not in
 //! band, so `in_band_fraction` ≤ `reachable_fraction` ≤ 1, and a fraction of 1 means
@@ -39,10 +39,10 @@
 //! are bitwise equal to [`metrics::evaluate`], so reduced maps do not depend on batching
 //! or thread count.
 
-use crate::dynamic_map::{DynamicMetrics, DynamicsEvaluator};
-use crate::io::DOF;
 use crate::kinematics::Pose;
+use crate::metrics::dynamic::{DynamicMetrics, DynamicsEvaluator};
 use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
+use crate::output::DOF;
 use crate::robot::{Robot, Vec3, WorkingMode};
 use crate::sampling::{AxisRange, Grid, SamplingError, Spacing};
 
@@ -470,7 +470,7 @@ pub fn for_each_reduced(r: &Reduced, mut cell: impl FnMut(f64)) {
 }
 
 /// Calls `cell` with each dynamic value of `r`, in
-/// [`crate::dynamic_map::reduced_dynamic_columns`] order.
+/// [`crate::metrics::dynamic::reduced_dynamic_columns`] order.
 pub fn for_each_reduced_dynamic(r: &Reduced, mut cell: impl FnMut(f64)) {
     cell(r.tau_hold_max_max);
     cell(r.tau_accel_max_max);

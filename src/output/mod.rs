@@ -2,15 +2,18 @@
 //! writer per format.
 
 pub mod csv;
+pub mod dynamics_report;
 pub mod hdf5;
+pub mod report;
+pub mod robot_show;
 
-use crate::dynamic_map::{
+use crate::kinematics::Pose;
+use crate::metrics::dynamic::{
     DYNAMIC_COLUMN_COUNT, dynamic_columns, for_each_dynamic, reduced_dynamic_columns,
 };
-use crate::kinematics::Pose;
+use crate::metrics::reduced::{for_each_reduced, for_each_reduced_dynamic};
 use crate::metrics::{Metrics, PoseResult};
-use crate::reduce::{for_each_reduced, for_each_reduced_dynamic};
-use crate::sweep::Chunk;
+use crate::run::sweep::Chunk;
 use crate::units::to_deg;
 
 /// Suffixes of the per-DOF families, in the order of their arrays.
@@ -71,10 +74,10 @@ pub fn columns() -> Vec<String> {
 }
 
 /// The columns of a reduced map: the position (mm), then the reductions over the
-/// orientation set (see [`crate::reduce`]).
+/// orientation set (see [`crate::metrics::reduced`]).
 pub fn reduced_map_columns() -> Vec<String> {
     let mut names: Vec<String> = POSE_COLUMNS[..3].iter().map(|c| c.to_string()).collect();
-    names.extend(crate::reduce::reduced_columns());
+    names.extend(crate::metrics::reduced::reduced_columns());
     names
 }
 
@@ -278,7 +281,7 @@ impl Layout {
     /// How many of [`Layout::full_columns`] are kinematic (the rest are dynamic).
     fn kinematic_count(reduced: bool) -> usize {
         if reduced {
-            3 + crate::reduce::reduced_column_count()
+            3 + crate::metrics::reduced::reduced_column_count()
         } else {
             POSE_COLUMNS.len() + 2 + metric_column_count()
         }
@@ -367,7 +370,7 @@ mod tests {
         );
         assert_eq!(Layout::new(false, None, Precision::F64).names, columns());
         assert!(!Layout::new(false, None, Precision::F64).reduced);
-        settings.dynamics = Some(crate::dynamic_map::DynamicSettings {
+        settings.dynamics = Some(crate::metrics::dynamic::DynamicSettings {
             accel: 5.0,
             angular_accel: 0.0,
         });

@@ -11,18 +11,22 @@
 //! ([`ReductionMetrics`]), with the same kernels and so the same bits: it skips the
 //! singular values of J (`fe6`, `ve6`), the force directions and the full record.
 //!
-//! The dynamic metrics ([`crate::dynamic_map`]) are filled in after the batch, pose by
+//! The dynamic metrics ([`crate::metrics::dynamic`]) are filled in after the batch, pose by
 //! pose, only when [`MetricSettings::dynamics`] is set; otherwise they stay NaN.
 
-use crate::dynamic_map::{DynamicMetrics, DynamicSettings, fill_dynamics};
-use crate::jacobian::jacobian_rows;
+pub mod dynamic;
+pub mod home;
+pub mod reduced;
+
 use crate::kinematics::inverse::solve_chains_into;
+use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{IkSolution, Pose, Unreachable};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
 use crate::linalg::qr::r_transposed;
 use crate::linalg::{Lane, Twice};
+use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings, fill_dynamics};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use wide::f64x4;
 
@@ -76,7 +80,7 @@ pub struct MetricSettings {
     pub length: f64,
     pub band: Band,
     pub thresholds: Thresholds,
-    /// The dynamic metrics ([`crate::dynamic_map`]), computed after the kinematic ones
+    /// The dynamic metrics ([`crate::metrics::dynamic`]), computed after the kinematic ones
     /// when set; `None` (the default) leaves them NaN and costs nothing.
     pub dynamics: Option<DynamicSettings>,
 }
@@ -166,7 +170,7 @@ pub struct Metrics {
 pub type PoseResult = Result<Metrics, Unreachable>;
 
 /// The metrics of a reachable pose that an orientation reduction reads
-/// ([`crate::reduce`]): each field bitwise the [`Metrics`] field of the same name
+/// ([`crate::metrics::reduced`]): each field bitwise the [`Metrics`] field of the same name
 /// (`fe_min` is `fe[0]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReductionMetrics {
@@ -778,7 +782,7 @@ fn ik_scratch() -> IkSolution {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::jacobian::jacobians;
+    use crate::kinematics::jacobian::jacobians;
     use crate::kinematics::solve_chains;
     use crate::linalg::jacobi::{singular_values, singular_values_and_right_vectors};
     use crate::robot::presets::preset;

@@ -19,9 +19,9 @@
 //! motion. Angles go through roll, pitch and yaw (R = Rz·Ry·Rx) and must be written
 //! continuously (no ±180° jump between rows).
 
-use super::Twist;
-use super::spline::{CubicSpline, EndCondition, QuinticHermite};
-use super::trajectory::{Trajectory, from_coordinates, rpy_rates_from_angular};
+use crate::dynamics::Twist;
+use crate::dynamics::spline::{CubicSpline, EndCondition, QuinticHermite};
+use crate::dynamics::trajectory::{Trajectory, from_coordinates, rpy_rates_from_angular};
 use crate::kinematics::Pose;
 use crate::robot::Vec3;
 use crate::units::{deg, mm};

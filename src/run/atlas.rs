@@ -16,12 +16,12 @@
 //! the boundary by bisection on reachability. Both stop when the bracket is within the
 //! tolerance in every coordinate that varies along the edge.
 
-use crate::io::hdf5::{AttributeValue, set_attribute};
-use crate::jacobian::jacobian_rows;
+use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{Pose, Unreachable, solve_chains};
 use crate::linalg::lu::Lu6;
 use crate::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
+use crate::output::hdf5::{AttributeValue, set_attribute};
 use crate::robot::{CHAINS, Robot, WorkingMode};
 use crate::sampling::Sampler;
 use crate::units::{to_deg, to_mm};
@@ -911,7 +911,7 @@ pub fn outputs(folder: &Path, hdf5: bool) -> Vec<PathBuf> {
 /// complete), telling `progress` the nodes done. Returns the atlas, its summary and the
 /// files written.
 pub fn run_study(
-    study: &crate::study::Study,
+    study: &crate::input::study::Study,
     options: &AtlasOptions,
     progress: &mut (dyn FnMut(u64) + Send),
 ) -> Result<(Atlas, Value, Vec<PathBuf>), AtlasError> {
@@ -968,7 +968,7 @@ pub fn run_study(
             cause: format!("starting {threads} threads: {e}"),
         })?;
     let band_path = folder.join("atlas-band.csv");
-    let band_partial = crate::io::partial(&band_path);
+    let band_partial = crate::output::partial(&band_path);
     let mut band_file = std::io::BufWriter::new(
         std::fs::File::create(&band_partial).map_err(write_error(&band_path))?,
     );
@@ -990,7 +990,7 @@ pub fn run_study(
         .map_err(write_error(&band_path))?;
     let summary = summary_json(&atlas, &job, &study.name);
     let write = |path: &Path, text: &str| -> Result<(), AtlasError> {
-        std::fs::write(crate::io::partial(path), text).map_err(write_error(path))
+        std::fs::write(crate::output::partial(path), text).map_err(write_error(path))
     };
     let csv_path = folder.join("atlas.csv");
     write(&csv_path, &csv_text(&atlas))?;
@@ -1007,7 +1007,7 @@ pub fn run_study(
             ("robot", Text(study.robot.name.clone())),
             (
                 "robot_toml",
-                Text(crate::robot::show::to_toml(&study.robot)),
+                Text(crate::output::robot_show::to_toml(&study.robot)),
             ),
             ("working_mode", Text(study.mode.name().to_string())),
             ("axes", Text(atlas.axes.join(","))),
@@ -1032,7 +1032,7 @@ pub fn run_study(
                 Text(env!("HEXAMAP_GIT_REVISION").to_string()),
             ),
         ];
-        write_hdf5(&atlas, &crate::io::partial(&path), &attributes).map_err(|e| {
+        write_hdf5(&atlas, &crate::output::partial(&path), &attributes).map_err(|e| {
             AtlasError::Write {
                 path: path.clone(),
                 cause: e.to_string(),
@@ -1040,7 +1040,7 @@ pub fn run_study(
         })?;
     }
     for file in &files {
-        std::fs::rename(crate::io::partial(file), file).map_err(write_error(file))?;
+        std::fs::rename(crate::output::partial(file), file).map_err(write_error(file))?;
     }
     Ok((atlas, summary, files))
 }

@@ -2,7 +2,7 @@
 //! and degrees, twist in mm/s and deg/s, twist rate in mm/s² and deg/s²; forces in N,
 //! moments and torques in N·m, every vector in world axes.
 
-use super::{Dynamics, DynamicsError, Twist};
+use crate::dynamics::{Dynamics, DynamicsError, Twist};
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};

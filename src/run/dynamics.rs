@@ -6,9 +6,11 @@
 //! (`tau3_nm`, `f_b2_x_n`, `v_pa1_z_m_s`); vectors are in world axes, forces are exerted on
 //! the body named second (module [`super`]).
 
-use super::study::DynamicsStudy;
-use super::trajectory::Trajectory;
-use super::{Dynamics, DynamicsData, DynamicsError, Twist, energy, newton_euler_in, virtual_work};
+use crate::dynamics::trajectory::Trajectory;
+use crate::dynamics::{
+    Dynamics, DynamicsData, DynamicsError, Twist, energy, newton_euler_in, virtual_work,
+};
+use crate::input::dynamics_study::DynamicsStudy;
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
@@ -91,7 +93,7 @@ type Family<T> = (
     &'static str,
     &'static str,
     &'static str,
-    fn(&super::ChainDynamics) -> T,
+    fn(&crate::dynamics::ChainDynamics) -> T,
 );
 /// A family of platform columns.
 type PlatformFamily = (
@@ -118,7 +120,7 @@ fn push_vector_columns(out: &mut Vec<Column>, family: Family<Vec3>, magnitude: b
     let (family, suffix, units, f) = family;
     for j in 0..CHAINS {
         for (axis, name) in ["x", "y", "z"].iter().enumerate() {
-            let g = move |c: &super::ChainDynamics| f(c)[axis];
+            let g = move |c: &crate::dynamics::ChainDynamics| f(c)[axis];
             out.push(column(
                 format!("{family}{}_{name}_{suffix}", j + 1),
                 units,
@@ -157,8 +159,8 @@ pub fn columns(check: bool) -> Vec<Column> {
         ));
     }
     // The twist and its rate, named as a trajectory CSV names them (the file reads back).
-    let twist_names = super::trajectory_csv::TWIST_COLUMNS;
-    let rate_names = super::trajectory_csv::RATE_COLUMNS;
+    let twist_names = crate::input::trajectory_csv::TWIST_COLUMNS;
+    let rate_names = crate::input::trajectory_csv::RATE_COLUMNS;
     for i in 0..6 {
         let (units, edge): (&'static str, fn(f64) -> f64) = if i < 3 {
             ("mm/s", to_mm)
@@ -183,7 +185,7 @@ pub fn columns(check: bool) -> Vec<Column> {
             Box::new(move |s| Some(edge(s.rate[i]))),
         ));
     }
-    let chain = |j: usize, f: fn(&super::ChainDynamics) -> f64| -> Value64 {
+    let chain = |j: usize, f: fn(&crate::dynamics::ChainDynamics) -> f64| -> Value64 {
         Box::new(move |s: &SampleResult| s.outcome.as_ref().ok().map(|d| f(&d.chains[j])))
     };
     let scalars: [Family<f64>; 5] = [
@@ -663,7 +665,7 @@ pub fn run_study(
     let samples = evaluate(study);
     let summary = summarise(&samples);
     for file in &files {
-        let partial = crate::io::partial(file);
+        let partial = crate::output::partial(file);
         match file.extension().and_then(|e| e.to_str()) {
             Some("csv") => {
                 let mut out = std::io::BufWriter::new(
@@ -679,7 +681,10 @@ pub fn run_study(
                 let attributes = [
                     ("study_toml", study.text.clone()),
                     ("robot", study.robot.name.clone()),
-                    ("robot_toml", crate::robot::show::to_toml(&study.robot)),
+                    (
+                        "robot_toml",
+                        crate::output::robot_show::to_toml(&study.robot),
+                    ),
                     ("working_mode", study.mode.name().to_string()),
                     ("trajectory", study.trajectory_type.clone()),
                     (
@@ -704,7 +709,7 @@ pub fn run_study(
         }
     }
     for file in &files {
-        std::fs::rename(crate::io::partial(file), file).map_err(write_error(file))?;
+        std::fs::rename(crate::output::partial(file), file).map_err(write_error(file))?;
     }
     Ok((samples, summary, files))
 }

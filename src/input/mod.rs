@@ -1,0 +1,7 @@
+//! Input: study files, robot files (with their `set` overrides) and recorded trajectories,
+//! read into validated values of the core. Errors name the file, the field and the fix.
+
+pub mod dynamics_study;
+pub mod robot_file;
+pub mod study;
+pub mod trajectory_csv;
