@@ -5,10 +5,11 @@
 mod common;
 
 use hexamap::metrics::MetricSettings;
+use hexamap::output::chunk::ChunkSink;
 use hexamap::output::csv::CsvMap;
 use hexamap::output::hdf5::{AttributeValue, Hdf5Map, Hdf5MapError, Hdf5Options, units_of};
 use hexamap::robot::presets::preset;
-use hexamap::run::sweep::{ChunkSink, Sweep, SweepEnd};
+use hexamap::run::sweep::{Sweep, SweepEnd};
 use hexamap::sampling::{AxisRange, Grid, Sampler, Spacing};
 use serde_json::Value;
 use std::path::{Path, PathBuf};

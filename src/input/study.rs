@@ -5,13 +5,31 @@ use crate::input::robot_file;
 use crate::metrics::reduced::OrientationSet;
 use crate::metrics::{Band, MetricSettings, Thresholds};
 use crate::robot::{Robot, WorkingMode};
-use crate::run::summary::GridShape;
+use crate::sampling::GridShape;
 use crate::sampling::{
     AxisRange, COORDINATES, Grid, PoseList, RandomBox, Sampler, SobolBox, Spacing,
 };
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+
+/// Refinement tolerances along an edge, in the edge units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Largest error of a refined x, y or z (mm).
+    pub mm: f64,
+    /// Largest error of a refined roll, pitch or yaw (degrees).
+    pub deg: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances {
+            mm: 1e-6,
+            deg: 1e-6,
+        }
+    }
+}
 
 /// A study file that cannot be used: the message names the file, the field and the fix.
 #[derive(Debug, thiserror::Error)]
@@ -222,7 +240,7 @@ pub struct Study {
     /// The file's text, stored with the outputs.
     pub text: String,
     /// Refinement tolerances of `hexamap atlas` (`[atlas]`).
-    pub atlas: crate::run::atlas::Tolerances,
+    pub atlas: Tolerances,
     /// The dynamic columns to write (`[dynamics] metrics`), in canonical order (of
     /// [`crate::metrics::dynamic::dynamic_columns`], or of
     /// [`crate::metrics::dynamic::reduced_dynamic_columns`] for a reduced map); empty without
@@ -995,8 +1013,8 @@ fn csv_part_rows(section: &CsvSection) -> Result<Option<u64>, String> {
 }
 
 /// The `[atlas]` tolerances, defaults where absent. Errors start with the key's name.
-fn atlas_tolerances(section: AtlasSection) -> Result<crate::run::atlas::Tolerances, String> {
-    let defaults = crate::run::atlas::Tolerances::default();
+fn atlas_tolerances(section: AtlasSection) -> Result<Tolerances, String> {
+    let defaults = Tolerances::default();
     let positive = |name: &str, unit: &str, value: Option<f64>, default: f64| match value {
         None => Ok(default),
         Some(v) if v > 0.0 && v.is_finite() => Ok(v),
@@ -1004,7 +1022,7 @@ fn atlas_tolerances(section: AtlasSection) -> Result<crate::run::atlas::Toleranc
             "{name}` = {v}: must be a positive number of {unit} (default {default})"
         )),
     };
-    Ok(crate::run::atlas::Tolerances {
+    Ok(Tolerances {
         mm: positive("tolerance_mm", "mm", section.tolerance_mm, defaults.mm)?,
         deg: positive(
             "tolerance_deg",

@@ -1,6 +1,5 @@
 //! Closed-form inverse kinematics, chain by chain (hexa-model §3).
 
-use super::limits::check_limits;
 use super::pose::{Pose, rotation_from_rpy};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{to_deg, to_mm};
@@ -204,18 +203,6 @@ pub fn solve_chains_into(
         solution.h[j] = solution.pi[j] - pa;
     }
     Ok(())
-}
-
-/// Inverse kinematics with every limit of the robot checked (actuator range, joint
-/// cones, rod interference). The error names the chain and the limit.
-pub fn inverse_kinematics(
-    robot: &Robot,
-    pose: &Pose,
-    mode: WorkingMode,
-) -> Result<IkSolution, Unreachable> {
-    let solution = solve_chains(robot, pose, mode)?;
-    check_limits(robot, &solution)?;
-    Ok(solution)
 }
 
 #[cfg(test)]

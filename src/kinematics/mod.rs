@@ -7,5 +7,19 @@ pub mod limits;
 pub mod pose;
 
 pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
-pub use inverse::{IkSolution, Unreachable, inverse_kinematics, solve_chains};
+pub use inverse::{IkSolution, Unreachable, solve_chains};
 pub use pose::Pose;
+
+use crate::robot::{Robot, WorkingMode};
+
+/// Inverse kinematics with every limit of the robot checked (actuator range, joint
+/// cones, rod interference). The error names the chain and the limit.
+pub fn inverse_kinematics(
+    robot: &Robot,
+    pose: &Pose,
+    mode: WorkingMode,
+) -> Result<IkSolution, Unreachable> {
+    let solution = solve_chains(robot, pose, mode)?;
+    limits::check_limits(robot, &solution)?;
+    Ok(solution)
+}

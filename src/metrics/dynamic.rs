@@ -28,7 +28,6 @@ use crate::dynamics::{Dynamics, DynamicsData, DynamicsError, Twist};
 use crate::kinematics::inverse::solve_chains_into;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{IkSolution, Pose};
-use crate::metrics::PoseResult;
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, WorkingMode};
 
@@ -273,23 +272,6 @@ impl<'a> DynamicsEvaluator<'a> {
             &self.settings,
             &mut data.dynamics,
         ))
-    }
-}
-
-/// Fills the dynamic metrics of every reachable pose of `results` (`results[i]` the
-/// result of `poses[i]`), after the kinematic metrics are done.
-pub fn fill_dynamics(
-    robot: &Robot,
-    poses: &[Pose],
-    mode: WorkingMode,
-    settings: &DynamicSettings,
-    results: &mut [PoseResult],
-) {
-    let mut evaluator = DynamicsEvaluator::new(robot, mode, *settings);
-    for (pose, result) in poses.iter().zip(results) {
-        if let Ok(m) = result {
-            m.dynamics = evaluator.at(pose).unwrap_or(DynamicMetrics::NONE);
-        }
     }
 }
 

@@ -26,9 +26,12 @@ use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
 use crate::linalg::qr::r_transposed;
 use crate::linalg::{Lane, Twice};
-use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings, fill_dynamics};
+use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings, DynamicsEvaluator};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use wide::f64x4;
+
+/// Suffixes of the per-DOF families, in the order of their arrays.
+pub const DOF: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
 /// The Chablat-Wenger band on the eigenvalues of J_nᵀJ_n (default 1/9 to 9).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -776,6 +779,23 @@ fn ik_scratch() -> IkSolution {
         pi: [zero; CHAINS],
         l: [zero; CHAINS],
         h: [zero; CHAINS],
+    }
+}
+
+/// Fills the dynamic metrics of every reachable pose of `results` (`results[i]` the
+/// result of `poses[i]`), after the kinematic metrics are done.
+pub fn fill_dynamics(
+    robot: &Robot,
+    poses: &[Pose],
+    mode: WorkingMode,
+    settings: &DynamicSettings,
+    results: &mut [PoseResult],
+) {
+    let mut evaluator = DynamicsEvaluator::new(robot, mode, *settings);
+    for (pose, result) in poses.iter().zip(results) {
+        if let Ok(m) = result {
+            m.dynamics = evaluator.at(pose).unwrap_or(DynamicMetrics::NONE);
+        }
     }
 }
 

@@ -40,9 +40,9 @@
 //! or thread count.
 
 use crate::kinematics::Pose;
+use crate::metrics::DOF;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicsEvaluator};
 use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
-use crate::output::DOF;
 use crate::robot::{Robot, Vec3, WorkingMode};
 use crate::sampling::{AxisRange, Grid, SamplingError, Spacing};
 

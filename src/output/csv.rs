@@ -8,7 +8,7 @@
 //! [`CsvMap::finish`], so a file with its final name is always whole.
 
 use super::{Layout, Precision, Value, partial};
-use crate::run::sweep::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
+use crate::output::chunk::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

@@ -21,7 +21,7 @@
 //! (empty for unreachable poses). Each dataset has a `units` attribute ([`units_of`]).
 
 use super::{Layout, Precision, Value};
-use crate::run::sweep::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
+use crate::output::chunk::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
 use flate2::{Compress, Compression, FlushCompress, Status};
 use hdf5::types::{FixedAscii, VarLenUnicode};
 use hdf5::{Dataset, File, Location};

@@ -1,6 +1,7 @@
 //! Map outputs: the column set shared by every format (hexa-model §6 names), and one
 //! writer per format.
 
+pub mod chunk;
 pub mod csv;
 pub mod dynamics_report;
 pub mod hdf5;
@@ -13,11 +14,10 @@ use crate::metrics::dynamic::{
 };
 use crate::metrics::reduced::{for_each_reduced, for_each_reduced_dynamic};
 use crate::metrics::{Metrics, PoseResult};
-use crate::run::sweep::Chunk;
+use crate::output::chunk::Chunk;
 use crate::units::to_deg;
 
-/// Suffixes of the per-DOF families, in the order of their arrays.
-pub const DOF: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+pub use crate::metrics::DOF;
 
 /// The pose columns (mm, degrees).
 pub const POSE_COLUMNS: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];

@@ -9,6 +9,7 @@
 //!   evaluated there from the study, with the crossings on it marked by type;
 //! - a path study: [`path_pictures`], where the paper's Fig. 3 pictures go.
 
+use super::Picture;
 use super::data::{AtlasPoint, Axis, COORDINATES, GridMap, read_atlas};
 use super::heatmap::{Heatmap, Slice, SliceRequest, log_by_default};
 use super::{PlotError, Size, render};
@@ -17,13 +18,6 @@ use crate::kinematics::Pose;
 use crate::metrics::{MetricSettings, evaluate};
 use crate::sampling::Sampler;
 use std::path::{Path, PathBuf};
-
-/// A picture written for a run, with its caption.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Picture {
-    pub path: PathBuf,
-    pub caption: String,
-}
 
 /// What the default pictures of a run are: the pictures and the report.
 #[derive(Debug, Clone, Default)]

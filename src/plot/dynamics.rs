@@ -7,7 +7,7 @@
 //! `f_c{j}_n`, `f_a{j}_n`, `m_a{j}_nm` (j = 1..6); other columns are ignored. A sample
 //! whose status is not `ok` has no dynamics: its values are gaps in the lines, never zeros.
 
-use super::defaults::Picture;
+use super::Picture;
 use super::figure3::{Runs, runs};
 use super::{DrawError, FONT, Figure, PlotError, Size, render};
 use crate::robot::CHAINS;

@@ -7,7 +7,7 @@
 //! path has a few hundred poses: recomputing is cheaper than reading the map back), and
 //! [`write_pictures`] renders both pictures into a run's output folder.
 
-use super::defaults::Picture;
+use super::Picture;
 use super::robot::{ForceEllipsoid, Part, RobotPoints, Segment, View};
 use super::{DrawError, FONT, Figure, PlotError, Size, render};
 use crate::input::study::Study;

@@ -16,7 +16,7 @@
 //! cells with no value (unreachable poses). Heatmaps of map slices are in [`heatmap`],
 //! the data they read in [`data`], the default pictures of a run in [`defaults`] and the
 //! self-contained HTML page in [`report`]. A path study's pictures (Fig. 3) hook in at
-//! [`defaults::path_pictures`]; every [`defaults::Picture`] returned there is embedded in
+//! [`defaults::path_pictures`]; every [`Picture`] returned there is embedded in
 //! the run's report.
 
 pub mod colour;
@@ -219,6 +219,13 @@ pub fn render_rgb(figure: &impl Figure, size: Size) -> Result<Vec<u8>, DrawError
         area.present()?;
     }
     Ok(buffer)
+}
+
+/// A picture written for a run, with its caption.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Picture {
+    pub path: PathBuf,
+    pub caption: String,
 }
 
 #[cfg(test)]

@@ -2,8 +2,8 @@
 //! (PNG embedded as base64 `data:` URIs, SVG inline, no script, no external reference),
 //! so it opens in a browser with no network and can be mailed as one file.
 
+use super::Picture;
 use super::PlotError;
-use super::defaults::Picture;
 use base64::Engine;
 use serde_json::Value;
 use std::fmt::Write;

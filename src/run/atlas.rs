@@ -16,6 +16,7 @@
 //! the boundary by bisection on reachability. Both stop when the bracket is within the
 //! tolerance in every coordinate that varies along the edge.
 
+use crate::input::study::Tolerances;
 use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{Pose, Unreachable, solve_chains};
@@ -29,24 +30,6 @@ use rayon::prelude::*;
 use serde_json::{Map, Value, json};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// Refinement tolerances along an edge, in the edge units.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tolerances {
-    /// Largest error of a refined x, y or z (mm).
-    pub mm: f64,
-    /// Largest error of a refined roll, pitch or yaw (degrees).
-    pub deg: f64,
-}
-
-impl Default for Tolerances {
-    fn default() -> Self {
-        Tolerances {
-            mm: 1e-6,
-            deg: 1e-6,
-        }
-    }
-}
 
 /// What a refined point is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

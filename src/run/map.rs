@@ -12,12 +12,14 @@
 
 use crate::metrics::MetricSettings;
 use crate::metrics::reduced::OrientationSet;
+use crate::output::chunk::{Chunk, ChunkEncoder, ChunkSink};
 use crate::output::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
 use crate::output::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
 use crate::output::{Layout, partial};
 use crate::robot::{Robot, WorkingMode};
-use crate::run::summary::{GridShape, Summary};
-use crate::run::sweep::{Chunk, ChunkEncoder, ChunkSink, Flow, PoseSource, Sweep, SweepEnd};
+use crate::run::summary::Summary;
+use crate::run::sweep::{Flow, PoseSource, Sweep, SweepEnd};
+use crate::sampling::GridShape;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -4,26 +4,13 @@
 //! grid edges across which det Jx changes sign.
 
 use crate::kinematics::Pose;
+use crate::metrics::DOF;
 use crate::metrics::Metrics;
 use crate::metrics::reduced::Reduced;
-use crate::output::DOF;
-use crate::run::sweep::{Chunk, ChunkSink};
+use crate::output::chunk::{Chunk, ChunkSink};
+use crate::sampling::GridShape;
 use serde_json::{Map, Value, json};
 use std::collections::VecDeque;
-
-/// The shape of a grid study: axis lengths in storage order (last fastest), and the
-/// cell size along each when every varying axis is a position coordinate (m).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GridShape {
-    /// Coordinate names of the axes (`x`, `roll`, ...), in storage order.
-    pub axes: Vec<String>,
-    pub lengths: Vec<usize>,
-    /// `Some(spacing per axis)` when the grid varies positions only.
-    pub position_spacing: Option<Vec<f64>>,
-    /// The values along each axis, in mm or degrees (as the pose columns).
-    #[serde(default)]
-    pub values: Vec<Vec<f64>>,
-}
 
 #[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 struct Extreme {

@@ -19,6 +19,20 @@ pub enum Spacing {
     Step(f64),
 }
 
+/// The shape of a grid study: axis lengths in storage order (last fastest), and the
+/// cell size along each when every varying axis is a position coordinate (m).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GridShape {
+    /// Coordinate names of the axes (`x`, `roll`, ...), in storage order.
+    pub axes: Vec<String>,
+    pub lengths: Vec<usize>,
+    /// `Some(spacing per axis)` when the grid varies positions only.
+    pub position_spacing: Option<Vec<f64>>,
+    /// The values along each axis, in mm or degrees (as the pose columns).
+    #[serde(default)]
+    pub values: Vec<Vec<f64>>,
+}
+
 /// One varying axis of a grid as given: a coordinate (0..6, see [`COORDINATES`]), its
 /// range `[from, to]` (SI, from <= to) and its spacing.
 #[derive(Debug, Clone, Copy, PartialEq)]

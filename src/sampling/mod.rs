@@ -24,7 +24,7 @@ mod path;
 mod random;
 mod sobol;
 
-pub use grid::{AxisRange, Grid, GridAxis, MAX_AXIS_POINTS, Spacing};
+pub use grid::{AxisRange, Grid, GridAxis, GridShape, MAX_AXIS_POINTS, Spacing};
 pub use list::{LIST_COLUMNS, PoseList, PoseListError};
 pub use path::Path;
 pub use random::{RandomBox, splitmix64_mix, unit_interval};
