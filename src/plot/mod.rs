@@ -24,6 +24,7 @@ pub mod data;
 pub mod defaults;
 pub mod heatmap;
 pub mod report;
+pub mod slice;
 
 // Part 2 (issue 6): the paper's Fig. 3 and the dynamics plots.
 pub mod dynamics;
