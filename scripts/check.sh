@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The checks to run before every commit: formatting, lints, the whole test suite.
+# The README's test command and CI's: formatting, lints, the layering of the imports, then
+# the whole test suite. Run it before every commit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --check
-cargo clippy --all-targets -- -D warnings
+cargo clippy --all-targets --release -- -D warnings
+python3 scripts/layers.py
 cargo test --release
