@@ -62,15 +62,18 @@ declare -A shards=(
     [overnight-6d]=5370/15139
 )
 
-usage() { sed -n '5,13p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { # EXIT_CODE: the usage lines of the header, on stdout for --help, else stderr
+    if (($1 == 0)); then sed -n '5,13s/^# \{0,1\}//p' "$0"; else sed -n '5,13s/^# \{0,1\}//p' "$0" >&2; fi
+    exit "$1"
+}
 against=$BASELINE new="" keep=false
 while (($#)); do
     case $1 in
-        --against) (($# >= 2)) || usage; against=$2; shift 2 ;;
-        --new) (($# >= 2)) || usage; new=$2; shift 2 ;;
+        --against) (($# >= 2)) || usage 2; against=$2; shift 2 ;;
+        --new) (($# >= 2)) || usage 2; new=$2; shift 2 ;;
         --keep) keep=true; shift ;;
-        -h | --help) usage ;;
-        *) echo "compare-outputs.sh: unknown argument '$1'" >&2; usage ;;
+        -h | --help) usage 0 ;;
+        *) echo "compare-outputs.sh: unknown argument '$1'" >&2; usage 2 ;;
     esac
 done
 

@@ -23,7 +23,7 @@ import sys
 import h5py
 import numpy as np
 
-MAX_REPORTED = 40
+MAX_REPORTED = 10
 
 
 def main(argv):
