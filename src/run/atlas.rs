@@ -22,6 +22,7 @@ use crate::kinematics::limits::check_limits;
 use crate::kinematics::{Pose, Unreachable, solve_chains};
 use crate::linalg::lu::Lu6;
 use crate::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
+use crate::output::folder::{FolderError, OutputFolder};
 use crate::output::hdf5::{AttributeValue, set_attribute};
 use crate::robot::{CHAINS, Robot, WorkingMode};
 use crate::sampling::Sampler;
@@ -122,12 +123,23 @@ pub enum AtlasError {
         "`orientations`: an atlas refines edges between single poses; remove [orientations] (or put the angles on grid axes)"
     )]
     Reduced,
-    #[error(
-        "output '{path}' already exists: pass --force to overwrite it, or choose another folder with --output"
-    )]
-    Exists { path: PathBuf },
+    /// An existing output.
+    #[error(transparent)]
+    Folder(FolderError),
     #[error("writing '{path}': {cause}")]
     Write { path: PathBuf, cause: String },
+}
+
+impl From<FolderError> for AtlasError {
+    fn from(error: FolderError) -> AtlasError {
+        match error {
+            FolderError::Io { path, cause } => AtlasError::Write {
+                path,
+                cause: cause.to_string(),
+            },
+            refusal => AtlasError::Folder(refusal),
+        }
+    }
 }
 
 /// What an atlas run needs.
@@ -913,13 +925,7 @@ pub fn run_study(
     let formats = options.formats.as_ref().unwrap_or(&study.formats);
     let hdf5 = formats.iter().any(|f| f == "hdf5");
     let files = outputs(&folder, hdf5);
-    if !options.force
-        && let Some(existing) = files.iter().find(|p| p.exists())
-    {
-        return Err(AtlasError::Exists {
-            path: existing.clone(),
-        });
-    }
+    OutputFolder::refuse_existing(&files, options.force)?;
     let write_error = |path: &Path| {
         let path = path.to_path_buf();
         move |e: std::io::Error| AtlasError::Write {
@@ -927,7 +933,7 @@ pub fn run_study(
             cause: e.to_string(),
         }
     };
-    std::fs::create_dir_all(&folder).map_err(write_error(&folder))?;
+    OutputFolder::new(&folder).create()?;
     let job = AtlasJob {
         robot: &study.robot,
         mode: study.mode,
@@ -951,7 +957,7 @@ pub fn run_study(
             cause: format!("starting {threads} threads: {e}"),
         })?;
     let band_path = folder.join("atlas-band.csv");
-    let band_partial = crate::output::partial(&band_path);
+    let band_partial = OutputFolder::temporary(&band_path);
     let mut band_file = std::io::BufWriter::new(
         std::fs::File::create(&band_partial).map_err(write_error(&band_path))?,
     );
@@ -973,7 +979,7 @@ pub fn run_study(
         .map_err(write_error(&band_path))?;
     let summary = summary_json(&atlas, &job, &study.name);
     let write = |path: &Path, text: &str| -> Result<(), AtlasError> {
-        std::fs::write(crate::output::partial(path), text).map_err(write_error(path))
+        std::fs::write(OutputFolder::temporary(path), text).map_err(write_error(path))
     };
     let csv_path = folder.join("atlas.csv");
     write(&csv_path, &csv_text(&atlas))?;
@@ -1015,7 +1021,7 @@ pub fn run_study(
                 Text(env!("HEXAMAP_GIT_REVISION").to_string()),
             ),
         ];
-        write_hdf5(&atlas, &crate::output::partial(&path), &attributes).map_err(|e| {
+        write_hdf5(&atlas, &OutputFolder::temporary(&path), &attributes).map_err(|e| {
             AtlasError::Write {
                 path: path.clone(),
                 cause: e.to_string(),
@@ -1023,7 +1029,7 @@ pub fn run_study(
         })?;
     }
     for file in &files {
-        std::fs::rename(crate::output::partial(file), file).map_err(write_error(file))?;
+        OutputFolder::put_in_place(file)?;
     }
     Ok((atlas, summary, files))
 }

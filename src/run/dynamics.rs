@@ -12,6 +12,7 @@ use crate::dynamics::{
 };
 use crate::input::dynamics_study::DynamicsStudy;
 use crate::kinematics::Pose;
+use crate::output::folder::{FolderError, OutputFolder};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{to_deg, to_mm};
@@ -608,12 +609,23 @@ pub fn summary_text(study: &DynamicsStudy, summary: &RunSummary) -> String {
 /// Why a run could not write its files.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error(
-        "output '{path}' already exists: pass --force to overwrite it, or choose another folder with --output"
-    )]
-    Exists { path: PathBuf },
+    /// An existing output.
+    #[error(transparent)]
+    Folder(FolderError),
     #[error("writing '{path}': {cause}")]
     Write { path: PathBuf, cause: String },
+}
+
+impl From<FolderError> for RunError {
+    fn from(error: FolderError) -> RunError {
+        match error {
+            FolderError::Io { path, cause } => RunError::Write {
+                path,
+                cause: cause.to_string(),
+            },
+            refusal => RunError::Folder(refusal),
+        }
+    }
 }
 
 /// Options of [`run_study`].
@@ -647,13 +659,7 @@ pub fn run_study(
         .clone()
         .unwrap_or_else(|| study.folder.clone());
     let files = outputs(&folder, &study.formats);
-    if !options.force
-        && let Some(existing) = files.iter().find(|p| p.exists())
-    {
-        return Err(RunError::Exists {
-            path: existing.clone(),
-        });
-    }
+    OutputFolder::refuse_existing(&files, options.force)?;
     let write_error = |path: &Path| {
         let path = path.to_path_buf();
         move |e: std::io::Error| RunError::Write {
@@ -661,11 +667,11 @@ pub fn run_study(
             cause: e.to_string(),
         }
     };
-    std::fs::create_dir_all(&folder).map_err(write_error(&folder))?;
+    OutputFolder::new(&folder).create()?;
     let samples = evaluate(study);
     let summary = summarise(&samples);
     for file in &files {
-        let partial = crate::output::partial(file);
+        let partial = OutputFolder::temporary(file);
         match file.extension().and_then(|e| e.to_str()) {
             Some("csv") => {
                 let mut out = std::io::BufWriter::new(
@@ -709,7 +715,7 @@ pub fn run_study(
         }
     }
     for file in &files {
-        std::fs::rename(crate::output::partial(file), file).map_err(write_error(file))?;
+        OutputFolder::put_in_place(file)?;
     }
     Ok((samples, summary, files))
 }

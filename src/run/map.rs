@@ -12,10 +12,12 @@
 
 use crate::metrics::MetricSettings;
 use crate::metrics::reduced::OrientationSet;
+use crate::output::Layout;
 use crate::output::chunk::{Chunk, ChunkEncoder, ChunkSink};
 use crate::output::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
+pub use crate::output::folder::LOCK;
+use crate::output::folder::{FolderError, OutputFolder};
 use crate::output::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
-use crate::output::{Layout, partial};
 use crate::robot::{Robot, WorkingMode};
 use crate::run::summary::Summary;
 use crate::run::sweep::{Flow, PoseSource, Sweep, SweepEnd};
@@ -159,10 +161,9 @@ pub struct MapJob<'a> {
 /// Why a map could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
-    #[error(
-        "output '{path}' already exists: pass --force to overwrite it, or choose another folder with --output"
-    )]
-    Exists { path: PathBuf },
+    /// An existing output, or a folder another run holds.
+    #[error(transparent)]
+    Folder(FolderError),
     #[error("cannot write '{path}': {cause}")]
     Io {
         path: PathBuf,
@@ -180,10 +181,6 @@ pub enum MapError {
         "'{folder}' holds a stopped run: continue it with --resume, or start over with --force"
     )]
     Stopped { folder: PathBuf },
-    #[error(
-        "another hexamap run is writing '{folder}' (it holds {LOCK}): wait for it to end or stop it, or choose another folder with --output"
-    )]
-    Busy { folder: PathBuf },
     #[error("nothing to resume in '{folder}' (no checkpoint): run without --resume")]
     NoCheckpoint { folder: PathBuf },
     #[error("checkpoint '{path}' cannot be read ({message}): start over with --force")]
@@ -220,6 +217,15 @@ pub struct MapOutcome {
     pub rows_evaluated: u64,
     /// The outputs were complete already (`--resume` with nothing left) and are untouched.
     pub unchanged: bool,
+}
+
+impl From<FolderError> for MapError {
+    fn from(error: FolderError) -> MapError {
+        match error {
+            FolderError::Io { path, cause } => MapError::Io { path, cause },
+            refusal => MapError::Folder(refusal),
+        }
+    }
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> MapError + '_ {
@@ -335,32 +341,6 @@ struct ShardRecord {
 /// Name of the checkpoint file in the output folder.
 pub const CHECKPOINT: &str = ".hexamap-checkpoint.json";
 
-/// The file a run holds locked while it writes its folder; removed when the run ends well.
-pub const LOCK: &str = ".hexamap.lock";
-
-/// Locks `folder` for this run if it exists (`None` if not yet): a second run into the
-/// same folder is refused instead of writing over the first one's files. The lock is the
-/// kernel's (flock), so a killed run leaves none behind.
-fn lock_folder(folder: &Path) -> Result<Option<std::fs::File>, MapError> {
-    if !folder.is_dir() {
-        return Ok(None);
-    }
-    let path = folder.join(LOCK);
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(io_error(&path))?;
-    match file.try_lock() {
-        Ok(()) => Ok(Some(file)),
-        Err(std::fs::TryLockError::WouldBlock) => Err(MapError::Busy {
-            folder: folder.to_path_buf(),
-        }),
-        Err(std::fs::TryLockError::Error(cause)) => Err(MapError::Io { path, cause }),
-    }
-}
-
 /// Name of the record a finished shard leaves in its folder.
 pub const SHARD_RECORD: &str = "shard.json";
 
@@ -406,8 +386,7 @@ fn unix_now() -> f64 {
 
 /// Writes `text` to `path` through a temporary file and a rename.
 fn write_atomically(path: &Path, text: &str) -> Result<(), MapError> {
-    std::fs::write(partial(path), text).map_err(io_error(path))?;
-    std::fs::rename(partial(path), path).map_err(io_error(path))
+    Ok(OutputFolder::write_atomically(path, text)?)
 }
 
 /// What a run is expected to take, from a sample of its poses.
@@ -811,13 +790,14 @@ impl MapJob<'_> {
         stop: &AtomicBool,
         progress: impl FnMut(u64),
     ) -> Result<MapOutcome, MapError> {
-        let folder = self.output_folder();
-        let mut lock = lock_folder(&folder)?;
-        let outcome = self.run_locked(resume, estimate, stop, progress, &mut lock);
+        let mut folder = OutputFolder::new(self.output_folder());
+        folder.lock()?;
+        let outcome = self.run_locked(resume, estimate, stop, progress, &mut folder);
         // A run refused before it started leaves the folder as it found it.
-        if lock.is_some() && matches!(&outcome, Err(e) if !matches!(e, MapError::Resumable { .. }))
+        if folder.is_locked()
+            && matches!(&outcome, Err(e) if !matches!(e, MapError::Resumable { .. }))
         {
-            let _ = std::fs::remove_file(folder.join(LOCK));
+            folder.remove_lock_file();
         }
         outcome
     }
@@ -828,7 +808,7 @@ impl MapJob<'_> {
         estimate: &Estimate,
         stop: &AtomicBool,
         progress: impl FnMut(u64),
-        lock: &mut Option<std::fs::File>,
+        lock: &mut OutputFolder,
     ) -> Result<MapOutcome, MapError> {
         let folder = self.output_folder();
         if !resume || folder.join(CHECKPOINT).exists() {
@@ -837,7 +817,7 @@ impl MapJob<'_> {
         if self.outputs().iter().all(|f| f.exists()) || !Self::has_run_leftovers(&folder) {
             let outcome = self.already_complete(&folder);
             if outcome.is_ok() {
-                let _ = std::fs::remove_file(folder.join(LOCK));
+                lock.remove_lock_file();
             }
             return outcome;
         }
@@ -878,7 +858,7 @@ impl MapJob<'_> {
         estimate: &Estimate,
         stop: &AtomicBool,
         mut progress: impl FnMut(u64),
-        lock: &mut Option<std::fs::File>,
+        lock: &mut OutputFolder,
     ) -> Result<MapOutcome, MapError> {
         let folder = self.output_folder();
         let checkpoint_path = folder.join(CHECKPOINT);
@@ -944,21 +924,13 @@ impl MapJob<'_> {
                 unix_now(),
             )
         } else {
-            if !self.force {
-                if checkpoint_path.exists() {
-                    return Err(MapError::Stopped { folder });
-                }
-                if let Some(existing) = self.outputs().iter().find(|p| p.exists()) {
-                    return Err(MapError::Exists {
-                        path: existing.clone(),
-                    });
-                }
+            if !self.force && checkpoint_path.exists() {
+                return Err(MapError::Stopped { folder });
             }
+            OutputFolder::refuse_existing(&self.outputs(), self.force)?;
             self.check_space(&folder, self.space_needed(estimate, 1.0))?;
-            std::fs::create_dir_all(&folder).map_err(io_error(&folder))?;
-            if lock.is_none() {
-                *lock = lock_folder(&folder)?;
-            }
+            lock.create()?;
+            lock.lock()?;
             let _ = std::fs::remove_file(&checkpoint_path);
             let _ = std::fs::remove_file(folder.join(SHARD_RECORD));
             Self::remove_stray_segments(&folder, &[]);
@@ -1183,13 +1155,14 @@ impl MapJob<'_> {
                     .iter()
                     .all(|s| folder.join(&s.file).exists()) =>
                 {
-                    let mut joined = self.create_hdf5(&partial(&h5_path), options, start_time)?;
+                    let mut joined =
+                        self.create_hdf5(&OutputFolder::temporary(&h5_path), options, start_time)?;
                     for segment in &saved.hdf5_segments {
                         joined
                             .copy_chunks(&folder.join(&segment.file), segment.from..segment.to)?;
                     }
                     joined.finish(rows.end - rows.start, &self.hdf5_finals(&saved.summary))?;
-                    std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
+                    OutputFolder::put_in_place(&h5_path)?;
                 }
                 None => {}
             }
@@ -1353,13 +1326,7 @@ impl MapJob<'_> {
             shard: None,
             ..self.clone_settings()
         };
-        if !self.force
-            && let Some(existing) = unsharded.outputs().iter().find(|p| p.exists())
-        {
-            return Err(MapError::Exists {
-                path: existing.clone(),
-            });
-        }
+        OutputFolder::refuse_existing(&unsharded.outputs(), self.force)?;
         let mut summary = records[0].1.summary.clone();
         for (_, record) in &records[1..] {
             summary.merge(&record.summary);
@@ -1373,7 +1340,8 @@ impl MapJob<'_> {
                 .iter()
                 .map(|(_, r)| r.start_time_unix_s)
                 .fold(f64::INFINITY, f64::min);
-            let mut joined = unsharded.create_hdf5(&partial(&h5_path), options, start)?;
+            let mut joined =
+                unsharded.create_hdf5(&OutputFolder::temporary(&h5_path), options, start)?;
             for (shard, record) in &records {
                 let part = folder.join(shard.folder_name()).join("map.h5");
                 joined.copy_chunks(&part, record.chunks.clone())?;
@@ -1385,7 +1353,7 @@ impl MapJob<'_> {
                     ("merged_from_shards", AttributeValue::Integer(count)),
                 ],
             )?;
-            std::fs::rename(partial(&h5_path), &h5_path).map_err(io_error(&h5_path))?;
+            OutputFolder::put_in_place(&h5_path)?;
             files.push(h5_path);
         }
         if self.csv {
