@@ -1,0 +1,267 @@
+//! What a map run is expected to take, before anything is written: its output size and
+//! run time scaled up from a sample of its rows; whether that fits on the disk; and the
+//! sizes and durations as people read them.
+
+use crate::metrics::reduced::OrientationSet;
+use crate::output::Layout;
+use crate::output::chunk::{Chunk, ChunkEncoder};
+use crate::output::hdf5::{Hdf5Encoder, Hdf5Options};
+use crate::run::sweep::Sweep;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// What a run is expected to take, from a sample of its poses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    pub rows: u64,
+    /// Bytes of the CSV map, if written.
+    pub bytes: u64,
+    /// Bytes of the HDF5 map, if written.
+    pub hdf5_bytes: u64,
+    /// Wall-clock seconds on the job's threads.
+    pub seconds: f64,
+}
+
+impl Estimate {
+    /// Disk space a run needs at its peak, with `fraction_left` of its rows still to
+    /// write: the CSV, and twice the HDF5 map when its segments are joined at the end.
+    pub(super) fn space_needed(&self, fraction_left: f64) -> u64 {
+        ((self.bytes + 2 * self.hdf5_bytes) as f64 * fraction_left) as u64
+    }
+}
+
+/// What an estimate samples: a job's sweep over its rows, and the files it writes.
+pub(super) struct Sampled<'a> {
+    /// The job's sweep (the estimate picks its own chunk size and orientations).
+    pub sweep: Sweep<'a>,
+    pub rows: Range<u64>,
+    pub layout: &'a Layout,
+    pub csv: bool,
+    pub hdf5: Option<Hdf5Options>,
+    pub threads: usize,
+}
+
+/// Rows sampled to estimate a per-pose run, in blocks of eight (the evaluator's batch),
+/// and positions sampled to estimate a reduced one, each over its orientations thinned to
+/// keep the sample near [`ESTIMATE_POSES`] poses: well under a second either way.
+const ESTIMATE_ROWS: u64 = 2048;
+const ESTIMATE_BLOCK: u64 = 8;
+const ESTIMATE_POSITIONS: u64 = 64;
+const ESTIMATE_POSES: u64 = 200_000;
+
+/// Where sample `k` of `count` falls in `0..blocks`: every block when there are no more
+/// than `count`, else the golden-ratio sequence, which spreads the samples evenly without
+/// locking onto a grid's rows or planes the way a fixed stride can.
+fn sample_block(k: u64, count: u64, blocks: u64) -> u64 {
+    if blocks <= count {
+        return k;
+    }
+    let golden = 0.618_033_988_749_894_9;
+    let at = (0.5 + k as f64 * golden).fract();
+    ((at * blocks as f64) as u64).min(blocks - 1)
+}
+
+/// Every `n`-th orientation of `set`, so that [`ESTIMATE_POSITIONS`] positions stay near
+/// [`ESTIMATE_POSES`] poses, and the factor that scales the thinned time back up.
+fn thinned(set: &OrientationSet) -> (OrientationSet, f64) {
+    let every = (set.len() as u64 * ESTIMATE_POSITIONS)
+        .div_ceil(ESTIMATE_POSES)
+        .max(1) as usize;
+    let kept: Vec<[f64; 3]> = set.as_slice().iter().step_by(every).copied().collect();
+    let scale = set.len() as f64 / kept.len() as f64;
+    let subset = OrientationSet::from_list(kept).expect("a subset of a valid set");
+    (subset, scale)
+}
+
+/// Evaluates a sample of the rows spread over all of them, on this thread, and scales it
+/// up: the output size and the run time. A reduced row's sample runs over every n-th
+/// orientation, its time scaled by n.
+pub(super) fn estimate(job: &Sampled) -> Estimate {
+    let range = job.rows.clone();
+    let rows = range.end - range.start;
+    let header = if job.csv { 4096 } else { 0 };
+    let metadata = if job.hdf5.is_some() { 1 << 20 } else { 0 };
+    let (thinned, time_scale) = match job.sweep.orientations {
+        None => (None, 1.0),
+        Some(set) => {
+            let (subset, scale) = thinned(set);
+            (Some(subset), scale)
+        }
+    };
+    let (block, wanted) = match thinned {
+        None => (ESTIMATE_BLOCK, ESTIMATE_ROWS / ESTIMATE_BLOCK),
+        Some(_) => (1, ESTIMATE_POSITIONS),
+    };
+    let blocks = rows.div_ceil(block);
+    let count = wanted.min(blocks);
+    if count == 0 {
+        return Estimate {
+            rows,
+            bytes: header,
+            hdf5_bytes: metadata,
+            seconds: 0.0,
+        };
+    }
+    let sweep = Sweep {
+        orientations: thinned.as_ref(),
+        chunk_size: block as usize,
+        ..job.sweep
+    };
+    // The sampled rows, evaluated block by block, then encoded as one chunk: closer to
+    // a real chunk's compression than many small ones.
+    let started = std::time::Instant::now();
+    let mut sample = Chunk {
+        first: 0,
+        poses: Vec::new(),
+        results: Vec::new(),
+        reduced: Vec::new(),
+    };
+    for k in 0..count {
+        let row = range.start + sample_block(k, count, blocks) * block;
+        let chunk = sweep.chunk(row / block);
+        sample.poses.extend(chunk.poses);
+        sample.results.extend(chunk.results);
+        sample.reduced.extend(chunk.reduced);
+    }
+    let evaluating = started.elapsed().as_secs_f64() * time_scale;
+    let started = std::time::Instant::now();
+    let sampled = sample.poses.len() as u64;
+    let bytes = if job.csv {
+        crate::output::csv::encode_rows(job.layout, &sample).len() as u64
+    } else {
+        0
+    };
+    let hdf5_bytes = job.hdf5.map_or(0, |o| {
+        let encoder = Hdf5Encoder::new(job.layout, sampled, sampled as usize, o.deflate_level);
+        encoder.encode(&sample).len() as u64
+    });
+    let per_row = (evaluating + started.elapsed().as_secs_f64()) / sampled as f64;
+    Estimate {
+        rows,
+        bytes: bytes * rows / sampled + header,
+        hdf5_bytes: hdf5_bytes * rows / sampled + metadata,
+        seconds: per_row * rows as f64 / job.threads.max(1) as f64,
+    }
+}
+
+/// Why a run would not fit where it writes.
+#[derive(Debug)]
+pub(super) enum SpaceError {
+    /// The folder (or the nearest existing one above it) cannot be written or measured.
+    Io {
+        path: PathBuf,
+        cause: std::io::Error,
+    },
+    /// The estimate, with a margin, exceeds the free space.
+    Full { needed: u64, available: u64 },
+}
+
+/// Refuses a run into `folder` (which may not exist yet) that needs `needed` bytes more
+/// than the disk has, with a margin of 5 % for the estimate's error.
+pub(super) fn check_space(folder: &Path, needed: u64) -> Result<(), SpaceError> {
+    let mut probe = folder;
+    while !probe.exists() {
+        match probe.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => probe = parent,
+            _ => {
+                probe = Path::new(".");
+                break;
+            }
+        }
+    }
+    // A folder that cannot be written is the real cause, whatever the free space.
+    let test = probe.join(format!(".hexamap-write-test-{}", std::process::id()));
+    std::fs::File::create(&test).map_err(|cause| SpaceError::Io {
+        path: folder.to_path_buf(),
+        cause,
+    })?;
+    let _ = std::fs::remove_file(&test);
+    let available = fs4::available_space(probe).map_err(|cause| SpaceError::Io {
+        path: probe.to_path_buf(),
+        cause,
+    })?;
+    if needed + needed / 20 > available {
+        return Err(SpaceError::Full { needed, available });
+    }
+    Ok(())
+}
+
+/// A byte count as people read it: "498.3 MB", "110 kB" (rounded up below 1 MB).
+pub fn size(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else if b >= 1e6 {
+        format!("{:.1} MB", b / 1e6)
+    } else {
+        format!("{:.0} kB", (b / 1e3).ceil())
+    }
+}
+
+/// A duration as people read it: "0.4 s", "2 min 5 s", "8.5 h".
+pub fn duration(seconds: f64) -> String {
+    if seconds < 60.0 {
+        format!("{seconds:.1} s")
+    } else if seconds < 3600.0 {
+        let whole = seconds.round() as u64;
+        format!("{} min {} s", whole / 60, whole % 60)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_cover_every_block_once_when_few_and_stay_in_range_when_many() {
+        let few: Vec<u64> = (0..5).map(|k| sample_block(k, 8, 5)).collect();
+        assert_eq!(few, [0, 1, 2, 3, 4]);
+        let many: Vec<u64> = (0..256).map(|k| sample_block(k, 256, 10_000)).collect();
+        assert!(many.iter().all(|&b| b < 10_000));
+        let mut distinct = many.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(
+            distinct.len(),
+            many.len(),
+            "golden-ratio samples do not repeat"
+        );
+    }
+
+    #[test]
+    fn the_peak_counts_the_hdf5_map_twice_for_the_join() {
+        let estimate = Estimate {
+            rows: 10,
+            bytes: 100,
+            hdf5_bytes: 50,
+            seconds: 1.0,
+        };
+        assert_eq!(estimate.space_needed(1.0), 200);
+        assert_eq!(estimate.space_needed(0.5), 100);
+    }
+
+    #[test]
+    fn a_folder_not_yet_created_is_measured_at_its_nearest_parent() {
+        let folder =
+            std::env::temp_dir().join(format!("hexamap-estimate-{}/not/yet", std::process::id()));
+        check_space(&folder, 0).unwrap();
+        assert!(matches!(
+            check_space(&folder, u64::MAX / 2),
+            Err(SpaceError::Full { needed, .. }) if needed == u64::MAX / 2
+        ));
+        assert!(!folder.exists(), "checking creates nothing");
+    }
+
+    #[test]
+    fn sizes_and_durations_read_as_people_write_them() {
+        assert_eq!(size(110_000), "110 kB");
+        assert_eq!(size(1), "1 kB");
+        assert_eq!(size(498_300_000), "498.3 MB");
+        assert_eq!(size(1_200_000_000), "1.2 GB");
+        assert_eq!(duration(0.4), "0.4 s");
+        assert_eq!(duration(125.0), "2 min 5 s");
+        assert_eq!(duration(8.5 * 3600.0), "8.5 h");
+    }
+}
