@@ -22,7 +22,8 @@
 //! ```
 
 use crate::dynamics::trajectory::{Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajectory};
-use crate::input::study::{RobotSection, StudyError, name_and_output, with_suggestion};
+use crate::input::study::{RobotSection, StudyError, name_and_output};
+use crate::input::suggest::with_suggestion;
 use crate::input::trajectory_csv::{self, SplineEnds};
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;

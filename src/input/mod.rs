@@ -4,4 +4,5 @@
 pub mod dynamics_study;
 pub mod robot_file;
 pub mod study;
+pub mod suggest;
 pub mod trajectory_csv;

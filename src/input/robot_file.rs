@@ -72,6 +72,7 @@
 //!   (platform frame), unit vectors: the mounting axes of the joints at Pa and Pi;
 //! - optional `stiffness_nm_per_rad` (overrides `[stiffness]`).
 
+use crate::input::suggest::closest;
 use crate::kinematics::inverse::{IkSolution, Unreachable, solve_chains};
 use crate::kinematics::limits::centred_mounting_axes;
 use crate::kinematics::pose::Pose;
@@ -436,22 +437,6 @@ const UNIT_TOLERANCE: f64 = 1e-6;
 /// Deviations below this are rounding: the vector is kept exactly as written, so that
 /// a file written by `to_toml` loads back to the same bits.
 const ROUNDING: f64 = 1e-14;
-
-/// Similarity (Jaro-Winkler) above which an unknown name gets a "did you mean".
-const SUGGEST_ABOVE: f64 = 0.75;
-
-/// The closest of `candidates` to `word`, if close enough to suggest.
-fn closest<'k>(word: &str, candidates: impl Iterator<Item = &'k str>) -> Option<&'k str> {
-    let word = word.to_lowercase();
-    let mut best: Option<(&str, f64)> = None;
-    for candidate in candidates {
-        let score = strsim::jaro_winkler(&word, candidate);
-        if score > best.map_or(SUGGEST_ABOVE, |b| b.1) {
-            best = Some((candidate, score));
-        }
-    }
-    best.map(|b| b.0)
-}
 
 fn type_name(value: &Value) -> &'static str {
     match value {
@@ -1522,13 +1507,6 @@ mod tests {
         let text = "a = 1\nbé = x\n";
         assert_eq!(line_column(text, 0), (1, 1));
         assert_eq!(line_column(text, text.find('x').unwrap()), (2, 6));
-    }
-
-    #[test]
-    fn suggestions_pick_the_closest_known_key() {
-        let keys = HEXA_KEYS.iter().map(|k| k.name);
-        assert_eq!(closest("l_m", keys), Some("l_mm"));
-        assert_eq!(closest("zzzz", HEXA_KEYS.iter().map(|k| k.name)), None);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! validated into a [`Study`]. Errors name the file, the field and the fix.
 
 use crate::input::robot_file;
+use crate::input::suggest::{closest, with_suggestion};
 use crate::metrics::reduced::OrientationSet;
 use crate::metrics::{Band, MetricSettings, Thresholds};
 use crate::robot::{Robot, WorkingMode};
@@ -284,30 +285,6 @@ impl Study {
                 })
                 .collect(),
         })
-    }
-}
-
-/// Adds "did you mean" to serde's "unknown field `x`, expected one of `a`, `b`" (and to
-/// its "unknown variant" messages, written the same way).
-pub fn with_suggestion(message: &str) -> String {
-    let Some(rest) = ["unknown field `", "unknown variant `"]
-        .iter()
-        .find_map(|start| message.split(start).nth(1))
-    else {
-        return message.to_string();
-    };
-    // `x`, expected one of `a`, `b`: the names sit between every other pair of backticks.
-    let mut pieces = rest.split('`');
-    let unknown = pieces.next().unwrap_or_default();
-    let expected: Vec<&str> = pieces.skip(1).step_by(2).collect();
-    let best = expected
-        .iter()
-        .map(|e| (strsim::levenshtein(unknown, e), *e))
-        .filter(|(d, _)| *d <= 3)
-        .min();
-    match best {
-        Some((_, e)) => format!("{} (did you mean `{e}`?)", message.trim_end()),
-        None => message.to_string(),
     }
 }
 
@@ -835,15 +812,6 @@ fn unknown_set_key(key: &str, table: Option<&str>) -> String {
     message
 }
 
-/// The closest of `candidates` to `word`, when close enough to suggest.
-fn closest<'c>(word: &str, candidates: impl Iterator<Item = &'c str>) -> Option<&'c str> {
-    candidates
-        .map(|c| (strsim::jaro_winkler(word, c), c))
-        .filter(|(score, _)| *score > 0.7)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| c)
-}
-
 /// The metric columns of `list` in the canonical order, checked: every name a column of
 /// the map (per pose, or reduced when `reduced`), none always written, none twice.
 fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, String> {
@@ -1201,19 +1169,4 @@ fn settings(section: &MetricsSection, robot: &Robot) -> Result<MetricSettings, S
         cond: positive("cond_threshold", section.cond_threshold, defaults.cond)?,
     };
     Ok(settings)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn serde_messages_get_the_closest_name() {
-        let message = "unknown field `formts`, expected one of `folder`, `formats`, `csv`\n";
-        assert!(with_suggestion(message).ends_with("(did you mean `formats`?)"));
-        let message = "unknown variant `gird`, expected one of `grid`, `path`";
-        assert!(with_suggestion(message).ends_with("(did you mean `grid`?)"));
-        let message = "unknown field `zzzzzzzz`, expected `split` or `part_rows`";
-        assert_eq!(with_suggestion(message), message);
-    }
 }

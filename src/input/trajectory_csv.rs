@@ -163,15 +163,10 @@ pub fn parse_str(
         .collect();
     for (k, name) in names.iter().enumerate() {
         if !known.contains(name) {
-            let hint = known
-                .iter()
-                .map(|c| (strsim::jaro_winkler(name, c), *c))
-                .filter(|(s, _)| *s > 0.7)
-                .max_by(|a, b| a.0.total_cmp(&b.0))
-                .map_or_else(
-                    || format!("the columns are {}", known.join(", ")),
-                    |(_, c)| format!("did you mean `{c}`?"),
-                );
+            let hint = crate::input::suggest::closest(name, known.iter().copied()).map_or_else(
+                || format!("the columns are {}", known.join(", ")),
+                |c| format!("did you mean `{c}`?"),
+            );
             return Err(fail(
                 Some(header_line),
                 Some(name),

@@ -64,16 +64,16 @@ impl Slice {
     pub fn cut(map: &GridMap, request: &SliceRequest) -> Result<Slice, PlotError> {
         let file = map.path.display().to_string();
         if !map.columns.iter().any(|c| c == &request.metric) {
-            let closest = map
-                .columns
-                .iter()
-                .min_by_key(|c| strsim::levenshtein(c, &request.metric))
-                .cloned()
-                .unwrap_or_default();
+            let hint = crate::input::suggest::closest(
+                &request.metric,
+                map.columns.iter().map(String::as_str),
+            )
+            .map(|c| format!("; did you mean `{c}`?"))
+            .unwrap_or_default();
             return Err(option(
                 "--metric",
                 format!(
-                    "'{file}' has no metric `{}`; did you mean `{closest}`? (its columns are the CSV header's)",
+                    "'{file}' has no metric `{}`{hint} (its columns are the CSV header's)",
                     request.metric
                 ),
             ));
