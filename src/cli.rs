@@ -2,7 +2,9 @@
 //! by the library.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use hexamap::robot::WorkingMode;
+use hexamap::input::values;
+use hexamap::metrics::{Band, MetricSettings, Thresholds};
+use hexamap::robot::{Robot, WorkingMode};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -298,7 +300,7 @@ pub struct PoseArgs {
     pub length: Option<f64>,
     /// The band on the eigenvalues of J_nᵀJ_n, as low,high.
     #[arg(long, value_parser = parse_band, default_value = "0.1111111111111111,9")]
-    pub band: (f64, f64),
+    pub band: Band,
     /// Serial singularity when some |ti_j| is below this.
     #[arg(long, default_value_t = hexamap::metrics::Thresholds::default().ti)]
     pub ti_threshold: f64,
@@ -311,6 +313,25 @@ pub struct PoseArgs {
     /// One JSON object with the metric names as keys, instead of the readable report.
     #[arg(long)]
     pub json: bool,
+}
+
+impl PoseArgs {
+    /// The metric settings of the robot with the options given; `--length` is checked
+    /// by the rule of a study's `metrics.length`.
+    pub fn settings(&self, robot: &Robot) -> anyhow::Result<MetricSettings> {
+        let mut settings = MetricSettings::for_robot(robot);
+        if let Some(length_mm) = self.length {
+            settings.length = values::length(length_mm)
+                .map_err(|e| anyhow::anyhow!("--length {e}, got {length_mm}"))?;
+        }
+        settings.band = self.band;
+        settings.thresholds = Thresholds {
+            ti: self.ti_threshold,
+            det_jx_n: self.det_threshold,
+            cond: self.cond_threshold,
+        };
+        Ok(settings)
+    }
 }
 
 #[derive(Debug, Args)]
@@ -430,10 +451,10 @@ fn parse_threads(text: &str) -> Result<usize, String> {
     }
 }
 
-fn parse_band(text: &str) -> Result<(f64, f64), String> {
+/// low,high: checked by the rule of a study's `metrics.band`.
+fn parse_band(text: &str) -> Result<Band, String> {
     match parse_numbers(text)?.as_slice() {
-        [low, high] if *low > 0.0 && low < high => Ok((*low, *high)),
-        [_, _] => Err("the band needs 0 < low < high, e.g. 0.111,9".into()),
+        [low, high] => values::band(*low, *high).map_err(|e| format!("the band {e}, e.g. 0.111,9")),
         other => Err(format!(
             "expected low,high (2 numbers), got {}",
             other.len()

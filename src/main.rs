@@ -36,7 +36,7 @@ use cli::{
 };
 use hexamap::input::robot_file as file;
 use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
-use hexamap::metrics::{Band, MetricSettings, Thresholds, evaluate};
+use hexamap::metrics::evaluate;
 use hexamap::output::{report, robot_show as show};
 use hexamap::robot::{Robot, WorkingMode, presets};
 use hexamap::units;
@@ -231,22 +231,7 @@ fn load_robot(args: &RobotArgs) -> Result<(Robot, WorkingMode)> {
 
 fn pose(args: PoseArgs) -> Result<ExitCode> {
     let (robot, mode) = load_robot(&args.robot)?;
-    let mut settings = MetricSettings::for_robot(&robot);
-    if let Some(length_mm) = args.length {
-        if !(length_mm > 0.0 && length_mm.is_finite()) {
-            bail!("--length must be a positive length in mm, got {length_mm}");
-        }
-        settings.length = units::mm(length_mm);
-    }
-    settings.band = Band {
-        low: args.band.0,
-        high: args.band.1,
-    };
-    settings.thresholds = Thresholds {
-        ti: args.ti_threshold,
-        det_jx_n: args.det_threshold,
-        cond: args.cond_threshold,
-    };
+    let settings = args.settings(&robot)?;
     let pose = Pose::from_mm_deg(args.pose);
     let result = evaluate(&robot, &pose, mode, &settings);
     let report = report::PoseReport {

@@ -22,7 +22,8 @@
 //! ```
 
 use crate::dynamics::trajectory::{Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajectory};
-use crate::input::study::{RobotSection, StudyError, name_and_output};
+use crate::input::error::{KeyError, StudyError};
+use crate::input::study::{RobotSection, name_and_output};
 use crate::input::suggest::with_suggestion;
 use crate::input::trajectory_csv::{self, SplineEnds};
 use crate::kinematics::Pose;
@@ -160,12 +161,13 @@ fn pose(values: [f64; 6]) -> Pose {
     Pose::from_mm_deg(values)
 }
 
-fn positive(value: f64, field: &str, what: &str) -> Result<f64, String> {
+fn positive(value: f64, field: &str, what: &str) -> Result<f64, KeyError> {
     if value > 0.0 && value.is_finite() {
         Ok(value)
     } else {
-        Err(format!(
-            "`{field}` = {value}: {what} must be a positive number"
+        Err(KeyError::at(
+            field,
+            format!("`{field}` = {value}: {what} must be a positive number"),
         ))
     }
 }
@@ -177,10 +179,10 @@ fn build(
     field: &str,
     previous: Option<Pose>,
     base: &Path,
-) -> Result<Box<dyn Trajectory>, String> {
-    let start = |given: Option<[f64; 6]>, key: &str| -> Result<Pose, String> {
+) -> Result<Box<dyn Trajectory>, KeyError> {
+    let start = |given: Option<[f64; 6]>, key: &str| -> Result<Pose, KeyError> {
         given.map(pose).or(previous).ok_or_else(|| {
-            format!("`{field}.{key}` is missing: give it as [x, y, z, roll, pitch, yaw] (mm, degrees); only a segment after another may leave it out")
+            KeyError::at(format!("{field}.{key}"), format!("`{field}.{key}` is missing: give it as [x, y, z, roll, pitch, yaw] (mm, degrees); only a segment after another may leave it out"))
         })
     };
     let built: Box<dyn Trajectory> = match section {
@@ -199,48 +201,7 @@ fn build(
                     .expect("duration checked"),
             )
         }
-        SegmentSection::Circle {
-            centre_mm,
-            radius_mm,
-            normal,
-            period_s,
-            start_angle_deg,
-            rpy_deg,
-            duration_s,
-        } => {
-            let radius = positive(*radius_mm, &format!("{field}.radius_mm"), "the radius (mm)")?;
-            if *period_s == 0.0 || !period_s.is_finite() {
-                return Err(format!(
-                    "`{field}.period_s` = {period_s}: give the time of one turn in s (negative turns clockwise about the normal)"
-                ));
-            }
-            let duration = positive(
-                duration_s.unwrap_or(period_s.abs()),
-                &format!("{field}.duration_s"),
-                "the duration (s)",
-            )?;
-            let n = normal.unwrap_or([0.0, 0.0, 1.0]);
-            let normal = Vec3::new(n[0], n[1], n[2]);
-            if normal.norm() < 1e-12 || !normal.iter().all(|x| x.is_finite()) {
-                return Err(format!(
-                    "`{field}.normal` = {n:?}: give a non-zero vector normal to the circle's plane, e.g. [0, 0, 1]"
-                ));
-            }
-            let c = centre_mm.map(mm);
-            let r = rpy_deg.unwrap_or([0.0; 3]).map(deg);
-            Box::new(
-                Circle::new(
-                    Vec3::new(c[0], c[1], c[2]),
-                    mm(radius),
-                    normal,
-                    *period_s,
-                    deg(*start_angle_deg),
-                    Vec3::new(r[0], r[1], r[2]),
-                    duration,
-                )
-                .ok_or_else(|| format!("`{field}`: the circle's values must be finite numbers"))?,
-            )
-        }
+        SegmentSection::Circle { .. } => circle(section, field)?,
         SegmentSection::Sinusoid {
             centre,
             amplitude,
@@ -265,8 +226,11 @@ fn build(
                     duration,
                 )
                 .ok_or_else(|| {
-                    format!(
-                        "`{field}`: amplitude, frequency_hz and phase_deg must be finite numbers"
+                    KeyError::at(
+                        field,
+                        format!(
+                            "`{field}`: amplitude, frequency_hz and phase_deg must be finite numbers"
+                        ),
                     )
                 })?,
             )
@@ -287,44 +251,120 @@ fn build(
                 None | Some("at_rest") => SplineEnds::AtRest,
                 Some("natural") => SplineEnds::Natural,
                 Some(other) => {
-                    return Err(format!(
-                        "`{field}.spline` = \"{other}\": use \"at_rest\" (zero velocity at the first and last rows, the default) or \"natural\" (zero acceleration there)"
+                    return Err(KeyError::at(
+                        format!("{field}.spline"),
+                        format!(
+                            "`{field}.spline` = \"{other}\": use \"at_rest\" (zero velocity at the first and last rows, the default) or \"natural\" (zero acceleration there)"
+                        ),
                     ));
                 }
             };
             let path = base.join(file);
-            Box::new(trajectory_csv::load(&path, ends).map_err(|e| format!("`{field}.file`: {e}"))?)
+            Box::new(trajectory_csv::load(&path, ends).map_err(|e| {
+                KeyError::at(format!("{field}.file"), format!("`{field}.file`: {e}"))
+            })?)
         }
-        SegmentSection::Sequence { segment } => {
-            if segment.is_empty() {
-                return Err(format!(
-                    "`{field}`: a sequence needs segments: add [[{field}.segment]] tables"
-                ));
-            }
-            let mut parts: Vec<Box<dyn Trajectory>> = Vec::new();
-            let mut end = previous;
-            for (k, s) in segment.iter().enumerate() {
-                let name = format!("{field}.segment[{}]", k + 1);
-                let part = build(s, &name, end, base)?;
-                let (first, _, _) = part.at(0.0);
-                if let Some(e) = end
-                    && k > 0
-                    && !same_pose(&e, &first)
-                {
-                    return Err(format!(
-                        "`{name}` ({}) starts at {:?} but the segment before ends at {:?} (mm, degrees): the platform cannot jump; start it where the previous one ends (leave `from`, `centre` or `pose` out to do so)",
-                        s.name(),
-                        rounded(&first),
-                        rounded(&e)
-                    ));
-                }
-                end = Some(part.at(part.duration()).0);
-                parts.push(part);
-            }
-            Box::new(Sequence::new(parts).expect("segments checked"))
-        }
+        SegmentSection::Sequence { segment } => sequence(segment, field, previous, base)?,
     };
     Ok(built)
+}
+
+/// A `type = "circle"` segment, named `field` in errors.
+fn circle(section: &SegmentSection, field: &str) -> Result<Box<dyn Trajectory>, KeyError> {
+    let SegmentSection::Circle {
+        centre_mm,
+        radius_mm,
+        normal,
+        period_s,
+        start_angle_deg,
+        rpy_deg,
+        duration_s,
+    } = section
+    else {
+        unreachable!("called on circles only")
+    };
+    let radius = positive(*radius_mm, &format!("{field}.radius_mm"), "the radius (mm)")?;
+    if *period_s == 0.0 || !period_s.is_finite() {
+        return Err(KeyError::at(
+            format!("{field}.period_s"),
+            format!(
+                "`{field}.period_s` = {period_s}: give the time of one turn in s (negative turns clockwise about the normal)"
+            ),
+        ));
+    }
+    let duration = positive(
+        duration_s.unwrap_or(period_s.abs()),
+        &format!("{field}.duration_s"),
+        "the duration (s)",
+    )?;
+    let n = normal.unwrap_or([0.0, 0.0, 1.0]);
+    let normal = Vec3::new(n[0], n[1], n[2]);
+    if normal.norm() < 1e-12 || !normal.iter().all(|x| x.is_finite()) {
+        return Err(KeyError::at(
+            format!("{field}.normal"),
+            format!(
+                "`{field}.normal` = {n:?}: give a non-zero vector normal to the circle's plane, e.g. [0, 0, 1]"
+            ),
+        ));
+    }
+    let c = centre_mm.map(mm);
+    let r = rpy_deg.unwrap_or([0.0; 3]).map(deg);
+    Ok(Box::new(
+        Circle::new(
+            Vec3::new(c[0], c[1], c[2]),
+            mm(radius),
+            normal,
+            *period_s,
+            deg(*start_angle_deg),
+            Vec3::new(r[0], r[1], r[2]),
+            duration,
+        )
+        .ok_or_else(|| {
+            KeyError::at(
+                field,
+                format!("`{field}`: the circle's values must be finite numbers"),
+            )
+        })?,
+    ))
+}
+
+/// A `type = "sequence"` of `segment`s, named `field` in errors, after `previous`.
+fn sequence(
+    segment: &[SegmentSection],
+    field: &str,
+    previous: Option<Pose>,
+    base: &Path,
+) -> Result<Box<dyn Trajectory>, KeyError> {
+    if segment.is_empty() {
+        return Err(KeyError::at(
+            field,
+            format!("`{field}`: a sequence needs segments: add [[{field}.segment]] tables"),
+        ));
+    }
+    let mut parts: Vec<Box<dyn Trajectory>> = Vec::new();
+    let mut end = previous;
+    for (k, s) in segment.iter().enumerate() {
+        let name = format!("{field}.segment[{}]", k + 1);
+        let part = build(s, &name, end, base)?;
+        let (first, _, _) = part.at(0.0);
+        if let Some(e) = end
+            && k > 0
+            && !same_pose(&e, &first)
+        {
+            return Err(KeyError::at(
+                name.clone(),
+                format!(
+                    "`{name}` ({}) starts at {:?} but the segment before ends at {:?} (mm, degrees): the platform cannot jump; start it where the previous one ends (leave `from`, `centre` or `pose` out to do so)",
+                    s.name(),
+                    rounded(&first),
+                    rounded(&e)
+                ),
+            ));
+        }
+        end = Some(part.at(part.duration()).0);
+        parts.push(part);
+    }
+    Ok(Box::new(Sequence::new(parts).expect("segments checked")))
 }
 
 /// Equal to 1 nm and 1 nrad.
@@ -342,18 +382,20 @@ fn sample_times(
     samples: Option<i64>,
     dt: Option<f64>,
     trajectory: &dyn Trajectory,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, KeyError> {
     let duration = trajectory.duration();
     let times = match (samples, dt) {
         (Some(_), Some(_)) => {
-            return Err(
-                "both `samples` and `dt_s` are given: keep one (samples counts both ends)".into(),
-            );
+            return Err(KeyError::at(
+                "samples",
+                "both `samples` and `dt_s` are given: keep one (samples counts both ends)",
+            ));
         }
         (Some(n), None) => {
             if !(2..=MAX_SAMPLES as i64).contains(&n) {
-                return Err(format!(
-                    "`samples` = {n}: use 2 to {MAX_SAMPLES} (both ends included)"
+                return Err(KeyError::at(
+                    "samples",
+                    format!("`samples` = {n}: use 2 to {MAX_SAMPLES} (both ends included)"),
                 ));
             }
             let n = n as usize;
@@ -365,9 +407,12 @@ fn sample_times(
             let dt = positive(dt, "dt_s", "the time step (s)")?;
             let steps = (duration / dt * (1.0 + 1e-12)).floor();
             if steps + 2.0 > MAX_SAMPLES as f64 {
-                return Err(format!(
-                    "`dt_s` = {dt} gives {} samples over {duration} s, more than {MAX_SAMPLES}: use a larger step",
-                    steps + 1.0
+                return Err(KeyError::at(
+                    "dt_s",
+                    format!(
+                        "`dt_s` = {dt} gives {} samples over {duration} s, more than {MAX_SAMPLES}: use a larger step",
+                        steps + 1.0
+                    ),
                 ));
             }
             let mut times: Vec<f64> = (0..=steps as usize).map(|k| k as f64 * dt).collect();
@@ -379,9 +424,12 @@ fn sample_times(
         (None, None) => match trajectory.knots() {
             Some(knots) if knots.len() <= MAX_SAMPLES => knots,
             Some(knots) => {
-                return Err(format!(
-                    "the trajectory has {} rows, more than {MAX_SAMPLES} samples: give `samples` or `dt_s`",
-                    knots.len()
+                return Err(KeyError::at(
+                    "trajectory",
+                    format!(
+                        "the trajectory has {} rows, more than {MAX_SAMPLES} samples: give `samples` or `dt_s`",
+                        knots.len()
+                    ),
                 ));
             }
             None => (0..DEFAULT_SAMPLES)
@@ -396,34 +444,44 @@ impl DynamicsStudy {
     /// Reads and validates `path`.
     pub fn load(path: &Path) -> Result<DynamicsStudy, StudyError> {
         let file = path.display().to_string();
-        let fail = |message: String| StudyError {
-            file: file.clone(),
-            message,
-        };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| fail(format!("cannot read the study file ({e}): check the path")))?;
-        let parsed: DynamicsFile =
-            toml::from_str(&text).map_err(|e| fail(with_suggestion(&e.to_string())))?;
+        DynamicsStudy::read(path).map_err(|e| StudyError::new(&file, e))
+    }
+
+    fn read(path: &Path) -> Result<DynamicsStudy, KeyError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            KeyError::whole_file(format!("cannot read the study file ({e}): check the path"))
+        })?;
+        let parsed: DynamicsFile = toml::from_str(&text)
+            .map_err(|e| KeyError::whole_file(with_suggestion(&e.to_string())))?;
         if parsed.version != 1 {
-            return Err(fail(format!(
-                "`version` = {} is not supported: this hexamap reads version 1",
-                parsed.version
-            )));
+            return Err(KeyError::at(
+                "version",
+                format!(
+                    "`version` = {} is not supported: this hexamap reads version 1",
+                    parsed.version
+                ),
+            ));
         }
         if let Some(kind) = &parsed.kind
             && kind != "dynamics"
         {
-            return Err(fail(format!(
-                "`kind` = \"{kind}\": a dynamics study has `kind = \"dynamics\"` (a map study has a [sampler] instead: run it with `hexamap map`)"
-            )));
+            return Err(KeyError::at(
+                "kind",
+                format!(
+                    "`kind` = \"{kind}\": a dynamics study has `kind = \"dynamics\"` (a map study has a [sampler] instead: run it with `hexamap map`)"
+                ),
+            ));
         }
         let base = path.parent().unwrap_or(Path::new("."));
-        let (robot, mode) = parsed.robot.load(base).map_err(&fail)?;
+        let (robot, mode) = parsed.robot.load(base)?;
         let mut mass = robot.mass.clone().ok_or_else(|| {
-            fail(format!(
-                "`robot.use`: robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics), or set one with [robot.set.mass]",
-                parsed.robot.robot
-            ))
+            KeyError::at(
+                "robot.use",
+                format!(
+                    "`robot.use`: robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics), or set one with [robot.set.mass]",
+                    parsed.robot.robot
+                ),
+            )
         })?;
         if let Some(w) = &parsed.wrench {
             let (f, m) = (
@@ -431,22 +489,21 @@ impl DynamicsStudy {
                 w.moment_nm.unwrap_or([0.0; 3]),
             );
             if !f.iter().chain(&m).all(|x| x.is_finite()) {
-                return Err(fail(
-                    "`wrench`: force_n and moment_nm must be finite numbers".into(),
+                return Err(KeyError::at(
+                    "wrench",
+                    "`wrench`: force_n and moment_nm must be finite numbers",
                 ));
             }
             mass.external_wrench = nalgebra::Vector6::new(f[0], f[1], f[2], m[0], m[1], m[2]);
         }
-        let trajectory = build(&parsed.trajectory, "trajectory", None, base).map_err(&fail)?;
-        let times =
-            sample_times(parsed.samples, parsed.dt_s, trajectory.as_ref()).map_err(&fail)?;
+        let trajectory = build(&parsed.trajectory, "trajectory", None, base)?;
+        let times = sample_times(parsed.samples, parsed.dt_s, trajectory.as_ref())?;
         let (name, folder, formats) = name_and_output(
             path,
             parsed.name,
             parsed.output.folder,
             parsed.output.formats,
-        )
-        .map_err(&fail)?;
+        )?;
         Ok(DynamicsStudy {
             name,
             description: parsed.description,
