@@ -141,12 +141,7 @@ pub fn parse_str(
     file: &str,
     ends: SplineEnds,
 ) -> Result<CsvTrajectory, TrajectoryCsvError> {
-    let fail = |line: Option<usize>, column: Option<&str>, message: String| TrajectoryCsvError {
-        file: file.to_string(),
-        line,
-        column: column.map(str::to_string),
-        message,
-    };
+    let fail = Fail { file };
     let mut lines = text
         .lines()
         .enumerate()
@@ -154,78 +149,138 @@ pub fn parse_str(
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let (header_line, header) = lines
         .next()
-        .ok_or_else(|| fail(None, None, "the file is empty: write a header line `t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg` and at least two rows".into()))?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let known: Vec<&str> = std::iter::once("t_s")
-        .chain(POSE_COLUMNS)
-        .chain(TWIST_COLUMNS)
-        .chain(RATE_COLUMNS)
-        .collect();
-    for (k, name) in names.iter().enumerate() {
-        if !known.contains(name) {
-            let hint = crate::input::suggest::closest(name, known.iter().copied()).map_or_else(
-                || format!("the columns are {}", known.join(", ")),
-                |c| format!("did you mean `{c}`?"),
-            );
-            return Err(fail(
-                Some(header_line),
-                Some(name),
-                format!("unknown column (number {}): {hint}", k + 1),
-            ));
-        }
-        if names[..k].contains(name) {
-            return Err(fail(
-                Some(header_line),
-                Some(name),
-                "the column appears twice: keep one".into(),
-            ));
-        }
+        .ok_or_else(|| fail.at(None, None, "the file is empty: write a header line `t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg` and at least two rows".into()))?;
+    let columns = Columns::read(header, header_line, &fail)?;
+    let mut rows = Rows::default();
+    for (line, row) in lines {
+        rows.push(&columns, line, row, &fail)?;
     }
-    let index = |name: &str| names.iter().position(|n| *n == name);
-    let mut pose_index = [0usize; 7];
-    for (k, name) in std::iter::once("t_s").chain(POSE_COLUMNS).enumerate() {
-        pose_index[k] = index(name).ok_or_else(|| {
-            fail(
-                Some(header_line),
-                None,
-                format!(
-                    "the header has no column `{name}`: a trajectory needs t_s, {}",
-                    POSE_COLUMNS.join(", ")
-                ),
-            )
-        })?;
-    }
-    let rate_names: Vec<&str> = TWIST_COLUMNS.iter().chain(&RATE_COLUMNS).copied().collect();
-    let present: Vec<&str> = rate_names
-        .iter()
-        .copied()
-        .filter(|n| index(n).is_some())
-        .collect();
-    let with_rates = !present.is_empty();
-    if with_rates && present.len() != rate_names.len() {
-        let missing: Vec<&str> = rate_names
-            .iter()
-            .copied()
-            .filter(|n| index(n).is_none())
-            .collect();
-        return Err(fail(
-            Some(header_line),
+    if rows.times.len() < 2 {
+        return Err(fail.at(
+            None,
             None,
             format!(
-                "the rates are partly given (missing {}): give all twelve twist and twist-rate columns, or none (a spline through the poses then gives them)",
-                missing.join(", ")
+                "{} data row{}: a trajectory needs at least two rows (times and poses)",
+                rows.times.len(),
+                if rows.times.len() == 1 { "" } else { "s" }
             ),
         ));
     }
-    let rate_index: Vec<usize> = rate_names.iter().filter_map(|n| index(n)).collect();
+    Ok(rows.interpolate(ends))
+}
 
-    let mut times = Vec::new();
-    let mut q: Vec<[f64; 6]> = Vec::new();
-    let mut rates: Vec<([f64; 6], [f64; 6], usize)> = Vec::new();
-    for (line, row) in lines {
+/// Builds the errors of one file.
+struct Fail<'f> {
+    file: &'f str,
+}
+
+impl Fail<'_> {
+    fn at(&self, line: Option<usize>, column: Option<&str>, message: String) -> TrajectoryCsvError {
+        TrajectoryCsvError {
+            file: self.file.to_string(),
+            line,
+            column: column.map(str::to_string),
+            message,
+        }
+    }
+}
+
+/// The header: every column's name, where time and the pose are, and where the twelve
+/// rate columns are when the file gives them.
+struct Columns<'t> {
+    names: Vec<&'t str>,
+    /// `t_s`, then the pose columns in the order of [`POSE_COLUMNS`].
+    pose: [usize; 7],
+    /// The twist columns, then the twist rate columns; empty without rates.
+    rates: Vec<usize>,
+}
+
+impl<'t> Columns<'t> {
+    /// The header line `header` (line `line` of the file), checked.
+    fn read(header: &'t str, line: usize, fail: &Fail) -> Result<Columns<'t>, TrajectoryCsvError> {
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let known: Vec<&str> = std::iter::once("t_s")
+            .chain(POSE_COLUMNS)
+            .chain(TWIST_COLUMNS)
+            .chain(RATE_COLUMNS)
+            .collect();
+        for (k, name) in names.iter().enumerate() {
+            if !known.contains(name) {
+                let hint = crate::input::suggest::closest(name, known.iter().copied()).map_or_else(
+                    || format!("the columns are {}", known.join(", ")),
+                    |c| format!("did you mean `{c}`?"),
+                );
+                return Err(fail.at(
+                    Some(line),
+                    Some(name),
+                    format!("unknown column (number {}): {hint}", k + 1),
+                ));
+            }
+            if names[..k].contains(name) {
+                return Err(fail.at(
+                    Some(line),
+                    Some(name),
+                    "the column appears twice: keep one".into(),
+                ));
+            }
+        }
+        let index = |name: &str| names.iter().position(|n| *n == name);
+        let mut pose = [0usize; 7];
+        for (k, name) in std::iter::once("t_s").chain(POSE_COLUMNS).enumerate() {
+            pose[k] = index(name).ok_or_else(|| {
+                fail.at(
+                    Some(line),
+                    None,
+                    format!(
+                        "the header has no column `{name}`: a trajectory needs t_s, {}",
+                        POSE_COLUMNS.join(", ")
+                    ),
+                )
+            })?;
+        }
+        let rate_names: Vec<&str> = TWIST_COLUMNS.iter().chain(&RATE_COLUMNS).copied().collect();
+        let rates: Vec<usize> = rate_names.iter().filter_map(|n| index(n)).collect();
+        if !rates.is_empty() && rates.len() != rate_names.len() {
+            let missing: Vec<&str> = rate_names
+                .iter()
+                .copied()
+                .filter(|n| index(n).is_none())
+                .collect();
+            return Err(fail.at(
+                Some(line),
+                None,
+                format!(
+                    "the rates are partly given (missing {}): give all twelve twist and twist-rate columns, or none (a spline through the poses then gives them)",
+                    missing.join(", ")
+                ),
+            ));
+        }
+        Ok(Columns { names, pose, rates })
+    }
+}
+
+/// The rows read so far, in SI: times, poses and, with rates, each row's coordinate
+/// rates and second derivatives.
+#[derive(Default)]
+struct Rows {
+    times: Vec<f64>,
+    q: Vec<[f64; 6]>,
+    rates: Vec<([f64; 6], [f64; 6])>,
+}
+
+impl Rows {
+    /// Reads `row`, line `line` of the file.
+    fn push(
+        &mut self,
+        columns: &Columns,
+        line: usize,
+        row: &str,
+        fail: &Fail,
+    ) -> Result<(), TrajectoryCsvError> {
+        let names = &columns.names;
         let fields: Vec<&str> = row.split(',').map(str::trim).collect();
         if fields.len() != names.len() {
-            return Err(fail(
+            return Err(fail.at(
                 Some(line),
                 None,
                 format!(
@@ -241,18 +296,18 @@ pub fn parse_str(
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    fail(
+                    fail.at(
                         Some(line),
                         Some(names[k]),
                         format!("`{}` is not a finite number", fields[k]),
                     )
                 })
         };
-        let t = number(pose_index[0])?;
-        if let Some(&previous) = times.last()
+        let t = number(columns.pose[0])?;
+        if let Some(&previous) = self.times.last()
             && t <= previous
         {
-            return Err(fail(
+            return Err(fail.at(
                 Some(line),
                 Some("t_s"),
                 format!(
@@ -262,13 +317,13 @@ pub fn parse_str(
         }
         let mut pose = [0.0; 6];
         for i in 0..6 {
-            let v = number(pose_index[i + 1])?;
+            let v = number(columns.pose[i + 1])?;
             pose[i] = if i < 3 { mm(v) } else { deg(v) };
         }
-        if let Some(last) = q.last() {
+        if let Some(last) = self.q.last() {
             for i in 3..6 {
                 if (pose[i] - last[i]).abs() > std::f64::consts::PI {
-                    return Err(fail(
+                    return Err(fail.at(
                         Some(line),
                         Some(POSE_COLUMNS[i]),
                         "the angle jumps by more than 180° from the previous row: write the angles continuously (e.g. 181 instead of -179)".into(),
@@ -276,9 +331,9 @@ pub fn parse_str(
                 }
             }
         }
-        if with_rates {
+        if !columns.rates.is_empty() {
             let mut v = [0.0; 12];
-            for (k, &column) in rate_index.iter().enumerate() {
+            for (k, &column) in columns.rates.iter().enumerate() {
                 let x = number(column)?;
                 v[k] = if k % 6 < 3 { mm(x) } else { deg(x) };
             }
@@ -289,7 +344,7 @@ pub fn parse_str(
             let omega = Vec3::new(v[3], v[4], v[5]);
             let alpha = Vec3::new(v[9], v[10], v[11]);
             let (rate, accel) = rpy_rates_from_angular(&rpy, &omega, &alpha).ok_or_else(|| {
-                fail(
+                fail.at(
                     Some(line),
                     Some("pitch_deg"),
                     "pitch at ±90°: roll and yaw are undefined there, so the angular velocity cannot be followed; keep |pitch| below 90°".into(),
@@ -297,58 +352,57 @@ pub fn parse_str(
             })?;
             dq[3..].copy_from_slice(rate.as_slice());
             ddq[3..].copy_from_slice(accel.as_slice());
-            rates.push((dq, ddq, line));
+            self.rates.push((dq, ddq));
         }
-        times.push(t);
-        q.push(pose);
+        self.times.push(t);
+        self.q.push(pose);
+        Ok(())
     }
-    if times.len() < 2 {
-        return Err(fail(
-            None,
-            None,
-            format!(
-                "{} data row{}: a trajectory needs at least two rows (times and poses)",
-                times.len(),
-                if times.len() == 1 { "" } else { "s" }
-            ),
-        ));
-    }
-    let start_time = times[0];
-    let times: Vec<f64> = times.iter().map(|t| t - start_time).collect();
-    let coordinates = if with_rates {
-        Interpolant::Hermite(
-            (0..6)
-                .map(|i| {
-                    let knots: Vec<[f64; 3]> = q
-                        .iter()
-                        .zip(&rates)
-                        .map(|(p, (dq, ddq, _))| [p[i], dq[i], ddq[i]])
-                        .collect();
-                    QuinticHermite::new(&times, &knots).expect("checked: rows ≥ 2, time increasing")
-                })
-                .collect(),
-        )
-    } else {
-        let end = match ends {
-            SplineEnds::AtRest => EndCondition::Clamped {
-                start: 0.0,
-                end: 0.0,
-            },
-            SplineEnds::Natural => EndCondition::Natural,
+
+    /// The trajectory through at least two rows: quintics through the rates when the
+    /// file gives them, else splines with `ends`.
+    fn interpolate(self, ends: SplineEnds) -> CsvTrajectory {
+        let with_rates = !self.rates.is_empty();
+        let start_time = self.times[0];
+        let times: Vec<f64> = self.times.iter().map(|t| t - start_time).collect();
+        let coordinates = if with_rates {
+            Interpolant::Hermite(
+                (0..6)
+                    .map(|i| {
+                        let knots: Vec<[f64; 3]> = self
+                            .q
+                            .iter()
+                            .zip(&self.rates)
+                            .map(|(p, (dq, ddq))| [p[i], dq[i], ddq[i]])
+                            .collect();
+                        QuinticHermite::new(&times, &knots)
+                            .expect("checked: rows ≥ 2, time increasing")
+                    })
+                    .collect(),
+            )
+        } else {
+            let end = match ends {
+                SplineEnds::AtRest => EndCondition::Clamped {
+                    start: 0.0,
+                    end: 0.0,
+                },
+                SplineEnds::Natural => EndCondition::Natural,
+            };
+            Interpolant::Spline(
+                (0..6)
+                    .map(|i| {
+                        let y: Vec<f64> = self.q.iter().map(|p| p[i]).collect();
+                        CubicSpline::new(&times, &y, end)
+                            .expect("checked: rows ≥ 2, time increasing")
+                    })
+                    .collect(),
+            )
         };
-        Interpolant::Spline(
-            (0..6)
-                .map(|i| {
-                    let y: Vec<f64> = q.iter().map(|p| p[i]).collect();
-                    CubicSpline::new(&times, &y, end).expect("checked: rows ≥ 2, time increasing")
-                })
-                .collect(),
-        )
-    };
-    Ok(CsvTrajectory {
-        times,
-        coordinates,
-        with_rates,
-        start_time,
-    })
+        CsvTrajectory {
+            times,
+            coordinates,
+            with_rates,
+            start_time,
+        }
+    }
 }
