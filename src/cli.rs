@@ -1,9 +1,11 @@
-//! Command-line interface: clap derive only. Values are parsed here; the work is done
-//! by the library.
+//! Command-line interface: clap derive, and the options of each command checked and
+//! turned into the library's (run options, metric settings). The work is done by the
+//! library.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use hexamap::input::values;
 use hexamap::metrics::{Band, MetricSettings, Thresholds};
+use hexamap::output::format::Format;
 use hexamap::robot::{Robot, WorkingMode};
 
 #[derive(Debug, Parser)]
@@ -96,8 +98,8 @@ pub struct MapArgs {
     #[arg(long, value_name = "i/N")]
     pub shard: Option<hexamap::run::map::Shard>,
     /// Output formats instead of the study's, e.g. `--formats csv,hdf5`.
-    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
-    pub formats: Option<Vec<String>>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
     /// Write no pictures and no report.html.
     #[arg(long)]
     pub no_plots: bool,
@@ -120,8 +122,8 @@ pub struct AtlasArgs {
     #[arg(long)]
     pub quiet: bool,
     /// Output formats instead of the study's (`hdf5` adds atlas.h5).
-    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
-    pub formats: Option<Vec<String>>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
     /// Write no picture and no atlas-report.html.
     #[arg(long)]
     pub no_plots: bool,
@@ -168,8 +170,8 @@ pub struct PlotDynamicsArgs {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Picture formats, e.g. `--formats png,svg`.
-    #[arg(long, value_delimiter = ',', value_parser = ["png", "svg"], default_value = "png")]
-    pub formats: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "png")]
+    pub formats: Vec<PictureFormat>,
     /// Size of the torque picture in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1000x600")]
     pub torques_size: hexamap::plot::Size,
@@ -194,8 +196,8 @@ pub struct PlotFig3Args {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Picture formats, e.g. `--formats png,svg`.
-    #[arg(long, value_delimiter = ',', value_parser = ["png", "svg"], default_value = "png")]
-    pub formats: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "png")]
+    pub formats: Vec<PictureFormat>,
     /// Size of the robot picture in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1500x620")]
     pub robot_size: hexamap::plot::Size,
@@ -250,8 +252,8 @@ pub struct MergeArgs {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Formats of the shards, if they were run with --formats.
-    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
-    pub formats: Option<Vec<String>>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
     /// Overwrite an existing merged output.
     #[arg(long)]
     pub force: bool,
@@ -261,6 +263,25 @@ pub struct MergeArgs {
     /// Write no pictures and no report.html for the merged map.
     #[arg(long)]
     pub no_plots: bool,
+}
+
+/// A picture format, `--formats png,svg`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PictureFormat {
+    Png,
+    Svg,
+}
+
+/// The file extensions of `formats`, as the picture writers take them.
+pub fn extensions(formats: &[PictureFormat]) -> Vec<&'static str> {
+    formats
+        .iter()
+        .map(|f| match f {
+            PictureFormat::Png => hexamap::plot::Format::Png,
+            PictureFormat::Svg => hexamap::plot::Format::Svg,
+        })
+        .map(hexamap::plot::Format::extension)
+        .collect()
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -459,5 +480,83 @@ fn parse_band(text: &str) -> Result<Band, String> {
             "expected low,high (2 numbers), got {}",
             other.len()
         )),
+    }
+}
+
+impl MapArgs {
+    /// The map job's options; `--checkpoint-seconds` must be 0 or more.
+    pub fn run_options(&self) -> anyhow::Result<hexamap::run::map::RunOptions> {
+        if self
+            .checkpoint_seconds
+            .is_some_and(|s| !(s >= 0.0 && s.is_finite()))
+        {
+            anyhow::bail!("--checkpoint-seconds must be a number of seconds, 0 or more");
+        }
+        Ok(hexamap::run::map::RunOptions {
+            folder: self.output.clone(),
+            threads: self.threads,
+            formats: self.formats.clone(),
+            force: self.force,
+            checkpoint_seconds: self.checkpoint_seconds,
+            shard: self.shard,
+        })
+    }
+}
+
+impl MergeArgs {
+    /// The options of the map job whose shards are merged.
+    pub fn run_options(&self) -> hexamap::run::map::RunOptions {
+        hexamap::run::map::RunOptions {
+            folder: self.output.clone(),
+            formats: self.formats.clone(),
+            force: self.force,
+            ..Default::default()
+        }
+    }
+}
+
+impl AtlasArgs {
+    pub fn options(&self) -> hexamap::run::atlas::AtlasOptions {
+        hexamap::run::atlas::AtlasOptions {
+            folder: self.output.clone(),
+            threads: self.threads,
+            formats: self.formats.clone(),
+            force: self.force,
+        }
+    }
+}
+
+impl PlotArgs {
+    pub fn options(self) -> hexamap::plot::heatmap::PlotOptions {
+        hexamap::plot::heatmap::PlotOptions {
+            map: self.map,
+            request: hexamap::plot::heatmap::SliceRequest {
+                metric: self.metric,
+                axes: self.axes,
+                at: self.at,
+            },
+            // Neither: the metric's own default.
+            log: match (self.log, self.linear) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
+            atlas: self.atlas,
+            output: self.output,
+            size: self.size,
+        }
+    }
+}
+
+impl PlotDynamicsArgs {
+    /// The folder for the pictures: `--output`, else the CSV's own.
+    pub fn folder(&self) -> std::path::PathBuf {
+        match &self.output {
+            Some(folder) => folder.clone(),
+            None => match self.csv.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                _ => std::path::PathBuf::from("."),
+            },
+        }
     }
 }

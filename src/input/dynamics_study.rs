@@ -152,7 +152,7 @@ pub struct DynamicsStudy {
     /// Whether to compute the virtual-work torques too.
     pub check: bool,
     pub folder: PathBuf,
-    pub formats: Vec<String>,
+    pub formats: Vec<crate::output::format::Format>,
     /// The file's text, stored with the outputs.
     pub text: String,
 }

@@ -4,6 +4,7 @@
 pub mod chunk;
 pub mod csv;
 pub mod dynamics_report;
+pub mod format;
 pub mod hdf5;
 pub mod report;
 pub mod robot_show;

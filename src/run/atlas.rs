@@ -873,7 +873,7 @@ pub fn summary_json(atlas: &Atlas, job: &AtlasJob, study_name: &str) -> Value {
 pub struct AtlasOptions {
     pub folder: Option<PathBuf>,
     pub threads: Option<usize>,
-    pub formats: Option<Vec<String>>,
+    pub formats: Option<Vec<crate::output::format::Format>>,
     pub force: bool,
 }
 
@@ -911,7 +911,7 @@ pub fn run_study(
         .clone()
         .unwrap_or_else(|| study.folder.clone());
     let formats = options.formats.as_ref().unwrap_or(&study.formats);
-    let hdf5 = formats.iter().any(|f| f == "hdf5");
+    let hdf5 = formats.contains(&crate::output::format::Format::Hdf5);
     let files = outputs(&folder, hdf5);
     if !options.force
         && let Some(existing) = files.iter().find(|p| p.exists())

@@ -625,12 +625,12 @@ pub struct RunOptions {
 }
 
 /// The files a run writes into `folder`.
-pub fn outputs(folder: &Path, formats: &[String]) -> Vec<PathBuf> {
+pub fn outputs(folder: &Path, formats: &[crate::output::format::Format]) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    if formats.iter().any(|f| f == "csv") {
+    if formats.contains(&crate::output::format::Format::Csv) {
         files.push(folder.join("dynamics.csv"));
     }
-    if formats.iter().any(|f| f == "hdf5") {
+    if formats.contains(&crate::output::format::Format::Hdf5) {
         files.push(folder.join("dynamics.h5"));
     }
     files.push(folder.join("dynamics-summary.json"));

@@ -14,6 +14,7 @@ use crate::metrics::MetricSettings;
 use crate::metrics::reduced::OrientationSet;
 use crate::output::chunk::{Chunk, ChunkEncoder, ChunkSink};
 use crate::output::csv::{CsvMap, CsvPosition, SPREADSHEET_ROWS, csv_files};
+use crate::output::format::Format;
 use crate::output::hdf5::{AttributeValue, Hdf5Encoder, Hdf5Map, Hdf5Options};
 use crate::output::{Layout, partial};
 use crate::robot::{Robot, WorkingMode};
@@ -66,7 +67,7 @@ pub struct RunOptions {
     /// Worker threads (default: one per core).
     pub threads: Option<usize>,
     /// Output formats instead of the study's.
-    pub formats: Option<Vec<String>>,
+    pub formats: Option<Vec<Format>>,
     pub force: bool,
     pub checkpoint_seconds: Option<f64>,
     pub shard: Option<Shard>,
@@ -94,9 +95,9 @@ impl<'a> MapJob<'a> {
                 &study.dynamic_columns,
                 study.precision,
             ),
-            csv: formats.iter().any(|f| f == "csv"),
+            csv: formats.contains(&Format::Csv),
             csv_part_rows: study.csv_part_rows,
-            hdf5: formats.iter().any(|f| f == "hdf5").then_some(Hdf5Options {
+            hdf5: formats.contains(&Format::Hdf5).then_some(Hdf5Options {
                 deflate_level: study.deflate_level,
             }),
             study_text: study.text.clone(),
@@ -113,7 +114,7 @@ impl<'a> MapJob<'a> {
             },
             force: options.force,
             checkpoint_seconds: options.checkpoint_seconds.unwrap_or(
-                if formats.iter().any(|f| f == "hdf5") {
+                if formats.contains(&Format::Hdf5) {
                     HDF5_CHECKPOINT_SECONDS
                 } else {
                     CHECKPOINT_SECONDS

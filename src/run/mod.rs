@@ -5,5 +5,8 @@
 pub mod atlas;
 pub mod dynamics;
 pub mod map;
+pub mod motion;
+pub mod report;
+pub mod state;
 pub mod summary;
 pub mod sweep;

@@ -15,6 +15,7 @@ use crate::input::error::KeyError;
 use crate::input::suggest::with_suggestion;
 use crate::metrics::MetricSettings;
 use crate::metrics::reduced::OrientationSet;
+use crate::output::format::Format;
 use crate::robot::{Robot, WorkingMode};
 use crate::sampling::{COORDINATES, GridShape, Sampler};
 use sections::StudyFile;
@@ -40,9 +41,6 @@ impl Default for Tolerances {
 
 pub use crate::input::error::StudyError;
 
-/// Output formats hexamap writes.
-pub const FORMATS: &[&str] = &["csv", "hdf5"];
-
 /// The most data rows of one part of a split CSV map: a spreadsheet's 1,048,576 rows
 /// less the header.
 pub const MAX_CSV_PART_ROWS: u64 = 1_048_575;
@@ -58,7 +56,7 @@ pub struct Study {
     pub orientations: Option<OrientationSet>,
     pub settings: MetricSettings,
     pub folder: PathBuf,
-    pub formats: Vec<String>,
+    pub formats: Vec<Format>,
     /// HDF5 deflate level (0 to 9).
     pub deflate_level: u8,
     /// The metric columns to write, in the canonical order (of [`crate::output::metric_columns`],
@@ -123,27 +121,37 @@ impl Study {
 }
 
 /// A study's name (its file's stem unless given), output folder (`output/<name>` unless
-/// given) and formats (CSV unless given, each one of [`FORMATS`]): the same for map and
+/// given) and formats (CSV unless given, each one of [`Format::ALL`]): the same for map and
 /// dynamics studies.
 pub fn name_and_output(
     path: &Path,
     name: Option<String>,
     folder: Option<String>,
     formats: Option<Vec<String>>,
-) -> Result<(String, PathBuf, Vec<String>), KeyError> {
+) -> Result<(String, PathBuf, Vec<Format>), KeyError> {
     let name = name.unwrap_or_else(|| {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default()
     });
     let folder = PathBuf::from(folder.unwrap_or_else(|| format!("output/{name}")));
-    let formats = formats.unwrap_or_else(|| vec!["csv".to_string()]);
-    if let Some(f) = formats.iter().find(|f| !FORMATS.contains(&f.as_str())) {
-        return Err(KeyError::at(
-            "output.formats",
-            format!("`output.formats`: unknown format \"{f}\": use one of {FORMATS:?}"),
-        ));
-    }
+    let formats = match formats {
+        None => vec![Format::Csv],
+        Some(names) => names
+            .iter()
+            .map(|f| {
+                Format::from_name(f).ok_or_else(|| {
+                    KeyError::at(
+                        "output.formats",
+                        format!(
+                            "`output.formats`: unknown format \"{f}\": use one of {:?}",
+                            Format::ALL.map(Format::name)
+                        ),
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?,
+    };
     Ok((name, folder, formats))
 }
 

@@ -5,6 +5,7 @@ use super::sections::{CsvSection, OutputSection};
 use crate::input::error::KeyError;
 use crate::input::suggest::closest;
 use crate::output::Precision;
+use crate::output::format::{Format, names};
 
 /// The `[output]` values besides the folder and the formats (see [`super::name_and_output`]).
 pub(super) struct OutputOptions {
@@ -18,7 +19,7 @@ pub(super) struct OutputOptions {
 /// when `reduced`).
 pub(super) fn options(
     section: &OutputSection,
-    formats: &[String],
+    formats: &[Format],
     reduced: bool,
 ) -> Result<OutputOptions, KeyError> {
     let deflate_level = section
@@ -49,11 +50,12 @@ pub(super) fn options(
     let csv_part_rows = match &section.csv {
         None => None,
         Some(csv) => {
-            if !formats.iter().any(|f| f == "csv") {
+            if !formats.contains(&Format::Csv) {
                 return Err(KeyError::at(
                     "output.csv",
                     format!(
-                        "`output.csv`: the CSV options apply to `map.csv`, but `output.formats` = {formats:?} writes none: add \"csv\" to `output.formats` or remove [output.csv]"
+                        "`output.csv`: the CSV options apply to `map.csv`, but `output.formats` = {:?} writes none: add \"csv\" to `output.formats` or remove [output.csv]",
+                        names(formats)
                     ),
                 ));
             }

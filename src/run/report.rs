@@ -1,0 +1,254 @@
+//! What the commands print about a run: the banner and estimate of a map, how to
+//! continue, the headline figures of a summary, the pictures written, the figures of the
+//! paper's Fig. 3.
+
+use crate::input::study::Study;
+use crate::plot::defaults::RunPictures;
+use crate::plot::figure3::Figure3Data;
+use crate::run::map::{Estimate, MapJob, Shard, duration, size};
+use serde_json::Value;
+use std::path::Path;
+
+/// "study NAME: 201 poses (path sampler), robot paper (elbow-out), 2 threads -> FOLDER",
+/// with the shard's rows when `shard` is given.
+pub fn banner(study: &Study, job: &MapJob, shard: Option<Shard>) -> String {
+    let rows = job.row_range();
+    format!(
+        "study {}: {} {} ({} sampler){}, robot {} ({}), {} threads -> {}",
+        study.name,
+        rows.end - rows.start,
+        match &study.orientations {
+            None => "poses".to_string(),
+            Some(set) => format!("positions x {} orientations", set.len()),
+        },
+        study.sampler.kind(),
+        match shard {
+            Some(s) => format!(
+                ", shard {}/{} (rows {}..{})",
+                s.index, s.count, rows.start, rows.end
+            ),
+            None => String::new(),
+        },
+        study.robot.name,
+        study.mode.name(),
+        job.threads,
+        job.output_folder().display()
+    )
+}
+
+/// "estimated: 201 rows, 330 kB of CSV, 1.2 MB of HDF5, 0.0 s".
+pub fn estimate(job: &MapJob, estimate: &Estimate) -> String {
+    let mut sizes = Vec::new();
+    if job.csv {
+        sizes.push(format!("{} of CSV", size(estimate.bytes)));
+    }
+    if job.hdf5.is_some() {
+        sizes.push(format!("{} of HDF5", size(estimate.hdf5_bytes)));
+    }
+    if sizes.is_empty() {
+        sizes.push("no map file (formats = [], the summary only)".into());
+    }
+    format!(
+        "estimated: {} rows, {}, {}",
+        estimate.rows,
+        sizes.join(", "),
+        duration(estimate.seconds)
+    )
+}
+
+/// The options that name a run's folder again: ` --output DIR` and ` --shard i/N`.
+fn same_run(output: Option<&Path>, shard: Option<Shard>) -> String {
+    let output = output
+        .map(|o| format!(" --output {}", o.display()))
+        .unwrap_or_default();
+    let shard = shard
+        .map(|s| format!(" --shard {}/{}", s.index, s.count))
+        .unwrap_or_default();
+    output + &shard
+}
+
+/// How a stopped run (`done` of `total` rows) continues.
+pub fn stopped(
+    study: &Path,
+    output: Option<&Path>,
+    shard: Option<Shard>,
+    done: u64,
+    total: u64,
+) -> String {
+    format!(
+        "stopped after {done} of {total} rows; continue with: hexamap map {} --resume{}",
+        study.display(),
+        same_run(output, shard)
+    )
+}
+
+/// "done in 1.20 s (167 rows/s)", and how many rows were left when a resumed run
+/// evaluated fewer than `total`.
+pub fn done(rows_evaluated: u64, total: u64, seconds: f64) -> String {
+    format!(
+        "done in {seconds:.2} s ({:.0} rows/s{})",
+        rows_evaluated as f64 / seconds,
+        if rows_evaluated < total {
+            format!(", the {rows_evaluated} rows left")
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// What to do once a shard is done: merge when every shard is.
+pub fn shard_done(shard: Shard, study: &Path, output: Option<&Path>) -> String {
+    format!(
+        "shard {}/{} done; when every shard is, join them with: hexamap merge {}{}",
+        shard.index,
+        shard.count,
+        study.display(),
+        same_run(output, None)
+    )
+}
+
+/// The headline figures of a map's summary.json, one `key value` line each, then where
+/// the others are.
+pub fn map_headline(summary: &Value) -> String {
+    const KEYS: [&str; 13] = [
+        "poses",
+        "positions",
+        "reachable",
+        "positions_fully_reachable",
+        "in_band",
+        "in_band_t",
+        "in_band_r",
+        "global_conditioning_index",
+        "workspace_volume_m3",
+        "workspace_area_m2",
+        "workspace_length_m",
+        "dexterous_workspace_volume_m3",
+        "det_jx_sign_change_edges",
+    ];
+    let mut text = key_lines(summary, &KEYS, 28);
+    text.push_str("(every per-DOF extreme and where it occurs: summary.json)\n");
+    text
+}
+
+/// The headline figures of an atlas's summary, one `key value` line each.
+pub fn atlas_headline(summary: &Value) -> String {
+    const KEYS: [&str; 6] = [
+        "nodes",
+        "reachable_nodes",
+        "edges_examined",
+        "crossings",
+        "per_type",
+        "near_singular",
+    ];
+    key_lines(summary, &KEYS, 16)
+}
+
+/// `key value` lines of the `keys` in `summary` that it has, keys padded to `width`.
+fn key_lines(summary: &Value, keys: &[&str], width: usize) -> String {
+    keys.iter()
+        .filter_map(|key| {
+            summary
+                .get(key)
+                .map(|value| format!("{key:<width$} {value}\n"))
+        })
+        .collect()
+}
+
+/// The lines about the pictures and report of a run: notes on what was not drawn or was
+/// assumed, then each file written.
+pub fn pictures(pictures: &RunPictures) -> Vec<String> {
+    let notes = pictures.notes.iter().map(|note| format!("note: {note}"));
+    let files = pictures
+        .pictures
+        .iter()
+        .map(|picture| picture.path.as_path())
+        .chain(pictures.report.as_deref())
+        .map(|path| format!("wrote {}", path.display()));
+    notes.chain(files).collect()
+}
+
+/// The figures of the paper's Fig. 3: the force ellipsoid's semi-axes at each drawn point,
+/// where det_jx_n changes sign, and the scale of the ellipsoids.
+pub fn fig3(data: &Figure3Data) -> String {
+    let mut text = String::new();
+    for snapshot in &data.snapshots {
+        let e = &snapshot.ellipsoid.semi_axes;
+        text += &format!(
+            "s = {:.3} mm: fe_min {:.6}, fe_mid {:.6}, fe_max {:.6} (N per N·m)\n",
+            snapshot.s_mm, e[0], e[1], e[2]
+        );
+    }
+    for s in data.parallel_singularities() {
+        text += &format!("det_jx_n changes sign at s = {s:.3} mm (type II)\n");
+    }
+    text + &data.scale_text() + "\n"
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stopped_run_continues_with_its_own_folder_and_shard() {
+        let shard = Shard { index: 2, count: 8 };
+        assert_eq!(
+            stopped(
+                Path::new("s.toml"),
+                Some(Path::new("out")),
+                Some(shard),
+                10,
+                40
+            ),
+            "stopped after 10 of 40 rows; continue with: hexamap map s.toml --resume --output out --shard 2/8"
+        );
+        assert_eq!(
+            shard_done(shard, Path::new("s.toml"), None),
+            "shard 2/8 done; when every shard is, join them with: hexamap merge s.toml"
+        );
+    }
+
+    #[test]
+    fn a_resumed_run_says_how_many_rows_it_evaluated() {
+        assert_eq!(
+            done(50, 100, 2.0),
+            "done in 2.00 s (25 rows/s, the 50 rows left)"
+        );
+        assert_eq!(done(100, 100, 2.0), "done in 2.00 s (50 rows/s)");
+    }
+
+    #[test]
+    fn headlines_show_the_keys_the_summary_has_in_order() {
+        let summary = serde_json::json!({"reachable": 3, "poses": 4, "other": 1});
+        assert_eq!(
+            map_headline(&summary),
+            format!(
+                "{:<28} 4\n{:<28} 3\n(every per-DOF extreme and where it occurs: summary.json)\n",
+                "poses", "reachable"
+            )
+        );
+        assert_eq!(
+            atlas_headline(&serde_json::json!({"crossings": 2})),
+            format!("{:<16} 2\n", "crossings")
+        );
+    }
+
+    #[test]
+    fn the_notes_come_before_the_files_and_the_report_last() {
+        let pictures = RunPictures {
+            pictures: vec![crate::plot::Picture {
+                path: "out/cond.png".into(),
+                caption: String::new(),
+            }],
+            report: Some("out/report.html".into()),
+            notes: vec!["no slice".into()],
+        };
+        assert_eq!(
+            super::pictures(&pictures),
+            [
+                "note: no slice",
+                "wrote out/cond.png",
+                "wrote out/report.html"
+            ]
+        );
+    }
+}
