@@ -2,10 +2,13 @@
 //! turned into the library's (run options, metric settings). The work is done by the
 //! library.
 
+use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use hexamap::input::values;
+use hexamap::kinematics::{ForwardOptions, Pose};
 use hexamap::metrics::{Band, MetricSettings, Thresholds};
 use hexamap::output::format::Format;
+use hexamap::robot::mass::MassModel;
 use hexamap::robot::{Robot, WorkingMode};
 
 #[derive(Debug, Parser)]
@@ -557,6 +560,49 @@ impl PlotDynamicsArgs {
                 Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
                 _ => std::path::PathBuf::from("."),
             },
+        }
+    }
+}
+
+impl FkArgs {
+    /// The starting pose: `--guess`, else the robot's home pose in `mode`.
+    pub fn guess(&self, robot: &Robot, mode: WorkingMode) -> anyhow::Result<Pose> {
+        match self.guess {
+            Some(values) => Ok(Pose::from_mm_deg(values)),
+            None => hexamap::output::report::home_pose(robot, mode)
+                .context("finding a starting pose; give one with --guess"),
+        }
+    }
+
+    pub fn options(&self) -> ForwardOptions {
+        ForwardOptions {
+            tolerance: hexamap::units::mm(self.tolerance),
+            max_iterations: self.max_iterations,
+        }
+    }
+}
+
+impl DynamicsArgs {
+    /// The robot's mass model, with `--wrench` instead of its external wrench.
+    pub fn mass(&self, robot: &Robot) -> anyhow::Result<MassModel> {
+        let mut mass = robot.mass.clone().with_context(|| {
+            format!(
+                "robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics)",
+                self.robot.robot
+            )
+        })?;
+        if let Some(w) = self.wrench {
+            mass.external_wrench = nalgebra::Vector6::from_row_slice(&w);
+        }
+        Ok(mass)
+    }
+}
+
+impl PlotFig3Args {
+    pub fn view(&self) -> hexamap::plot::robot::View {
+        hexamap::plot::robot::View {
+            azimuth: self.view.0.to_radians(),
+            elevation: self.view.1.to_radians(),
         }
     }
 }

@@ -36,13 +36,14 @@ use cli::{
 };
 use hexamap::input::robot_file as file;
 use hexamap::input::study::Study;
-use hexamap::kinematics::{ForwardOptions, Pose, forward_kinematics};
+use hexamap::kinematics::{Pose, forward_kinematics};
 use hexamap::output::{report, robot_show as show};
 use hexamap::plot::defaults::{self, RunPictures};
 use hexamap::robot::{Robot, WorkingMode, presets};
 use hexamap::run::map::{MapJob, MapOutcome};
+use hexamap::run::motion::Motion;
 use hexamap::run::report as text;
-use hexamap::units;
+use hexamap::run::state::{State, state_report};
 use progress::Progress;
 use std::process::ExitCode;
 
@@ -104,14 +105,8 @@ fn robot(command: RobotCommand) -> Result<ExitCode> {
     match command {
         RobotCommand::Show { robot, toml } => {
             let robot = file::load(&robot)?;
-            put!(
-                "{}",
-                if toml {
-                    show::to_toml(&robot)
-                } else {
-                    show::describe(&robot)
-                }
-            );
+            let shown = if toml { show::to_toml } else { show::describe };
+            put!("{}", shown(&robot));
         }
         RobotCommand::List => {
             for name in presets::PRESET_NAMES {
@@ -147,17 +142,9 @@ fn pose(args: PoseArgs) -> Result<ExitCode> {
 /// Exit code 1 when Newton's iteration does not converge.
 fn fk(args: FkArgs) -> Result<ExitCode> {
     let (robot, mode) = load_robot(&args.robot)?;
-    let theta = args.theta.map(units::deg);
-    let guess = match args.guess {
-        Some(values) => Pose::from_mm_deg(values),
-        None => report::home_pose(&robot, mode)
-            .context("finding a starting pose; give one with --guess")?,
-    };
-    let options = ForwardOptions {
-        tolerance: units::mm(args.tolerance),
-        max_iterations: args.max_iterations,
-    };
-    let result = forward_kinematics(&robot, &theta, &guess, &options);
+    let guess = args.guess(&robot, mode)?;
+    let theta = args.theta.map(hexamap::units::deg);
+    let result = forward_kinematics(&robot, &theta, &guess, &args.options());
     print_report(
         args.json,
         || report::fk_json(&result),
@@ -300,41 +287,20 @@ fn dynamics_study(path: &std::path::Path, args: &DynamicsArgs) -> Result<ExitCod
 /// a `--to` motion. Exit code 1 when the state (or a sample) has no dynamics.
 fn dynamics(args: DynamicsArgs) -> Result<ExitCode> {
     let (robot, mode) = load_robot(&args.robot)?;
-    let mut mass = robot.mass.clone().with_context(|| {
-        format!(
-            "robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics)",
-            args.robot.robot
-        )
-    })?;
-    if let Some(w) = args.wrench {
-        mass.external_wrench = nalgebra::Vector6::from_row_slice(&w);
-    }
+    let mass = args.mass(&robot)?;
     let pose = Pose::from_mm_deg(args.pose.context("--pose is needed without a study")?);
     if let Some(end) = args.to {
-        let motion = hexamap::run::motion::Motion::new(
-            pose,
-            Pose::from_mm_deg(end),
-            args.duration,
-            args.samples,
-        )?;
-        let summary = match &args.output {
-            Some(path) => {
-                let file = std::fs::File::create(path)
-                    .with_context(|| format!("creating '{}'", path.display()))?;
-                motion.run(
-                    &robot,
-                    &mass,
-                    mode,
-                    args.check,
-                    &mut std::io::BufWriter::new(file),
-                )
-            }
-            None => {
-                let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-                motion.run(&robot, &mass, mode, args.check, &mut out)
-            }
-        }
-        .context("writing the time series")?;
+        let motion = Motion::new(pose, Pose::from_mm_deg(end), args.duration, args.samples)?;
+        let mut out: Box<dyn std::io::Write> = match &args.output {
+            Some(path) => Box::new(std::io::BufWriter::new(
+                std::fs::File::create(path)
+                    .with_context(|| format!("creating '{}'", path.display()))?,
+            )),
+            None => Box::new(std::io::BufWriter::new(std::io::stdout().lock())),
+        };
+        let summary = motion
+            .run(&robot, &mass, mode, args.check, &mut out)
+            .context("writing the time series")?;
         for line in hexamap::run::motion::summary_lines(&summary) {
             note!("{line}");
         }
@@ -345,14 +311,10 @@ fn dynamics(args: DynamicsArgs) -> Result<ExitCode> {
             "--output needs --to (a CSV file for the motion) or a study (its output folder)"
         );
     }
-    let state = hexamap::run::state::State {
-        pose,
-        twist: args.twist,
-        accel: args.accel,
-    };
+    let (twist, accel) = (args.twist, args.accel);
+    let state = State { pose, twist, accel };
     let report =
-        hexamap::run::state::state_report(&robot, &mass, mode, &state, args.check, args.json)
-            .context("writing JSON")?;
+        state_report(&robot, &mass, mode, &state, args.check, args.json).context("writing JSON")?;
     put!("{}", report.text);
     Ok(success_if(report.ok))
 }
@@ -418,10 +380,7 @@ fn plot_fig3(args: cli::PlotFig3Args) -> Result<ExitCode> {
     let data = Figure3Data::from_study(&study, &args.study, args.at.as_deref())?;
     let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
     create_folder(&folder)?;
-    let view = hexamap::plot::robot::View {
-        azimuth: args.view.0.to_radians(),
-        elevation: args.view.1.to_radians(),
-    };
+    let view = args.view();
     let extensions = cli::extensions(&args.formats);
     let (robot_size, axes_size) = (args.robot_size, args.axes_size);
     let files = write_figures(&data, view, &folder, &extensions, robot_size, axes_size)?;

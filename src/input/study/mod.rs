@@ -246,3 +246,45 @@ fn parse(text: &str) -> Result<StudyFile, KeyError> {
     }
     Ok(parsed)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROBOT: &str = "version = 1\n[robot]\nuse = \"paper\"\n";
+    const PATH: &str = "[sampler]\nkind = \"path\"\nfrom = [0,0,-350,0,0,0]\nto = [200,0,-350,0,0,0]\npoints = 11\n";
+
+    /// The error of the study `text`, read as if from `t.toml`.
+    fn error_of(text: &str) -> KeyError {
+        match parse(text) {
+            Err(e) => e,
+            Ok(parsed) => Study::from_parsed(Path::new("t.toml"), parsed, text.to_string())
+                .err()
+                .expect("a bad study"),
+        }
+    }
+
+    #[test]
+    fn a_value_error_names_its_key() {
+        let e = error_of(&format!("{ROBOT}{PATH}[metrics]\nband = [2, 1]\n"));
+        assert_eq!(e.key.as_deref(), Some("metrics.band"));
+        assert_eq!(e.message, "`metrics.band` = [2, 1]: needs 0 < low < high");
+        let e = error_of(&format!("{ROBOT}{PATH}[robot.set]\nhexa.h_m = 480\n"));
+        assert_eq!(e.key.as_deref(), Some("robot.set.hexa.h_m"));
+        let e = error_of(&format!("{ROBOT}{PATH}[output]\nformats = [\"xlsx\"]\n"));
+        assert_eq!(e.key.as_deref(), Some("output.formats"));
+    }
+
+    #[test]
+    fn a_sampler_error_names_its_key_and_line() {
+        let grid = "[sampler]\nkind = \"grid\"\nfixed = [0,0,-350,0,0,0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = 0\nto = 10\nstpes = 3\n";
+        let e = error_of(&format!("{ROBOT}{grid}"));
+        assert_eq!(e.key.as_deref(), Some("sampler.axis[1].stpes"));
+        assert_eq!(e.line, Some(11));
+        assert!(
+            e.message.contains("(did you mean `steps`?)"),
+            "{}",
+            e.message
+        );
+    }
+}
