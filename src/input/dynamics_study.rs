@@ -451,6 +451,11 @@ impl DynamicsStudy {
         let text = std::fs::read_to_string(path).map_err(|e| {
             KeyError::whole_file(format!("cannot read the study file ({e}): check the path"))
         })?;
+        DynamicsStudy::from_text(path, text.clone()).map_err(|e| e.located_in(&text))
+    }
+
+    /// The study of the file at `path`, whose text is `text`.
+    fn from_text(path: &Path, text: String) -> Result<DynamicsStudy, KeyError> {
         let parsed: DynamicsFile = toml::from_str(&text)
             .map_err(|e| KeyError::whole_file(with_suggestion(&e.to_string())))?;
         if parsed.version != 1 {

@@ -36,6 +36,49 @@ impl KeyError {
     pub fn on_line(self, line: Option<usize>) -> Self {
         KeyError { line, ..self }
     }
+
+    /// The same error with the line of its key in the TOML `text`, when it has none and
+    /// the key is written there: `metrics.band` as `band = ...` under `[metrics]` (or as
+    /// `metrics.band = ...` at the top level), `robot.set.hexa.h_m` as `hexa.h_m = ...`
+    /// under `[robot.set]`.
+    pub fn located_in(self, text: &str) -> Self {
+        let (None, Some(key)) = (self.line, self.key.as_deref()) else {
+            return self;
+        };
+        let parts: Vec<&str> = key.split('.').collect();
+        // The deepest table first: `[output.csv]` before `[output]` for `output.csv.split`.
+        let line = (0..parts.len()).rev().find_map(|i| {
+            let header = match i {
+                0 => String::new(),
+                _ => format!("[{}]", parts[..i].join(".")),
+            };
+            line_of_key(text, &header, 0, &parts[i..].join("."))
+        });
+        KeyError { line, ..self }
+    }
+}
+
+/// The 1-based line of `key = …` in the `nth` (0-based) table headed `header` (`""`:
+/// the top level, before any table) of the TOML `text`.
+pub(crate) fn line_of_key(text: &str, header: &str, nth: usize, key: &str) -> Option<usize> {
+    let mut count = 0;
+    let mut inside = header.is_empty();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.starts_with('[') {
+            let this = line.split('#').next().unwrap_or_default().trim() == header;
+            if this {
+                count += 1;
+            }
+            inside = this && count == nth + 1;
+        } else if inside
+            && let Some((name, _)) = line.split_once('=')
+            && name.trim().trim_matches('"') == key
+        {
+            return Some(i + 1);
+        }
+    }
+    None
 }
 
 /// A study file (map or dynamics) that cannot be used: "FILE: MESSAGE", the message
@@ -85,5 +128,25 @@ mod tests {
         );
         let error = StudyError::new("s.toml", KeyError::whole_file("not TOML"));
         assert_eq!((error.key, error.line), (None, None));
+    }
+
+    #[test]
+    fn a_key_is_found_under_its_table_or_written_in_full() {
+        let text = "version = 2\n[robot]\nuse = \"paper\"\n[robot.set]\nhexa.h_m = 480\n[metrics]\n# the band\nband = [2, 1]\n[output.csv]\nsplit = true\n";
+        let line = |key: &str| KeyError::at(key, "").located_in(text).line;
+        assert_eq!(line("version"), Some(1));
+        assert_eq!(line("robot.set.hexa.h_m"), Some(5));
+        assert_eq!(line("metrics.band"), Some(8));
+        assert_eq!(line("output.csv.split"), Some(10));
+        assert_eq!(line("metrics.length"), None, "not in the file");
+        assert_eq!(line("use"), None, "not at the top level");
+        let dotted =
+            KeyError::at("metrics.band", "").located_in("version = 1\nmetrics.band = [2, 1]\n");
+        assert_eq!(dotted.line, Some(2));
+        let kept = KeyError::at("version", "")
+            .on_line(Some(9))
+            .located_in(text);
+        assert_eq!(kept.line, Some(9));
+        assert_eq!(KeyError::whole_file("x").located_in(text).line, None);
     }
 }

@@ -165,8 +165,9 @@ impl Study {
                 KeyError::whole_file(format!("cannot read the study file ({e}): check the path")),
             )
         })?;
-        let parsed = parse(&text).map_err(|e| StudyError::new(&file, e))?;
-        Study::from_parsed(path, parsed, text).map_err(|e| StudyError::new(&file, e))
+        let fail = |e: KeyError| StudyError::new(&file, e.located_in(&text));
+        let parsed = parse(&text).map_err(fail)?;
+        Study::from_parsed(path, parsed, text.clone()).map_err(fail)
     }
 
     /// The study of the file at `path`, read as `parsed` from `text`.

@@ -2,7 +2,7 @@
 //! file a sampler error is.
 
 use super::sections::{AxisSection, OrientationsSection, SamplerSection};
-use crate::input::error::KeyError;
+use crate::input::error::{KeyError, line_of_key};
 use crate::input::suggest::with_suggestion;
 use crate::metrics::reduced::OrientationSet;
 use crate::sampling::{
@@ -139,28 +139,6 @@ fn ordinal(n: usize) -> String {
         _ => "th",
     };
     format!("{n}{suffix}")
-}
-
-/// The 1-based line of `key = …` in the `nth` (0-based) table headed `header`.
-fn line_of_key(text: &str, header: &str, nth: usize, key: &str) -> Option<usize> {
-    let mut count = 0;
-    let mut inside = false;
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.starts_with('[') {
-            let this = line.split('#').next().unwrap_or_default().trim() == header;
-            if this {
-                count += 1;
-            }
-            inside = this && count == nth + 1;
-        } else if inside
-            && let Some((name, _)) = line.split_once('=')
-            && name.trim().trim_matches('"') == key
-        {
-            return Some(i + 1);
-        }
-    }
-    None
 }
 
 fn to_si(values: [f64; 6]) -> [f64; 6] {
