@@ -1,8 +1,15 @@
-//! Command-line interface: clap derive only. Values are parsed here; the work is done
-//! by the library.
+//! Command-line interface: clap derive, and the options of each command checked and
+//! turned into the library's (run options, metric settings). The work is done by the
+//! library.
 
+use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use hexamap::robot::WorkingMode;
+use hexamap::input::values;
+use hexamap::kinematics::{ForwardOptions, Pose};
+use hexamap::metrics::{Band, MetricSettings, Thresholds};
+use hexamap::output::format::Format;
+use hexamap::robot::mass::MassModel;
+use hexamap::robot::{Robot, WorkingMode};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -94,8 +101,8 @@ pub struct MapArgs {
     #[arg(long, value_name = "i/N")]
     pub shard: Option<hexamap::run::map::Shard>,
     /// Output formats instead of the study's, e.g. `--formats csv,hdf5`.
-    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
-    pub formats: Option<Vec<String>>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
     /// Write no pictures and no report.html.
     #[arg(long)]
     pub no_plots: bool,
@@ -118,8 +125,8 @@ pub struct AtlasArgs {
     #[arg(long)]
     pub quiet: bool,
     /// Output formats instead of the study's (`hdf5` adds atlas.h5).
-    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
-    pub formats: Option<Vec<String>>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
     /// Write no picture and no atlas-report.html.
     #[arg(long)]
     pub no_plots: bool,
@@ -166,8 +173,8 @@ pub struct PlotDynamicsArgs {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Picture formats, e.g. `--formats png,svg`.
-    #[arg(long, value_delimiter = ',', value_parser = ["png", "svg"], default_value = "png")]
-    pub formats: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "png")]
+    pub formats: Vec<PictureFormat>,
     /// Size of the torque picture in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1000x600")]
     pub torques_size: hexamap::plot::Size,
@@ -192,8 +199,8 @@ pub struct PlotFig3Args {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Picture formats, e.g. `--formats png,svg`.
-    #[arg(long, value_delimiter = ',', value_parser = ["png", "svg"], default_value = "png")]
-    pub formats: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum, default_value = "png")]
+    pub formats: Vec<PictureFormat>,
     /// Size of the robot picture in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1500x620")]
     pub robot_size: hexamap::plot::Size,
@@ -248,8 +255,8 @@ pub struct MergeArgs {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Formats of the shards, if they were run with --formats.
-    #[arg(long, value_delimiter = ',', value_parser = ["csv", "hdf5"])]
-    pub formats: Option<Vec<String>>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
     /// Overwrite an existing merged output.
     #[arg(long)]
     pub force: bool,
@@ -259,6 +266,25 @@ pub struct MergeArgs {
     /// Write no pictures and no report.html for the merged map.
     #[arg(long)]
     pub no_plots: bool,
+}
+
+/// A picture format, `--formats png,svg`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PictureFormat {
+    Png,
+    Svg,
+}
+
+/// The file extensions of `formats`, as the picture writers take them.
+pub fn extensions(formats: &[PictureFormat]) -> Vec<&'static str> {
+    formats
+        .iter()
+        .map(|f| match f {
+            PictureFormat::Png => hexamap::plot::Format::Png,
+            PictureFormat::Svg => hexamap::plot::Format::Svg,
+        })
+        .map(hexamap::plot::Format::extension)
+        .collect()
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -298,7 +324,7 @@ pub struct PoseArgs {
     pub length: Option<f64>,
     /// The band on the eigenvalues of J_nᵀJ_n, as low,high.
     #[arg(long, value_parser = parse_band, default_value = "0.1111111111111111,9")]
-    pub band: (f64, f64),
+    pub band: Band,
     /// Serial singularity when some |ti_j| is below this.
     #[arg(long, default_value_t = hexamap::metrics::Thresholds::default().ti)]
     pub ti_threshold: f64,
@@ -311,6 +337,25 @@ pub struct PoseArgs {
     /// One JSON object with the metric names as keys, instead of the readable report.
     #[arg(long)]
     pub json: bool,
+}
+
+impl PoseArgs {
+    /// The metric settings of the robot with the options given; `--length` is checked
+    /// by the rule of a study's `metrics.length`.
+    pub fn settings(&self, robot: &Robot) -> anyhow::Result<MetricSettings> {
+        let mut settings = MetricSettings::for_robot(robot);
+        if let Some(length_mm) = self.length {
+            settings.length = values::length(length_mm)
+                .map_err(|e| anyhow::anyhow!("--length {e}, got {length_mm}"))?;
+        }
+        settings.band = self.band;
+        settings.thresholds = Thresholds {
+            ti: self.ti_threshold,
+            det_jx_n: self.det_threshold,
+            cond: self.cond_threshold,
+        };
+        Ok(settings)
+    }
 }
 
 #[derive(Debug, Args)]
@@ -430,13 +475,134 @@ fn parse_threads(text: &str) -> Result<usize, String> {
     }
 }
 
-fn parse_band(text: &str) -> Result<(f64, f64), String> {
+/// low,high: checked by the rule of a study's `metrics.band`.
+fn parse_band(text: &str) -> Result<Band, String> {
     match parse_numbers(text)?.as_slice() {
-        [low, high] if *low > 0.0 && low < high => Ok((*low, *high)),
-        [_, _] => Err("the band needs 0 < low < high, e.g. 0.111,9".into()),
+        [low, high] => values::band(*low, *high).map_err(|e| format!("the band {e}, e.g. 0.111,9")),
         other => Err(format!(
             "expected low,high (2 numbers), got {}",
             other.len()
         )),
+    }
+}
+
+impl MapArgs {
+    /// The map job's options; `--checkpoint-seconds` must be 0 or more.
+    pub fn run_options(&self) -> anyhow::Result<hexamap::run::map::RunOptions> {
+        if self
+            .checkpoint_seconds
+            .is_some_and(|s| !(s >= 0.0 && s.is_finite()))
+        {
+            anyhow::bail!("--checkpoint-seconds must be a number of seconds, 0 or more");
+        }
+        Ok(hexamap::run::map::RunOptions {
+            folder: self.output.clone(),
+            threads: self.threads,
+            formats: self.formats.clone(),
+            force: self.force,
+            checkpoint_seconds: self.checkpoint_seconds,
+            shard: self.shard,
+        })
+    }
+}
+
+impl MergeArgs {
+    /// The options of the map job whose shards are merged.
+    pub fn run_options(&self) -> hexamap::run::map::RunOptions {
+        hexamap::run::map::RunOptions {
+            folder: self.output.clone(),
+            formats: self.formats.clone(),
+            force: self.force,
+            ..Default::default()
+        }
+    }
+}
+
+impl AtlasArgs {
+    pub fn options(&self) -> hexamap::run::atlas::AtlasOptions {
+        hexamap::run::atlas::AtlasOptions {
+            folder: self.output.clone(),
+            threads: self.threads,
+            formats: self.formats.clone(),
+            force: self.force,
+        }
+    }
+}
+
+impl PlotArgs {
+    pub fn options(self) -> hexamap::plot::heatmap::PlotOptions {
+        hexamap::plot::heatmap::PlotOptions {
+            map: self.map,
+            request: hexamap::plot::heatmap::SliceRequest {
+                metric: self.metric,
+                axes: self.axes,
+                at: self.at,
+            },
+            // Neither: the metric's own default.
+            log: match (self.log, self.linear) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
+            atlas: self.atlas,
+            output: self.output,
+            size: self.size,
+        }
+    }
+}
+
+impl PlotDynamicsArgs {
+    /// The folder for the pictures: `--output`, else the CSV's own.
+    pub fn folder(&self) -> std::path::PathBuf {
+        match &self.output {
+            Some(folder) => folder.clone(),
+            None => match self.csv.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+                _ => std::path::PathBuf::from("."),
+            },
+        }
+    }
+}
+
+impl FkArgs {
+    /// The starting pose: `--guess`, else the robot's home pose in `mode`.
+    pub fn guess(&self, robot: &Robot, mode: WorkingMode) -> anyhow::Result<Pose> {
+        match self.guess {
+            Some(values) => Ok(Pose::from_mm_deg(values)),
+            None => hexamap::output::report::home_pose(robot, mode)
+                .context("finding a starting pose; give one with --guess"),
+        }
+    }
+
+    pub fn options(&self) -> ForwardOptions {
+        ForwardOptions {
+            tolerance: hexamap::units::mm(self.tolerance),
+            max_iterations: self.max_iterations,
+        }
+    }
+}
+
+impl DynamicsArgs {
+    /// The robot's mass model, with `--wrench` instead of its external wrench.
+    pub fn mass(&self, robot: &Robot) -> anyhow::Result<MassModel> {
+        let mut mass = robot.mass.clone().with_context(|| {
+            format!(
+                "robot `{}` has no mass model: add a [mass] table to its robot file (see README, Inverse dynamics)",
+                self.robot.robot
+            )
+        })?;
+        if let Some(w) = self.wrench {
+            mass.external_wrench = nalgebra::Vector6::from_row_slice(&w);
+        }
+        Ok(mass)
+    }
+}
+
+impl PlotFig3Args {
+    pub fn view(&self) -> hexamap::plot::robot::View {
+        hexamap::plot::robot::View {
+            azimuth: self.view.0.to_radians(),
+            elevation: self.view.1.to_radians(),
+        }
     }
 }

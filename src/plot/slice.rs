@@ -54,17 +54,12 @@ pub(super) fn coordinate_index(name: &str) -> Option<usize> {
 fn check_metric(map: &GridMap, metric: &str) -> Result<(), PlotError> {
     let file = map.path.display().to_string();
     if !map.columns.iter().any(|c| c == metric) {
-        let closest = map
-            .columns
-            .iter()
-            .min_by_key(|c| strsim::levenshtein(c, metric))
-            .cloned()
+        let hint = crate::input::suggest::closest(metric, map.columns.iter().map(String::as_str))
+            .map(|c| format!("; did you mean `{c}`?"))
             .unwrap_or_default();
         return Err(option(
             "--metric",
-            format!(
-                "'{file}' has no metric `{metric}`; did you mean `{closest}`? (its columns are the CSV header's)"
-            ),
+            format!("'{file}' has no metric `{metric}`{hint} (its columns are the CSV header's)"),
         ));
     }
     if crate::output::hdf5::units_of(metric) == "text" {

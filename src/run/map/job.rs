@@ -4,6 +4,7 @@
 use crate::metrics::MetricSettings;
 use crate::output::Layout;
 use crate::output::csv::{SPREADSHEET_ROWS, csv_files};
+use crate::output::format::Format;
 use crate::output::hdf5::Hdf5Options;
 use crate::robot::{Robot, WorkingMode};
 use crate::run::map::checkpoint::{Digests, RunIdentity, digest, poses_digest};
@@ -23,7 +24,7 @@ pub struct RunOptions {
     /// Worker threads (default: one per core).
     pub threads: Option<usize>,
     /// Output formats instead of the study's.
-    pub formats: Option<Vec<String>>,
+    pub formats: Option<Vec<Format>>,
     pub force: bool,
     pub checkpoint_seconds: Option<f64>,
     pub shard: Option<Shard>,
@@ -51,9 +52,9 @@ impl<'a> MapJob<'a> {
                 &study.dynamic_columns,
                 study.precision,
             ),
-            csv: formats.iter().any(|f| f == "csv"),
+            csv: formats.contains(&Format::Csv),
             csv_part_rows: study.csv_part_rows,
-            hdf5: formats.iter().any(|f| f == "hdf5").then_some(Hdf5Options {
+            hdf5: formats.contains(&Format::Hdf5).then_some(Hdf5Options {
                 deflate_level: study.deflate_level,
             }),
             study_text: study.text.clone(),
@@ -70,7 +71,7 @@ impl<'a> MapJob<'a> {
             },
             force: options.force,
             checkpoint_seconds: options.checkpoint_seconds.unwrap_or(
-                if formats.iter().any(|f| f == "hdf5") {
+                if formats.contains(&Format::Hdf5) {
                     HDF5_CHECKPOINT_SECONDS
                 } else {
                     CHECKPOINT_SECONDS
