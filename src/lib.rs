@@ -12,6 +12,7 @@ pub mod linalg;
 pub mod metrics;
 pub mod robot;
 pub mod sampling;
+pub mod suggest;
 pub mod units;
 
 pub mod input;

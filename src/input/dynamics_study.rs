@@ -24,11 +24,11 @@
 use crate::dynamics::trajectory::{Circle, Hold, PointToPoint, Sequence, Sinusoid, Trajectory};
 use crate::input::error::{KeyError, StudyError};
 use crate::input::study::{RobotSection, name_and_output};
-use crate::input::suggest::with_suggestion;
 use crate::input::trajectory_csv::{self, SplineEnds};
 use crate::kinematics::Pose;
 use crate::robot::mass::MassModel;
 use crate::robot::{Robot, Vec3, WorkingMode};
+use crate::suggest::with_suggestion;
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};

@@ -6,6 +6,5 @@ pub mod error;
 pub mod robot_file;
 pub mod robot_overrides;
 pub mod study;
-pub mod suggest;
 pub mod trajectory_csv;
 pub mod values;

@@ -3,8 +3,8 @@
 
 use crate::input::error::KeyError;
 use crate::input::robot_file;
-use crate::input::suggest::closest;
 use crate::robot::Robot;
+use crate::suggest::closest;
 use toml::{Table, Value};
 
 /// Each key of `robot.set` with the robot-file field it reached (`chain.l_mm` reaches

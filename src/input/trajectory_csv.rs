@@ -206,7 +206,7 @@ impl<'t> Columns<'t> {
             .collect();
         for (k, name) in names.iter().enumerate() {
             if !known.contains(name) {
-                let hint = crate::input::suggest::closest(name, known.iter().copied()).map_or_else(
+                let hint = crate::suggest::closest(name, known.iter().copied()).map_or_else(
                     || format!("the columns are {}", known.join(", ")),
                     |c| format!("did you mean `{c}`?"),
                 );

@@ -54,7 +54,7 @@ pub(super) fn coordinate_index(name: &str) -> Option<usize> {
 fn check_metric(map: &GridMap, metric: &str) -> Result<(), PlotError> {
     let file = map.path.display().to_string();
     if !map.columns.iter().any(|c| c == metric) {
-        let hint = crate::input::suggest::closest(metric, map.columns.iter().map(String::as_str))
+        let hint = crate::suggest::closest(metric, map.columns.iter().map(String::as_str))
             .map(|c| format!("; did you mean `{c}`?"))
             .unwrap_or_default();
         return Err(option(

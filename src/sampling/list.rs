@@ -308,9 +308,5 @@ fn suggest_column(column: &str, header: &[String]) -> Option<String> {
     if let Some(h) = free().find(|h| stem(h) == wanted) {
         return Some(h.clone());
     }
-    free()
-        .map(|h| (strsim::jaro_winkler(&h.to_ascii_lowercase(), column), h))
-        .filter(|(score, _)| *score >= 0.85)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, h)| h.clone())
+    crate::suggest::closest(column, free().map(String::as_str)).map(str::to_string)
 }

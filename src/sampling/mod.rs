@@ -59,12 +59,7 @@ fn closest_coordinate(name: &str) -> Option<&'static str> {
     if let Some(c) = COORDINATES.iter().find(|c| **c == stem) {
         return Some(c);
     }
-    COORDINATES
-        .iter()
-        .map(|c| (strsim::jaro_winkler(stem, c), *c))
-        .filter(|(score, _)| *score >= 0.8)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| c)
+    crate::suggest::closest(stem, COORDINATES)
 }
 
 /// A value of coordinate `coordinate` (SI) in the edge units with its unit, for messages:

@@ -3,8 +3,8 @@
 
 use super::RobotError;
 use super::keys::Key;
-use crate::input::suggest::closest;
 use crate::robot::Vec3;
+use crate::suggest::closest;
 use toml::{Table, Value};
 
 /// Half-width of the band around 1 (norm) and 0 (dot product) accepted as "unit" and

@@ -3,10 +3,10 @@
 use super::Tolerances;
 use super::sections::{AtlasSection, DynamicsSection, LengthSetting, MetricsSection};
 use crate::input::error::KeyError;
-use crate::input::suggest::closest;
 use crate::input::values;
 use crate::metrics::{MetricSettings, Thresholds};
 use crate::robot::Robot;
+use crate::suggest::closest;
 use crate::units::deg;
 
 /// The `[metrics]` settings, the robot's defaults where absent.

@@ -12,12 +12,12 @@ mod sections;
 pub(crate) use sections::RobotSection;
 
 use crate::input::error::KeyError;
-use crate::input::suggest::with_suggestion;
 use crate::metrics::MetricSettings;
 use crate::metrics::reduced::OrientationSet;
 use crate::output::format::Format;
 use crate::robot::{Robot, WorkingMode};
 use crate::sampling::{COORDINATES, GridShape, Sampler};
+use crate::suggest::with_suggestion;
 use sections::StudyFile;
 use std::path::{Path, PathBuf};
 

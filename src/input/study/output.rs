@@ -3,9 +3,9 @@
 use super::MAX_CSV_PART_ROWS;
 use super::sections::{CsvSection, OutputSection};
 use crate::input::error::KeyError;
-use crate::input::suggest::closest;
 use crate::output::Precision;
 use crate::output::format::{Format, names};
+use crate::suggest::closest;
 
 /// The `[output]` values besides the folder and the formats (see [`super::name_and_output`]).
 pub(super) struct OutputOptions {

@@ -3,11 +3,11 @@
 
 use super::sections::{AxisSection, OrientationsSection, SamplerSection};
 use crate::input::error::{KeyError, line_of_key};
-use crate::input::suggest::with_suggestion;
 use crate::metrics::reduced::OrientationSet;
 use crate::sampling::{
     AxisRange, COORDINATES, Grid, PoseList, RandomBox, Sampler, SobolBox, Spacing,
 };
+use crate::suggest::with_suggestion;
 use crate::units::{deg, mm};
 use serde::Deserialize;
 use std::path::Path;
