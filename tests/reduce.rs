@@ -7,10 +7,11 @@ mod common;
 use common::Rng;
 use hexamap::kinematics::Pose;
 use hexamap::metrics::reduced::{
-    MAX_ORIENTATIONS, OrientationSet, OrientationSetError, Reduced, evaluate_position,
-    for_each_reduced, reduce, reduce_position, reduced_column_count, reduced_columns,
+    MAX_ORIENTATIONS, OrientationSet, OrientationSetError, Reduced, evaluate_position, reduce,
+    reduce_position,
 };
 use hexamap::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
+use hexamap::output::{for_each_reduced, reduced_column_count, reduced_columns};
 use hexamap::robot::presets::preset;
 use hexamap::robot::{Robot, Vec3};
 

@@ -848,7 +848,7 @@ fn closest<'c>(word: &str, candidates: impl Iterator<Item = &'c str>) -> Option<
 /// the map (per pose, or reduced when `reduced`), none always written, none twice.
 fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, String> {
     let per_pose = crate::output::metric_columns();
-    let per_position = crate::metrics::reduced::reduced_columns();
+    let per_position = crate::output::reduced_columns();
     let (canonical, other) = if reduced {
         (per_position, per_pose)
     } else {

@@ -40,7 +40,6 @@
 //! or thread count.
 
 use crate::kinematics::Pose;
-use crate::metrics::DOF;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicsEvaluator};
 use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
 use crate::robot::{Robot, Vec3, WorkingMode};
@@ -408,70 +407,4 @@ pub fn evaluate_position(
 ) -> Reduced {
     scratch.clear();
     reduce_position(robot, position, set, mode, settings)
-}
-
-/// Every column of a reduced row, in output order (the position columns, if any, come
-/// before them and are the writer's business). Per-DOF suffixes are [`DOF`].
-pub fn reduced_columns() -> Vec<String> {
-    let mut names: Vec<String> = [
-        "orientations",
-        "reachable_fraction",
-        "in_band_fraction",
-        "in_band_t_fraction",
-        "in_band_r_fraction",
-        "cond_min",
-        "cond_mean",
-        "cond_max",
-    ]
-    .map(String::from)
-    .to_vec();
-    for family in ["fcap", "vcap", "fmax", "vmax", "stiff"] {
-        names.extend(DOF.map(|d| format!("{family}_{d}_min")));
-    }
-    names.extend(["fe_min_min", "det_jx_n_min_abs", "ti_min_abs"].map(String::from));
-    names
-}
-
-/// How many columns a reduced row has (computed once).
-pub fn reduced_column_count() -> usize {
-    static COUNT: std::sync::LazyLock<usize> = std::sync::LazyLock::new(|| reduced_columns().len());
-    *COUNT
-}
-
-/// Calls `cell` with each value of `r`, in [`reduced_columns`] order; NaN where a value
-/// does not exist (no reachable orientation), which the writers turn into empty cells.
-pub fn for_each_reduced(r: &Reduced, mut cell: impl FnMut(f64)) {
-    cell(r.orientations as f64);
-    for v in [
-        r.reachable_fraction,
-        r.in_band_fraction,
-        r.in_band_t_fraction,
-        r.in_band_r_fraction,
-        r.cond_min,
-        r.cond_mean,
-        r.cond_max,
-    ] {
-        cell(v);
-    }
-    for family in [
-        &r.fcap_min,
-        &r.vcap_min,
-        &r.fmax_min,
-        &r.vmax_min,
-        &r.stiff_min,
-    ] {
-        for v in family {
-            cell(*v);
-        }
-    }
-    for v in [r.fe_min_min, r.det_jx_n_min_abs, r.ti_min_abs] {
-        cell(v);
-    }
-}
-
-/// Calls `cell` with each dynamic value of `r`, in
-/// [`crate::metrics::dynamic::reduced_dynamic_columns`] order.
-pub fn for_each_reduced_dynamic(r: &Reduced, mut cell: impl FnMut(f64)) {
-    cell(r.tau_hold_max_max);
-    cell(r.tau_accel_max_max);
 }

@@ -7,8 +7,9 @@
 //! Files are written under temporary names (`.map.csv.partial`) and renamed by
 //! [`CsvMap::finish`], so a file with its final name is always whole.
 
-use super::{Layout, Precision, Value, partial};
+use super::{Layout, partial};
 use crate::output::chunk::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
+use crate::output::columns::{Kind, Table};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -30,27 +31,115 @@ fn push_float32(out: &mut Vec<u8>, value: f32) {
     out.extend_from_slice(buffer.format_finite(value).as_bytes());
 }
 
-/// Appends row `i` of `chunk` (without its newline) to `out`.
-fn format_row(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk, i: usize) {
-    let single = layout.precision == Precision::F32;
-    layout.for_each_cell(chunk, i, |c, value| {
-        if c > 0 {
-            out.push(b',');
-        }
-        match value {
-            None => {}
-            Some(Value::Number(v)) if single && !layout.is_exact(c) => {
-                let v = v as f32;
-                if v.is_finite() {
-                    push_float32(out, v);
-                }
+/// How one written column's cells become text, decided once per file from its
+/// [`Kind`]. Every cell that does not exist (NaN, or not finite) is empty.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellFormat {
+    /// The shortest round-trip f64.
+    Float,
+    /// The same, −0 written as 0.
+    UnsignedFloat,
+    /// The shortest decimal of the value rounded to f32.
+    Single,
+    Flag,
+    Count,
+    Text,
+}
+
+/// The written columns of a CSV file: for each, its index in the table and its format.
+pub type CsvColumns = Vec<(usize, CellFormat)>;
+
+/// Every column of `table`, each in its own format (floats as f64).
+pub fn all_columns<R: ?Sized>(table: &Table<R>) -> CsvColumns {
+    let format = |kind: Kind| match kind {
+        Kind::Float if table.unsigned_zero => CellFormat::UnsignedFloat,
+        Kind::Float => CellFormat::Float,
+        Kind::Flag => CellFormat::Flag,
+        Kind::Count => CellFormat::Count,
+        Kind::Text { .. } => CellFormat::Text,
+    };
+    table
+        .columns()
+        .iter()
+        .map(|c| format(c.kind))
+        .enumerate()
+        .collect()
+}
+
+/// The written columns of a map: those of its layout, metrics in f32 when it says so.
+fn layout_columns(layout: &Layout) -> CsvColumns {
+    let all = all_columns(layout.table());
+    let canonical = layout.canonical_indices();
+    canonical
+        .iter()
+        .enumerate()
+        .map(|(c, &j)| match all[j] {
+            (j, CellFormat::Float) if layout.is_single(c) => (j, CellFormat::Single),
+            other => other,
+        })
+        .collect()
+}
+
+/// The header line of `columns` of `table`, newline-terminated.
+pub fn header<R: ?Sized>(table: &Table<R>, columns: &CsvColumns) -> String {
+    let names: Vec<&str> = columns
+        .iter()
+        .map(|&(j, _)| table.columns()[j].name.as_str())
+        .collect();
+    format!("{}\n", names.join(","))
+}
+
+/// Appends rows `0..count` of `rows`, each newline-terminated. Each row's cells are
+/// filled at once ([`Table::fill`]), so a row costs one call per group of columns.
+pub fn push_rows<R: ?Sized>(
+    out: &mut Vec<u8>,
+    table: &Table<R>,
+    rows: &R,
+    count: usize,
+    columns: &CsvColumns,
+) {
+    let mut numbers = vec![0.0; table.columns().len()];
+    for i in 0..count {
+        table.fill(rows, i, &mut numbers);
+        for (c, &(j, format)) in columns.iter().enumerate() {
+            if c > 0 {
+                out.push(b',');
             }
-            Some(Value::Number(v)) if v.is_finite() => push_float(out, v),
-            Some(Value::Number(_)) => {}
-            Some(Value::Flag(b)) => out.push(if b { b'1' } else { b'0' }),
-            Some(Value::Text(t)) => out.extend_from_slice(t.as_bytes()),
+            let v = numbers[j];
+            match format {
+                CellFormat::Float if v.is_finite() => push_float(out, v),
+                // `+ 0.0` turns −0 into 0.
+                CellFormat::UnsignedFloat if v.is_finite() => push_float(out, v + 0.0),
+                CellFormat::Single => {
+                    let v = v as f32;
+                    if v.is_finite() {
+                        push_float32(out, v);
+                    }
+                }
+                CellFormat::Flag if !v.is_nan() => out.push(if v == 1.0 { b'1' } else { b'0' }),
+                CellFormat::Count if !v.is_nan() => {
+                    out.extend_from_slice((v as u64).to_string().as_bytes())
+                }
+                CellFormat::Text => out.extend_from_slice(table.text(rows, i, j).as_bytes()),
+                _ => {}
+            }
         }
-    });
+        out.push(b'\n');
+    }
+}
+
+/// A whole CSV file of `count` rows: the header, then every row, every column.
+pub fn write_table<R: ?Sized, W: Write>(
+    out: &mut W,
+    table: &Table<R>,
+    rows: &R,
+    count: usize,
+) -> std::io::Result<()> {
+    let columns = all_columns(table);
+    out.write_all(header(table, &columns).as_bytes())?;
+    let mut bytes = Vec::new();
+    push_rows(&mut bytes, table, rows, count, &columns);
+    out.write_all(&bytes)
 }
 
 /// The CSV rows of a chunk, newline-terminated.
@@ -63,64 +152,8 @@ pub fn encode_rows(layout: &Layout, chunk: &Chunk) -> Vec<u8> {
 /// The same, appended to `bytes`.
 pub fn encode_rows_into(layout: &Layout, chunk: &Chunk, bytes: &mut Vec<u8>) {
     bytes.reserve(layout.rows(chunk) * (12 * layout.names.len() + 8));
-    if !layout.reduced {
-        format_pose_rows(bytes, layout, chunk);
-        return;
-    }
-    for i in 0..layout.rows(chunk) {
-        format_row(bytes, layout, chunk, i);
-        bytes.push(b'\n');
-    }
-}
-
-/// The per-pose rows of `chunk`, every row's cells taken at once ([`super::row_numbers`]):
-/// the same text as [`format_row`] (tested), without a call per cell.
-fn format_pose_rows(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk) {
-    let canonical = layout.canonical_indices();
-    let names = Layout::full_columns(false);
-    let singularity = super::singularity_column();
-    let flags: Vec<bool> = canonical
-        .iter()
-        .map(|&j| {
-            matches!(
-                names[j].as_str(),
-                "reachable" | "in_band" | "in_band_t" | "in_band_r"
-            )
-        })
-        .collect();
-    let single = layout.precision == Precision::F32;
-    let mut numbers = vec![0.0; names.len()];
-    for (pose, result) in chunk.poses.iter().zip(&chunk.results) {
-        super::row_numbers(pose, result, &mut numbers);
-        for (c, &j) in canonical.iter().enumerate() {
-            if c > 0 {
-                out.push(b',');
-            }
-            let v = numbers[j];
-            if j == super::STATUS_COLUMN {
-                match result {
-                    Ok(_) => out.extend_from_slice(b"ok"),
-                    Err(why) => out.extend_from_slice(why.status().as_bytes()),
-                }
-            } else if j == singularity {
-                if let Ok(m) = result {
-                    out.extend_from_slice(m.singularity.name().as_bytes());
-                }
-            } else if flags[c] {
-                if !v.is_nan() {
-                    out.push(if v == 1.0 { b'1' } else { b'0' });
-                }
-            } else if single && !layout.is_exact(c) {
-                let v = v as f32;
-                if v.is_finite() {
-                    push_float32(out, v);
-                }
-            } else if v.is_finite() {
-                push_float(out, v);
-            }
-        }
-        out.push(b'\n');
-    }
+    let columns = layout_columns(layout);
+    push_rows(bytes, layout.table(), chunk, layout.rows(chunk), &columns);
 }
 
 /// Where a CSV map stands: the part being written (1-based; 1 when not split), the data
@@ -348,12 +381,38 @@ mod tests {
     use super::*;
     use crate::kinematics::Pose;
     use crate::metrics::{MetricSettings, evaluate};
+    use crate::output::Precision;
+    use crate::output::reference::{Value, layout_cells};
     use crate::robot::{Vec3, presets};
 
-    /// The fast per-pose path writes the bytes of the cell-by-cell one, for every column
-    /// set and precision, reachable poses or not.
+    /// Row `i` as the writer formatted it before the column table: a cell at a time from
+    /// the reference walk.
+    fn reference_row(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk, i: usize) {
+        let single = layout.precision == Precision::F32;
+        layout_cells(layout, chunk, i, |c, value| {
+            if c > 0 {
+                out.push(b',');
+            }
+            match value {
+                None => {}
+                Some(Value::Number(v)) if single && c >= if layout.reduced { 3 } else { 6 } => {
+                    let v = v as f32;
+                    if v.is_finite() {
+                        push_float32(out, v);
+                    }
+                }
+                Some(Value::Number(v)) if v.is_finite() => push_float(out, v),
+                Some(Value::Number(_)) => {}
+                Some(Value::Flag(b)) => out.push(if b { b'1' } else { b'0' }),
+                Some(Value::Text(t)) => out.extend_from_slice(t.as_bytes()),
+            }
+        });
+    }
+
+    /// The table-driven rows are the bytes of the reference rows, for every column set
+    /// and precision, reachable poses or not.
     #[test]
-    fn fast_rows_are_the_cell_by_cell_rows() {
+    fn table_rows_are_the_reference_rows() {
         let robot = presets::preset("paper").expect("the paper preset");
         let mut settings = MetricSettings::for_robot(&robot);
         settings.dynamics = Some(crate::metrics::dynamic::DynamicSettings {
@@ -393,7 +452,7 @@ mod tests {
                 assert_eq!(layout.names.len(), layout.canonical_indices().len());
                 let mut slow = Vec::new();
                 for i in 0..chunk.poses.len() {
-                    format_row(&mut slow, &layout, &chunk, i);
+                    reference_row(&mut slow, &layout, &chunk, i);
                     slow.push(b'\n');
                 }
                 let fast = encode_rows(&layout, &chunk);
@@ -402,6 +461,62 @@ mod tests {
                     "{selected:?} {precision:?}:\n{}\n{}",
                     String::from_utf8_lossy(&fast[..300]),
                     String::from_utf8_lossy(&slow[..300])
+                );
+            }
+        }
+    }
+
+    /// Reduced rows too: the reference's cells, f64 or f32, with and without dynamics.
+    #[test]
+    fn reduced_table_rows_are_the_reference_rows() {
+        let robot = presets::preset("paper").expect("the paper preset");
+        let mut settings = MetricSettings::for_robot(&robot);
+        settings.dynamics = Some(crate::metrics::dynamic::DynamicSettings {
+            accel: 5.0,
+            angular_accel: 0.0,
+        });
+        let set = crate::metrics::reduced::OrientationSet::grid(
+            (-0.2, 0.2, 3),
+            (0.0, 0.0, 1),
+            (-0.3, 0.3, 3),
+        )
+        .expect("a set");
+        let poses: Vec<Pose> = (0..12)
+            .map(|k| {
+                let t = k as f64 / 12.0;
+                Pose::new(Vec3::new(1.6 * t - 0.8, 0.1, -0.3 - 0.6 * t), Vec3::zeros())
+            })
+            .collect();
+        let reduced: Vec<_> = poses
+            .iter()
+            .map(|p| {
+                crate::metrics::reduced::reduce_position(
+                    &robot, p.position, &set, robot.mode, &settings,
+                )
+            })
+            .collect();
+        assert!(reduced.iter().any(|r| r.reachable_fraction == 0.0));
+        assert!(reduced.iter().any(|r| r.reachable_fraction > 0.0));
+        let chunk = Chunk {
+            first: 0,
+            poses,
+            results: Vec::new(),
+            reduced,
+        };
+        let dynamic = ["tau_hold_max_max_nm".to_string()];
+        for precision in [Precision::F64, Precision::F32] {
+            for layout in [
+                Layout::new(true, None, precision),
+                Layout::with_dynamics(true, Some(&["cond_max".to_string()]), &dynamic, precision),
+            ] {
+                let mut slow = Vec::new();
+                for i in 0..chunk.poses.len() {
+                    reference_row(&mut slow, &layout, &chunk, i);
+                    slow.push(b'\n');
+                }
+                assert_eq!(
+                    String::from_utf8_lossy(&encode_rows(&layout, &chunk)),
+                    String::from_utf8_lossy(&slow)
                 );
             }
         }

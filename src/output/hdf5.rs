@@ -20,16 +20,17 @@
 //! `singularity` are fixed-length, null-padded ASCII strings of [`TEXT_WIDTH`] bytes
 //! (empty for unreachable poses). Each dataset has a `units` attribute ([`units_of`]).
 
-use super::{Layout, Precision, Value};
+use super::{Layout, Precision};
 use crate::output::chunk::{BufferPool, Chunk, ChunkEncoder, ChunkSink};
+use crate::output::columns::{Kind, Table};
 use flate2::{Compress, Compression, FlushCompress, Status};
 use hdf5::types::{FixedAscii, VarLenUnicode};
 use hdf5::{Dataset, File, Location};
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
-/// Bytes of the fixed-length string datasets (`status`, `singularity`).
-pub const TEXT_WIDTH: usize = 24;
+/// Bytes of the fixed-length string datasets of a map (`status`, `singularity`).
+pub const TEXT_WIDTH: usize = crate::output::columns::MAP_TEXT_WIDTH;
 
 /// The deflate level when none is chosen.
 pub const DEFAULT_DEFLATE_LEVEL: u8 = 1;
@@ -79,81 +80,7 @@ pub enum Hdf5MapError {
     },
 }
 
-/// The units of a map column (hexa-model §6): `"1"` for dimensionless numbers and the
-/// 0/1 flags, `"text"` for the string columns, `""` for a name that is not a column.
-pub fn units_of(column: &str) -> &'static str {
-    let dof = |suffix: &str| -> Option<bool> {
-        // Some(true) for a translation axis, Some(false) for a rotation axis.
-        match suffix {
-            "x" | "y" | "z" => Some(true),
-            "rx" | "ry" | "rz" => Some(false),
-            _ => None,
-        }
-    };
-    let numbered = |name: &str, stem: &str, n: u32| -> bool {
-        name.strip_prefix(stem)
-            .and_then(|k| k.parse::<u32>().ok())
-            .is_some_and(|k| (1..=n).contains(&k))
-    };
-    match column {
-        "x_mm" | "y_mm" | "z_mm" => return "mm",
-        "roll_deg" | "pitch_deg" | "yaw_deg" => return "deg",
-        "reachable" | "in_band" | "in_band_t" | "in_band_r" => return "1",
-        "status" | "singularity" => return "text",
-        "det_jx" => return "m^9",
-        "det_jq" => return "m^12",
-        "det_jx_n" | "cond" => return "1",
-        "fe_min" | "fe_mid" | "fe_max" => return "N per N·m",
-        _ => {}
-    }
-    if column.starts_with("tau_") && column.ends_with("_nm") {
-        // The dynamic map metrics: actuator torques.
-        return "N·m";
-    }
-    if let Some(k) = column
-        .strip_prefix("theta")
-        .and_then(|r| r.strip_suffix("_deg"))
-        && numbered(k, "", 6)
-    {
-        return "deg";
-    }
-    if numbered(column, "ti", 6)
-        || numbered(column, "eig", 6)
-        || numbered(column, "eigt", 3)
-        || numbered(column, "eigr", 3)
-    {
-        return "1";
-    }
-    if numbered(column, "fe6_", 6) {
-        // Singular values of J in SI: forces (N) or torques (N·m) per N·m of actuator torque.
-        return "N or N·m per N·m";
-    }
-    if numbered(column, "ve6_", 6) {
-        return "m/s or rad/s per rad/s";
-    }
-    if let Some(rest) = ["fe_min_dir_", "fe_mid_dir_", "fe_max_dir_"]
-        .iter()
-        .find_map(|p| column.strip_prefix(p))
-        && matches!(rest, "x" | "y" | "z")
-    {
-        return "1";
-    }
-    let Some((family, suffix)) = column.split_once('_') else {
-        return "";
-    };
-    let Some(translation) = dof(suffix) else {
-        return "";
-    };
-    match (family, translation) {
-        ("fcap" | "fmax", true) => "N per N·m",
-        ("fcap" | "fmax", false) => "N·m per N·m",
-        ("vcap" | "vmax", true) => "m/s per rad/s",
-        ("vcap" | "vmax", false) => "rad/s per rad/s",
-        ("stiff", true) => "N/m",
-        ("stiff", false) => "N·m/rad",
-        _ => "",
-    }
-}
+pub use crate::output::columns::units_of;
 
 /// Sets attribute `name` on `location`, replacing one of that name.
 pub(crate) fn set_attribute(
@@ -225,34 +152,43 @@ fn deflate_into(compress: &mut Compress, input: &[u8], out: &mut Vec<u8>) {
     }
 }
 
-/// How a column is stored.
+/// How a map column is stored: its table [`Kind`], metrics in f32 when the layout says so.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
+enum Store {
     Number,
     Single,
     Flag,
+    Count,
     Text,
 }
 
-impl Kind {
-    fn of(layout: &Layout, c: usize) -> Kind {
-        match layout.names[c].as_str() {
-            "reachable" | "in_band" | "in_band_t" | "in_band_r" => Kind::Flag,
-            "status" | "singularity" => Kind::Text,
-            _ if layout.precision == Precision::F32 && !layout.is_exact(c) => Kind::Single,
-            _ => Kind::Number,
+impl Store {
+    fn of(layout: &Layout, c: usize) -> Store {
+        match layout.column(c).kind {
+            Kind::Flag => Store::Flag,
+            Kind::Count => Store::Count,
+            Kind::Text { .. } => Store::Text,
+            Kind::Float if layout.is_single(c) => Store::Single,
+            Kind::Float => Store::Number,
         }
     }
 
     /// Bytes of one element.
     fn size(self) -> usize {
         match self {
-            Kind::Number => 8,
-            Kind::Single => 4,
-            Kind::Flag => 1,
-            Kind::Text => TEXT_WIDTH,
+            Store::Number | Store::Count => 8,
+            Store::Single => 4,
+            Store::Flag => 1,
+            Store::Text => TEXT_WIDTH,
         }
     }
+}
+
+/// Rows per HDF5 chunk of a map of `rows` rows swept in chunks of `chunk_size`: a
+/// fixed-size dataset cannot have chunks longer than itself, so a smaller map is one
+/// chunk of all its rows (at least 1).
+pub fn chunk_rows(rows: u64, chunk_size: usize) -> usize {
+    (chunk_size as u64).min(rows.max(1)).max(1) as usize
 }
 
 /// The first byte of an encoded chunk.
@@ -263,7 +199,7 @@ const ENCODED_ERROR: u8 = 1;
 #[derive(Debug, Clone)]
 pub struct Hdf5Encoder {
     layout: Layout,
-    kinds: Vec<Kind>,
+    kinds: Vec<Store>,
     /// Rows per HDF5 chunk.
     chunk: usize,
     level: u8,
@@ -280,10 +216,10 @@ impl Hdf5Encoder {
     pub fn new(layout: &Layout, rows: u64, chunk_size: usize, level: u8) -> Hdf5Encoder {
         Hdf5Encoder {
             kinds: (0..layout.names.len())
-                .map(|c| Kind::of(layout, c))
+                .map(|c| Store::of(layout, c))
                 .collect(),
             layout: layout.clone(),
-            chunk: (chunk_size as u64).min(rows.max(1)).max(1) as usize,
+            chunk: chunk_rows(rows, chunk_size),
             level,
         }
     }
@@ -309,60 +245,22 @@ impl Hdf5Encoder {
         }
         raw.clear();
         raw.resize(total, 0);
-        // The fill value of the number columns: in the padding rows, and where a metric
-        // does not exist. The per-pose path writes every cell of its rows itself.
-        let written = if self.layout.reduced {
-            0
-        } else {
-            self.layout.rows(chunk)
-        };
+        // The fill value of the number columns in the padding rows: the rows' own cells
+        // are all written.
+        let written = self.layout.rows(chunk);
         for (c, kind) in self.kinds.iter().enumerate() {
             let cells = &mut raw[offsets[c] + written * kind.size()..offsets[c] + kind.size() * n];
             match kind {
-                Kind::Number => cells
+                Store::Number => cells
                     .chunks_exact_mut(8)
                     .for_each(|cell| cell.copy_from_slice(&f64::NAN.to_ne_bytes())),
-                Kind::Single => cells
+                Store::Single => cells
                     .chunks_exact_mut(4)
                     .for_each(|cell| cell.copy_from_slice(&f32::NAN.to_ne_bytes())),
                 _ => {}
             }
         }
-        if !self.layout.reduced {
-            return self.fill_pose_rows(chunk, raw, &offsets).map(|()| offsets);
-        }
-        let mut error = None;
-        for i in 0..self.layout.rows(chunk) {
-            self.layout.for_each_cell(chunk, i, |c, value| {
-                let kind = self.kinds[c];
-                let at = offsets[c] + i * kind.size();
-                match (kind, value) {
-                    (_, None) => {}
-                    (Kind::Number, Some(Value::Number(v))) => {
-                        raw[at..at + 8].copy_from_slice(&v.to_ne_bytes())
-                    }
-                    (Kind::Single, Some(Value::Number(v))) => {
-                        raw[at..at + 4].copy_from_slice(&(v as f32).to_ne_bytes())
-                    }
-                    (Kind::Flag, Some(Value::Flag(b))) => raw[at] = b as u8,
-                    (Kind::Text, Some(Value::Text(t))) if t.len() <= TEXT_WIDTH && t.is_ascii() => {
-                        raw[at..at + t.len()].copy_from_slice(t.as_bytes())
-                    }
-                    (_, Some(v)) => {
-                        error.get_or_insert_with(|| {
-                            format!(
-                                "column {} cannot store {v:?} (at most {TEXT_WIDTH} ASCII bytes for text)",
-                                self.layout.names[c]
-                            )
-                        });
-                    }
-                }
-            });
-        }
-        match error {
-            Some(e) => Err(e),
-            None => Ok(offsets),
-        }
+        self.fill_rows(chunk, raw, &offsets).map(|()| offsets)
     }
 }
 
@@ -371,61 +269,49 @@ impl Hdf5Encoder {
 const ROW_BLOCK: usize = 8;
 
 impl Hdf5Encoder {
-    /// The per-pose rows of `chunk` into the raw column chunks: every row's cells as f64
-    /// at once ([`super::row_numbers`]), [`ROW_BLOCK`] rows at a time, then scattered
-    /// column by column. Row by row, the columns' cells lie a chunk apart and map to the
-    /// same few cache sets, so every store missed; a block writes each column's cache line
-    /// in one go.
-    fn fill_pose_rows(
-        &self,
-        chunk: &Chunk,
-        raw: &mut [u8],
-        offsets: &[usize],
-    ) -> Result<(), String> {
+    /// The rows of `chunk` into the raw column chunks: every row's cells as f64 at once
+    /// ([`Table::fill`]), [`ROW_BLOCK`] rows at a time, then scattered column by column.
+    /// Row by row, the columns' cells lie a chunk apart and map to the same few cache
+    /// sets, so every store missed; a block writes each column's cache line in one go.
+    fn fill_rows(&self, chunk: &Chunk, raw: &mut [u8], offsets: &[usize]) -> Result<(), String> {
+        let table: &Table<Chunk> = self.layout.table();
         let canonical = self.layout.canonical_indices();
-        let width = Layout::full_columns(false).len();
+        let width = table.columns().len();
         let mut numbers = vec![0.0; width * ROW_BLOCK];
-        let rows: Vec<_> = chunk.poses.iter().zip(&chunk.results).collect();
-        for (block, first) in rows.chunks(ROW_BLOCK).zip((0..).step_by(ROW_BLOCK)) {
-            for ((pose, result), cells) in block.iter().zip(numbers.chunks_exact_mut(width)) {
-                super::row_numbers(pose, result, cells);
+        let rows = self.layout.rows(chunk);
+        for first in (0..rows).step_by(ROW_BLOCK) {
+            let block = ROW_BLOCK.min(rows - first);
+            for (k, cells) in numbers.chunks_exact_mut(width).take(block).enumerate() {
+                table.fill(chunk, first + k, cells);
             }
-            let cells = |j: usize| {
-                numbers
-                    .chunks_exact(width)
-                    .take(block.len())
-                    .map(move |r| r[j])
-            };
+            let cells = |j: usize| numbers.chunks_exact(width).take(block).map(move |r| r[j]);
             for (c, (&j, kind)) in canonical.iter().zip(&self.kinds).enumerate() {
                 let at = offsets[c] + first * kind.size();
                 match kind {
-                    Kind::Number => {
+                    Store::Number => {
                         for (cell, v) in raw[at..].chunks_exact_mut(8).zip(cells(j)) {
                             cell.copy_from_slice(&v.to_ne_bytes());
                         }
                     }
-                    Kind::Single => {
+                    Store::Single => {
                         for (cell, v) in raw[at..].chunks_exact_mut(4).zip(cells(j)) {
                             cell.copy_from_slice(&(v as f32).to_ne_bytes());
                         }
                     }
-                    Kind::Flag => {
+                    Store::Flag => {
                         for (cell, v) in raw[at..].iter_mut().zip(cells(j)) {
                             *cell = u8::from(v == 1.0);
                         }
                     }
-                    Kind::Text => {
-                        for (i, (_, result)) in block.iter().enumerate() {
-                            let status;
-                            let text = match (j == super::STATUS_COLUMN, result) {
-                                (true, Ok(_)) => "ok",
-                                (true, Err(why)) => {
-                                    status = why.status();
-                                    status.as_str()
-                                }
-                                (false, Ok(m)) => m.singularity.name(),
-                                (false, Err(_)) => "",
-                            };
+                    Store::Count => {
+                        for (cell, v) in raw[at..].chunks_exact_mut(8).zip(cells(j)) {
+                            let count = if v.is_nan() { 0 } else { v as u64 };
+                            cell.copy_from_slice(&count.to_ne_bytes());
+                        }
+                    }
+                    Store::Text => {
+                        for i in 0..block {
+                            let text = table.text(chunk, first + i, j);
                             if text.len() > TEXT_WIDTH || !text.is_ascii() {
                                 return Err(format!(
                                     "column {} cannot store {text:?} (at most {TEXT_WIDTH} ASCII bytes)",
@@ -557,21 +443,20 @@ impl Hdf5Map {
         if chunk_size == 0 {
             return Err(Hdf5MapError::ChunkSize);
         }
-        // A fixed-size dataset cannot have chunks longer than itself; the sweep then has
-        // a single chunk of `rows` rows.
-        let chunk = (chunk_size as u64).min(rows.max(1)) as usize;
+        let chunk = chunk_rows(rows, chunk_size);
         let file = File::create(path).map_err(hdf5_error(path, "create"))?;
-        let kinds: Vec<Kind> = (0..layout.names.len())
-            .map(|c| Kind::of(layout, c))
+        let kinds: Vec<Store> = (0..layout.names.len())
+            .map(|c| Store::of(layout, c))
             .collect();
         let mut datasets = Vec::with_capacity(kinds.len());
-        for (name, kind) in layout.names.iter().zip(&kinds) {
+        for (c, (name, kind)) in layout.names.iter().zip(&kinds).enumerate() {
             let builder = file.new_dataset_builder();
             let builder = match kind {
-                Kind::Number => builder.empty::<f64>().fill_value(f64::NAN),
-                Kind::Single => builder.empty::<f32>().fill_value(f32::NAN),
-                Kind::Flag => builder.empty::<u8>().fill_value(0u8),
-                Kind::Text => builder.empty::<FixedAscii<TEXT_WIDTH>>(),
+                Store::Number => builder.empty::<f64>().fill_value(f64::NAN),
+                Store::Single => builder.empty::<f32>().fill_value(f32::NAN),
+                Store::Flag => builder.empty::<u8>().fill_value(0u8),
+                Store::Count => builder.empty::<u64>().fill_value(0u64),
+                Store::Text => builder.empty::<FixedAscii<TEXT_WIDTH>>(),
             };
             let mut builder = if rows == 0 {
                 // An empty map: chunk 1 needs a resizable extent.
@@ -588,7 +473,7 @@ impl Hdf5Map {
             set_attribute(
                 &dataset,
                 "units",
-                &AttributeValue::Text(units_of(name).to_string()),
+                &AttributeValue::Text(layout.column(c).units.to_string()),
             )
             .map_err(hdf5_error(path, format!("units of {name}")))?;
             datasets.push(dataset);
