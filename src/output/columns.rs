@@ -55,6 +55,10 @@ pub struct Column {
     pub extremes: Option<String>,
 }
 
+/// One column of a group of mixed kinds: name, units, kind, and whether `summary.json`
+/// gives its extremes (under its name).
+type Spec = (String, &'static str, Kind, bool);
+
 /// How a group of consecutive columns is computed from row `i` of a set of rows `R`.
 type FillNumbers<R> = Box<dyn Fn(&R, usize, &mut [f64]) + Send + Sync>;
 type FillText<R> = Box<dyn Fn(&R, usize) -> Cow<'_, str> + Send + Sync>;
@@ -140,6 +144,24 @@ impl<R: ?Sized> Table<R> {
         )
     }
 
+    /// Appends a group of number columns of mixed kinds ([`Spec`]s), `fill` their cells.
+    fn mixed(
+        &mut self,
+        role: Role,
+        columns: Vec<Spec>,
+        fill: impl Fn(&R, usize, &mut [f64]) + Send + Sync + 'static,
+    ) -> &mut Self {
+        let start = self.columns.len();
+        let kinds: Vec<(Kind, bool)> = columns.iter().map(|c| (c.2, c.3)).collect();
+        let columns = columns.into_iter().map(|(n, u, ..)| (n, u)).collect();
+        self.group(Kind::Float, role, columns, Cells::Numbers(Box::new(fill)));
+        for (c, (kind, extremes)) in self.columns[start..].iter_mut().zip(kinds) {
+            c.kind = kind;
+            c.extremes = extremes.then(|| c.name.clone());
+        }
+        self
+    }
+
     fn group(
         &mut self,
         kind: Kind,
@@ -198,7 +220,7 @@ impl<R: ?Sized> Table<R> {
 }
 
 /// `{stem}1{suffix}` … `{stem}{n}{suffix}`, all in `units`.
-fn numbered(
+pub fn numbered(
     stem: &str,
     n: usize,
     suffix: &str,
@@ -210,7 +232,7 @@ fn numbered(
 }
 
 /// Columns of the given names, all in `units`.
-fn named(names: &[&str], units: &'static str) -> Vec<(String, &'static str)> {
+pub fn named(names: &[&str], units: &'static str) -> Vec<(String, &'static str)> {
     names.iter().map(|n| (n.to_string(), units)).collect()
 }
 
@@ -234,7 +256,8 @@ fn per_dof(
 /// The pose columns (mm, degrees).
 pub const POSE_COLUMNS: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
 
-fn pose_columns(n: usize) -> Vec<(String, &'static str)> {
+/// The first `n` pose columns, with their units.
+pub fn pose_columns(n: usize) -> Vec<(String, &'static str)> {
     POSE_COLUMNS[..n]
         .iter()
         .enumerate()
@@ -249,55 +272,143 @@ fn flag(b: bool) -> f64 {
     if b { 1.0 } else { 0.0 }
 }
 
-/// Appends a group of metric columns of a per-pose map, NaN for an unreachable pose.
-fn metric(
-    table: &mut Table<Chunk>,
-    kind: Kind,
-    columns: Vec<(String, &'static str)>,
-    fill: impl Fn(&Metrics, &mut [f64]) + Send + Sync + 'static,
-) {
-    table.numbers(kind, Role::Metric, columns, move |c, i, out| {
-        match &c.results[i] {
-            Ok(m) => fill(m, out),
-            Err(_) => out.fill(f64::NAN),
+/// Expands one list of column groups, each `(kind, summary extremes?, columns, |m| its
+/// values as an array)`, into the list of their [`Spec`]s and one function that fills a
+/// row with every group's values in that order: the per-pose writers are hot, and one
+/// fused fill is as fast as the hand-written row it replaced, where a call per group is
+/// not.
+macro_rules! groups {
+    ($specs:ident, $fill:ident, $row:ty, [$(($kind:expr, $extremes:expr, $columns:expr, |$m:ident| $values:expr)),* $(,)?]) => {
+        fn $specs() -> Vec<Spec> {
+            let mut out: Vec<Spec> = Vec::new();
+            $(out.extend($columns.into_iter().map(|(n, u)| (n, u, $kind, $extremes)));)*
+            out
         }
-    });
+
+        #[inline]
+        fn $fill(row: &$row, out: &mut [f64]) {
+            let mut at = 0;
+            $({
+                let $m = row;
+                let values = $values;
+                out[at..at + values.len()].copy_from_slice(&values);
+                at += values.len();
+            })*
+            debug_assert_eq!(at, out.len());
+        }
+    };
 }
 
-/// Appends a group of dynamic columns of a per-pose map.
-fn dynamic(
-    table: &mut Table<Chunk>,
-    columns: Vec<(String, &'static str)>,
-    fill: fn(&DynamicMetrics, &mut [f64]),
-) {
-    table.numbers(
-        Kind::Float,
-        Role::Dynamic,
-        columns,
-        move |c, i, out| match &c.results[i] {
-            Ok(m) => fill(&m.dynamics, out),
-            Err(_) => out.fill(f64::NAN),
-        },
-    );
-}
+const F: Kind = Kind::Float;
 
-/// A per-DOF index family: its name, the units of its translation and rotation columns,
-/// and its per-pose values.
-type Family = (
-    &'static str,
-    &'static str,
-    &'static str,
-    fn(&Metrics) -> &[f64; 6],
+groups!(
+    metric_specs,
+    fill_metrics,
+    Metrics,
+    [
+        (F, false, numbered("theta", 6, "_deg", "deg"), |m| m
+            .theta
+            .map(to_deg)),
+        (
+            F,
+            false,
+            [
+                ("det_jx".to_string(), "m^9"),
+                ("det_jq".to_string(), "m^12")
+            ],
+            |m| [m.det_jx, m.det_jq]
+        ),
+        (F, false, named(&["det_jx_n"], "1"), |m| [m.det_jx_n]),
+        (F, false, numbered("ti", 6, "", "1"), |m| m.ti),
+        (F, false, numbered("eig", 6, "", "1"), |m| m.eig),
+        (F, false, named(&["cond"], "1"), |m| [m.cond]),
+        (Kind::Flag, false, named(&["in_band"], "1"), |m| [flag(
+            m.in_band
+        )]),
+        (F, false, numbered("eigt", 3, "", "1"), |m| m.eigt),
+        (F, false, numbered("eigr", 3, "", "1"), |m| m.eigr),
+        (
+            Kind::Flag,
+            false,
+            named(&["in_band_t", "in_band_r"], "1"),
+            |m| [flag(m.in_band_t), flag(m.in_band_r)]
+        ),
+        (
+            F,
+            true,
+            per_dof("fcap", "", "N per N·m", "N·m per N·m"),
+            |m| m.fcap
+        ),
+        (
+            F,
+            true,
+            per_dof("vcap", "", "m/s per rad/s", "rad/s per rad/s"),
+            |m| m.vcap
+        ),
+        (
+            F,
+            true,
+            per_dof("fmax", "", "N per N·m", "N·m per N·m"),
+            |m| m.fmax
+        ),
+        (
+            F,
+            true,
+            per_dof("vmax", "", "m/s per rad/s", "rad/s per rad/s"),
+            |m| m.vmax
+        ),
+        (F, true, per_dof("stiff", "", "N/m", "N·m/rad"), |m| m
+            .stiff),
+        (F, false, named(&FE_AXES, "N per N·m"), |m| m.fe),
+        (F, false, fe_directions(), |m| directions(m)),
+        (
+            F,
+            false,
+            numbered("fe6_", 6, "", "N or N·m per N·m"),
+            |m| m.fe6
+        ),
+        (
+            F,
+            false,
+            numbered("ve6_", 6, "", "m/s or rad/s per rad/s"),
+            |m| m.ve6
+        ),
+    ]
 );
 
-/// The per-DOF index families of a map, in column order.
-const FAMILIES: [Family; 5] = [
-    ("fcap", "N per N·m", "N·m per N·m", |m| &m.fcap),
-    ("vcap", "m/s per rad/s", "rad/s per rad/s", |m| &m.vcap),
-    ("fmax", "N per N·m", "N·m per N·m", |m| &m.fmax),
-    ("vmax", "m/s per rad/s", "rad/s per rad/s", |m| &m.vmax),
-    ("stiff", "N/m", "N·m/rad", |m| &m.stiff),
-];
+groups!(
+    dynamic_specs,
+    fill_dynamic,
+    DynamicMetrics,
+    [
+        (
+            F,
+            true,
+            named(&["tau_hold_max_nm", "tau_accel_max_nm"], "N·m"),
+            |d| [d.tau_hold_max, d.tau_accel_max]
+        ),
+        (F, false, numbered("tau_hold", CHAINS, "_nm", "N·m"), |d| d
+            .tau_hold),
+    ]
+);
+
+/// The semi-axes of the zero-torque force ellipsoid.
+const FE_AXES: [&str; 3] = ["fe_min", "fe_mid", "fe_max"];
+
+/// `fe_min_dir_x` … `fe_max_dir_z`: the unit directions of [`FE_AXES`].
+fn fe_directions() -> Vec<(String, &'static str)> {
+    FE_AXES
+        .iter()
+        .flat_map(|a| ["x", "y", "z"].map(|c| (format!("{a}_dir_{c}"), "1")))
+        .collect()
+}
+
+fn directions(m: &Metrics) -> [f64; 9] {
+    let d = &m.fe_dir;
+    [
+        d[0].x, d[0].y, d[0].z, d[1].x, d[1].y, d[1].z, d[2].x, d[2].y, d[2].z,
+    ]
+}
 
 /// The table of a per-pose map row: the pose, `reachable`, `status`, every kinematic
 /// metric of hexa-model §6 (the last one `singularity`), then the dynamic metrics.
@@ -322,70 +433,12 @@ fn build_pose_table() -> Table<Chunk> {
             Err(why) => Cow::Owned(why.status()),
         },
     );
-    let f = Kind::Float;
-    metric(&mut t, f, numbered("theta", 6, "_deg", "deg"), |m, o| {
-        o.copy_from_slice(&m.theta.map(to_deg))
-    });
-    let dets = vec![
-        ("det_jx".to_string(), "m^9"),
-        ("det_jq".to_string(), "m^12"),
-        ("det_jx_n".to_string(), "1"),
-    ];
-    metric(&mut t, f, dets, |m, o| {
-        o.copy_from_slice(&[m.det_jx, m.det_jq, m.det_jx_n])
-    });
-    metric(&mut t, f, numbered("ti", 6, "", "1"), |m, o| {
-        o.copy_from_slice(&m.ti)
-    });
-    metric(&mut t, f, numbered("eig", 6, "", "1"), |m, o| {
-        o.copy_from_slice(&m.eig)
-    });
-    metric(&mut t, f, named(&["cond"], "1"), |m, o| o[0] = m.cond);
-    metric(&mut t, Kind::Flag, named(&["in_band"], "1"), |m, o| {
-        o[0] = flag(m.in_band)
-    });
-    metric(&mut t, f, numbered("eigt", 3, "", "1"), |m, o| {
-        o.copy_from_slice(&m.eigt)
-    });
-    metric(&mut t, f, numbered("eigr", 3, "", "1"), |m, o| {
-        o.copy_from_slice(&m.eigr)
-    });
-    metric(
-        &mut t,
-        Kind::Flag,
-        named(&["in_band_t", "in_band_r"], "1"),
-        |m, o| o.copy_from_slice(&[flag(m.in_band_t), flag(m.in_band_r)]),
-    );
-    for (family, translation, rotation, values) in FAMILIES {
-        let columns = per_dof(family, "", translation, rotation);
-        metric(&mut t, f, columns, move |m, o| o.copy_from_slice(values(m)));
-    }
-    t.extremes(30, str::to_string);
-    let axes = ["fe_min", "fe_mid", "fe_max"];
-    metric(&mut t, f, named(&axes, "N per N·m"), |m, o| {
-        o.copy_from_slice(&m.fe)
-    });
-    let directions = axes
-        .iter()
-        .flat_map(|a| ["x", "y", "z"].map(|c| (format!("{a}_dir_{c}"), "1")))
-        .collect();
-    metric(&mut t, f, directions, |m, o| {
-        for (k, d) in m.fe_dir.iter().enumerate() {
-            o[3 * k..3 * k + 3].copy_from_slice(&[d.x, d.y, d.z]);
+    t.mixed(Role::Metric, metric_specs(), |c, i, out| {
+        match &c.results[i] {
+            Ok(m) => fill_metrics(m, out),
+            Err(_) => out.fill(f64::NAN),
         }
     });
-    metric(
-        &mut t,
-        f,
-        numbered("fe6_", 6, "", "N or N·m per N·m"),
-        |m, o| o.copy_from_slice(&m.fe6),
-    );
-    metric(
-        &mut t,
-        f,
-        numbered("ve6_", 6, "", "m/s or rad/s per rad/s"),
-        |m, o| o.copy_from_slice(&m.ve6),
-    );
     t.text_column(
         "singularity",
         "text",
@@ -396,16 +449,12 @@ fn build_pose_table() -> Table<Chunk> {
             Err(_) => Cow::Borrowed(""),
         },
     );
-    let maxima = named(&["tau_hold_max_nm", "tau_accel_max_nm"], "N·m");
-    dynamic(&mut t, maxima, |d, o| {
-        o.copy_from_slice(&[d.tau_hold_max, d.tau_accel_max])
+    t.mixed(Role::Dynamic, dynamic_specs(), |c, i, out| {
+        match &c.results[i] {
+            Ok(m) => fill_dynamic(&m.dynamics, out),
+            Err(_) => out.fill(f64::NAN),
+        }
     });
-    t.extremes(2, str::to_string);
-    dynamic(
-        &mut t,
-        numbered("tau_hold", CHAINS, "_nm", "N·m"),
-        |d, o| o.copy_from_slice(&d.tau_hold),
-    );
     t
 }
 
@@ -458,8 +507,15 @@ fn build_reduced_table() -> Table<Chunk> {
         |r, o| o.copy_from_slice(&r.vmax_min),
         |r, o| o.copy_from_slice(&r.stiff_min),
     ];
-    for ((family, ..), fill) in FAMILIES.iter().zip(families) {
-        reduced(&mut t, m, per_dof(family, "_min", "", ""), fill);
+    // The worst case of each per-DOF family of the per-pose table, `fcap_x_min` ….
+    let per_pose: Vec<String> = metric_specs()
+        .into_iter()
+        .filter(|c| c.3)
+        .map(|c| c.0)
+        .collect();
+    for (family, fill) in per_pose.chunks(DOF.len()).zip(families) {
+        let columns = family.iter().map(|n| (format!("{n}_min"), "")).collect();
+        reduced(&mut t, m, columns, fill);
     }
     // summary.json names the worst case over orientations after the per-pose column.
     t.extremes(30, |name| name.trim_end_matches("_min").to_string());

@@ -22,12 +22,14 @@ use crate::kinematics::limits::check_limits;
 use crate::kinematics::{Pose, Unreachable, solve_chains};
 use crate::linalg::lu::Lu6;
 use crate::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
-use crate::output::hdf5::{AttributeValue, set_attribute};
+use crate::output::columns::{Kind, Role, Table};
+use crate::output::hdf5::AttributeValue;
 use crate::robot::{CHAINS, Robot, WorkingMode};
 use crate::sampling::Sampler;
 use crate::units::{to_deg, to_mm};
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
+use std::borrow::Cow;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -591,142 +593,136 @@ impl AtlasJob<'_> {
     }
 }
 
-/// The columns of `atlas.csv` and `atlas.h5`, with their units.
-pub const COLUMNS: [(&str, &str); 33] = [
-    ("x_mm", "mm"),
-    ("y_mm", "mm"),
-    ("z_mm", "mm"),
-    ("roll_deg", "deg"),
-    ("pitch_deg", "deg"),
-    ("yaw_deg", "deg"),
-    ("type", "text"),
-    ("chain", "1"),
-    ("limit", "text"),
-    ("quantity", "text"),
-    ("value", "mm, deg or 1, as `quantity` says"),
-    ("node", "1"),
-    ("axis", "text"),
-    ("neighbour", "1"),
-    ("converged", "1"),
-    ("det_jx", "m^9"),
-    ("det_jx_n", "1"),
-    ("ti_min_abs", "1"),
-    ("cond", "1"),
-    ("fe_min", "N per N·m"),
-    ("in_band", "1"),
-    ("theta1_deg", "deg"),
-    ("theta2_deg", "deg"),
-    ("theta3_deg", "deg"),
-    ("theta4_deg", "deg"),
-    ("theta5_deg", "deg"),
-    ("theta6_deg", "deg"),
-    ("ti1", "1"),
-    ("ti2", "1"),
-    ("ti3", "1"),
-    ("ti4", "1"),
-    ("ti5", "1"),
-    ("ti6", "1"),
-];
-
-/// One cell of a crossing row.
-enum Cell<'a> {
-    Number(Option<f64>),
-    Integer(Option<u64>),
-    Text(&'a str),
+/// The columns of `atlas.csv` and `atlas.h5`: one row a crossing.
+pub fn table() -> Table<Atlas> {
+    use crate::output::columns::{named, numbered, pose_columns};
+    let mut t: Table<Atlas> = Table::default();
+    let (float, count, key) = (Kind::Float, Kind::Count, Role::Key);
+    let text = |t: &mut Table<Atlas>, name: &str, value: fn(&Atlas, usize) -> &str| {
+        t.text_column(name, "text", TEXT_WIDTH, key, move |a, i| {
+            Cow::Borrowed(value(a, i))
+        });
+    };
+    t.numbers(float, key, pose_columns(6), |a, i, o| {
+        o.copy_from_slice(&a.crossings[i].pose.to_mm_deg())
+    });
+    text(&mut t, "type", |a, i| a.crossings[i].kind.name());
+    t.numbers(count, key, named(&["chain"], "1"), |a, i, o| {
+        let c = &a.crossings[i];
+        o[0] = match c.kind {
+            CrossingType::Boundary => f64::NAN,
+            _ => c.chain.map_or(f64::NAN, |j| j as f64),
+        }
+    });
+    text(&mut t, "limit", |a, i| {
+        a.crossings[i].limit.as_deref().unwrap_or("")
+    });
+    text(&mut t, "quantity", |a, i| &a.crossings[i].quantity);
+    let value = vec![("value".to_string(), "mm, deg or 1, as `quantity` says")];
+    t.numbers(float, key, value, |a, i, o| o[0] = a.crossings[i].value);
+    t.numbers(count, key, named(&["node"], "1"), |a, i, o| {
+        o[0] = a.crossings[i].node as f64
+    });
+    text(&mut t, "axis", |a, i| &a.axes[a.crossings[i].axis]);
+    t.numbers(
+        count,
+        key,
+        named(&["neighbour", "converged"], "1"),
+        |a, i, o| {
+            let c = &a.crossings[i];
+            o.copy_from_slice(&[c.neighbour as f64, f64::from(u8::from(c.converged))])
+        },
+    );
+    // The metrics at the refined point, where it has them.
+    let metrics = |t: &mut Table<Atlas>, kind, columns, value: fn(&Metrics, &mut [f64])| {
+        t.numbers(
+            kind,
+            key,
+            columns,
+            move |a: &Atlas, i, o: &mut [f64]| match &a.crossings[i].metrics {
+                Some(m) => value(m, o),
+                None => o.fill(f64::NAN),
+            },
+        );
+    };
+    let singular = vec![
+        ("det_jx".to_string(), "m^9"),
+        ("det_jx_n".to_string(), "1"),
+        ("ti_min_abs".to_string(), "1"),
+        ("cond".to_string(), "1"),
+        ("fe_min".to_string(), "N per N·m"),
+    ];
+    metrics(&mut t, float, singular, |m, o| {
+        o.copy_from_slice(&[m.det_jx, m.det_jx_n, ti_min_abs(&m.ti), m.cond, m.fe[0]])
+    });
+    metrics(&mut t, count, named(&["in_band"], "1"), |m, o| {
+        o[0] = f64::from(u8::from(m.in_band))
+    });
+    metrics(
+        &mut t,
+        float,
+        numbered("theta", CHAINS, "_deg", "deg"),
+        |m, o| o.copy_from_slice(&m.theta.map(to_deg)),
+    );
+    metrics(&mut t, float, numbered("ti", CHAINS, "", "1"), |m, o| {
+        o.copy_from_slice(&m.ti)
+    });
+    t
 }
 
-fn cells<'a>(c: &'a Crossing, axes: &'a [String]) -> Vec<Cell<'a>> {
-    let m = c.metrics.as_ref();
-    let mut out: Vec<Cell> = c
-        .pose
-        .to_mm_deg()
-        .iter()
-        .map(|v| Cell::Number(Some(*v)))
-        .collect();
-    out.push(Cell::Text(c.kind.name()));
-    out.push(Cell::Integer(match c.kind {
-        CrossingType::Boundary => None,
-        _ => c.chain.map(|j| j as u64),
-    }));
-    out.push(Cell::Text(c.limit.as_deref().unwrap_or("")));
-    out.push(Cell::Text(&c.quantity));
-    out.push(Cell::Number(Some(c.value)));
-    out.push(Cell::Integer(Some(c.node)));
-    out.push(Cell::Text(&axes[c.axis]));
-    out.push(Cell::Integer(Some(c.neighbour)));
-    out.push(Cell::Integer(Some(u64::from(c.converged))));
-    out.push(Cell::Number(m.map(|m| m.det_jx)));
-    out.push(Cell::Number(m.map(|m| m.det_jx_n)));
-    out.push(Cell::Number(m.map(|m| ti_min_abs(&m.ti))));
-    out.push(Cell::Number(m.map(|m| m.cond)));
-    out.push(Cell::Number(m.map(|m| m.fe[0])));
-    out.push(Cell::Integer(m.map(|m| u64::from(m.in_band))));
-    for j in 0..CHAINS {
-        out.push(Cell::Number(m.map(|m| to_deg(m.theta[j]))));
-    }
-    for j in 0..CHAINS {
-        out.push(Cell::Number(m.map(|m| m.ti[j])));
-    }
-    out
-}
+/// Bytes of the atlas's text cells in HDF5.
+const TEXT_WIDTH: usize = 24;
 
-/// `atlas.csv`: a header of [`COLUMNS`], one row a crossing, empty cells where a value
-/// does not exist, floats in their shortest round-trip form.
+/// `atlas.csv`: a header of the [`table`]'s columns, one row a crossing, empty cells
+/// where a value does not exist, floats in their shortest round-trip form.
 pub fn csv_text(atlas: &Atlas) -> String {
-    let mut text = COLUMNS.map(|c| c.0).join(",");
-    text.push('\n');
-    for c in &atlas.crossings {
-        let row: Vec<String> = cells(c, &atlas.axes)
-            .into_iter()
-            .map(|cell| match cell {
-                Cell::Number(Some(v)) if v.is_finite() => {
-                    zmij::Buffer::new().format_finite(v).to_string()
-                }
-                Cell::Number(_) => String::new(),
-                Cell::Integer(v) => v.map(|v| v.to_string()).unwrap_or_default(),
-                Cell::Text(t) => t.to_string(),
-            })
-            .collect();
-        text.push_str(&row.join(","));
-        text.push('\n');
-    }
-    text
+    let mut bytes = Vec::new();
+    crate::output::csv::write_table(&mut bytes, &table(), atlas, atlas.crossings.len())
+        .expect("writing to memory");
+    String::from_utf8(bytes).expect("the CSV writer writes UTF-8")
 }
 
-/// The header of `atlas-band.csv`.
+/// The columns of `atlas-band.csv`: one row a near-singular node.
+pub fn band_table() -> Table<[BandNode]> {
+    use crate::output::columns::{named, pose_columns};
+    let mut t: Table<[BandNode]> = Table::default();
+    let key = Role::Key;
+    t.numbers(Kind::Count, key, named(&["node"], "1"), |n, i, o| {
+        o[0] = n[i].node as f64
+    });
+    t.numbers(Kind::Float, key, pose_columns(6), |n, i, o| {
+        o.copy_from_slice(&n[i].pose.to_mm_deg())
+    });
+    let values = named(&["det_jx_n", "ti_min_abs", "cond"], "1");
+    t.numbers(Kind::Float, key, values, |n, i, o| {
+        o.copy_from_slice(&[n[i].det_jx_n, n[i].ti_min_abs, n[i].cond])
+    });
+    let flags = named(&["near_det", "near_ti", "near_cond"], "1");
+    t.numbers(Kind::Flag, key, flags, |n, i, o| {
+        o.copy_from_slice(&n[i].flags.map(|f| f64::from(u8::from(f))))
+    });
+    t
+}
+
+/// The header of `atlas-band.csv` (the [`band_table`]'s names: tested).
 pub const BAND_HEADER: &str = "node,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,det_jx_n,ti_min_abs,cond,near_det,near_ti,near_cond\n";
+
+/// The header of `atlas-band.csv`, from the [`band_table`].
+pub fn band_header() -> String {
+    let table = band_table();
+    crate::output::csv::header(&table, &crate::output::csv::all_columns(&table))
+}
 
 /// Rows of `atlas-band.csv` for `nodes`.
 pub fn band_rows(nodes: &[BandNode]) -> String {
-    let mut text = String::new();
-    for n in nodes {
-        let p = n.pose.to_mm_deg();
-        let f = n.flags.map(u8::from);
-        let number = |v: f64| {
-            if v.is_finite() {
-                zmij::Buffer::new().format_finite(v).to_string()
-            } else {
-                String::new()
-            }
-        };
-        let values: Vec<String> = p
-            .iter()
-            .chain(&[n.det_jx_n, n.ti_min_abs, n.cond])
-            .map(|v| number(*v))
-            .collect();
-        text.push_str(&format!(
-            "{},{},{},{},{}\n",
-            n.node,
-            values.join(","),
-            f[0],
-            f[1],
-            f[2]
-        ));
-    }
-    text
+    let table = band_table();
+    let mut bytes = Vec::new();
+    let columns = crate::output::csv::all_columns(&table);
+    crate::output::csv::push_rows(&mut bytes, &table, nodes, nodes.len(), &columns);
+    String::from_utf8(bytes).expect("the CSV writer writes UTF-8")
 }
 
-/// Writes `atlas.h5`: one dataset per column of [`COLUMNS`] (f64 with NaN for an empty
+/// Writes `atlas.h5`: one dataset per column of the [`table`] (f64 with NaN for an empty
 /// cell; u64 for `chain`, `node`, `neighbour`, `converged`, `in_band`, with 0 for an
 /// empty cell; 24-byte ASCII text), each with `units`.
 pub fn write_hdf5(
@@ -734,72 +730,8 @@ pub fn write_hdf5(
     path: &Path,
     attributes: &[(&str, AttributeValue)],
 ) -> hdf5::Result<()> {
-    use hdf5::types::{FixedAscii, VarLenUnicode};
-    let file = hdf5::File::create(path)?;
-    let rows: Vec<Vec<Cell>> = atlas
-        .crossings
-        .iter()
-        .map(|c| cells(c, &atlas.axes))
-        .collect();
-    let text_attr = |location: &hdf5::Location, name: &str, value: &str| -> hdf5::Result<()> {
-        let v: VarLenUnicode = value
-            .parse()
-            .map_err(|e| hdf5::Error::from(format!("attribute text: {e}")))?;
-        location
-            .new_attr::<VarLenUnicode>()
-            .create(name)?
-            .write_scalar(&v)
-    };
-    for (k, (name, units)) in COLUMNS.iter().enumerate() {
-        let kind = match *name {
-            "type" | "limit" | "quantity" | "axis" => 2,
-            "chain" | "node" | "neighbour" | "converged" | "in_band" => 1,
-            _ => 0,
-        };
-        let dataset = match kind {
-            1 => {
-                let values: Vec<u64> = rows
-                    .iter()
-                    .map(|r| match r[k] {
-                        Cell::Integer(v) => v.unwrap_or(0),
-                        _ => 0,
-                    })
-                    .collect();
-                file.new_dataset_builder()
-                    .with_data(values.as_slice())
-                    .create(*name)?
-            }
-            2 => {
-                let values: Vec<FixedAscii<24>> = rows
-                    .iter()
-                    .map(|r| match r[k] {
-                        Cell::Text(t) => FixedAscii::from_ascii(t.as_bytes()).unwrap_or_default(),
-                        _ => FixedAscii::default(),
-                    })
-                    .collect();
-                file.new_dataset_builder()
-                    .with_data(values.as_slice())
-                    .create(*name)?
-            }
-            _ => {
-                let values: Vec<f64> = rows
-                    .iter()
-                    .map(|r| match r[k] {
-                        Cell::Number(v) => v.unwrap_or(f64::NAN),
-                        _ => f64::NAN,
-                    })
-                    .collect();
-                file.new_dataset_builder()
-                    .with_data(values.as_slice())
-                    .create(*name)?
-            }
-        };
-        text_attr(&dataset, "units", units)?;
-    }
-    for (name, value) in attributes {
-        set_attribute(&file, name, value)?;
-    }
-    file.close()
+    let rows = atlas.crossings.len();
+    crate::output::hdf5::write_table(path, &table(), atlas, rows, attributes)
 }
 
 /// `atlas-summary.json`.
@@ -1034,6 +966,12 @@ mod tests {
 
     /// The root estimate lies within `dt` of the true root, whatever the shape: smooth,
     /// flat on one side (regula falsi's slow case), a root next to an end, a jump.
+    /// The band file's header constant is the band table's names.
+    #[test]
+    fn the_band_header_is_the_band_table() {
+        assert_eq!(band_header(), BAND_HEADER);
+    }
+
     #[test]
     fn illinois_keeps_the_bracket_and_reaches_the_tolerance() {
         let dt = 1e-9;

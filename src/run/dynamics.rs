@@ -12,10 +12,13 @@ use crate::dynamics::{
 };
 use crate::input::dynamics_study::DynamicsStudy;
 use crate::kinematics::Pose;
+use crate::output::columns::{Column, Kind, Role, Table};
+use crate::output::hdf5::AttributeValue;
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{to_deg, to_mm};
 use serde_json::{Value, json};
+use std::borrow::Cow;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -87,7 +90,7 @@ pub fn evaluate_trajectory(
         .collect()
 }
 
-type Value64 = Box<dyn Fn(&SampleResult) -> Option<f64>>;
+type Value64 = Box<dyn Fn(&SampleResult) -> Option<f64> + Send + Sync>;
 /// A family of columns: name, unit suffix, units and the quantity of one chain.
 type Family<T> = (
     &'static str,
@@ -104,19 +107,19 @@ type PlatformFamily = (
 );
 
 /// A numeric column: name (units included), units (for HDF5) and its value in a sample.
-pub struct Column {
-    pub name: String,
-    pub units: &'static str,
-    pub value: Value64,
+struct Numeric {
+    name: String,
+    units: &'static str,
+    value: Value64,
 }
 
-fn column(name: String, units: &'static str, value: Value64) -> Column {
-    Column { name, units, value }
+fn column(name: String, units: &'static str, value: Value64) -> Numeric {
+    Numeric { name, units, value }
 }
 
 /// The x, y, z columns of a per-chain vector family for every chain (`f_b1_x_n`, ...),
 /// each chain's magnitude after them (`f_b1_n`) when `magnitude`.
-fn push_vector_columns(out: &mut Vec<Column>, family: Family<Vec3>, magnitude: bool) {
+fn push_vector_columns(out: &mut Vec<Numeric>, family: Family<Vec3>, magnitude: bool) {
     let (family, suffix, units, f) = family;
     for j in 0..CHAINS {
         for (axis, name) in ["x", "y", "z"].iter().enumerate() {
@@ -139,7 +142,7 @@ fn push_vector_columns(out: &mut Vec<Column>, family: Family<Vec3>, magnitude: b
 
 /// The numeric columns, in file order; `status` (text) follows the pose columns. With
 /// `check`, the virtual-work torques and the largest difference from Newton-Euler's.
-pub fn columns(check: bool) -> Vec<Column> {
+fn numeric_columns(check: bool) -> Vec<Numeric> {
     let mut out = vec![column("t_s".into(), "s", Box::new(|s| Some(s.t)))];
     for (i, (name, units)) in [
         ("x_mm", "mm"),
@@ -294,34 +297,42 @@ pub fn status(s: &SampleResult) -> String {
 /// Where the pose columns end: `status` is written after them.
 const STATUS_AFTER: usize = 7;
 
+/// Bytes of `status` in HDF5.
+const STATUS_WIDTH: usize = 32;
+
+/// The columns of `dynamics.csv` and `dynamics.h5`: one row a sample.
+pub fn table(check: bool) -> Table<[SampleResult]> {
+    let mut t: Table<[SampleResult]> = Table::default();
+    t.unsigned_zero = true;
+    for (k, c) in numeric_columns(check).into_iter().enumerate() {
+        if k == STATUS_AFTER {
+            t.text_column("status", "", STATUS_WIDTH, Role::Key, |s, i| {
+                Cow::Owned(status(&s[i]))
+            });
+        }
+        let value = c.value;
+        let columns = vec![(c.name, c.units)];
+        t.numbers(Kind::Float, Role::Key, columns, move |s, i, o| {
+            o[0] = value(&s[i]).unwrap_or(f64::NAN)
+        });
+    }
+    t
+}
+
+/// The numeric columns of the [`table`] (every one but `status`).
+pub fn columns(check: bool) -> Vec<Column> {
+    let table = table(check);
+    let numeric = table.columns().iter().filter(|c| c.kind == Kind::Float);
+    numeric.cloned().collect()
+}
+
 /// Writes `dynamics.csv`.
 pub fn write_csv<W: Write>(
     samples: &[SampleResult],
     check: bool,
     out: &mut W,
 ) -> std::io::Result<()> {
-    let columns = columns(check);
-    let mut header: Vec<&str> = columns.iter().map(|c| c.name.as_str()).collect();
-    header.insert(STATUS_AFTER, "status");
-    writeln!(out, "{}", header.join(","))?;
-    let mut line = String::new();
-    for s in samples {
-        line.clear();
-        for (k, c) in columns.iter().enumerate() {
-            if k == STATUS_AFTER {
-                line.push_str(&status(s));
-                line.push(',');
-            }
-            if let Some(v) = (c.value)(s) {
-                // `+ 0.0` writes −0 as 0.
-                line.push_str(&(v + 0.0).to_string());
-            }
-            line.push(',');
-        }
-        line.pop();
-        writeln!(out, "{line}")?;
-    }
-    Ok(())
+    crate::output::csv::write_table(out, &table(check), samples, samples.len())
 }
 
 /// Writes `dynamics.h5`: one f64 dataset per numeric column (NaN where the CSV is empty)
@@ -333,41 +344,12 @@ pub fn write_hdf5(
     path: &Path,
     attributes: &[(&str, String)],
 ) -> hdf5::Result<()> {
-    use hdf5::types::{FixedAscii, VarLenUnicode};
-    let file = hdf5::File::create(path)?;
-    let text_attr = |location: &hdf5::Location, name: &str, value: &str| -> hdf5::Result<()> {
-        let v: VarLenUnicode = value
-            .parse()
-            .map_err(|e| hdf5::Error::from(format!("attribute text: {e}")))?;
-        location
-            .new_attr::<VarLenUnicode>()
-            .create(name)?
-            .write_scalar(&v)
-    };
-    for c in columns(check) {
-        let values: Vec<f64> = samples
-            .iter()
-            .map(|s| (c.value)(s).unwrap_or(f64::NAN))
-            .collect();
-        let dataset = file
-            .new_dataset_builder()
-            .with_data(values.as_slice())
-            .create(c.name.as_str())?;
-        text_attr(&dataset, "units", c.units)?;
-    }
-    let statuses: Vec<FixedAscii<32>> = samples
+    let attributes: Vec<(&str, AttributeValue)> = attributes
         .iter()
-        .map(|s| FixedAscii::from_ascii(status(s).as_bytes()).unwrap_or_default())
+        .map(|(name, value)| (*name, AttributeValue::Text(value.clone())))
         .collect();
-    let dataset = file
-        .new_dataset_builder()
-        .with_data(statuses.as_slice())
-        .create("status")?;
-    text_attr(&dataset, "units", "")?;
-    for (name, value) in attributes {
-        text_attr(&file, name, value)?;
-    }
-    file.close()
+    let rows = samples.len();
+    crate::output::hdf5::write_table(path, &table(check), samples, rows, &attributes)
 }
 
 /// Peaks, RMS and failures of a run.
