@@ -287,3 +287,24 @@ fn read_json(path: &Path) -> Result<serde_json::Value, PlotError> {
         message: format!("not valid JSON: {e}"),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::columns::{Kind, Role, pose_table, reduced_table};
+
+    /// Every default picture draws a number column of its map's table (the reduced
+    /// one's is named where the pictures are chosen).
+    #[test]
+    fn default_metrics_are_number_columns_of_the_map_table() {
+        for name in MAP_METRICS {
+            let column = pose_table().column(name).expect("a per-pose map column");
+            assert_eq!(column.role, Role::Metric, "{name}");
+            assert!(matches!(column.kind, Kind::Float | Kind::Flag), "{name}");
+        }
+        let reduced = reduced_table()
+            .column("in_band_fraction")
+            .expect("a column");
+        assert_eq!(reduced.kind, Kind::Float);
+    }
+}

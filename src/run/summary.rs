@@ -8,6 +8,7 @@ use crate::metrics::DOF;
 use crate::metrics::Metrics;
 use crate::metrics::reduced::Reduced;
 use crate::output::chunk::{Chunk, ChunkSink};
+use crate::output::columns::map_table;
 use crate::sampling::GridShape;
 use serde_json::{Map, Value, json};
 use std::collections::VecDeque;
@@ -50,7 +51,16 @@ pub struct Summary {
 /// 1.0 in the fixed point of [`Summary::inverse_cond_sum`].
 const FIXED_ONE: f64 = 18_446_744_073_709_551_616.0;
 
-const FAMILIES: [&str; 5] = ["fcap", "vcap", "fmax", "vmax", "stiff"];
+/// The per-DOF families whose extremes a summary keeps (fcap, vcap, fmax, vmax, stiff):
+/// the first [`DOF`]-long runs of the column table's extremes ([`extreme_keys`]).
+const FAMILIES: usize = 5;
+
+/// The `summary.json` keys of the extremes, from the map's column table: the per-DOF
+/// families (in [`family`] order), then the two torques.
+fn extreme_keys(reduced: bool) -> Vec<String> {
+    let columns = map_table(reduced).columns().iter();
+    columns.filter_map(|c| c.extremes.clone()).collect()
+}
 
 /// Notes `value` at `index` in the (min, max) of `slot`; non-finite values (a metric
 /// that does not exist there) are left out.
@@ -111,7 +121,7 @@ impl Summary {
             reachable: 0,
             in_band: [0; 3],
             inverse_cond_sum: 0,
-            extremes: vec![[None; 6]; FAMILIES.len()],
+            extremes: vec![[None; 6]; FAMILIES],
             torques: [None; 2],
             recent_signs: VecDeque::new(),
             sign_changes: 0,
@@ -142,7 +152,7 @@ impl Summary {
                 self.in_band[1] += u64::from(m.in_band_t);
                 self.in_band[2] += u64::from(m.in_band_r);
                 self.add_inverse_cond(m.cond);
-                for k in 0..FAMILIES.len() {
+                for k in 0..FAMILIES {
                     for (d, &value) in family(m, k).iter().enumerate() {
                         note(&mut self.extremes[k][d], value, index, pose);
                     }
@@ -328,22 +338,19 @@ impl Summary {
             }
         }
         let extreme = |e: &Extreme| json!({ "value": e.value, "index": e.index, "pose_mm_deg": Pose::from_coordinates(e.pose).to_mm_deg() });
-        for (k, name) in FAMILIES.iter().enumerate() {
-            for (d, dof) in DOF.iter().enumerate() {
-                if let Some((lo, hi)) = &self.extremes[k][d] {
+        let keys = extreme_keys(self.reduced);
+        let (family_keys, torque_keys) = keys.split_at(FAMILIES * DOF.len());
+        for (slots, names) in self.extremes.iter().zip(family_keys.chunks(DOF.len())) {
+            for (slot, name) in slots.iter().zip(names) {
+                if let Some((lo, hi)) = slot {
                     object.insert(
-                        format!("{name}_{dof}"),
+                        name.clone(),
                         json!({ "min": extreme(lo), "max": extreme(hi) }),
                     );
                 }
             }
         }
-        let torque_names = if self.reduced {
-            ["tau_hold_max_max_nm", "tau_accel_max_max_nm"]
-        } else {
-            ["tau_hold_max_nm", "tau_accel_max_nm"]
-        };
-        for (slot, name) in self.torques.iter().zip(torque_names) {
+        for (slot, name) in self.torques.iter().zip(torque_keys) {
             if let Some((lo, hi)) = slot {
                 object.insert(
                     name.into(),
