@@ -55,13 +55,16 @@ pub struct Column {
     pub extremes: Option<String>,
 }
 
+/// How the cells of a text column are computed from row `i` of a set of rows `R`.
+pub type TextOf<R> = dyn Fn(&R, usize) -> Cow<'_, str> + Send + Sync;
+
 /// One column of a group of mixed kinds: name, units, kind, and whether `summary.json`
 /// gives its extremes (under its name).
 type Spec = (String, &'static str, Kind, bool);
 
 /// How a group of consecutive columns is computed from row `i` of a set of rows `R`.
 type FillNumbers<R> = Box<dyn Fn(&R, usize, &mut [f64]) + Send + Sync>;
-type FillText<R> = Box<dyn Fn(&R, usize) -> Cow<'_, str> + Send + Sync>;
+type FillText<R> = Box<TextOf<R>>;
 
 enum Cells<R: ?Sized> {
     /// Writes the group's cells (NaN where a value does not exist).
@@ -212,9 +215,16 @@ impl<R: ?Sized> Table<R> {
 
     /// The text of text column `c` in row `i` (empty for a column that is not text).
     pub fn text<'a>(&self, rows: &'a R, i: usize, c: usize) -> Cow<'a, str> {
+        self.text_of(c)
+            .map_or(Cow::Borrowed(""), |text| text(rows, i))
+    }
+
+    /// How the cells of text column `c` are computed (`None` for a column that is not
+    /// text): looked up once for a whole chunk of rows by the hot writers.
+    pub fn text_of(&self, c: usize) -> Option<&TextOf<R>> {
         match self.text[c].map(|g| &self.groups[g].cells) {
-            Some(Cells::Text(text)) => text(rows, i),
-            _ => Cow::Borrowed(""),
+            Some(Cells::Text(text)) => Some(text.as_ref()),
+            _ => None,
         }
     }
 }

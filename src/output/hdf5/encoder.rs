@@ -208,8 +208,9 @@ impl Hdf5Encoder {
                         }
                     }
                     Store::Text => {
+                        let text_of = table.text_of(j).expect("a text column");
                         for i in 0..block {
-                            let text = table.text(chunk, first + i, j);
+                            let text = text_of(chunk, first + i);
                             if text.len() > TEXT_WIDTH || !text.is_ascii() {
                                 return Err(format!(
                                     "column {} cannot store {text:?} (at most {TEXT_WIDTH} ASCII bytes)",
