@@ -140,9 +140,8 @@ fn push_vector_columns(out: &mut Vec<Numeric>, family: Family<Vec3>, magnitude: 
     }
 }
 
-/// The numeric columns, in file order; `status` (text) follows the pose columns. With
-/// `check`, the virtual-work torques and the largest difference from Newton-Euler's.
-fn numeric_columns(check: bool) -> Vec<Numeric> {
+/// The time, pose, twist and twist rate columns: the motion of a sample.
+fn motion_columns() -> Vec<Numeric> {
     let mut out = vec![column("t_s".into(), "s", Box::new(|s| Some(s.t)))];
     for (i, (name, units)) in [
         ("x_mm", "mm"),
@@ -188,6 +187,13 @@ fn numeric_columns(check: bool) -> Vec<Numeric> {
             Box::new(move |s| Some(edge(s.rate[i]))),
         ));
     }
+    out
+}
+
+/// The numeric columns, in file order; `status` (text) follows the pose columns. With
+/// `check`, the virtual-work torques and the largest difference from Newton-Euler's.
+fn numeric_columns(check: bool) -> Vec<Numeric> {
+    let mut out = motion_columns();
     let chain = |j: usize, f: fn(&crate::dynamics::ChainDynamics) -> f64| -> Value64 {
         Box::new(move |s: &SampleResult| s.outcome.as_ref().ok().map(|d| f(&d.chains[j])))
     };
