@@ -60,7 +60,7 @@ pub struct Study {
     /// HDF5 deflate level (0 to 9).
     pub deflate_level: u8,
     /// The metric columns to write, in the canonical order (of [`crate::output::metric_columns`],
-    /// or of [`crate::metrics::reduced::reduced_columns`] for a reduced map) whatever the order of
+    /// or of [`crate::output::reduced_columns`] for a reduced map) whatever the order of
     /// the study's list; `None` writes them all. The pose columns (the position of a
     /// reduced map) and, per pose, `reachable` and `status` are always written and
     /// never listed here.

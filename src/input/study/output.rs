@@ -76,7 +76,7 @@ fn selected_columns(list: &[String], reduced: bool) -> Result<Vec<String>, KeyEr
     let fail =
         |message: String| KeyError::at("output.columns", format!("`output.columns`: {message}"));
     let per_pose = crate::output::metric_columns();
-    let per_position = crate::metrics::reduced::reduced_columns();
+    let per_position = crate::output::reduced_columns();
     let (canonical, other) = if reduced {
         (per_position, per_pose)
     } else {
