@@ -34,7 +34,11 @@
 #   shape, chunking, filters (shuffle, deflate level) and fill value, and bitwise the same
 #   values (NaN equals NaN, -0 differs from +0), and every attribute bit for bit but those
 #   of IGNORED_H5_ATTRIBUTES below;
-# - shard.json, compared without its start_time_unix_s value (the time the shard started).
+# - shard.json, compared without its start_time_unix_s value (the time the shard started);
+# - dynamics CSVs (dynamics.csv, a --to motion's file and stdout), compared as values by
+#   scripts/compare_csv_values.py: since the one CSV writer (c83200c) their floats are
+#   written in the shortest round-trip form like every other CSV (`0.0` for `0`), the one
+#   intended change; every value must still read back with the same bits.
 # What is ignored, and why (found by running one binary twice, and two builds of one
 # commit: nothing else differed; pictures and reports are drawn with a compiled-in font
 # and come out byte-identical run after run, and no report embeds a time):
@@ -79,6 +83,7 @@ done
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 compare_h5=$repo/scripts/compare_h5.py
+compare_csv=$repo/scripts/compare_csv_values.py
 target=${CARGO_TARGET_DIR:-$repo/target}
 cache=${COMPARE_DIR:-$repo/target/compare}
 work=$cache/run
@@ -329,22 +334,39 @@ compare_file() {
             out=$(python3 "$compare_h5" "$a" "$b" "${ignore[@]}" 2>&1) || rc=$?
             ((rc == 0)) || echo "${out:-compare_h5.py failed with exit $rc}"
             ;;
+        dynamics.csv | t.csv | stdout)
+            # Dynamics CSVs (a study's dynamics.csv, a --to motion's file or stdout) are
+            # written by the one CSV writer since the column table (c83200c): floats in
+            # the shortest round-trip form, `0.0` where the older to_string() wrote `0`.
+            # Against a build before it they are compared as values, bitwise.
+            if cmp -s "$a" "$b"; then return; fi
+            if [[ $(head -c 4 "$a") == "t_s," ]]; then
+                python3 "$compare_csv" "$a" "$b" || true
+                return
+            fi
+            compare_bytes "$a" "$b"
+            ;;
         shard.json)
             local strip='s/"start_time_unix_s":[-+0-9.eE]*/"start_time_unix_s":_/'
             cmp -s <(sed "$strip" "$a") <(sed "$strip" "$b") || echo "differs (start time aside)"
             ;;
         *)
-            local where line
-            if where=$(cmp "$a" "$b" 2>&1); then return; fi
-            where=${where//"$a"/old}
-            echo "${where//"$b"/new}"
-            line=$(grep -o 'line [0-9]*' <<<"$where" | grep -o '[0-9]*' || true)
-            if [[ -n $line ]] && grep -Iq . "$a"; then
-                echo "old: $(sed -n "${line}p" "$a" | cut -c1-160)"
-                echo "new: $(sed -n "${line}p" "$b" | cut -c1-160)"
-            fi
+            compare_bytes "$a" "$b"
             ;;
     esac
+}
+
+# compare_bytes OLD NEW: where two files differ, with the lines, or nothing.
+compare_bytes() {
+    local a=$1 b=$2 where line
+    if where=$(cmp "$a" "$b" 2>&1); then return; fi
+    where=${where//"$a"/old}
+    echo "${where//"$b"/new}"
+    line=$(grep -o 'line [0-9]*' <<<"$where" | grep -o '[0-9]*' || true)
+    if [[ -n $line ]] && grep -Iq . "$a"; then
+        echo "old: $(sed -n "${line}p" "$a" | cut -c1-160)"
+        echo "new: $(sed -n "${line}p" "$b" | cut -c1-160)"
+    fi
 }
 
 compare_job() { # JOB MUST_SUCCEED: prints its line; returns 1 when it is not the same

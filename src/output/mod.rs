@@ -158,6 +158,22 @@ impl Layout {
         map_table(reduced).names()
     }
 
+    /// The text a map run's settings digest reads (checkpoints, shard records): the
+    /// `Debug` form this layout had before the column table, spelled out so that a
+    /// refactor of the struct cannot change it and a run stopped or sharded by an earlier
+    /// build still resumes and merges. `slots` gives, for every column of the table, its
+    /// index among the written ones; `exact` counts the pose columns.
+    pub fn digest_text(&self) -> String {
+        let slots: Vec<Option<usize>> = (0..self.table().columns().len())
+            .map(|k| self.canonical.iter().position(|&c| c == k))
+            .collect();
+        let exact = if self.reduced { 3 } else { POSE_COLUMNS.len() };
+        format!(
+            "Layout {{ reduced: {:?}, precision: {:?}, names: {:?}, slots: {:?}, exact: {exact} }}",
+            self.reduced, self.precision, self.names, slots
+        )
+    }
+
     /// The column table of this map's rows.
     pub fn table(&self) -> &'static Table<Chunk> {
         map_table(self.reduced)

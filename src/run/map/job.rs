@@ -243,7 +243,7 @@ impl MapJob<'_> {
             ]),
             settings: digest(&[
                 &format!("{:?}", self.settings),
-                &format!("{:?}", self.layout),
+                &self.layout.digest_text(),
                 &format!("{:?} {:?} {:?}", self.csv, self.csv_part_rows, self.hdf5),
                 &self.chunk_size.to_string(),
             ]),
