@@ -2,6 +2,7 @@
 //! longer than the chunks in flight, with every writer on. Its own test binary, so the
 //! peak resident memory of this process's children (getrusage) is that of these runs.
 
+#[path = "it/common.rs"]
 mod common;
 use common::hexamap;
 

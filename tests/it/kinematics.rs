@@ -1,8 +1,6 @@
 //! Inverse and forward kinematics and the Jacobian, against independent computations.
 
-mod common;
-
-use common::{Rng, random_geometry, random_pose, reachable_poses};
+use crate::common::{Rng, random_geometry, random_pose, reachable_poses};
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::limits::segment_distance;
 use hexamap::kinematics::pose::rotation_from_rpy;

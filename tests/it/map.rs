@@ -2,19 +2,18 @@
 //! summary against the CSV read by an independent parser (Python's csv module), refusal
 //! to overwrite, and the bad-study corpus.
 
-mod common;
-use common::{hexamap, repo};
+use crate::common::{hexamap, repo};
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn temp_dir(tag: &str) -> PathBuf {
-    common::fresh_dir("map", tag)
+    crate::common::fresh_dir("map", tag)
 }
 
 /// Reads a CSV with Python's csv module and returns what the script prints as JSON.
 fn python(script: &str, csv: &Path) -> Value {
-    common::python_json(script, &[csv])
+    crate::common::python_json(script, &[csv])
 }
 
 const READ_CSV: &str = r#"
@@ -669,7 +668,7 @@ for p, row in enumerate(red):
             problems.append((p, key, row[key], value))
 print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < float(r["reachable_fraction"]) < 1 for r in red), "problems": problems[:10]}))
 "#;
-    let v = common::python_json(script, &[&dir]);
+    let v = crate::common::python_json(script, &[&dir]);
     assert_eq!(v["positions"], 35);
     assert_eq!(v["rows"], 35 * 27);
     assert!(
@@ -689,7 +688,7 @@ print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < f
 /// Runs a Python script on an output folder (without HDF5 file locks), returning what
 /// it prints as JSON.
 fn python_folder(script: &str, folder: &Path) -> Value {
-    common::python_json(script, &[folder])
+    crate::common::python_json(script, &[folder])
 }
 
 /// Reads `map.csv` with Python's csv module and `map.h5` with h5py in the folder given,
@@ -828,7 +827,7 @@ print(json.dumps({"datasets": len(a), "differ": differ, "rows": int(a["x_mm"].sh
 "#;
 
 fn same_datasets(a: &Path, b: &Path) {
-    let v = common::python_json(SAME_DATASETS, &[a, b]);
+    let v = crate::common::python_json(SAME_DATASETS, &[a, b]);
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::io::columns().len(),
@@ -1257,7 +1256,7 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
             "{}",
             String::from_utf8_lossy(&run.stderr)
         );
-        let v = common::python_json(COMPARE_VARIANT, &[&full, &out]);
+        let v = crate::common::python_json(COMPARE_VARIANT, &[&full, &out]);
         assert_eq!(v["mismatch"], serde_json::json!([]), "{tag}: {v}");
         assert_eq!(v["rows"], 21 * 25 * 25);
         let size = |folder: &Path, name: &str| std::fs::metadata(folder.join(name)).unwrap().len();
@@ -1612,7 +1611,7 @@ fn grid_and_path_coordinates_are_written_as_the_round_values_they_stand_for() {
             "{}",
             String::from_utf8_lossy(&run.stderr)
         );
-        let v = common::python_json(
+        let v = crate::common::python_json(
             r#"
 import csv, json, sys, h5py
 with open(sys.argv[1], newline="") as f:

@@ -1,9 +1,7 @@
 //! Every metric against a computation of its own in the test (nalgebra's SVD, eigen
 //! solver and inverses, explicit constructions, brute-force searches).
 
-mod common;
-
-use common::{random_geometry, reachable_poses};
+use crate::common::{random_geometry, reachable_poses};
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{

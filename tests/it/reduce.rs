@@ -2,9 +2,7 @@
 //! pose evaluated one by one with `metrics::evaluate`, min/mean/max and fractions folded
 //! by hand.
 
-mod common;
-
-use common::Rng;
+use crate::common::Rng;
 use hexamap::kinematics::Pose;
 use hexamap::metrics::{MetricSettings, Metrics, PoseResult, evaluate, evaluate_batch};
 use hexamap::reduce::{
@@ -244,8 +242,8 @@ fn reduced_evaluator_is_bitwise_reduce_of_the_full_per_pose_results() {
     ];
     let robots = [
         preset("paper").unwrap(),
-        common::random_geometry(3),
-        common::random_geometry(8),
+        crate::common::random_geometry(3),
+        crate::common::random_geometry(8),
     ];
     let (mut full, mut partial, mut none, mut near_parallel, mut near_serial) = (0, 0, 0, 0, 0);
     let mut batch = Vec::new();

@@ -2,8 +2,6 @@
 //! uncompressed), read back by independent readers (h5py and h5dump, see
 //! scripts/setup.sh), compared cell by cell with the CSV.
 
-mod common;
-
 use hexamap::io::csv::CsvMap;
 use hexamap::io::hdf5::{AttributeValue, Hdf5Map, Hdf5MapError, Hdf5Options, units_of};
 use hexamap::metrics::MetricSettings;
@@ -102,7 +100,7 @@ fn write_maps(dir: &Path, threads: usize) -> u64 {
 }
 
 fn python(script: &str, args: &[&Path]) -> Value {
-    common::python_json(script, args)
+    crate::common::python_json(script, args)
 }
 
 /// Compares every column of the CSV with the dataset of the same name.

@@ -3,9 +3,7 @@
 //! Newton-Euler call, the power balance from the written series, unreachable stretches
 //! reported with their times, and study errors that name the field and the fix.
 
-mod common;
-
-use common::{fresh_dir, hexamap, repo};
+use crate::common::{fresh_dir, hexamap, repo};
 use hexamap::dynamics::study::DynamicsStudy;
 use hexamap::dynamics::{newton_euler, virtual_work};
 use hexamap::kinematics::solve_chains;
@@ -14,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// Runs a Python script (argv: the paths) that prints JSON.
 fn python(script: &str, args: &[&Path]) -> Value {
-    common::python_json(script, args)
+    crate::common::python_json(script, args)
 }
 
 /// Writes `text` as `study.toml` in a fresh folder whose output is `out/` beside it.

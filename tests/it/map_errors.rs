@@ -4,14 +4,12 @@
 //! nothing finished: a run stopped by a full disk resumes to the uninterrupted map.
 //! Without root the tmpfs tests print "skipped: needs root to mount tmpfs" and pass.
 
-mod common;
-
-use common::{Tmpfs, hexamap};
+use crate::common::{Tmpfs, hexamap};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 fn temp_dir(tag: &str) -> PathBuf {
-    common::fresh_dir("errors", tag)
+    crate::common::fresh_dir("errors", tag)
 }
 
 /// A position grid of 13 294 poses: about 9 MB of CSV (12.6 MB of uncompressed map.h5),
@@ -86,7 +84,7 @@ fn map_args<'a>(study: &'a Path, out: &'a Path) -> Vec<&'a str> {
         "--output",
         out.to_str().unwrap(),
         "--quiet",
-        // These tests list the output folder; pictures are tested in tests/plot.rs.
+        // These tests list the output folder; pictures are tested in tests/it/plot.rs.
         "--no-plots",
     ]
 }
@@ -575,7 +573,7 @@ fn an_unwritable_output_folder_gives_a_clear_error_naming_it() {
     }
 }
 
-/// tests/map.rs keeps an existing map.csv; this keeps map.h5 too (no root needed).
+/// tests/it/map.rs keeps an existing map.csv; this keeps map.h5 too (no root needed).
 #[test]
 fn an_existing_hdf5_map_is_kept_unless_forced() {
     let dir = temp_dir("force-h5");

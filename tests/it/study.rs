@@ -1,6 +1,6 @@
 //! Study files that load: the options of `[robot.set]` and `[output]` give the values
 //! `Study` exposes. (Bad studies and their messages: `tests/data/bad/studies`, walked by
-//! `tests/map.rs`.)
+//! `tests/it/map.rs`.)
 
 use hexamap::io::{Precision, metric_columns};
 use hexamap::robot::presets::preset;

@@ -3,8 +3,7 @@
 //! invented), boundary points on |K| = ρ or on the named actuator limit, and
 //! thread-count determinism.
 
-mod common;
-use common::{hexamap, repo};
+use crate::common::{hexamap, repo};
 
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{MetricSettings, evaluate};
@@ -15,7 +14,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 fn temp_dir(tag: &str) -> PathBuf {
-    common::fresh_dir("atlas", tag)
+    crate::common::fresh_dir("atlas", tag)
 }
 
 type Row = HashMap<String, String>;
@@ -629,7 +628,7 @@ fn the_atlas_hdf5_read_by_h5py_equals_its_csv() {
     let out = temp_dir("h5py");
     let study = repo("studies/paper-atlas-tilted.toml");
     let (rows, summary) = atlas(&study, &out, &["--formats", "csv,hdf5"]);
-    let report = common::python_json(
+    let report = crate::common::python_json(
         COMPARE_ATLAS,
         &[out.join("atlas.csv"), out.join("atlas.h5")],
     );

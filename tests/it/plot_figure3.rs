@@ -1,8 +1,6 @@
 //! The paper's Fig. 3 pictures: the drawn robot and force ellipsoids against independent
 //! formulations, and the pictures of the path study.
 
-mod common;
-
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::MetricSettings;
@@ -18,7 +16,7 @@ fn poses() -> Vec<Pose> {
         .iter()
         .map(|&x| Pose::from_mm_deg([x, 0.0, -350.0, 0.0, 0.0, 0.0]))
         .collect();
-    poses.extend(common::reachable_poses(&robot, robot.mode, 20, 7));
+    poses.extend(crate::common::reachable_poses(&robot, robot.mode, 20, 7));
     poses
 }
 
@@ -89,7 +87,7 @@ fn semi_axes_and_directions_are_the_eigen_decomposition_of_m() {
 fn ellipsoid_points_satisfy_ft_m_f_equal_one() {
     let robot = preset("paper").unwrap();
     let settings = MetricSettings::for_robot(&robot);
-    let mut rng = common::Rng::new(3);
+    let mut rng = crate::common::Rng::new(3);
     for pose in poses() {
         let e = ForceEllipsoid::at(&robot, &pose, robot.mode, &settings).unwrap();
         let m = m_matrix(&pose);
@@ -110,7 +108,7 @@ fn outline_bounds_and_touches_the_projected_ellipsoid() {
     let robot = preset("paper").unwrap();
     let settings = MetricSettings::for_robot(&robot);
     let view = View::default();
-    let mut rng = common::Rng::new(11);
+    let mut rng = crate::common::Rng::new(11);
     for pose in poses() {
         let e = ForceEllipsoid::at(&robot, &pose, robot.mode, &settings).unwrap();
         let scale = 0.02;
@@ -180,7 +178,7 @@ fn svg_size(path: &std::path::Path) -> (u32, u32) {
 }
 
 fn fig3_data() -> hexamap::plot::figure3::Figure3Data {
-    let file = common::repo("studies/paper-fig3.toml");
+    let file = crate::common::repo("studies/paper-fig3.toml");
     let study = hexamap::study::Study::load(&file).unwrap();
     hexamap::plot::figure3::Figure3Data::from_study(&study, &file, None).unwrap()
 }
@@ -256,7 +254,7 @@ fn pictures_are_valid_png_and_svg_of_the_requested_size() {
     use hexamap::plot::Size;
     use hexamap::plot::figure3::write_figures;
     let data = fig3_data();
-    let dir = common::fresh_dir("plot-figure3", "sizes");
+    let dir = crate::common::fresh_dir("plot-figure3", "sizes");
     let robot_size = Size {
         width: 1200,
         height: 500,
@@ -295,7 +293,7 @@ fn pictures_are_valid_png_and_svg_of_the_requested_size() {
 
 #[test]
 fn a_study_that_is_not_a_path_is_refused_naming_the_file() {
-    let file = common::repo("studies/paper-slice.toml");
+    let file = crate::common::repo("studies/paper-slice.toml");
     let study = hexamap::study::Study::load(&file).unwrap();
     let error = hexamap::plot::figure3::Figure3Data::from_study(&study, &file, None)
         .unwrap_err()
@@ -308,10 +306,10 @@ fn a_study_that_is_not_a_path_is_refused_naming_the_file() {
 
 #[test]
 fn the_fig3_study_run_leaves_both_pictures_and_reports_them() {
-    let dir = common::fresh_dir("plot-figure3", "run");
-    let out = common::hexamap()
+    let dir = crate::common::fresh_dir("plot-figure3", "run");
+    let out = crate::common::hexamap()
         .arg("map")
-        .arg(common::repo("studies/paper-fig3.toml"))
+        .arg(crate::common::repo("studies/paper-fig3.toml"))
         .arg("--output")
         .arg(&dir)
         .args(["--formats", "csv", "--quiet"])
@@ -357,10 +355,10 @@ fn the_fig3_study_run_leaves_both_pictures_and_reports_them() {
 
 #[test]
 fn plot_fig3_draws_the_chosen_points() {
-    let dir = common::fresh_dir("plot-figure3", "cli");
-    let out = common::hexamap()
+    let dir = crate::common::fresh_dir("plot-figure3", "cli");
+    let out = crate::common::hexamap()
         .arg("plot-fig3")
-        .arg(common::repo("studies/paper-fig3.toml"))
+        .arg(crate::common::repo("studies/paper-fig3.toml"))
         .args(["--at", "0,150,193.4", "--output"])
         .arg(&dir)
         .args([
@@ -395,9 +393,9 @@ fn plot_fig3_draws_the_chosen_points() {
     assert_eq!(svg_size(&dir.join("fig3-robot.svg")), (900, 400));
     assert_eq!(svg_size(&dir.join("fig3-semi-axes.svg")), (1000, 700));
     // Not a path study: exit code 2 and the reason.
-    let out = common::hexamap()
+    let out = crate::common::hexamap()
         .arg("plot-fig3")
-        .arg(common::repo("studies/paper-slice.toml"))
+        .arg(crate::common::repo("studies/paper-slice.toml"))
         .arg("--output")
         .arg(&dir)
         .output()

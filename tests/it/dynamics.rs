@@ -2,9 +2,7 @@
 //! trajectory, every body's equations with the reported forces, the static case, and the
 //! kinematics against finite differences.
 
-mod common;
-
-use common::{Rng, random_geometry, reachable_poses};
+use crate::common::{Rng, random_geometry, reachable_poses};
 use hexamap::dynamics::{Dynamics, DynamicsError, Twist, energy, newton_euler, virtual_work};
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::robot::mass::{ArmMass, MassModel, RigidMass, RodMass};
@@ -726,7 +724,7 @@ fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
 fn gravity_defaults_to_the_contract_value_and_stays_settable() {
     let paper = preset("paper").unwrap().mass.unwrap();
     assert_eq!(paper.gravity, Vec3::new(0.0, 0.0, -9.81));
-    let text = std::fs::read_to_string(common::repo("tests/data/good/paper.toml")).unwrap();
+    let text = std::fs::read_to_string(crate::common::repo("tests/data/good/paper.toml")).unwrap();
     let without: String = text
         .lines()
         .filter(|l| !l.starts_with("gravity_m_s2"))

@@ -3,9 +3,7 @@
 //! over acceleration directions, the map files (CSV against HDF5 in h5py), the reduced
 //! rows and the thread count.
 
-mod common;
-
-use common::{Rng, fresh_dir, hexamap, random_pose, reachable_poses, repo};
+use crate::common::{Rng, fresh_dir, hexamap, random_pose, reachable_poses, repo};
 use hexamap::dynamic_map::{DynamicSettings, accel_response};
 use hexamap::dynamics::{DynamicsData, Twist, newton_euler, newton_euler_in};
 use hexamap::kinematics::Pose;
@@ -362,7 +360,7 @@ fn run_map(study: &Path, out: &Path, threads: usize) {
 }
 
 fn python(script: &str, args: &[&Path]) -> serde_json::Value {
-    common::python_json(script, args)
+    crate::common::python_json(script, args)
 }
 
 /// Every CSV column against the HDF5 dataset of the same name (Python's csv and h5py).

@@ -2,8 +2,6 @@
 //! finite differences of its own pose, the cubic spline (through the points, C², exact on
 //! cubics), the quintic through given rates, and every bad trajectory CSV's error.
 
-mod common;
-
 use hexamap::dynamics::Twist;
 use hexamap::dynamics::spline::{CubicSpline, EndCondition, QuinticHermite};
 use hexamap::dynamics::trajectory::{
@@ -372,7 +370,7 @@ fn trajectory_csv_with_rates_reproduces_them_at_every_row() {
 
 #[test]
 fn every_bad_trajectory_csv_names_its_line_and_column() {
-    let dir = common::repo("tests/data/bad/trajectories");
+    let dir = crate::common::repo("tests/data/bad/trajectories");
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();

@@ -1,7 +1,5 @@
 //! Pictures: the embedded font, image sizes and formats, heatmap masks, the HTML report.
 
-mod common;
-
 use hexamap::plot::{DrawError, Figure, Size, render};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -36,7 +34,7 @@ impl Figure for Text {
 
 #[test]
 fn text_renders_with_the_embedded_font() {
-    let dir = common::fresh_dir("plot", "font");
+    let dir = crate::common::fresh_dir("plot", "font");
     let path = dir.join("text.png");
     let size = Size {
         width: 400,
@@ -104,7 +102,7 @@ fn run(dir: &Path, command: &str, formats: &str, extra: &[&str]) -> std::path::P
     let study = dir.join("study.toml");
     std::fs::write(&study, SMALL_SLICE.replace("FORMATS", formats)).unwrap();
     let out = dir.join("out");
-    common::hexamap()
+    crate::common::hexamap()
         .args([
             command,
             study.to_str().unwrap(),
@@ -119,7 +117,7 @@ fn run(dir: &Path, command: &str, formats: &str, extra: &[&str]) -> std::path::P
 }
 
 fn stderr_of(args: &[&str], success: bool) -> String {
-    let mut command = common::hexamap();
+    let mut command = crate::common::hexamap();
     command.args(args);
     let output = if success {
         command.assert().success()
@@ -136,7 +134,7 @@ fn pixel(rgb: &[u8], width: u32, (x, y): (i32, i32)) -> RGBColor {
 
 #[test]
 fn map_runs_write_default_pictures_and_a_self_contained_report() {
-    let dir = common::fresh_dir("plot", "defaults");
+    let dir = crate::common::fresh_dir("plot", "defaults");
     let out = run(&dir, "map", r#"["csv", "hdf5"]"#, &[]);
     for metric in hexamap::plot::defaults::MAP_METRICS {
         let path = out.join(format!("{metric}-x-z.png"));
@@ -191,14 +189,14 @@ fn map_runs_write_default_pictures_and_a_self_contained_report() {
 fn unreachable_cells_have_the_mask_colour_and_reachable_ones_their_value() {
     use hexamap::plot::data::GridMap;
     use hexamap::plot::heatmap::{Heatmap, Slice, SliceRequest};
-    let dir = common::fresh_dir("plot", "mask");
+    let dir = crate::common::fresh_dir("plot", "mask");
     let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
     let size = Size {
         width: 800,
         height: 640,
     };
     let picture = dir.join("cond.png");
-    common::hexamap()
+    crate::common::hexamap()
         .args(["plot", out.to_str().unwrap(), "--metric", "cond"])
         .args(["--output", picture.to_str().unwrap(), "--size", "800x640"])
         .assert()
@@ -249,7 +247,7 @@ fn unreachable_cells_have_the_mask_colour_and_reachable_ones_their_value() {
 fn csv_and_hdf5_maps_give_the_same_slice() {
     use hexamap::plot::data::GridMap;
     use hexamap::plot::heatmap::{Slice, SliceRequest};
-    let dir = common::fresh_dir("plot", "csv");
+    let dir = crate::common::fresh_dir("plot", "csv");
     let out = run(&dir, "map", r#"["csv", "hdf5"]"#, &["--no-plots"]);
     for metric in ["cond", "in_band", "det_jx_n", "eig1"] {
         let request = SliceRequest {
@@ -266,10 +264,10 @@ fn csv_and_hdf5_maps_give_the_same_slice() {
 
 #[test]
 fn svg_output_parses_as_xml_of_the_requested_size() {
-    let dir = common::fresh_dir("plot", "svg");
+    let dir = crate::common::fresh_dir("plot", "svg");
     let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
     let svg = dir.join("eig1.svg");
-    common::hexamap()
+    crate::common::hexamap()
         .args(["plot", out.to_str().unwrap(), "--metric", "eig1"])
         .args(["--output", svg.to_str().unwrap(), "--size", "640x480"])
         .assert()
@@ -304,7 +302,7 @@ fn svg_output_parses_as_xml_of_the_requested_size() {
 fn atlas_points_are_overlaid_by_type() {
     use hexamap::plot::data::{GridMap, PointType, read_atlas};
     use hexamap::plot::heatmap::{Heatmap, Slice, SliceRequest};
-    let dir = common::fresh_dir("plot", "atlas");
+    let dir = crate::common::fresh_dir("plot", "atlas");
     let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
     run(&dir, "atlas", r#"["csv", "hdf5"]"#, &[]);
     // The atlas run drew its own picture and report.
@@ -361,7 +359,7 @@ fn atlas_points_are_overlaid_by_type() {
 
 #[test]
 fn bad_plot_requests_name_the_option_and_the_fix() {
-    let dir = common::fresh_dir("plot", "errors");
+    let dir = crate::common::fresh_dir("plot", "errors");
     let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
     let map = out.to_str().unwrap();
     let cases: [(&[&str], &str); 7] = [
@@ -436,11 +434,11 @@ formats = ["csv"]
 
 #[test]
 fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
-    let dir = common::fresh_dir("plot", "box");
+    let dir = crate::common::fresh_dir("plot", "box");
     let study = dir.join("box.toml");
     std::fs::write(&study, SMALL_BOX.replace("ORIENTATIONS", "")).unwrap();
     let out = dir.join("out");
-    common::hexamap()
+    crate::common::hexamap()
         .args([
             "map",
             study.to_str().unwrap(),
@@ -508,7 +506,7 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
         "[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [-10, 10, 3]";
     std::fs::write(&reduced, SMALL_BOX.replace("ORIENTATIONS", orientations)).unwrap();
     let out = dir.join("reduced");
-    common::hexamap()
+    crate::common::hexamap()
         .args([
             "map",
             reduced.to_str().unwrap(),
@@ -529,12 +527,12 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
 
 #[test]
 fn merged_shards_get_the_pictures_and_path_maps_are_refused_by_plot() {
-    let dir = common::fresh_dir("plot", "merge");
+    let dir = crate::common::fresh_dir("plot", "merge");
     let study = dir.join("study.toml");
     std::fs::write(&study, SMALL_SLICE.replace("FORMATS", r#"["hdf5"]"#)).unwrap();
     let out = dir.join("out");
     for shard in ["1/2", "2/2"] {
-        common::hexamap()
+        crate::common::hexamap()
             .args([
                 "map",
                 study.to_str().unwrap(),
@@ -547,7 +545,7 @@ fn merged_shards_get_the_pictures_and_path_maps_are_refused_by_plot() {
     }
     // Shards hold part of the grid: no pictures until the merge.
     assert!(!out.join("shard-1-of-2").join("cond-x-z.png").exists());
-    common::hexamap()
+    crate::common::hexamap()
         .args([
             "merge",
             study.to_str().unwrap(),
@@ -562,10 +560,12 @@ fn merged_shards_get_the_pictures_and_path_maps_are_refused_by_plot() {
 
     // A path study's map has no grid to slice.
     let path_out = dir.join("path");
-    common::hexamap()
+    crate::common::hexamap()
         .args([
             "map",
-            common::repo("studies/paper-fig3.toml").to_str().unwrap(),
+            crate::common::repo("studies/paper-fig3.toml")
+                .to_str()
+                .unwrap(),
         ])
         .args([
             "--output",

@@ -1,8 +1,6 @@
 //! The dynamics pictures: the plotted series against the CSV read by Python's csv module,
 //! gaps where a sample has no dynamics, bad CSVs, valid images of the requested size.
 
-mod common;
-
 use hexamap::plot::Size;
 use hexamap::plot::dynamics::{DynamicsSeries, ForcesFigure, TorquesFigure, write_figures};
 use std::path::{Path, PathBuf};
@@ -10,7 +8,7 @@ use std::path::{Path, PathBuf};
 /// A time series from the binary: `hexamap dynamics --to`, into `dir/name`.
 fn series_csv(dir: &Path, name: &str, to: &str, samples: usize) -> PathBuf {
     let path = dir.join(name);
-    let out = common::hexamap()
+    let out = crate::common::hexamap()
         .args([
             "dynamics",
             "--robot",
@@ -64,7 +62,7 @@ fn points(runs: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
 
 #[test]
 fn plotted_series_are_the_csv_columns() {
-    let dir = common::fresh_dir("plot-dynamics", "columns");
+    let dir = crate::common::fresh_dir("plot-dynamics", "columns");
     let csv = series_csv(&dir, "t.csv", "50,0,-400,0,0,0", 41);
     let data = DynamicsSeries::read(&csv).unwrap();
     let mut names = vec!["t_s".to_string()];
@@ -115,7 +113,7 @@ fn plotted_series_are_the_csv_columns() {
 
 #[test]
 fn samples_without_dynamics_are_gaps_not_zeros() {
-    let dir = common::fresh_dir("plot-dynamics", "gaps");
+    let dir = crate::common::fresh_dir("plot-dynamics", "gaps");
     // Leaves the workspace part-way: the last samples have no inverse kinematics.
     let csv = series_csv(&dir, "out.csv", "700,0,-450,0,0,0", 21);
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -164,7 +162,7 @@ fn samples_without_dynamics_are_gaps_not_zeros() {
 
 #[test]
 fn pictures_are_valid_png_and_svg_of_the_requested_size() {
-    let dir = common::fresh_dir("plot-dynamics", "sizes");
+    let dir = crate::common::fresh_dir("plot-dynamics", "sizes");
     let csv = series_csv(&dir, "t.csv", "700,0,-450,0,0,0", 21);
     let torques = Size {
         width: 800,
@@ -216,7 +214,7 @@ fn pictures_are_valid_png_and_svg_of_the_requested_size() {
 
 #[test]
 fn bad_csvs_are_refused_naming_the_file_line_and_column() {
-    let dir = common::fresh_dir("plot-dynamics", "bad");
+    let dir = crate::common::fresh_dir("plot-dynamics", "bad");
     let good = series_csv(&dir, "t.csv", "50,0,-400,0,0,0", 5);
     let text = std::fs::read_to_string(&good).unwrap();
     let write = |name: &str, content: String| {
@@ -253,7 +251,7 @@ fn bad_csvs_are_refused_naming_the_file_line_and_column() {
         "{error}"
     );
     // Through the binary: exit code 2 and the message, no panic.
-    let out = common::hexamap()
+    let out = crate::common::hexamap()
         .args(["plot-dynamics"])
         .arg(&missing)
         .output()
@@ -268,9 +266,9 @@ fn bad_csvs_are_refused_naming_the_file_line_and_column() {
 
 #[test]
 fn plot_dynamics_writes_both_pictures_beside_the_csv() {
-    let dir = common::fresh_dir("plot-dynamics", "cli");
+    let dir = crate::common::fresh_dir("plot-dynamics", "cli");
     let csv = series_csv(&dir, "t.csv", "50,0,-400,0,0,0", 21);
-    let out = common::hexamap()
+    let out = crate::common::hexamap()
         .arg("plot-dynamics")
         .arg(&csv)
         .args(["--formats", "png,svg"])
@@ -295,11 +293,11 @@ fn plot_dynamics_writes_both_pictures_beside_the_csv() {
 /// (decodable PNGs, no outside reference); `--no-plots` draws nothing.
 #[test]
 fn a_dynamics_run_writes_its_pictures_and_report() {
-    let dir = common::fresh_dir("plot-dynamics", "run");
-    let study = common::repo("studies/paper-dynamics.toml");
+    let dir = crate::common::fresh_dir("plot-dynamics", "run");
+    let study = crate::common::repo("studies/paper-dynamics.toml");
     for (tag, extra) in [("plots", None), ("none", Some("--no-plots"))] {
         let out = dir.join(tag);
-        common::hexamap()
+        crate::common::hexamap()
             .arg("dynamics")
             .arg(&study)
             .arg("--output")
