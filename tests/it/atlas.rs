@@ -3,7 +3,7 @@
 //! invented), boundary points on |K| = ρ or on the named actuator limit, and
 //! thread-count determinism.
 
-use crate::common::{hexamap, repo};
+use crate::common::{hexamap, read_csv, repo, study_command, write_file};
 
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{MetricSettings, evaluate};
@@ -19,22 +19,6 @@ fn temp_dir(tag: &str) -> PathBuf {
 
 type Row = HashMap<String, String>;
 
-fn read_csv(path: &Path) -> Vec<Row> {
-    let mut reader = csv::Reader::from_path(path).unwrap();
-    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-    reader
-        .records()
-        .map(|r| {
-            let r = r.unwrap();
-            header
-                .iter()
-                .cloned()
-                .zip(r.iter().map(String::from))
-                .collect()
-        })
-        .collect()
-}
-
 fn num(row: &Row, key: &str) -> f64 {
     row[key]
         .parse()
@@ -43,10 +27,8 @@ fn num(row: &Row, key: &str) -> f64 {
 
 /// Runs `hexamap atlas` on `study` into `out` and returns its rows and summary.
 fn atlas(study: &Path, out: &Path, extra: &[&str]) -> (Vec<Row>, Value) {
-    hexamap()
-        .args(["atlas", study.to_str().unwrap(), "--output"])
-        .arg(out)
-        .args(["--force", "--quiet"])
+    study_command("atlas", study, out)
+        .arg("--force")
         .args(extra)
         .assert()
         .success();
@@ -57,9 +39,7 @@ fn atlas(study: &Path, out: &Path, extra: &[&str]) -> (Vec<Row>, Value) {
 }
 
 fn write_study(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, text).unwrap();
-    path
+    write_file(dir, &format!("{name}.toml"), text)
 }
 
 fn pose_of(row: &Row) -> [f64; 6] {
@@ -251,10 +231,8 @@ fn every_sign_change_of_the_map_is_refined_once() {
     let dir = temp_dir("counts");
     let study = repo("studies/paper-atlas.toml");
     let (rows, summary) = atlas(&study, &dir.join("atlas"), &["--formats", "csv"]);
-    hexamap()
-        .args(["map", study.to_str().unwrap(), "--output"])
-        .arg(dir.join("map"))
-        .args(["--force", "--quiet", "--formats", "csv"])
+    study_command("map", &study, &dir.join("map"))
+        .args(["--force", "--formats", "csv"])
         .assert()
         .success();
     let map_summary: Value =
@@ -466,10 +444,8 @@ fn a_six_dimensional_grid_refines_every_sign_change_on_every_axis() {
     }
     let study = write_study(&dir, "six", &text);
     let (rows, summary) = atlas(&study, &dir.join("atlas"), &[]);
-    hexamap()
-        .args(["map", study.to_str().unwrap(), "--output"])
-        .arg(dir.join("map"))
-        .args(["--force", "--quiet"])
+    study_command("map", &study, &dir.join("map"))
+        .arg("--force")
         .assert()
         .success();
     let map_summary: Value =

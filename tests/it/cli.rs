@@ -1,26 +1,10 @@
 //! The binary, driven as a user drives it.
 
-use assert_cmd::Command;
+use crate::common::{bad_files, data, fresh_dir, hexamap, json_of};
 use hexamap::kinematics::Pose;
 use hexamap::metrics::{MetricSettings, evaluate};
 use hexamap::robot::presets::preset;
 use serde_json::Value;
-use std::path::Path;
-
-fn hexamap() -> Command {
-    Command::cargo_bin("hexamap").unwrap()
-}
-
-fn json_of(args: &[&str]) -> Value {
-    let out = hexamap()
-        .args(args)
-        .assert()
-        .success()
-        .get_output()
-        .stdout
-        .clone();
-    serde_json::from_slice(&out).unwrap()
-}
 
 fn numbers(value: &Value) -> Vec<f64> {
     value
@@ -172,8 +156,7 @@ fn robot_show_toml_loads_back_through_the_command_line() {
             .get_output()
             .stdout
             .clone();
-        let dir = std::env::temp_dir().join(format!("hexamap-cli-{}-{name}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = fresh_dir("cli", name);
         let file = dir.join("robot.toml");
         std::fs::write(&file, &toml).unwrap();
         let again = hexamap()
@@ -213,15 +196,9 @@ fn robot_show_toml_loads_back_through_the_command_line() {
 
 #[test]
 fn every_bad_command_line_gives_its_expected_error() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad");
     let mut seen = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("args") {
-            continue;
-        }
+    for (path, expected) in bad_files(&data("bad"), |name| name.ends_with(".args")) {
         let args = std::fs::read_to_string(&path).unwrap();
-        let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
         let out = hexamap()
             .args(args.split_whitespace())
             .assert()
@@ -230,10 +207,9 @@ fn every_bad_command_line_gives_its_expected_error() {
             .clone();
         let stderr = String::from_utf8(out.stderr).unwrap();
         assert!(
-            stderr.contains(expected.trim()),
-            "{}: expected '{}' in:\n{stderr}",
-            path.display(),
-            expected.trim()
+            stderr.contains(&expected),
+            "{}: expected '{expected}' in:\n{stderr}",
+            path.display()
         );
         assert!(!stderr.contains("panicked"), "{}", path.display());
         seen += 1;
@@ -243,20 +219,9 @@ fn every_bad_command_line_gives_its_expected_error() {
 
 #[test]
 fn bad_robot_files_fail_on_the_command_line_with_their_message() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad");
     let mut seen = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().and_then(|e| e.to_str()) != Some("toml")
-            || path
-                .file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("study-")
-        {
-            continue;
-        }
-        let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
+    let robot_files = |name: &str| name.ends_with(".toml") && !name.starts_with("study-");
+    for (path, expected) in bad_files(&data("bad"), robot_files) {
         let out = hexamap()
             .args(["robot", "show", path.to_str().unwrap()])
             .assert()
@@ -265,10 +230,9 @@ fn bad_robot_files_fail_on_the_command_line_with_their_message() {
             .clone();
         let stderr = String::from_utf8(out.stderr).unwrap();
         assert!(
-            stderr.contains(expected.trim()),
-            "{}: expected '{}' in:\n{stderr}",
-            path.display(),
-            expected.trim()
+            stderr.contains(&expected),
+            "{}: expected '{expected}' in:\n{stderr}",
+            path.display()
         );
         assert!(
             stderr.contains(path.file_name().unwrap().to_str().unwrap()),

@@ -4,7 +4,8 @@
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::robot::{Chain, Robot, Vec3, WorkingMode};
 
-/// A small seeded generator (SplitMix64), so every test run sees the same numbers.
+/// A small seeded generator (SplitMix64, Vigna's splitmix64.c), so every test run sees the
+/// same numbers.
 pub struct Rng(u64);
 
 impl Rng {
@@ -180,16 +181,165 @@ pub fn hexamap() -> assert_cmd::Command {
 }
 
 /// A fresh, empty folder `hexamap-<suite>-<pid>-<tag>` in the system's temporary folder.
+///
+/// The tests of every module run in parallel in one process: a folder is handed out once
+/// per process, so two tests that would write the same folder fail here instead of
+/// racing each other.
 pub fn fresh_dir(suite: &str, tag: &str) -> std::path::PathBuf {
+    static GIVEN: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
     let dir = std::env::temp_dir().join(format!("hexamap-{suite}-{}-{tag}", std::process::id()));
+    {
+        let mut given = GIVEN.lock().unwrap_or_else(|e| e.into_inner());
+        assert!(
+            !given.contains(&dir),
+            "{dir:?} is handed out twice in this process"
+        );
+        given.push(dir.clone());
+    }
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
 
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write_file(dir: &std::path::Path, name: &str, text: impl AsRef<[u8]>) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The names in a folder, sorted.
+pub fn file_names(dir: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 /// A path in the repository.
 pub fn repo(path: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// A path in `tests/data`.
+pub fn data(path: &str) -> std::path::PathBuf {
+    repo("tests/data").join(path)
+}
+
+/// The files of the bad corpus in `dir` whose names `keep` accepts, sorted, each with
+/// the message its `.expected` file names (trimmed; a test that needs one checks that it
+/// is not empty).
+pub fn bad_files(
+    dir: &std::path::Path,
+    keep: impl Fn(&str) -> bool,
+) -> Vec<(std::path::PathBuf, String)> {
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| keep(&p.file_name().unwrap().to_string_lossy()))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|path| {
+            let expected = std::fs::read_to_string(path.with_extension("expected"))
+                .unwrap_or_else(|_| panic!("{} has no .expected file", path.display()));
+            let expected = expected.trim().to_string();
+            (path, expected)
+        })
+        .collect()
+}
+
+/// `hexamap <command> <study> --output <out> --quiet`, to which a test adds arguments.
+pub fn study_command(
+    command: &str,
+    study: &std::path::Path,
+    out: &std::path::Path,
+) -> assert_cmd::Command {
+    let mut cmd = hexamap();
+    cmd.arg(command)
+        .arg(study)
+        .arg("--output")
+        .arg(out)
+        .arg("--quiet");
+    cmd
+}
+
+/// What `hexamap args...` prints on stdout when it succeeds, parsed as JSON.
+pub fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = hexamap()
+        .args(args)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    serde_json::from_slice(&out).unwrap()
+}
+
+/// Every row of a CSV as (column name -> cell), read by the csv crate.
+pub fn read_csv(path: &std::path::Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            header
+                .iter()
+                .cloned()
+                .zip(r.iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+/// The largest absolute value (0 for none).
+pub fn max_abs(values: &[f64]) -> f64 {
+    values.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// A PNG file's (width, height), decoded by the png crate.
+pub fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = png::Decoder::new(std::io::BufReader::new(file));
+    let mut reader = decoder.read_info().expect("a valid PNG header");
+    let mut buffer = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buffer).expect("valid PNG data");
+    (info.width, info.height)
+}
+
+/// An SVG file's root element as Python's XML parser reads it.
+pub struct SvgRoot {
+    /// The root's tag with its namespace, `{http://www.w3.org/2000/svg}svg`.
+    pub tag: String,
+    pub width: u32,
+    pub height: u32,
+    /// Elements in the whole tree, the root included.
+    pub elements: usize,
+}
+
+/// Parses an SVG file with Python's XML parser (an independent reader).
+pub fn svg_root(path: &std::path::Path) -> SvgRoot {
+    let v = python_json(
+        "import json, sys, xml.etree.ElementTree as ET\n\
+         r = ET.parse(sys.argv[1]).getroot()\n\
+         print(json.dumps([r.tag, r.get('width'), r.get('height'), len(list(r.iter()))]))",
+        &[path],
+    );
+    let size = |k: usize| -> u32 {
+        v[k].as_str()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("{}: {v}", path.display()))
+    };
+    SvgRoot {
+        tag: v[0].as_str().unwrap().to_string(),
+        width: size(1),
+        height: size(2),
+        elements: v[3].as_u64().unwrap() as usize,
+    }
 }
 
 /// Runs a Python script with `args` (scripts/setup.sh installs h5py and numpy), asserts it
@@ -217,4 +367,40 @@ pub fn python_json<A: AsRef<std::ffi::OsStr>>(script: &str, args: &[A]) -> serde
             String::from_utf8_lossy(&out.stdout)
         )
     })
+}
+
+/// Compares every dataset of two HDF5 maps with h5py (NaN equal to NaN, strings exactly)
+/// and prints the names that differ, the datasets of each and their shapes.
+const SAME_DATASETS: &str = r#"
+import h5py, json, sys
+import numpy as np
+a = h5py.File(sys.argv[1], "r", locking=False)
+b = h5py.File(sys.argv[2], "r", locking=False)
+differ = []
+for name in sorted(set(a) | set(b)):
+    if name not in a or name not in b:
+        differ.append(name)
+        continue
+    x, y = a[name][()], b[name][()]
+    if x.dtype.kind == "f":
+        same = x.shape == y.shape and np.array_equal(x, y, equal_nan=True)
+    else:
+        same = x.shape == y.shape and np.array_equal(x, y)
+    if not same or a[name].chunks != b[name].chunks or a[name].compression != b[name].compression:
+        differ.append(name)
+print(json.dumps({"datasets": len(a), "differ": differ, "rows": int(a["x_mm"].shape[0]),
+    "reachable_count": [int(a.attrs["reachable_count"]), int(b.attrs["reachable_count"])]}))
+"#;
+
+/// Asserts that two HDF5 maps hold every column, the same datasets (values, chunks,
+/// compression) and the same reachable count, read by h5py.
+pub fn same_datasets(a: &std::path::Path, b: &std::path::Path) {
+    let v = python_json(SAME_DATASETS, &[a, b]);
+    assert_eq!(
+        v["datasets"].as_u64().unwrap() as usize,
+        hexamap::io::columns().len(),
+        "{v}"
+    );
+    assert_eq!(v["differ"], serde_json::json!([]), "datasets differ: {v}");
+    assert_eq!(v["reachable_count"][0], v["reachable_count"][1], "{v}");
 }

@@ -3,7 +3,9 @@
 //! over acceleration directions, the map files (CSV against HDF5 in h5py), the reduced
 //! rows and the thread count.
 
-use crate::common::{Rng, fresh_dir, hexamap, random_pose, reachable_poses, repo};
+use crate::common::{
+    Rng, fresh_dir, max_abs, python_json, random_pose, reachable_poses, repo, study_command,
+};
 use hexamap::dynamic_map::{DynamicSettings, accel_response};
 use hexamap::dynamics::{DynamicsData, Twist, newton_euler, newton_euler_in};
 use hexamap::kinematics::Pose;
@@ -42,10 +44,6 @@ fn tau_at(robot: &Robot, mass: &MassModel, pose: &Pose, rate: &Twist) -> [f64; C
     newton_euler(robot, mass, pose, robot.mode, &Twist::zeros(), rate)
         .unwrap()
         .tau()
-}
-
-fn max_abs(tau: &[f64]) -> f64 {
-    tau.iter().fold(0.0f64, |m, t| m.max(t.abs()))
 }
 
 fn settings_with(robot: &Robot, accel: f64, angular: f64) -> MetricSettings {
@@ -347,20 +345,10 @@ fn write_study(dir: &Path, extra: &str) -> std::path::PathBuf {
 }
 
 fn run_map(study: &Path, out: &Path, threads: usize) {
-    hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-        ])
-        .args(["--threads", &threads.to_string(), "--quiet", "--force"])
+    study_command("map", study, out)
+        .args(["--threads", &threads.to_string(), "--force"])
         .assert()
         .success();
-}
-
-fn python(script: &str, args: &[&Path]) -> serde_json::Value {
-    crate::common::python_json(script, args)
 }
 
 /// Every CSV column against the HDF5 dataset of the same name (Python's csv and h5py).
@@ -459,7 +447,7 @@ fn map_files_hold_newton_euler_and_agree() {
         reachable > 1000 && unreachable > 100,
         "{reachable} / {unreachable}"
     );
-    let v = python(COMPARE, &[&out.join("map.csv"), &out.join("map.h5")]);
+    let v = python_json(COMPARE, &[&out.join("map.csv"), &out.join("map.h5")]);
     assert_eq!(v["rows"], 9000);
     assert_eq!(v["problems"], serde_json::json!([]));
     let mut sorted: Vec<String> = want.iter().map(|s| s.to_string()).collect();
@@ -532,22 +520,15 @@ fn sharded_dynamic_maps_merge_into_the_one_run_files() {
     let (one, parts) = (dir.join("one"), dir.join("parts"));
     run_map(&study, &one, 2);
     for shard in ["1/2", "2/2"] {
-        hexamap()
-            .args(["map", study.to_str().unwrap(), "--output"])
-            .arg(&parts)
-            .args(["--shard", shard, "--quiet"])
+        study_command("map", &study, &parts)
+            .args(["--shard", shard])
             .assert()
             .success();
     }
-    hexamap()
-        .args(["merge", study.to_str().unwrap(), "--output"])
-        .arg(&parts)
-        .arg("--quiet")
-        .assert()
-        .success();
+    study_command("merge", &study, &parts).assert().success();
     let read = |d: &Path| std::fs::read_to_string(d.join("map.csv")).unwrap();
     assert_eq!(read(&one), read(&parts));
-    let v = python(
+    let v = python_json(
         r#"
 import json, sys
 import h5py, numpy as np

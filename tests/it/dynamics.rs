@@ -2,7 +2,7 @@
 //! trajectory, every body's equations with the reported forces, the static case, and the
 //! kinematics against finite differences.
 
-use crate::common::{Rng, random_geometry, reachable_poses};
+use crate::common::{Rng, fresh_dir, hexamap, max_abs, random_geometry, reachable_poses};
 use hexamap::dynamics::{Dynamics, DynamicsError, Twist, energy, newton_euler, virtual_work};
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::robot::mass::{ArmMass, MassModel, RigidMass, RodMass};
@@ -63,10 +63,6 @@ fn random_twist(rng: &mut Rng, linear: f64, angular: f64) -> Twist {
     let v = rng.unit_vector() * rng.uniform(0.0, linear);
     let w = rng.unit_vector() * rng.uniform(0.0, angular);
     Twist::new(v.x, v.y, v.z, w.x, w.y, w.z)
-}
-
-fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |a, x| a.max(x.abs()))
 }
 
 #[test]
@@ -472,10 +468,6 @@ fn unreachable_and_singular_states_are_errors_not_numbers() {
     assert!(matches!(vw, Err(DynamicsError::Unreachable(_))), "{vw:?}");
 }
 
-fn hexamap() -> assert_cmd::Command {
-    assert_cmd::Command::cargo_bin("hexamap").unwrap()
-}
-
 #[test]
 fn dynamics_command_prints_torques_and_its_check_agrees() {
     let out = hexamap()
@@ -636,7 +628,7 @@ fn point_to_point_motion_has_exact_rates_and_rests_at_both_ends() {
 
 #[test]
 fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
-    let path = std::env::temp_dir().join(format!("hexamap-dynamics-{}.csv", std::process::id()));
+    let path = fresh_dir("dynamics", "series").join("series.csv");
     let out = hexamap()
         .args([
             "dynamics",

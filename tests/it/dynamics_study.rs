@@ -3,25 +3,22 @@
 //! Newton-Euler call, the power balance from the written series, unreachable stretches
 //! reported with their times, and study errors that name the field and the fix.
 
-use crate::common::{fresh_dir, hexamap, repo};
+use crate::common::{file_names, fresh_dir, hexamap, python_json, repo, write_file};
 use hexamap::dynamics::study::DynamicsStudy;
 use hexamap::dynamics::{newton_euler, virtual_work};
 use hexamap::kinematics::solve_chains;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// Runs a Python script (argv: the paths) that prints JSON.
-fn python(script: &str, args: &[&Path]) -> Value {
-    crate::common::python_json(script, args)
-}
-
 /// Writes `text` as `study.toml` in a fresh folder whose output is `out/` beside it.
 fn study_file(tag: &str, text: &str) -> (PathBuf, PathBuf) {
     let dir = fresh_dir("dynamics-study", tag);
-    let path = dir.join("study.toml");
     let out = dir.join("out");
-    let text = text.replace("OUTPUT", &out.display().to_string());
-    std::fs::write(&path, text).unwrap();
+    let path = write_file(
+        &dir,
+        "study.toml",
+        text.replace("OUTPUT", &out.display().to_string()),
+    );
     (path, out)
 }
 
@@ -141,7 +138,7 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
     }
     let k = 700;
     let index = k.to_string();
-    let back = python(
+    let back = python_json(
         READ_BACK,
         &[
             &out.join("dynamics.csv"),
@@ -413,10 +410,9 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
         .output()
         .unwrap();
     assert!(forced.status.success() && forced.stdout.is_empty());
-    let leftovers: Vec<_> = std::fs::read_dir(&out)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .filter(|n| n.to_string_lossy().contains("partial"))
+    let leftovers: Vec<_> = file_names(&out)
+        .into_iter()
+        .filter(|n| n.contains("partial"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
@@ -658,7 +654,8 @@ period_s = 0.5
 duration_s = 0.25
 "#;
     let times = |extra: &str| {
-        let (path, _) = study_file("times", &format!("{extra}\n{base}"));
+        let tag = format!("times-{}", extra.replace(' ', ""));
+        let (path, _) = study_file(&tag, &format!("{extra}\n{base}"));
         DynamicsStudy::load(&path).unwrap().times
     };
     let default = times("");

@@ -370,21 +370,15 @@ fn trajectory_csv_with_rates_reproduces_them_at_every_row() {
 
 #[test]
 fn every_bad_trajectory_csv_names_its_line_and_column() {
-    let dir = crate::common::repo("tests/data/bad/trajectories");
+    let dir = crate::common::data("bad/trajectories");
     let mut checked = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "csv") {
-            continue;
-        }
-        let expected = std::fs::read_to_string(path.with_extension("expected"))
-            .unwrap_or_else(|_| panic!("{} has no .expected file", path.display()));
+    for (path, expected) in crate::common::bad_files(&dir, |name| name.ends_with(".csv")) {
         let error = trajectory_csv::load(&path, SplineEnds::AtRest)
             .err()
             .unwrap_or_else(|| panic!("{} loads", path.display()))
             .to_string();
         assert!(
-            error.starts_with(&path.display().to_string()) && error.contains(expected.trim()),
+            error.starts_with(&path.display().to_string()) && error.contains(&expected),
             "{}: {error}\nexpected: {expected}",
             path.display()
         );

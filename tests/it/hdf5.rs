@@ -8,7 +8,6 @@ use hexamap::metrics::MetricSettings;
 use hexamap::robot::presets::preset;
 use hexamap::sampling::{AxisRange, Grid, Sampler, Spacing};
 use hexamap::sweep::{ChunkSink, Sweep, SweepEnd};
-use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -18,10 +17,7 @@ fn layout() -> hexamap::io::Layout {
 }
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hexamap-hdf5-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::common::fresh_dir("hdf5", tag)
 }
 
 const CHUNK: usize = 64;
@@ -99,10 +95,6 @@ fn write_maps(dir: &Path, threads: usize) -> u64 {
     poses
 }
 
-fn python(script: &str, args: &[&Path]) -> Value {
-    crate::common::python_json(script, args)
-}
-
 /// Compares every column of the CSV with the dataset of the same name.
 const COMPARE: &str = r#"
 import csv, json, math, sys
@@ -157,7 +149,7 @@ fn hdf5_maps_equal_the_csv_in_h5py_with_the_standard_filters_and_attributes() {
     assert_ne!(poses % CHUNK as u64, 0, "the last chunk is partial");
     let columns = hexamap::io::columns();
     for (file, compressed) in [("map.h5", true), ("raw.h5", false)] {
-        let v = python(COMPARE, &[&dir.join("map.csv"), &dir.join(file)]);
+        let v = crate::common::python_json(COMPARE, &[&dir.join("map.csv"), &dir.join(file)]);
         assert_eq!(v["rows"], poses, "{file}");
         assert_eq!(v["problems"], serde_json::json!([]), "{file}");
         let mut sorted = columns.clone();
@@ -299,7 +291,7 @@ fn a_map_smaller_than_one_chunk_has_a_single_chunk_of_its_length() {
         .run(&pool, 0, &mut sinks, &AtomicBool::new(false), |_| {})
         .unwrap();
     map.finish(5, &[]).unwrap();
-    let v = python(
+    let v = crate::common::python_json(
         r#"
 import h5py, json, sys
 with h5py.File(sys.argv[1]) as f:

@@ -2,18 +2,15 @@
 //! summary against the CSV read by an independent parser (Python's csv module), refusal
 //! to overwrite, and the bad-study corpus.
 
-use crate::common::{hexamap, repo};
+use crate::common::{
+    bad_files, data, file_names, hexamap, python_json, repo, same_datasets, study_command,
+};
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 fn temp_dir(tag: &str) -> PathBuf {
     crate::common::fresh_dir("map", tag)
-}
-
-/// Reads a CSV with Python's csv module and returns what the script prints as JSON.
-fn python(script: &str, csv: &Path) -> Value {
-    crate::common::python_json(script, &[csv])
 }
 
 const READ_CSV: &str = r#"
@@ -40,18 +37,11 @@ print(json.dumps({
 #[test]
 fn fig3_study_writes_a_map_that_python_reads_and_that_equals_hexamap_pose() {
     let dir = temp_dir("fig3");
-    hexamap()
-        .args([
-            "map",
-            repo("studies/paper-fig3.toml").to_str().unwrap(),
-            "--output",
-            dir.to_str().unwrap(),
-            "--quiet",
-        ])
+    study_command("map", &repo("studies/paper-fig3.toml"), &dir)
         .assert()
         .success();
     let csv = dir.join("map.csv");
-    let v = python(READ_CSV, &csv);
+    let v = python_json(READ_CSV, &[&csv]);
     assert_eq!(v["rows"], 201);
     assert_eq!(v["reachable"], 201);
     let header: Vec<String> = v["header"]
@@ -120,12 +110,7 @@ fn fig3_study_writes_a_map_that_python_reads_and_that_equals_hexamap_pose() {
         std::fs::read_to_string(repo("studies/paper-fig3.toml")).unwrap()
     );
     // No partial files are left behind.
-    assert!(std::fs::read_dir(&dir).unwrap().all(|e| {
-        !e.unwrap()
-            .file_name()
-            .to_string_lossy()
-            .ends_with(".partial")
-    }));
+    assert!(file_names(&dir).iter().all(|n| !n.ends_with(".partial")));
 }
 
 const SMALL_GRID: &str = r#"
@@ -158,16 +143,8 @@ fn run_small_grid(tag: &str, threads: &str) -> (Vec<u8>, Value, PathBuf) {
     let study = dir.join("small.toml");
     std::fs::write(&study, SMALL_GRID).unwrap();
     let out = dir.join("out");
-    hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-            "--threads",
-            threads,
-            "--quiet",
-        ])
+    study_command("map", &study, &out)
+        .args(["--threads", threads])
         .assert()
         .success();
     let csv = std::fs::read(out.join("map.csv")).unwrap();
@@ -193,7 +170,7 @@ fn maps_are_bitwise_identical_for_1_2_and_8_threads() {
 fn grid_summary_matches_the_csv_read_independently() {
     let (_, summary, out) = run_small_grid("summary", "2");
     let csv = out.join("map.csv");
-    let v = python(READ_CSV, &csv);
+    let v = python_json(READ_CSV, &[&csv]);
     assert_eq!(summary["poses"], 21 * 25 * 25);
     assert_eq!(summary["reachable"], v["reachable"]);
     assert!(
@@ -267,47 +244,22 @@ fn an_existing_output_is_kept_unless_forced() {
     let dir = temp_dir("force");
     let out = dir.join("out");
     let study = repo("studies/paper-fig3.toml");
-    let args = [
-        "map",
-        study.to_str().unwrap(),
-        "--output",
-        out.to_str().unwrap(),
-        "--quiet",
-    ];
-    hexamap().args(args).assert().success();
+    let map = || study_command("map", &study, &out);
+    map().assert().success();
     let before = std::fs::read(out.join("map.csv")).unwrap();
-    let failed = hexamap()
-        .args(args)
-        .assert()
-        .code(2)
-        .get_output()
-        .stderr
-        .clone();
+    let failed = map().assert().code(2).get_output().stderr.clone();
     assert!(String::from_utf8(failed).unwrap().contains("--force"));
     assert_eq!(std::fs::read(out.join("map.csv")).unwrap(), before);
-    hexamap().args(args).arg("--force").assert().success();
+    map().arg("--force").assert().success();
 }
 
 #[test]
 fn every_bad_study_gives_its_expected_error() {
-    let dir = repo("tests/data/bad/studies");
     let mut seen = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
+    for (path, expected) in bad_files(&data("bad/studies"), |name| name.ends_with(".toml")) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        if !name.ends_with(".toml") {
-            continue;
-        }
-        let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
         let out = temp_dir(&format!("bad-{name}"));
-        let stderr = hexamap()
-            .args([
-                "map",
-                path.to_str().unwrap(),
-                "--output",
-                out.join("o").to_str().unwrap(),
-                "--quiet",
-            ])
+        let stderr = study_command("map", &path, &out.join("o"))
             .assert()
             .code(2)
             .get_output()
@@ -315,9 +267,8 @@ fn every_bad_study_gives_its_expected_error() {
             .clone();
         let stderr = String::from_utf8(stderr).unwrap();
         assert!(
-            stderr.contains(expected.trim()),
-            "{name}: expected '{}' in:\n{stderr}",
-            expected.trim()
+            stderr.contains(&expected),
+            "{name}: expected '{expected}' in:\n{stderr}"
         );
         assert!(stderr.contains(&name), "{name}: the message names the file");
         assert!(!out.join("o").exists(), "{name}: nothing written");
@@ -351,17 +302,8 @@ fn list_random_and_sobol_studies_run_and_keep_their_poses_in_order() {
         )
         .unwrap();
         let out = dir.join(name);
-        hexamap()
-            .args([
-                "map",
-                study.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
-            .assert()
-            .success();
-        let v = python(READ_CSV, &out.join("map.csv"));
+        study_command("map", &study, &out).assert().success();
+        let v = python_json(READ_CSV, &[&out.join("map.csv")]);
         assert_eq!(v["rows"], rows, "{name}");
         if name == "list" {
             let x: Vec<f64> = v["x"]
@@ -441,16 +383,7 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
     let study = dir.join("long.toml");
     std::fs::write(&study, LONG_GRID).unwrap();
     let reference = dir.join("reference");
-    hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            reference.to_str().unwrap(),
-            "--quiet",
-        ])
-        .assert()
-        .success();
+    study_command("map", &study, &reference).assert().success();
     let want_csv = std::fs::read(reference.join("map.csv")).unwrap();
     let want_summary = std::fs::read(reference.join("summary.json")).unwrap();
 
@@ -468,16 +401,7 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
             !out.join("map.csv").exists(),
             "a stopped run has no complete map"
         );
-        hexamap()
-            .args([
-                "map",
-                study.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
-            .assert()
-            .code(2);
+        study_command("map", &study, &out).assert().code(2);
         // A checkpoint whose next chunk lies outside the run is refused, not trusted.
         let path = out.join(hexamap::map::CHECKPOINT);
         let kept = std::fs::read_to_string(&path).unwrap();
@@ -486,10 +410,8 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
         let end = at + kept[at..].find(|c: char| !c.is_ascii_digit()).unwrap();
         let edited = format!("{}999999{}", &kept[..at], &kept[end..]);
         std::fs::write(&path, edited).unwrap();
-        let refused = hexamap()
-            .args(["map", study.to_str().unwrap(), "--output"])
-            .arg(&out)
-            .args(["--quiet", "--resume"])
+        let refused = study_command("map", &study, &out)
+            .arg("--resume")
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&refused.stderr);
@@ -499,15 +421,8 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
             "{stderr}"
         );
         std::fs::write(&path, kept).unwrap();
-        hexamap()
-            .args([
-                "map",
-                study.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-                "--quiet",
-                "--resume",
-            ])
+        study_command("map", &study, &out)
+            .arg("--resume")
             .assert()
             .success();
     } else {
@@ -533,15 +448,8 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
     child.kill().unwrap();
     let killed = child.wait().unwrap();
     if !killed.success() {
-        hexamap()
-            .args([
-                "map",
-                study.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-                "--quiet",
-                "--resume",
-            ])
+        study_command("map", &study, &out)
+            .arg("--resume")
             .assert()
             .success();
     }
@@ -568,15 +476,8 @@ fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
     child.kill().unwrap();
     let _ = child.wait();
     std::fs::write(&study, format!("{LONG_GRID}\n# edited\n")).unwrap();
-    let err = hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-            "--resume",
-            "--quiet",
-        ])
+    let err = study_command("map", &study, &out)
+        .arg("--resume")
         .assert()
         .code(2)
         .get_output()
@@ -588,15 +489,8 @@ fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
         "{err}"
     );
     let empty = dir.join("empty");
-    let err = hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            empty.to_str().unwrap(),
-            "--resume",
-            "--quiet",
-        ])
+    let err = study_command("map", &study, &empty)
+        .arg("--resume")
         .assert()
         .code(2)
         .get_output()
@@ -622,14 +516,7 @@ fn a_reduced_map_equals_the_unreduced_map_of_the_same_poses_reduced_in_python() 
     );
     for (name, text) in [("reduced", &reduced), ("full", &full)] {
         std::fs::write(dir.join(format!("{name}.toml")), text).unwrap();
-        hexamap()
-            .args([
-                "map",
-                dir.join(format!("{name}.toml")).to_str().unwrap(),
-                "--output",
-                dir.join(name).to_str().unwrap(),
-                "--quiet",
-            ])
+        study_command("map", &dir.join(format!("{name}.toml")), &dir.join(name))
             .assert()
             .success();
     }
@@ -668,7 +555,7 @@ for p, row in enumerate(red):
             problems.append((p, key, row[key], value))
 print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < float(r["reachable_fraction"]) < 1 for r in red), "problems": problems[:10]}))
 "#;
-    let v = crate::common::python_json(script, &[&dir]);
+    let v = python_json(script, &[&dir]);
     assert_eq!(v["positions"], 35);
     assert_eq!(v["rows"], 35 * 27);
     assert!(
@@ -683,12 +570,6 @@ print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < f
         .unwrap()
         .to_string();
     assert_eq!(header, hexamap::io::reduced_map_columns().join(","));
-}
-
-/// Runs a Python script on an output folder (without HDF5 file locks), returning what
-/// it prints as JSON.
-fn python_folder(script: &str, folder: &Path) -> Value {
-    crate::common::python_json(script, &[folder])
 }
 
 /// Reads `map.csv` with Python's csv module and `map.h5` with h5py in the folder given,
@@ -737,17 +618,8 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     let study = dir.join("h5.toml");
     std::fs::write(&study, &text).unwrap();
     let out = dir.join("out");
-    hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .assert()
-        .success();
-    let v = python_folder(CSV_EQUALS_HDF5, &out);
+    study_command("map", &study, &out).assert().success();
+    let v = python_json(CSV_EQUALS_HDF5, &[&out]);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
@@ -803,55 +675,15 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     assert!(std::fs::read(out.join("map.h5")).unwrap() == before);
 }
 
-/// Compares every dataset of two HDF5 maps with h5py (NaN equal to NaN, strings exactly)
-/// and prints the names that differ, the datasets of each and their shapes.
-const SAME_DATASETS: &str = r#"
-import h5py, json, sys
-import numpy as np
-a = h5py.File(sys.argv[1], "r", locking=False)
-b = h5py.File(sys.argv[2], "r", locking=False)
-differ = []
-for name in sorted(set(a) | set(b)):
-    if name not in a or name not in b:
-        differ.append(name)
-        continue
-    x, y = a[name][()], b[name][()]
-    if x.dtype.kind == "f":
-        same = x.shape == y.shape and np.array_equal(x, y, equal_nan=True)
-    else:
-        same = x.shape == y.shape and np.array_equal(x, y)
-    if not same or a[name].chunks != b[name].chunks or a[name].compression != b[name].compression:
-        differ.append(name)
-print(json.dumps({"datasets": len(a), "differ": differ, "rows": int(a["x_mm"].shape[0]),
-    "reachable_count": [int(a.attrs["reachable_count"]), int(b.attrs["reachable_count"])]}))
-"#;
-
-fn same_datasets(a: &Path, b: &Path) {
-    let v = crate::common::python_json(SAME_DATASETS, &[a, b]);
-    assert_eq!(
-        v["datasets"].as_u64().unwrap() as usize,
-        hexamap::io::columns().len(),
-        "{v}"
-    );
-    assert_eq!(v["differ"], serde_json::json!([]), "datasets differ: {v}");
-    assert_eq!(v["reachable_count"][0], v["reachable_count"][1], "{v}");
-}
-
 fn with_formats(study: &str, formats: &str) -> String {
     format!("{study}\n[output]\nformats = {formats}\n")
 }
 
 fn run_map(study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut command = hexamap();
-    command.args([
-        "map",
-        study.to_str().unwrap(),
-        "--output",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    command.args(extra);
-    command.output().unwrap()
+    study_command("map", study, out)
+        .args(extra)
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -898,10 +730,8 @@ fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
     );
     same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
     // Nothing temporary is left.
-    let leftovers: Vec<_> = std::fs::read_dir(&out)
-        .unwrap()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
+    let leftovers: Vec<_> = file_names(&out)
+        .into_iter()
         .filter(|n| n.starts_with('.'))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
@@ -937,16 +767,7 @@ fn shards_merge_into_exactly_the_unsharded_map() {
                 String::from_utf8_lossy(&run.stderr)
             );
         }
-        let merge = hexamap()
-            .args([
-                "merge",
-                study.to_str().unwrap(),
-                "--output",
-                out.to_str().unwrap(),
-                "--quiet",
-            ])
-            .output()
-            .unwrap();
+        let merge = study_command("merge", &study, &out).output().unwrap();
         assert!(
             merge.status.success(),
             "{}",
@@ -1014,7 +835,7 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let v = python_folder(CSV_EQUALS_HDF5, &out);
+    let v = python_json(CSV_EQUALS_HDF5, &[&out]);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
@@ -1161,7 +982,7 @@ fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
         stderr.contains("warning: no pose of this study is reachable"),
         "{stderr}"
     );
-    let v = python(READ_CSV, &out.join("map.csv"));
+    let v = python_json(READ_CSV, &[&out.join("map.csv")]);
     assert_eq!(v["rows"], 21 * 3 * 3);
     assert_eq!(v["reachable"], 0);
     let _ = std::fs::remove_dir_all(&dir);
@@ -1256,7 +1077,7 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
             "{}",
             String::from_utf8_lossy(&run.stderr)
         );
-        let v = crate::common::python_json(COMPARE_VARIANT, &[&full, &out]);
+        let v = python_json(COMPARE_VARIANT, &[&full, &out]);
         assert_eq!(v["mismatch"], serde_json::json!([]), "{tag}: {v}");
         assert_eq!(v["rows"], 21 * 25 * 25);
         let size = |folder: &Path, name: &str| std::fs::metadata(folder.join(name)).unwrap().len();
@@ -1421,20 +1242,11 @@ fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let files = |folder: &Path| {
-        let mut names: Vec<String> = std::fs::read_dir(folder)
-            .unwrap()
-            .flatten()
-            .map(|e| e.file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    };
     let parts = ["map-001.csv", "map-002.csv", "map-003.csv"];
     assert!(
-        files(&reference).iter().any(|f| f == parts[2]),
+        file_names(&reference).iter().any(|f| f == parts[2]),
         "{:?}",
-        files(&reference)
+        file_names(&reference)
     );
     let mut kills = 0;
     for calls in ["rename,renameat,renameat2", "unlink,unlinkat"] {
@@ -1458,7 +1270,7 @@ fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
                 "{calls} #{n}: resume failed: {}",
                 String::from_utf8_lossy(&resumed.stderr)
             );
-            assert_eq!(files(&out), files(&reference), "{calls} #{n}");
+            assert_eq!(file_names(&out), file_names(&reference), "{calls} #{n}");
             for name in parts.iter().chain(&["summary.json"]) {
                 assert!(
                     std::fs::read(out.join(name)).unwrap()
@@ -1611,7 +1423,7 @@ fn grid_and_path_coordinates_are_written_as_the_round_values_they_stand_for() {
             "{}",
             String::from_utf8_lossy(&run.stderr)
         );
-        let v = crate::common::python_json(
+        let v = python_json(
             r#"
 import csv, json, sys, h5py
 with open(sys.argv[1], newline="") as f:

@@ -4,7 +4,7 @@
 //! nothing finished: a run stopped by a full disk resumes to the uninterrupted map.
 //! Without root the tmpfs tests print "skipped: needs root to mount tmpfs" and pass.
 
-use crate::common::{Tmpfs, hexamap};
+use crate::common::{Tmpfs, file_names, same_datasets, study_command, write_file};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -70,47 +70,18 @@ fn with_formats(study: &str, formats: &str, deflate_level: u32) -> String {
     format!("{study}\n[output]\nformats = {formats}\ndeflate_level = {deflate_level}\n")
 }
 
-/// Writes `text` as a study file in `dir`.
-fn study_file(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn map_args<'a>(study: &'a Path, out: &'a Path) -> Vec<&'a str> {
-    vec![
-        "map",
-        study.to_str().unwrap(),
-        "--output",
-        out.to_str().unwrap(),
-        "--quiet",
-        // These tests list the output folder; pictures are tested in tests/it/plot.rs.
-        "--no-plots",
-    ]
+/// `hexamap map` of `study` into `out`, quiet and without pictures: these tests list the
+/// output folder; pictures are tested in tests/it/plot.rs.
+fn map(study: &Path, out: &Path) -> assert_cmd::Command {
+    let mut command = study_command("map", study, out);
+    command.arg("--no-plots");
+    command
 }
 
 /// Runs `hexamap map` expecting failure (exit code 2); returns its stderr.
 fn map_fails(study: &Path, out: &Path) -> String {
-    let out = hexamap()
-        .args(map_args(study, out))
-        .assert()
-        .code(2)
-        .get_output()
-        .stderr
-        .clone();
+    let out = map(study, out).assert().code(2).get_output().stderr.clone();
     String::from_utf8(out).unwrap()
-}
-
-/// The names in a folder, sorted (empty when it does not exist).
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = match std::fs::read_dir(dir) {
-        Ok(entries) => entries
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect(),
-        Err(_) => Vec::new(),
-    };
-    names.sort();
-    names
 }
 
 /// The whole number right after `before` in `text`.
@@ -131,7 +102,7 @@ fn number_after(text: &str, before: &str) -> u64 {
 /// The uninterrupted map of `study`, on an ordinary disk: (map.csv, summary.json).
 fn reference(dir: &Path, study: &Path) -> (Vec<u8>, Vec<u8>) {
     let out = dir.join("reference");
-    hexamap().args(map_args(study, &out)).assert().success();
+    map(study, &out).assert().success();
     (
         std::fs::read(out.join("map.csv")).unwrap(),
         std::fs::read(out.join("summary.json")).unwrap(),
@@ -144,7 +115,7 @@ fn a_study_too_big_for_the_disk_is_refused_with_the_figures_and_writes_nothing()
         return;
     };
     let dir = temp_dir("small");
-    let study = study_file(&dir, "grid.toml", GRID);
+    let study = write_file(&dir, "grid.toml", GRID);
     let (csv, _) = reference(&dir, &study);
     let available_mb = disk.available() / 1_000_000;
     // Into a new folder on the small disk, and into the disk's (existing) root.
@@ -167,7 +138,7 @@ fn a_study_too_big_for_the_disk_is_refused_with_the_figures_and_writes_nothing()
         }
         assert!(!err.contains("panicked"), "{err}");
         // Nothing written: no folder, no map, no partial file, no summary, no checkpoint.
-        assert_eq!(names(&disk.path), Vec::<String>::new(), "{err}");
+        assert_eq!(file_names(&disk.path), Vec::<String>::new(), "{err}");
     }
 }
 
@@ -179,7 +150,7 @@ fn the_figures_of_a_refusal_are_not_rounded_down_to_0_mb() {
     };
     let dir = temp_dir("tiny");
     let line = "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -100\nto = 100\nsteps = 1500\n";
-    let study = study_file(&dir, "line.toml", line);
+    let study = write_file(&dir, "line.toml", line);
     let err = map_fails(&study, &disk.path.join("out"));
     assert!(err.contains("needs about"), "{err}");
     assert!(!err.contains(" 0 MB"), "{err}");
@@ -193,16 +164,16 @@ fn the_up_front_check_counts_the_hdf5_map_too() {
         return;
     };
     let dir = temp_dir("h5small");
-    let csv_only = study_file(&dir, "csv.toml", &with_formats(GRID, "[\"csv\"]", 0));
+    let csv_only = write_file(&dir, "csv.toml", with_formats(GRID, "[\"csv\"]", 0));
     // The CSV alone fits: the check lets it through.
     let out = disk.path.join("csv");
-    hexamap().args(map_args(&csv_only, &out)).assert().success();
+    map(&csv_only, &out).assert().success();
     std::fs::remove_dir_all(&out).unwrap();
     for (name, formats) in [("both", "[\"csv\", \"hdf5\"]"), ("h5", "[\"hdf5\"]")] {
-        let study = study_file(
+        let study = write_file(
             &dir,
             &format!("{name}.toml"),
-            &with_formats(GRID, formats, 0),
+            with_formats(GRID, formats, 0),
         );
         let out = disk.path.join(name);
         let err = map_fails(&study, &out);
@@ -216,7 +187,7 @@ fn the_up_front_check_counts_the_hdf5_map_too() {
             "{name}: {needed_mb} MB counts map.h5: {err}"
         );
         assert_eq!(
-            names(&disk.path),
+            file_names(&disk.path),
             Vec::<String>::new(),
             "{name}: nothing written: {err}"
         );
@@ -233,7 +204,11 @@ struct Running {
 impl Running {
     fn start(study: &Path, out: &Path, stderr: PathBuf, extra: &[&str]) -> Running {
         let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"))
-            .args(map_args(study, out))
+            .arg("map")
+            .arg(study)
+            .arg("--output")
+            .arg(out)
+            .args(["--quiet", "--no-plots"])
             .args(["--threads", "1"])
             .args(extra)
             .stderr(std::fs::File::create(&stderr).unwrap())
@@ -320,7 +295,7 @@ fn a_disk_that_fills_during_the_run_gives_a_clear_error_and_resume_completes_the
         return;
     };
     let dir = temp_dir("fills");
-    let study = study_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let study = write_file(&dir, "reduced.toml", SLOW_REDUCED);
     let (want_csv, want_summary) = reference(&dir, &study);
     assert!(want_csv.len() < 8_000_000, "the map fits the disk twice");
     let out = disk.path.join("out");
@@ -363,7 +338,7 @@ fn a_disk_that_fills_during_the_run_gives_a_clear_error_and_resume_completes_the
         std::fs::read(out.join("summary.json")).unwrap(),
         want_summary
     );
-    assert_eq!(names(&out), ["map.csv", "study.toml", "summary.json"]);
+    assert_eq!(file_names(&out), ["map.csv", "study.toml", "summary.json"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -375,7 +350,7 @@ fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
         return;
     };
     let dir = temp_dir("early");
-    let study = study_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let study = write_file(&dir, "reduced.toml", SLOW_REDUCED);
     let (want_csv, want_summary) = reference(&dir, &study);
     let out = disk.path.join("out");
     let partial = out.join(".map.csv.partial");
@@ -396,14 +371,9 @@ fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
     std::fs::remove_file(disk.path.join("filler")).unwrap();
     if checkpoint_chunk(&out).is_some() {
         // A slow machine reached the first checkpoint: resume from it.
-        hexamap()
-            .args(map_args(&study, &out))
-            .arg("--resume")
-            .assert()
-            .success();
+        map(&study, &out).arg("--resume").assert().success();
     } else {
-        let refused = hexamap()
-            .args(map_args(&study, &out))
+        let refused = map(&study, &out)
             .arg("--resume")
             .assert()
             .code(2)
@@ -412,7 +382,7 @@ fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
             .clone();
         let refused = String::from_utf8(refused).unwrap();
         assert!(refused.contains("run without --resume"), "{refused}");
-        hexamap().args(map_args(&study, &out)).assert().success();
+        map(&study, &out).assert().success();
     }
     assert!(
         std::fs::read(out.join("map.csv")).unwrap() == want_csv,
@@ -432,7 +402,7 @@ fn a_disk_full_error_gives_its_cause_once_and_says_how_to_continue() {
         return;
     };
     let dir = temp_dir("message");
-    let study = study_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let study = write_file(&dir, "reduced.toml", SLOW_REDUCED);
     let out = disk.path.join("out");
     let (status, err) = fill_the_disk_during_a_run(&disk, &dir, &study, &out);
     assert_eq!(status.code(), Some(2), "{err}");
@@ -476,7 +446,7 @@ fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
         return;
     };
     let dir = temp_dir("fills-h5");
-    let study = study_file(&dir, "h5.toml", SLOW_HDF5);
+    let study = write_file(&dir, "h5.toml", SLOW_HDF5);
     let out = disk.path.join("out");
     // The HDF5 map is written as segments (`.map.h5.segment-*`) joined at the end.
     let written = |out: &Path| -> u64 {
@@ -510,36 +480,10 @@ fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
     assert_eq!(err.matches("No space left").count(), 1, "{err}");
     // Space freed: --resume finishes the map, with the datasets of an uninterrupted run.
     std::fs::remove_file(disk.path.join("filler")).unwrap();
-    hexamap()
-        .args(map_args(&study, &out))
-        .arg("--resume")
-        .assert()
-        .success();
+    map(&study, &out).arg("--resume").assert().success();
     let reference = dir.join("reference");
-    hexamap()
-        .args(map_args(&study, &reference))
-        .assert()
-        .success();
-    let compare = std::process::Command::new("python3")
-        .env("HDF5_USE_FILE_LOCKING", "FALSE")
-        .args([
-            "-c",
-            "import h5py, numpy as np, sys\na, b = (h5py.File(p, 'r') for p in sys.argv[1:])\nbad = [n for n in a if not np.array_equal(a[n][()], b[n][()], equal_nan=a[n].dtype.kind == 'f')]\nprint(len(a), bad)",
-        ])
-        .arg(out.join("map.h5"))
-        .arg(reference.join("map.h5"))
-        .output()
-        .unwrap();
-    let printed = String::from_utf8_lossy(&compare.stdout);
-    assert!(
-        compare.status.success(),
-        "{}",
-        String::from_utf8_lossy(&compare.stderr)
-    );
-    assert!(
-        printed.trim_end().ends_with("[]"),
-        "datasets differ after resume: {printed}"
-    );
+    map(&study, &reference).assert().success();
+    same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
 }
 
 #[test]
@@ -554,10 +498,10 @@ fn an_unwritable_output_folder_gives_a_clear_error_naming_it() {
         ("both", "[\"csv\", \"hdf5\"]"),
         ("h5", "[\"hdf5\"]"),
     ] {
-        let study = study_file(
+        let study = write_file(
             &dir,
             &format!("{name}.toml"),
-            &with_formats(GRID, formats, 1),
+            with_formats(GRID, formats, 1),
         );
         // The read-only root itself, and a folder to be created in it.
         for out in [disk.path.clone(), disk.path.join("out")] {
@@ -568,7 +512,11 @@ fn an_unwritable_output_folder_gives_a_clear_error_naming_it() {
             );
             assert!(err.contains("Read-only file system"), "{name}: {err}");
             assert!(!err.contains("panicked"), "{name}: {err}");
-            assert_eq!(names(&disk.path), Vec::<String>::new(), "{name}: {err}");
+            assert_eq!(
+                file_names(&disk.path),
+                Vec::<String>::new(),
+                "{name}: {err}"
+            );
         }
     }
 }
@@ -577,13 +525,13 @@ fn an_unwritable_output_folder_gives_a_clear_error_naming_it() {
 #[test]
 fn an_existing_hdf5_map_is_kept_unless_forced() {
     let dir = temp_dir("force-h5");
-    let study = study_file(
+    let study = write_file(
         &dir,
         "both.toml",
-        &with_formats(GRID, "[\"csv\", \"hdf5\"]", 1),
+        with_formats(GRID, "[\"csv\", \"hdf5\"]", 1),
     );
     let out = dir.join("out");
-    hexamap().args(map_args(&study, &out)).assert().success();
+    map(&study, &out).assert().success();
     let files = ["map.csv", "map.h5", "summary.json", "study.toml"];
     let before: Vec<Vec<u8>> = files
         .iter()
@@ -598,13 +546,9 @@ fn an_existing_hdf5_map_is_kept_unless_forced() {
         );
     }
     assert_eq!(
-        names(&out),
+        file_names(&out),
         ["map.csv", "map.h5", "study.toml", "summary.json"]
     );
-    hexamap()
-        .args(map_args(&study, &out))
-        .arg("--force")
-        .assert()
-        .success();
+    map(&study, &out).arg("--force").assert().success();
     let _ = std::fs::remove_dir_all(&dir);
 }

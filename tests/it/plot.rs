@@ -102,14 +102,8 @@ fn run(dir: &Path, command: &str, formats: &str, extra: &[&str]) -> std::path::P
     let study = dir.join("study.toml");
     std::fs::write(&study, SMALL_SLICE.replace("FORMATS", formats)).unwrap();
     let out = dir.join("out");
-    crate::common::hexamap()
-        .args([
-            command,
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-        ])
-        .args(["--quiet", "--force"])
+    crate::common::study_command(command, &study, &out)
+        .arg("--force")
         .args(extra)
         .assert()
         .success();
@@ -273,28 +267,15 @@ fn svg_output_parses_as_xml_of_the_requested_size() {
         .assert()
         .success();
     // An independent reader: Python's XML parser.
-    let script = "import sys, xml.etree.ElementTree as E\n\
-                  r = E.parse(sys.argv[1]).getroot()\n\
-                  print(r.tag, r.get('width'), r.get('height'), len(list(r.iter())))";
-    let output = std::process::Command::new("python3")
-        .args(["-c", script, svg.to_str().unwrap()])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    let text = String::from_utf8(output.stdout).unwrap();
-    let fields: Vec<&str> = text.split_whitespace().collect();
+    let root = crate::common::svg_root(&svg);
     assert_eq!(
-        &fields[..3],
-        ["{http://www.w3.org/2000/svg}svg", "640", "480"]
+        (root.tag.as_str(), root.width, root.height),
+        ("{http://www.w3.org/2000/svg}svg", 640, 480)
     );
-    let elements: usize = fields[3].parse().unwrap();
     assert!(
-        elements > 29 * 39,
-        "{elements} elements: fewer than the cells"
+        root.elements > 29 * 39,
+        "{} elements: fewer than the cells",
+        root.elements
     );
 }
 
@@ -438,14 +419,8 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
     let study = dir.join("box.toml");
     std::fs::write(&study, SMALL_BOX.replace("ORIENTATIONS", "")).unwrap();
     let out = dir.join("out");
-    crate::common::hexamap()
-        .args([
-            "map",
-            study.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-        ])
-        .args(["--quiet", "--no-plots"])
+    crate::common::study_command("map", &study, &out)
+        .arg("--no-plots")
         .assert()
         .success();
     // Reachable cells per y value, read from the CSV independently of the plot reader.
@@ -506,14 +481,7 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
         "[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [-10, 10, 3]";
     std::fs::write(&reduced, SMALL_BOX.replace("ORIENTATIONS", orientations)).unwrap();
     let out = dir.join("reduced");
-    crate::common::hexamap()
-        .args([
-            "map",
-            reduced.to_str().unwrap(),
-            "--output",
-            out.to_str().unwrap(),
-        ])
-        .arg("--quiet")
+    crate::common::study_command("map", &reduced, &out)
         .assert()
         .success();
     let (w, h, _) = decode_png(&out.join("in_band_fraction-x-z.png"));

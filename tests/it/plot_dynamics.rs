@@ -35,24 +35,16 @@ fn series_csv(dir: &Path, name: &str, to: &str, samples: usize) -> PathBuf {
 
 /// Every column `name` of the CSV as Python's csv module reads it: None for empty cells.
 fn python_columns(path: &Path, names: &[String]) -> Vec<Vec<Option<f64>>> {
-    let out = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(
-            "import csv, json, sys\n\
-             rows = list(csv.DictReader(open(sys.argv[1])))\n\
-             names = sys.argv[2:]\n\
-             print(json.dumps([[float(r[n]) if r[n] != '' else None for r in rows] for n in names]))",
-        )
-        .arg(path)
-        .args(names)
-        .output()
-        .expect("python3");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let mut args = vec![path.as_os_str()];
+    args.extend(names.iter().map(std::ffi::OsStr::new));
+    let columns = crate::common::python_json(
+        "import csv, json, sys\n\
+         rows = list(csv.DictReader(open(sys.argv[1])))\n\
+         names = sys.argv[2:]\n\
+         print(json.dumps([[float(r[n]) if r[n] != '' else None for r in rows] for n in names]))",
+        &args,
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    serde_json::from_value(columns).unwrap()
 }
 
 /// The points of some runs, flattened, and the x values where a run ends early.
@@ -177,35 +169,11 @@ fn pictures_are_valid_png_and_svg_of_the_requested_size() {
         .iter()
         .map(|f| {
             if f.extension().unwrap() == "png" {
-                let decoder =
-                    png::Decoder::new(std::io::BufReader::new(std::fs::File::open(f).unwrap()));
-                let mut reader = decoder.read_info().expect("a PNG header");
-                let mut buffer = vec![0; reader.output_buffer_size()];
-                let info = reader.next_frame(&mut buffer).expect("PNG data");
-                (info.width, info.height)
+                crate::common::png_size(f)
             } else {
-                let out = std::process::Command::new("python3")
-                    .arg("-c")
-                    .arg(
-                        "import sys, xml.etree.ElementTree as ET\n\
-                         r = ET.parse(sys.argv[1]).getroot()\n\
-                         assert r.tag.endswith('svg')\n\
-                         print(r.get('width'), r.get('height'))",
-                    )
-                    .arg(f)
-                    .output()
-                    .unwrap();
-                assert!(
-                    out.status.success(),
-                    "{}",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-                let text = String::from_utf8(out.stdout).unwrap();
-                let v: Vec<u32> = text
-                    .split_whitespace()
-                    .map(|s| s.parse().unwrap())
-                    .collect();
-                (v[0], v[1])
+                let root = crate::common::svg_root(f);
+                assert!(root.tag.ends_with("svg"), "{}", root.tag);
+                (root.width, root.height)
             }
         })
         .collect();

@@ -1,6 +1,7 @@
 //! The paper's Fig. 3 pictures: the drawn robot and force ellipsoids against independent
 //! formulations, and the pictures of the path study.
 
+use crate::common::png_size;
 use hexamap::jacobian::jacobians;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::MetricSettings;
@@ -136,45 +137,16 @@ fn outline_bounds_and_touches_the_projected_ellipsoid() {
     }
 }
 
-/// Decodes a PNG file into (width, height).
-fn png_size(path: &std::path::Path) -> (u32, u32) {
-    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let decoder = png::Decoder::new(std::io::BufReader::new(file));
-    let mut reader = decoder.read_info().expect("a valid PNG header");
-    let mut buffer = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buffer).expect("valid PNG data");
-    (info.width, info.height)
-}
-
 /// The SVG's root width and height, parsed by Python's XML parser.
 fn svg_size(path: &std::path::Path) -> (u32, u32) {
-    let out = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(
-            "import sys, xml.etree.ElementTree as ET\n\
-             r = ET.parse(sys.argv[1]).getroot()\n\
-             assert r.tag.endswith('svg'), r.tag\n\
-             print(r.get('width'), r.get('height'), len(list(r.iter())))",
-        )
-        .arg(path)
-        .output()
-        .expect("python3");
+    let root = crate::common::svg_root(path);
+    assert!(root.tag.ends_with("svg"), "{}", root.tag);
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let v: Vec<u32> = text
-        .split_whitespace()
-        .map(|s| s.parse().unwrap())
-        .collect();
-    assert!(
-        v[2] > 50,
+        root.elements > 50,
         "an SVG with almost nothing in it: {} elements",
-        v[2]
+        root.elements
     );
-    (v[0], v[1])
+    (root.width, root.height)
 }
 
 fn fig3_data() -> hexamap::plot::figure3::Figure3Data {

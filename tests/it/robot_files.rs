@@ -1,6 +1,7 @@
 //! Robot files: the good ones load to the robots they describe, `to_toml` round-trips,
 //! and every bad one gives the error its `.expected` file names.
 
+use crate::common::{bad_files, data, fresh_dir};
 use hexamap::home::home_pose;
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::robot::file::{RobotError, from_table, load, parse_str, source_table, table_keys};
@@ -9,13 +10,7 @@ use hexamap::robot::presets::{PRESET_NAMES, paper_geometry, preset, stewartjs_ho
 use hexamap::robot::show::{describe, parametric_toml, to_toml};
 use hexamap::robot::{CHAINS, Limits, Robot, Vec3, WorkingMode};
 use hexamap::units::{deg, mm, to_deg};
-use std::path::{Path, PathBuf};
-
-fn data(dir: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(dir)
-}
+use std::path::Path;
 
 fn load_path(path: &Path) -> Result<Robot, RobotError> {
     load(path.to_str().expect("test paths are UTF-8"))
@@ -328,21 +323,16 @@ fn stewartjs_home_pose_is_reachable_in_its_mode() {
 
 #[test]
 fn every_bad_file_gives_its_expected_error() {
-    let dir = data("bad");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("tests/data/bad exists")
-        .map(|e| e.expect("readable entry").path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let files = bad_files(&data("bad"), |name| name.ends_with(".toml"));
     assert!(files.len() >= 15, "only {} bad files", files.len());
     let mut failures = Vec::new();
-    for path in &files {
-        let expected_path = path.with_extension("expected");
-        let expected = std::fs::read_to_string(&expected_path)
-            .unwrap_or_else(|_| panic!("{} has no .expected file", path.display()));
-        let expected = expected.trim();
-        assert!(!expected.is_empty(), "{} is empty", expected_path.display());
+    for (path, expected) in &files {
+        let expected = expected.as_str();
+        assert!(
+            !expected.is_empty(),
+            "{}: its .expected is empty",
+            path.display()
+        );
         match load_path(path) {
             Ok(_) => failures.push(format!(
                 "{}: loaded, expected an error with `{expected}`",
@@ -431,8 +421,7 @@ fn a_missing_file_is_not_found() {
 
 #[test]
 fn a_non_utf8_file_is_unreadable_not_a_panic() {
-    let path =
-        std::env::temp_dir().join(format!("hexamap-robot-files-{}.toml", std::process::id()));
+    let path = fresh_dir("robot-files", "non-utf8").join("robot.toml");
     std::fs::write(&path, [0xff, 0xfe, b'a']).unwrap();
     let result = load_path(&path);
     let _ = std::fs::remove_file(&path);

@@ -2,6 +2,7 @@
 //! pose lists with every bad file of tests/data/bad/list-*.csv, and every constructor
 //! error.
 
+use crate::common::{Rng, bad_files, data, fresh_dir};
 use hexamap::kinematics::pose::Pose;
 use hexamap::robot::Vec3;
 use hexamap::sampling::{
@@ -10,12 +11,6 @@ use hexamap::sampling::{
 };
 use hexamap::units::{deg, mm};
 use std::path::PathBuf;
-
-fn data(kind: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(kind)
-}
 
 fn axis(name: &str, from: f64, to: f64, spacing: Spacing) -> AxisRange {
     AxisRange::named(name, from, to, spacing).unwrap()
@@ -167,19 +162,6 @@ fn a_six_axis_grid_covers_every_combination() {
 // ---------------------------------------------------------------------------------------
 // Random box
 
-/// The reference sequential SplitMix64 (Vigna's splitmix64.c).
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-}
-
 const LO: [f64; 6] = [-0.05, -0.04, -0.5, -0.2, -0.1, -0.3];
 const HI: [f64; 6] = [0.05, 0.06, -0.4, 0.2, 0.1, 0.3];
 
@@ -187,12 +169,13 @@ const HI: [f64; 6] = [0.05, 0.06, -0.4, 0.2, 0.1, 0.3];
 fn random_access_equals_sequential_generation() {
     let seed = 0xDEC0DE;
     let sampler = RandomBox::new(LO, HI, 1000, seed).unwrap();
-    let mut rng = SplitMix64(seed);
+    // The reference sequential SplitMix64 (Vigna's splitmix64.c).
+    let mut rng = Rng::new(seed);
     let sequential: Vec<[f64; 6]> = (0..1000)
         .map(|_| {
             let mut c = [0.0; 6];
             for k in 0..6 {
-                let u = (rng.next() >> 11) as f64 / (1u64 << 53) as f64;
+                let u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
                 c[k] = LO[k] + u * (HI[k] - LO[k]);
             }
             c
@@ -525,9 +508,7 @@ fn two_point_path_is_its_ends() {
 // Pose lists
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sampling");
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(format!("{}-{name}", std::process::id()))
+    fresh_dir("sampling", name).join(name)
 }
 
 #[test]
@@ -588,24 +569,17 @@ fn pose_list_columns_in_any_order_with_extras_comments_and_bom() {
 
 #[test]
 fn every_bad_pose_list_gives_its_expected_error() {
-    let dir = data("bad");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("tests/data/bad exists")
-        .map(|e| e.expect("readable entry").path())
-        .filter(|p| {
-            let name = p.file_name().unwrap().to_string_lossy();
-            name.starts_with("list-") && name.ends_with(".csv")
-        })
-        .collect();
-    files.sort();
+    let pose_lists = |name: &str| name.starts_with("list-") && name.ends_with(".csv");
+    let files = bad_files(&data("bad"), pose_lists);
     assert!(files.len() >= 10, "only {} bad pose lists", files.len());
     let mut failures = Vec::new();
-    for path in &files {
-        let expected_path = path.with_extension("expected");
-        let expected = std::fs::read_to_string(&expected_path)
-            .unwrap_or_else(|_| panic!("{} has no .expected file", path.display()));
-        let expected = expected.trim();
-        assert!(!expected.is_empty(), "{} is empty", expected_path.display());
+    for (path, expected) in &files {
+        let expected = expected.as_str();
+        assert!(
+            !expected.is_empty(),
+            "{}: its .expected is empty",
+            path.display()
+        );
         match PoseList::from_csv(path) {
             Ok(_) => failures.push(format!(
                 "{}: loaded, expected an error with `{expected}`",

@@ -10,10 +10,7 @@ use hexamap::units::{deg, mm};
 use std::path::{Path, PathBuf};
 
 fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hexamap-study-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::common::fresh_dir("study", tag)
 }
 
 fn good_robot(name: &str) -> String {
