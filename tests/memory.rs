@@ -18,13 +18,7 @@ fn children_peak_mb() -> f64 {
 }
 
 fn study(steps: u32) -> String {
-    format!(
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n\
-         [[sampler.axis]]\ncoordinate = \"z\"\nfrom = -700\nto = -300\nsteps = {steps}\n\
-         [[sampler.axis]]\ncoordinate = \"y\"\nfrom = -250\nto = 250\nsteps = 60\n\
-         [[sampler.axis]]\ncoordinate = \"x\"\nfrom = -250\nto = 250\nsteps = 60\n\
-         [output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 0\n"
-    )
+    common::study_template("memory-grid", &[("steps", steps.to_string().as_str())])
 }
 
 #[test]

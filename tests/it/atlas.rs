@@ -3,7 +3,9 @@
 //! invented), boundary points on |K| = ρ or on the named actuator limit, and
 //! thread-count determinism.
 
-use crate::common::{hexamap, read_csv, repo, study_command, write_file};
+use crate::common::{
+    hexamap, read_csv, repo, study_command, study_template, study_text, write_file,
+};
 
 use hexamap::kinematics::{Pose, solve_chains};
 use hexamap::metrics::{MetricSettings, evaluate};
@@ -132,26 +134,6 @@ fn the_fig3_crossing_is_refined_and_matches_hexamap_pose() {
     }
 }
 
-const XZ_SLICE: &str = r#"version = 1
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -1000
-to = -200
-step = STEP
-[[sampler.axis]]
-coordinate = "x"
-from = -600
-to = 600
-step = STEP
-[atlas]
-tolerance_mm = TOL
-"#;
-
 #[test]
 fn a_coarse_and_a_fine_grid_find_the_same_surfaces() {
     let dir = temp_dir("surfaces");
@@ -159,7 +141,7 @@ fn a_coarse_and_a_fine_grid_find_the_same_surfaces() {
         write_study(
             &dir,
             name,
-            &XZ_SLICE.replace("STEP", step).replace("TOL", tol),
+            &study_template("xz-slice", &[("step", step), ("tolerance_mm", tol)]),
         )
     };
     let (coarse, _) = atlas(&study("coarse", "40", "1e-3"), &dir.join("coarse"), &[]);
@@ -329,13 +311,10 @@ fn boundary_points_sit_on_the_named_limit() {
     let study = write_study(
         &dir,
         "limited",
-        &XZ_SLICE
-            .replace("STEP", "20")
-            .replace("TOL", "1e-6")
-            .replace(
-                "[sampler]",
-                "[robot.set]\nlimits.theta_deg = [0, 90]\n[sampler]",
-            ),
+        &study_template("xz-slice", &[("step", "20"), ("tolerance_mm", "1e-6")]).replace(
+            "[sampler]",
+            "[robot.set]\nlimits.theta_deg = [0, 90]\n[sampler]",
+        ),
     );
     let (rows, summary) = atlas(&study, &dir.join("limited"), &[]);
     let mut limited = robot.clone();
@@ -404,11 +383,7 @@ fn an_existing_atlas_is_kept_without_force() {
     );
     // A random sampler has no edges.
     let dir = temp_dir("random");
-    let random = write_study(
-        &dir,
-        "random",
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"random\"\nlow = [0,0,-400,0,0,0]\nhigh = [10,10,-390,0,0,0]\ncount = 5\nseed = 1\n",
-    );
+    let random = write_study(&dir, "random", &study_text("atlas-random"));
     let stderr = hexamap()
         .args(["atlas", random.to_str().unwrap(), "--output"])
         .arg(dir.join("o"))
@@ -427,9 +402,7 @@ fn an_existing_atlas_is_kept_without_force() {
 #[test]
 fn a_six_dimensional_grid_refines_every_sign_change_on_every_axis() {
     let dir = temp_dir("6d");
-    let mut text = String::from(
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n",
-    );
+    let mut text = study_text("grid-origin");
     for (axis, from, to, steps) in [
         ("x", 150, 210, 4),
         ("y", -20, 20, 3),

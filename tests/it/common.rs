@@ -228,6 +228,27 @@ pub fn data(path: &str) -> std::path::PathBuf {
     repo("tests/data").join(path)
 }
 
+/// The text of the study file `tests/data/studies/<name>.toml`.
+pub fn study_text(name: &str) -> String {
+    let path = data(&format!("studies/{name}.toml"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The study `tests/data/studies/<name>.toml` with every `{key}` of `values` replaced by
+/// its value; each placeholder must be in the file.
+pub fn study_template(name: &str, values: &[(&str, &str)]) -> String {
+    let mut text = study_text(name);
+    for (key, value) in values {
+        let placeholder = format!("{{{key}}}");
+        assert!(
+            text.contains(&placeholder),
+            "{name}.toml has no {placeholder}"
+        );
+        text = text.replace(&placeholder, value);
+    }
+    text
+}
+
 /// The files of the bad corpus in `dir` whose names `keep` accepts, sorted, each with
 /// the message its `.expected` file names (trimmed; a test that needs one checks that it
 /// is not empty).

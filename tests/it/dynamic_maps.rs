@@ -5,6 +5,7 @@
 
 use crate::common::{
     Rng, fresh_dir, max_abs, python_json, random_pose, reachable_poses, repo, study_command,
+    study_text,
 };
 use hexamap::dynamic_map::{DynamicSettings, accel_response};
 use hexamap::dynamics::{DynamicsData, Twist, newton_euler, newton_euler_in};
@@ -336,9 +337,7 @@ fn reduced_rows_take_the_worst_orientation() {
 
 /// A small dynamic study: a path crossing the workspace boundary, per pose.
 fn write_study(dir: &Path, extra: &str) -> std::path::PathBuf {
-    let text = format!(
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"path\"\nfrom = [-500, -100, -450, 0, 0, 0]\nto = [500, 150, -400, 10, -5, 20]\npoints = 9000\n[dynamics]\nmetrics = [\"tau_accel_max\", \"tau_hold\", \"tau_hold_max\"]\naccel_mps2 = 9.0\n{extra}"
-    );
+    let text = format!("{}{extra}", study_text("dynamic-path"));
     let path = dir.join("study.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -463,11 +462,7 @@ fn dynamic_maps_do_not_depend_on_the_thread_count() {
     let dir = fresh_dir("dynamic-maps", "threads");
     let study = write_study(&dir, "[output]\nformats = [\"csv\"]\n");
     let reduced = dir.join("reduced.toml");
-    std::fs::write(
-        &reduced,
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -400\nto = 400\nsteps = 150\n[orientations]\nroll = [-10, 10, 3]\nyaw = [-20, 20, 3]\n[dynamics]\nmetrics = [\"tau_accel_max\", \"tau_hold_max\"]\naccel_mps2 = 5.0\nangular_accel_degps2 = 500.0\n[output]\nformats = [\"csv\"]\n",
-    )
-    .unwrap();
+    std::fs::write(&reduced, study_text("dynamic-reduced-threads")).unwrap();
     for (name, study) in [("pose", &study), ("reduced", &reduced)] {
         let maps: Vec<String> = [1, 2, 3]
             .iter()
@@ -576,11 +571,7 @@ fn column_extremes(csv: &Path, column: &str) -> ((f64, u64), (f64, u64)) {
 fn the_summary_gives_the_torque_extremes_of_the_map() {
     let dir = fresh_dir("dynamic-maps", "summary");
     let reduced = dir.join("reduced.toml");
-    std::fs::write(
-        &reduced,
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -400\nto = 400\nsteps = 60\n[orientations]\nroll = [-10, 10, 3]\n[dynamics]\nmetrics = [\"tau_accel_max\", \"tau_hold_max\"]\naccel_mps2 = 5.0\n[output]\nformats = [\"csv\"]\n",
-    )
-    .unwrap();
+    std::fs::write(&reduced, study_text("dynamic-reduced-summary")).unwrap();
     let cases = [
         (
             repo("studies/paper-dynamic-map.toml"),

@@ -3,67 +3,27 @@
 //! Newton-Euler call, the power balance from the written series, unreachable stretches
 //! reported with their times, and study errors that name the field and the fix.
 
-use crate::common::{file_names, fresh_dir, hexamap, python_json, repo, write_file};
+use crate::common::{
+    file_names, fresh_dir, hexamap, python_json, repo, study_template, study_text, write_file,
+};
 use hexamap::dynamics::study::DynamicsStudy;
 use hexamap::dynamics::{newton_euler, virtual_work};
 use hexamap::kinematics::solve_chains;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// Writes `text` as `study.toml` in a fresh folder whose output is `out/` beside it.
+/// Writes `text` as `study.toml` in a fresh folder, its `{output}` replaced by the folder
+/// `out/` beside it.
 fn study_file(tag: &str, text: &str) -> (PathBuf, PathBuf) {
     let dir = fresh_dir("dynamics-study", tag);
     let out = dir.join("out");
     let path = write_file(
         &dir,
         "study.toml",
-        text.replace("OUTPUT", &out.display().to_string()),
+        text.replace("{output}", &out.display().to_string()),
     );
     (path, out)
 }
-
-/// Up 50 mm, a pause, across 150 mm with a turn, down: the sequence of the shipped study,
-/// shortened; with a wrench at Pc and the check.
-const PICK_AND_PLACE: &str = r#"
-version = 1
-kind = "dynamics"
-samples = 1201
-check = true
-
-[robot]
-use = "paper"
-
-[trajectory]
-type = "sequence"
-
-[[trajectory.segment]]
-type = "point_to_point"
-from = [-75, 0, -450, 0, 0, 0]
-to = [-75, 0, -400, 0, 0, 0]
-duration_s = 0.15
-
-[[trajectory.segment]]
-type = "hold"
-duration_s = 0.05
-
-[[trajectory.segment]]
-type = "point_to_point"
-to = [75, 20, -400, 0, 0, 15]
-duration_s = 0.25
-
-[[trajectory.segment]]
-type = "point_to_point"
-to = [75, 20, -450, 0, 0, 15]
-duration_s = 0.15
-
-[wrench]
-force_n = [1.5, -2, -4]
-moment_nm = [0.05, 0, 0.1]
-
-[output]
-folder = "OUTPUT"
-formats = ["csv", "hdf5"]
-"#;
 
 const READ_BACK: &str = r#"
 import csv, json, math, sys
@@ -117,7 +77,7 @@ print(json.dumps({
 
 #[test]
 fn written_series_agree_with_each_other_and_with_newton_euler() {
-    let (path, out) = study_file("read-back", PICK_AND_PLACE);
+    let (path, out) = study_file("read-back", &study_text("pick-and-place"));
     let run = hexamap().arg("dynamics").arg(&path).output().unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
@@ -375,9 +335,12 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
     let replay = replay_dir.join("replay.toml");
     std::fs::write(
         &replay,
-        format!(
-            "version = 1\nkind = \"dynamics\"\n[robot]\nuse = \"paper\"\n[trajectory]\ntype = \"csv\"\nfile = \"motion.csv\"\n[wrench]\nforce_n = [1.5, -2, -4]\nmoment_nm = [0.05, 0, 0.1]\n[output]\nfolder = \"{}\"\n",
-            replay_dir.join("out").display()
+        study_template(
+            "dynamics-replay",
+            &[(
+                "output",
+                replay_dir.join("out").display().to_string().as_str(),
+            )],
         ),
     )
     .unwrap();
@@ -503,17 +466,7 @@ fn an_unreachable_stretch_is_reported_with_its_times() {
 /// Each bad study: the file, the field and the fix.
 #[test]
 fn bad_studies_name_the_field_and_the_fix() {
-    let base = r#"
-version = 1
-kind = "dynamics"
-[robot]
-use = "paper"
-[trajectory]
-type = "point_to_point"
-from = [0, 0, -450, 0, 0, 0]
-to = [50, 0, -420, 0, 0, 0]
-duration_s = 0.3
-"#;
+    let base = study_text("dynamics-point-to-point");
     let cases: Vec<(&str, String, &str)> = vec![
         (
             "typo",
@@ -579,39 +532,12 @@ duration_s = 0.3
         ),
         (
             "jump",
-            r#"
-version = 1
-[robot]
-use = "paper"
-[trajectory]
-type = "sequence"
-[[trajectory.segment]]
-type = "hold"
-pose = [0, 0, -450, 0, 0, 0]
-duration_s = 0.1
-[[trajectory.segment]]
-type = "point_to_point"
-from = [10, 0, -450, 0, 0, 0]
-to = [20, 0, -450, 0, 0, 0]
-duration_s = 0.1
-"#
-            .to_string(),
+            study_text("dynamics-bad-jump"),
             "`trajectory.segment[2]` (point_to_point) starts at [10.0, 0.0, -450.0, 0.0, 0.0, 0.0] but the segment before ends at [0.0, 0.0, -450.0, 0.0, 0.0, 0.0]",
         ),
         (
             "first-without-from",
-            r#"
-version = 1
-[robot]
-use = "paper"
-[trajectory]
-type = "sequence"
-[[trajectory.segment]]
-type = "point_to_point"
-to = [20, 0, -450, 0, 0, 0]
-duration_s = 0.1
-"#
-            .to_string(),
+            study_text("dynamics-bad-first-without-from"),
             "`trajectory.segment[1].from` is missing",
         ),
         (
@@ -642,17 +568,7 @@ duration_s = 0.1
 
 #[test]
 fn sample_times_come_from_samples_dt_or_the_rows() {
-    let base = r#"
-version = 1
-[robot]
-use = "paper"
-[trajectory]
-type = "circle"
-centre_mm = [0, 0, -430]
-radius_mm = 40
-period_s = 0.5
-duration_s = 0.25
-"#;
+    let base = study_text("dynamics-circle");
     let times = |extra: &str| {
         let tag = format!("times-{}", extra.replace(' ', ""));
         let (path, _) = study_file(&tag, &format!("{extra}\n{base}"));
@@ -734,11 +650,7 @@ fn the_study_argument_is_optional_and_excludes_the_one_state_flags() {
 /// exactly the static torque of the added mass (the torques are linear in the masses).
 #[test]
 fn robot_set_changes_the_mass_model() {
-    let text = |set: &str| {
-        format!(
-            "version = 1\nkind = \"dynamics\"\nsamples = 2\n[robot]\nuse = \"paper\"\n{set}\n[trajectory]\ntype = \"hold\"\npose = [10, -20, -450, 0, 0, 0]\nduration_s = 0.1\n"
-        )
-    };
+    let text = |set: &str| study_template("dynamics-hold", &[("set", set)]);
     let torques = |tag: &str, set: &str| {
         let (path, _) = study_file(tag, &text(set));
         let study = DynamicsStudy::load(&path).unwrap();
@@ -763,10 +675,7 @@ fn robot_set_changes_the_mass_model() {
 /// by the time it covers (trapezoid rule), which the plain mean of τ² would not give.
 #[test]
 fn rms_torque_weighs_uneven_samples_by_time() {
-    let (path, out) = study_file(
-        "uneven",
-        "version = 1\nkind = \"dynamics\"\n[robot]\nuse = \"paper\"\n[trajectory]\ntype = \"csv\"\nfile = \"motion.csv\"\n[output]\nformats = [\"csv\"]\nfolder = \"OUTPUT\"\n",
-    );
+    let (path, out) = study_file("uneven", &study_text("dynamics-uneven"));
     std::fs::write(
         path.parent().unwrap().join("motion.csv"),
         "t_s,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n0,0,0,-450,0,0,0\n0.01,2,0,-449,0,0,0\n0.02,6,1,-447,0,0,1\n0.1,60,10,-430,2,0,5\n0.3,80,20,-420,3,1,8\n0.31,81,20,-420,3,1,8\n0.5,0,0,-450,0,0,0\n",

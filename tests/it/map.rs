@@ -4,6 +4,7 @@
 
 use crate::common::{
     bad_files, data, file_names, hexamap, python_json, repo, same_datasets, study_command,
+    study_template, study_text, write_file,
 };
 
 use serde_json::Value;
@@ -113,35 +114,10 @@ fn fig3_study_writes_a_map_that_python_reads_and_that_equals_hexamap_pose() {
     assert!(file_names(&dir).iter().all(|n| !n.ends_with(".partial")));
 }
 
-const SMALL_GRID: &str = r#"
-version = 1
-name = "small-grid"
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 5, 0, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -900
-to = 100
-steps = 21
-[[sampler.axis]]
-coordinate = "y"
-from = -600
-to = 600
-steps = 25
-[[sampler.axis]]
-coordinate = "x"
-from = -600
-to = 600
-steps = 25
-"#;
-
 fn run_small_grid(tag: &str, threads: &str) -> (Vec<u8>, Value, PathBuf) {
     let dir = temp_dir(tag);
     let study = dir.join("small.toml");
-    std::fs::write(&study, SMALL_GRID).unwrap();
+    std::fs::write(&study, study_text("small-grid")).unwrap();
     let out = dir.join("out");
     study_command("map", &study, &out)
         .args(["--threads", threads])
@@ -281,26 +257,12 @@ fn every_bad_study_gives_its_expected_error() {
 fn list_random_and_sobol_studies_run_and_keep_their_poses_in_order() {
     let dir = temp_dir("samplers");
     std::fs::write(dir.join("poses.csv"), "yaw_deg,x_mm,y_mm,z_mm,roll_deg,pitch_deg\n0,10,0,-450,0,0\n5,20,0,-450,0,0\n0,9000,0,-450,0,0\n").unwrap();
-    let studies = [
-        ("list", "kind = \"list\"\nfile = \"poses.csv\"\n", 3),
-        (
-            "random",
-            "kind = \"random\"\nlow = [-100,-100,-500,-5,-5,-5]\nhigh = [100,100,-400,5,5,5]\ncount = 100\nseed = 7\n",
-            100,
-        ),
-        (
-            "sobol",
-            "kind = \"sobol\"\nlow = [-100,-100,-500,-5,-5,-5]\nhigh = [100,100,-400,5,5,5]\ncount = 64\nseed = 3\n",
-            64,
-        ),
-    ];
-    for (name, sampler, rows) in studies {
-        let study = dir.join(format!("{name}.toml"));
-        std::fs::write(
-            &study,
-            format!("version = 1\n[robot]\nuse = \"paper\"\n[sampler]\n{sampler}"),
-        )
-        .unwrap();
+    for (name, rows) in [("list", 3), ("random", 100), ("sobol", 64)] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("sampler-{name}")),
+        );
         let out = dir.join(name);
         study_command("map", &study, &out).assert().success();
         let v = python_json(READ_CSV, &[&out.join("map.csv")]);
@@ -320,32 +282,6 @@ fn list_random_and_sobol_studies_run_and_keep_their_poses_in_order() {
         }
     }
 }
-
-/// A grid of 48 chunks, checkpointed after every window, to be interrupted.
-const LONG_GRID: &str = r#"
-version = 1
-name = "long-grid"
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -900
-to = 300
-steps = 80
-[[sampler.axis]]
-coordinate = "y"
-from = -600
-to = 600
-steps = 49
-[[sampler.axis]]
-coordinate = "x"
-from = -600
-to = 600
-steps = 50
-"#;
 
 fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
     let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
@@ -381,7 +317,7 @@ fn wait_for_checkpoint(out: &Path) {
 fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
     let dir = temp_dir("resume");
     let study = dir.join("long.toml");
-    std::fs::write(&study, LONG_GRID).unwrap();
+    std::fs::write(&study, study_text("long-grid")).unwrap();
     let reference = dir.join("reference");
     study_command("map", &study, &reference).assert().success();
     let want_csv = std::fs::read(reference.join("map.csv")).unwrap();
@@ -469,13 +405,13 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
 fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
     let dir = temp_dir("edited");
     let study = dir.join("long.toml");
-    std::fs::write(&study, LONG_GRID).unwrap();
+    std::fs::write(&study, study_text("long-grid")).unwrap();
     let out = dir.join("out");
     let mut child = start_long_run(&study, &out, false);
     wait_for_checkpoint(&out);
     child.kill().unwrap();
     let _ = child.wait();
-    std::fs::write(&study, format!("{LONG_GRID}\n# edited\n")).unwrap();
+    std::fs::write(&study, format!("{}\n# edited\n", study_text("long-grid"))).unwrap();
     let err = study_command("map", &study, &out)
         .arg("--resume")
         .assert()
@@ -506,17 +442,13 @@ fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
 #[test]
 fn a_reduced_map_equals_the_unreduced_map_of_the_same_poses_reduced_in_python() {
     let dir = temp_dir("reduced");
-    let positions = "[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -700\nto = -300\nsteps = 5\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -300\nto = 300\nsteps = 7\n";
-    let reduced = format!(
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 40, 0, 0, 0, 0]\n{positions}[orientations]\nroll = [-20, 20, 3]\npitch = [-20, 20, 3]\nyaw = [-30, 30, 3]\n"
-    );
-    let angles = "[[sampler.axis]]\ncoordinate = \"roll\"\nfrom = -20\nto = 20\nsteps = 3\n[[sampler.axis]]\ncoordinate = \"pitch\"\nfrom = -20\nto = 20\nsteps = 3\n[[sampler.axis]]\ncoordinate = \"yaw\"\nfrom = -30\nto = 30\nsteps = 3\n";
-    let full = format!(
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 40, 0, 0, 0, 0]\n{positions}{angles}"
-    );
-    for (name, text) in [("reduced", &reduced), ("full", &full)] {
-        std::fs::write(dir.join(format!("{name}.toml")), text).unwrap();
-        study_command("map", &dir.join(format!("{name}.toml")), &dir.join(name))
+    for name in ["reduced", "full"] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("orientations-{name}")),
+        );
+        study_command("map", &study, &dir.join(name))
             .assert()
             .success();
     }
@@ -613,8 +545,10 @@ print(json.dumps({
 #[test]
 fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     let dir = temp_dir("hdf5");
-    let text =
-        format!("{SMALL_GRID}\n[output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 4\n");
+    let text = format!(
+        "{}\n[output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 4\n",
+        study_text("small-grid")
+    );
     let study = dir.join("h5.toml");
     std::fs::write(&study, &text).unwrap();
     let out = dir.join("out");
@@ -690,7 +624,11 @@ fn run_map(study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
     let dir = temp_dir("kill-hdf5");
     let study = dir.join("long.toml");
-    std::fs::write(&study, with_formats(LONG_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    std::fs::write(
+        &study,
+        with_formats(&study_text("long-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let out = dir.join("killed");
@@ -717,7 +655,7 @@ fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
     }
     assert!(
         resumes > 0,
-        "the run was never interrupted: lengthen LONG_GRID"
+        "the run was never interrupted: lengthen tests/data/studies/long-grid.toml"
     );
     assert!(
         std::fs::read(out.join("map.csv")).unwrap()
@@ -742,7 +680,11 @@ fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
 fn shards_merge_into_exactly_the_unsharded_map() {
     let dir = temp_dir("shards");
     let study = dir.join("long.toml");
-    std::fs::write(&study, with_formats(LONG_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    std::fs::write(
+        &study,
+        with_formats(&study_text("long-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let summary: Value =
@@ -824,7 +766,8 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
         &study,
         format!(
             "{}\n[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [0, 0, 1]\n",
-            SMALL_GRID.replace("fixed = [0, 0, 0, 5, 0, 0]", "fixed = [0, 0, 0, 0, 0, 0]")
+            study_text("small-grid")
+                .replace("fixed = [0, 0, 0, 5, 0, 0]", "fixed = [0, 0, 0, 0, 0, 0]")
         ),
     )
     .unwrap();
@@ -879,7 +822,11 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
         .status()
         .unwrap();
     let study = dir.join("small.toml");
-    std::fs::write(&study, with_formats(SMALL_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    std::fs::write(
+        &study,
+        with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let out = dir.join("cluster");
@@ -934,7 +881,7 @@ fn slurm_array_script_finds_the_folder_of_a_named_study() {
     let study = dir.join("file-stem.toml");
     std::fs::write(
         &study,
-        format!("version = 1\nname = \"{name}\"\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = 0\nto = 10\nsteps = 3\n"),
+        study_template("named-line", &[("name", name.as_str())]),
     )
     .unwrap();
     let dry = std::process::Command::new("bash")
@@ -965,7 +912,7 @@ fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
     let study = dir.join("far.toml");
     std::fs::write(
         &study,
-        SMALL_GRID
+        study_text("small-grid")
             .replace("from = -900\nto = 100", "from = 5000\nto = 6000")
             .replace("steps = 25", "steps = 3"),
     )
@@ -992,11 +939,8 @@ fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
 fn a_csv_longer_than_a_spreadsheet_is_announced_before_the_run() {
     let dir = temp_dir("spreadsheet");
     let study = dir.join("big.toml");
-    let text = |count: u64| {
-        format!(
-            "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"random\"\nlow = [-100, -100, -500, 0, 0, 0]\nhigh = [100, 100, -400, 0, 0, 0]\ncount = {count}\nseed = 1\n"
-        )
-    };
+    let text =
+        |count: u64| study_template("random-count", &[("count", count.to_string().as_str())]);
     for (count, warned) in [(1_048_575u64, false), (1_048_576, true)] {
         std::fs::write(&study, text(count)).unwrap();
         let loaded = hexamap::study::Study::load(&study).unwrap();
@@ -1054,7 +998,11 @@ print(json.dumps({"header": list(rows[0].keys()), "datasets": sorted(f.keys()), 
 fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
     let dir = temp_dir("variants");
     let full_study = dir.join("full.toml");
-    std::fs::write(&full_study, with_formats(SMALL_GRID, r#"["csv", "hdf5"]"#)).unwrap();
+    std::fs::write(
+        &full_study,
+        with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
     let full = dir.join("full");
     assert!(run_map(&full_study, &full, &[]).status.success());
     for (tag, extra) in [
@@ -1067,7 +1015,10 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
         let study = dir.join(format!("{tag}.toml"));
         std::fs::write(
             &study,
-            format!("{}{extra}", with_formats(SMALL_GRID, r#"["csv", "hdf5"]"#)),
+            format!(
+                "{}{extra}",
+                with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#)
+            ),
         )
         .unwrap();
         let out = dir.join(tag);
@@ -1119,13 +1070,16 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
 fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
     let dir = temp_dir("split");
     let whole_study = dir.join("whole.toml");
-    std::fs::write(&whole_study, LONG_GRID).unwrap();
+    std::fs::write(&whole_study, study_text("long-grid")).unwrap();
     let whole = dir.join("whole");
     assert!(run_map(&whole_study, &whole, &[]).status.success());
     let study = dir.join("long.toml");
     std::fs::write(
         &study,
-        format!("{LONG_GRID}\n[output]\nformats = [\"csv\"]\n[output.csv]\nsplit = true\npart_rows = 7000\n"),
+        format!(
+            "{}\n[output]\nformats = [\"csv\"]\n[output.csv]\nsplit = true\npart_rows = 7000\n",
+            study_text("long-grid")
+        ),
     )
     .unwrap();
     let out = dir.join("killed");
@@ -1166,37 +1120,6 @@ fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A grid of three chunks, for runs killed at chosen system calls.
-const THREE_CHUNKS: &str = r#"
-version = 1
-name = "small-grid"
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -700
-to = -300
-steps = 12
-[[sampler.axis]]
-coordinate = "y"
-from = -250
-to = 250
-steps = 25
-[[sampler.axis]]
-coordinate = "x"
-from = -250
-to = 250
-steps = 40
-[output]
-formats = ["csv", "hdf5"]
-[output.csv]
-split = true
-part_rows = 5000
-"#;
-
 /// `hexamap map` of `study` into `out`, checkpointing after every chunk, that strace
 /// kills (SIGKILL) at its `n`-th call of one of `calls` (e.g. "unlink,unlinkat").
 fn map_killed_at(
@@ -1230,7 +1153,7 @@ fn map_killed_at(
 fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
     let dir = temp_dir("kill-at-syscall");
     let study = dir.join("small.toml");
-    std::fs::write(&study, THREE_CHUNKS).unwrap();
+    std::fs::write(&study, study_text("three-chunks")).unwrap();
     let reference = dir.join("reference");
     let run = run_map(
         &study,
@@ -1297,11 +1220,7 @@ fn an_edited_pose_list_is_refused_on_resume() {
     }
     std::fs::write(dir.join("poses.csv"), &list).unwrap();
     let study = dir.join("list.toml");
-    std::fs::write(
-        &study,
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"list\"\nfile = \"poses.csv\"\n[output]\nformats = [\"csv\"]\n",
-    )
-    .unwrap();
+    std::fs::write(&study, study_text("list-poses-csv")).unwrap();
     let out = dir.join("out");
     // Killed at its third checkpoint's rename: two chunks of three are done.
     let killed = map_killed_at(
@@ -1354,17 +1273,12 @@ fn printed_bytes(text: &str) -> f64 {
 #[test]
 fn the_printed_estimate_is_close_to_the_map_written() {
     let dir = temp_dir("estimate");
-    let slice = "[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"y\"\nfrom = -600\nto = 600\nsteps = 121\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -600\nto = 600\nsteps = 121\n";
-    let reduced = "[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -800\nto = -300\nsteps = 6\n[[sampler.axis]]\ncoordinate = \"y\"\nfrom = -400\nto = 400\nsteps = 6\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -400\nto = 400\nsteps = 6\n[orientations]\nroll = [-20, 20, 15]\npitch = [-20, 20, 15]\nyaw = [-20, 20, 15]\n";
-    for (name, sampler) in [("slice", slice), ("reduced", reduced)] {
-        let study = dir.join(format!("{name}.toml"));
-        std::fs::write(
-            &study,
-            format!(
-                "version = 1\n[robot]\nuse = \"paper\"\n{sampler}[output]\nformats = [\"csv\"]\n"
-            ),
-        )
-        .unwrap();
+    for name in ["slice", "reduced"] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("estimate-{name}")),
+        );
         let out = dir.join(name);
         let run = hexamap()
             .args([
@@ -1407,15 +1321,12 @@ fn the_printed_estimate_is_close_to_the_map_written() {
 #[test]
 fn grid_and_path_coordinates_are_written_as_the_round_values_they_stand_for() {
     let dir = temp_dir("round");
-    let grid = "[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -860\nto = 300\nstep = 10\n[[sampler.axis]]\ncoordinate = \"roll\"\nfrom = -24\nto = 24\nsteps = 41\n";
-    let path = "[sampler]\nkind = \"path\"\nfrom = [-50, 10, -450, 0, -3, 0]\nto = [50, 10, -350, 0, 3, 0]\npoints = 201\n";
-    for (name, sampler) in [("grid", grid), ("path", path)] {
-        let study = dir.join(format!("{name}.toml"));
-        std::fs::write(
-            &study,
-            format!("version = 1\n[robot]\nuse = \"paper\"\n{sampler}[output]\nformats = [\"csv\", \"hdf5\"]\n"),
-        )
-        .unwrap();
+    for name in ["grid", "path"] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("round-{name}")),
+        );
         let out = dir.join(name);
         let run = run_map(&study, &out, &["--no-plots"]);
         assert!(
@@ -1454,7 +1365,7 @@ print(json.dumps({"rows": len(rows), "ugly": ugly[:5], "h5_ugly": h5_ugly[:5],
 fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
     let dir = temp_dir("busy");
     let study = dir.join("long.toml");
-    std::fs::write(&study, with_formats(LONG_GRID, r#"["csv"]"#)).unwrap();
+    std::fs::write(&study, with_formats(&study_text("long-grid"), r#"["csv"]"#)).unwrap();
     let reference = dir.join("reference");
     assert!(
         run_map(&study, &reference, &["--no-plots"])
@@ -1488,11 +1399,7 @@ fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
 fn a_one_point_axis_gives_the_map_no_extent() {
     let dir = temp_dir("one-point-axis");
     let study = dir.join("line.toml");
-    std::fs::write(
-        &study,
-        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, 0, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -450\nto = -400\nsteps = 1\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -100\nto = 100\nsteps = 21\n",
-    )
-    .unwrap();
+    std::fs::write(&study, study_text("one-point-axis")).unwrap();
     let out = dir.join("out");
     assert!(run_map(&study, &out, &["--no-plots"]).status.success());
     let summary: Value =

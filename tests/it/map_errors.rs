@@ -4,7 +4,7 @@
 //! nothing finished: a run stopped by a full disk resumes to the uninterrupted map.
 //! Without root the tmpfs tests print "skipped: needs root to mount tmpfs" and pass.
 
-use crate::common::{Tmpfs, file_names, same_datasets, study_command, write_file};
+use crate::common::{Tmpfs, file_names, same_datasets, study_command, study_text, write_file};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -12,60 +12,7 @@ fn temp_dir(tag: &str) -> PathBuf {
     crate::common::fresh_dir("errors", tag)
 }
 
-/// A position grid of 13 294 poses: about 9 MB of CSV (12.6 MB of uncompressed map.h5),
-/// written in a tenth of a second.
-const GRID: &str = r#"
-version = 1
-name = "errors-grid"
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 5, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -800
-to = 200
-steps = 23
-[[sampler.axis]]
-coordinate = "y"
-from = -500
-to = 500
-steps = 17
-[[sampler.axis]]
-coordinate = "x"
-from = -500
-to = 500
-steps = 34
-"#;
-
-/// A reduced map: 4000 positions x 125 orientations, about 3 MB of CSV in a second on one
-/// thread. Slow to compute for its size, so the disk can be filled well before its end.
-const SLOW_REDUCED: &str = r#"
-version = 1
-name = "errors-reduced"
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -700
-to = -300
-steps = 20
-[[sampler.axis]]
-coordinate = "x"
-from = -300
-to = 300
-steps = 200
-[orientations]
-roll = [-20, 20, 5]
-pitch = [-20, 20, 5]
-yaw = [-30, 30, 5]
-"#;
-
-/// `GRID` with an HDF5 map beside (or instead of) the CSV.
+/// A study with an HDF5 map beside (or instead of) the CSV.
 fn with_formats(study: &str, formats: &str, deflate_level: u32) -> String {
     format!("{study}\n[output]\nformats = {formats}\ndeflate_level = {deflate_level}\n")
 }
@@ -115,7 +62,7 @@ fn a_study_too_big_for_the_disk_is_refused_with_the_figures_and_writes_nothing()
         return;
     };
     let dir = temp_dir("small");
-    let study = write_file(&dir, "grid.toml", GRID);
+    let study = write_file(&dir, "grid.toml", study_text("errors-grid"));
     let (csv, _) = reference(&dir, &study);
     let available_mb = disk.available() / 1_000_000;
     // Into a new folder on the small disk, and into the disk's (existing) root.
@@ -149,8 +96,7 @@ fn the_figures_of_a_refusal_are_not_rounded_down_to_0_mb() {
         return;
     };
     let dir = temp_dir("tiny");
-    let line = "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -100\nto = 100\nsteps = 1500\n";
-    let study = write_file(&dir, "line.toml", line);
+    let study = write_file(&dir, "line.toml", study_text("errors-line"));
     let err = map_fails(&study, &disk.path.join("out"));
     assert!(err.contains("needs about"), "{err}");
     assert!(!err.contains(" 0 MB"), "{err}");
@@ -164,7 +110,11 @@ fn the_up_front_check_counts_the_hdf5_map_too() {
         return;
     };
     let dir = temp_dir("h5small");
-    let csv_only = write_file(&dir, "csv.toml", with_formats(GRID, "[\"csv\"]", 0));
+    let csv_only = write_file(
+        &dir,
+        "csv.toml",
+        with_formats(&study_text("errors-grid"), "[\"csv\"]", 0),
+    );
     // The CSV alone fits: the check lets it through.
     let out = disk.path.join("csv");
     map(&csv_only, &out).assert().success();
@@ -173,7 +123,7 @@ fn the_up_front_check_counts_the_hdf5_map_too() {
         let study = write_file(
             &dir,
             &format!("{name}.toml"),
-            with_formats(GRID, formats, 0),
+            with_formats(&study_text("errors-grid"), formats, 0),
         );
         let out = disk.path.join(name);
         let err = map_fails(&study, &out);
@@ -295,14 +245,14 @@ fn a_disk_that_fills_during_the_run_gives_a_clear_error_and_resume_completes_the
         return;
     };
     let dir = temp_dir("fills");
-    let study = write_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let study = write_file(&dir, "reduced.toml", study_text("errors-slow-reduced"));
     let (want_csv, want_summary) = reference(&dir, &study);
     assert!(want_csv.len() < 8_000_000, "the map fits the disk twice");
     let out = disk.path.join("out");
     let (status, err) = fill_the_disk_during_a_run(&disk, &dir, &study, &out);
     assert!(
         !status.success(),
-        "the run finished before the disk was full: make SLOW_REDUCED longer"
+        "the run finished before the disk was full: make errors-slow-reduced.toml longer"
     );
     assert_eq!(status.code(), Some(2), "{err}");
     assert!(err.contains("No space left"), "{err}");
@@ -350,7 +300,7 @@ fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
         return;
     };
     let dir = temp_dir("early");
-    let study = write_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let study = write_file(&dir, "reduced.toml", study_text("errors-slow-reduced"));
     let (want_csv, want_summary) = reference(&dir, &study);
     let out = disk.path.join("out");
     let partial = out.join(".map.csv.partial");
@@ -402,7 +352,7 @@ fn a_disk_full_error_gives_its_cause_once_and_says_how_to_continue() {
         return;
     };
     let dir = temp_dir("message");
-    let study = write_file(&dir, "reduced.toml", SLOW_REDUCED);
+    let study = write_file(&dir, "reduced.toml", study_text("errors-slow-reduced"));
     let out = disk.path.join("out");
     let (status, err) = fill_the_disk_during_a_run(&disk, &dir, &study, &out);
     assert_eq!(status.code(), Some(2), "{err}");
@@ -410,43 +360,13 @@ fn a_disk_full_error_gives_its_cause_once_and_says_how_to_continue() {
     assert!(err.contains("--resume"), "{err}");
 }
 
-/// A per-pose grid of 19 600 poses written only to a strongly compressed map.h5: about
-/// 3 MB in a second and a half on one thread.
-const SLOW_HDF5: &str = r#"
-version = 1
-name = "errors-hdf5"
-[robot]
-use = "paper"
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-[[sampler.axis]]
-coordinate = "z"
-from = -900
-to = 300
-steps = 8
-[[sampler.axis]]
-coordinate = "y"
-from = -600
-to = 600
-steps = 49
-[[sampler.axis]]
-coordinate = "x"
-from = -600
-to = 600
-steps = 50
-[output]
-formats = ["hdf5"]
-deflate_level = 9
-"#;
-
 #[test]
 fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
     let Some(disk) = Tmpfs::mount("fills-h5", "size=16m") else {
         return;
     };
     let dir = temp_dir("fills-h5");
-    let study = write_file(&dir, "h5.toml", SLOW_HDF5);
+    let study = write_file(&dir, "h5.toml", study_text("errors-slow-hdf5"));
     let out = disk.path.join("out");
     // The HDF5 map is written as segments (`.map.h5.segment-*`) joined at the end.
     let written = |out: &Path| -> u64 {
@@ -465,7 +385,7 @@ fn a_disk_that_fills_while_writing_hdf5_names_map_h5() {
     let (status, err) = run.finish();
     assert!(
         !status.success(),
-        "the run finished before the disk was full: make SLOW_HDF5 longer"
+        "the run finished before the disk was full: make errors-slow-hdf5.toml longer"
     );
     assert_eq!(status.code(), Some(2), "{err}");
     assert!(err.contains("No space left"), "{err}");
@@ -501,7 +421,7 @@ fn an_unwritable_output_folder_gives_a_clear_error_naming_it() {
         let study = write_file(
             &dir,
             &format!("{name}.toml"),
-            with_formats(GRID, formats, 1),
+            with_formats(&study_text("errors-grid"), formats, 1),
         );
         // The read-only root itself, and a folder to be created in it.
         for out in [disk.path.clone(), disk.path.join("out")] {
@@ -528,7 +448,7 @@ fn an_existing_hdf5_map_is_kept_unless_forced() {
     let study = write_file(
         &dir,
         "both.toml",
-        with_formats(GRID, "[\"csv\", \"hdf5\"]", 1),
+        with_formats(&study_text("errors-grid"), "[\"csv\", \"hdf5\"]", 1),
     );
     let out = dir.join("out");
     map(&study, &out).assert().success();

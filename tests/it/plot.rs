@@ -1,5 +1,6 @@
 //! Pictures: the embedded font, image sizes and formats, heatmap masks, the HTML report.
 
+use crate::common::study_template;
 use hexamap::plot::{DrawError, Figure, Size, render};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -65,42 +66,15 @@ fn text_renders_with_the_embedded_font() {
     assert_eq!(outside, 0);
 }
 
-/// The paper preset on a small x-z grid at y = 0, zero orientation: 29 × 39 poses
-/// (studies/paper-slice.toml, coarser and without the y axis).
-const SMALL_SLICE: &str = r#"
-version = 1
-name = "small-slice"
-description = "paper-slice shrunk: x-z grid at y = 0"
-
-[robot]
-use = "paper"
-
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-
-[[sampler.axis]]
-coordinate = "z"
-from = -1000
-to = 900
-step = 50
-
-[[sampler.axis]]
-coordinate = "x"
-from = -700
-to = 700
-step = 50
-
-[output]
-folder = "out"
-formats = FORMATS
-"#;
-
 /// Writes the small slice study (with `formats`) into `dir` and runs `command` on it
 /// (`map` or `atlas`) into `dir/out`, with `extra` arguments.
 fn run(dir: &Path, command: &str, formats: &str, extra: &[&str]) -> std::path::PathBuf {
     let study = dir.join("study.toml");
-    std::fs::write(&study, SMALL_SLICE.replace("FORMATS", formats)).unwrap();
+    std::fs::write(
+        &study,
+        study_template("small-slice", &[("formats", formats)]),
+    )
+    .unwrap();
     let out = dir.join("out");
     crate::common::study_command(command, &study, &out)
         .arg("--force")
@@ -375,49 +349,11 @@ fn bad_plot_requests_name_the_option_and_the_fix() {
     assert!(stderr.contains("200 to 8000"), "{stderr}");
 }
 
-/// x, y, z grid of the paper preset, 13 × 3 × 20 positions; `ORIENTATIONS` is replaced
-/// by an orientation set (a reduced map) or nothing.
-const SMALL_BOX: &str = r#"
-version = 1
-name = "small-box"
-
-[robot]
-use = "paper"
-
-[sampler]
-kind = "grid"
-fixed = [0, 0, 0, 0, 0, 0]
-
-[[sampler.axis]]
-coordinate = "z"
-from = -1000
-to = 900
-step = 100
-
-[[sampler.axis]]
-coordinate = "y"
-from = -400
-to = 400
-step = 400
-
-[[sampler.axis]]
-coordinate = "x"
-from = -600
-to = 600
-step = 100
-
-ORIENTATIONS
-
-[output]
-folder = "out"
-formats = ["csv"]
-"#;
-
 #[test]
 fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
     let dir = crate::common::fresh_dir("plot", "box");
     let study = dir.join("box.toml");
-    std::fs::write(&study, SMALL_BOX.replace("ORIENTATIONS", "")).unwrap();
+    std::fs::write(&study, study_template("small-box", &[("orientations", "")])).unwrap();
     let out = dir.join("out");
     crate::common::study_command("map", &study, &out)
         .arg("--no-plots")
@@ -479,7 +415,11 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
     let reduced = dir.join("reduced.toml");
     let orientations =
         "[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [-10, 10, 3]";
-    std::fs::write(&reduced, SMALL_BOX.replace("ORIENTATIONS", orientations)).unwrap();
+    std::fs::write(
+        &reduced,
+        study_template("small-box", &[("orientations", orientations)]),
+    )
+    .unwrap();
     let out = dir.join("reduced");
     crate::common::study_command("map", &reduced, &out)
         .assert()
@@ -497,7 +437,11 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
 fn merged_shards_get_the_pictures_and_path_maps_are_refused_by_plot() {
     let dir = crate::common::fresh_dir("plot", "merge");
     let study = dir.join("study.toml");
-    std::fs::write(&study, SMALL_SLICE.replace("FORMATS", r#"["hdf5"]"#)).unwrap();
+    std::fs::write(
+        &study,
+        study_template("small-slice", &[("formats", r#"["hdf5"]"#)]),
+    )
+    .unwrap();
     let out = dir.join("out");
     for shard in ["1/2", "2/2"] {
         crate::common::hexamap()

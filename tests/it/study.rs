@@ -2,6 +2,7 @@
 //! `Study` exposes. (Bad studies and their messages: `tests/data/bad/studies`, walked by
 //! `tests/it/map.rs`.)
 
+use crate::common::{study_template, study_text};
 use hexamap::io::{Precision, metric_columns};
 use hexamap::robot::presets::preset;
 use hexamap::robot::{CHAINS, Robot};
@@ -21,12 +22,10 @@ fn good_robot(name: &str) -> String {
         .to_string()
 }
 
-const PATH_SAMPLER: &str = "[sampler]\nkind = \"path\"\nfrom = [0, 0, -350, 0, 0, 0]\nto = [200, 0, -350, 0, 0, 0]\npoints = 3\n";
-
 /// Loads a study made of `robot` (the `[robot]` section and what follows it) and `rest`.
 fn study(tag: &str, robot: &str, rest: &str) -> Study {
     let path = temp_dir(tag).join("study.toml");
-    let text = format!("version = 1\n{robot}\n{PATH_SAMPLER}\n{rest}\n");
+    let text = study_template("robot-and-rest", &[("robot", robot), ("rest", rest)]);
     std::fs::write(&path, &text).unwrap();
     Study::load(&path).unwrap_or_else(|e| panic!("{tag}: {e}\n{text}"))
 }
@@ -78,9 +77,8 @@ fn a_robot_file_next_to_the_study_can_be_overridden() {
     let dir = temp_dir("beside");
     std::fs::copy(good_robot("crossed.toml"), dir.join("robot.toml")).unwrap();
     let path = dir.join("study.toml");
-    let text = format!(
-        "version = 1\n[robot]\nuse = \"robot.toml\"\n[robot.set]\nhexa.l_mm = 310\n{PATH_SAMPLER}"
-    );
+    let robot = "[robot]\nuse = \"robot.toml\"\n[robot.set]\nhexa.l_mm = 310";
+    let text = study_template("robot-and-rest", &[("robot", robot), ("rest", "")]);
     std::fs::write(&path, text).unwrap();
     let robot = Study::load(&path).unwrap().robot;
     // The same as editing the file: its mounting axes are centred at its home pose,
@@ -187,7 +185,7 @@ fn columns_are_checked_and_kept_in_the_canonical_order() {
 #[test]
 fn reduced_maps_take_reduced_columns_and_hdf5() {
     let path = temp_dir("reduced").join("study.toml");
-    let text = "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = 0\nto = 20\nsteps = 3\n[orientations]\nyaw = [-10, 10, 3]\n[output]\nformats = [\"csv\", \"hdf5\"]\ncolumns = [\"cond_mean\", \"reachable_fraction\", \"ti_min_abs\"]\nprecision = \"f32\"\n";
+    let text = study_text("reduced-columns");
     std::fs::write(&path, text).unwrap();
     let study = Study::load(&path).unwrap();
     assert!(study.orientations.is_some());
@@ -269,7 +267,7 @@ fn dynamics_tables_give_settings_and_columns_in_canonical_order() {
 #[test]
 fn reduced_dynamics_take_the_max_columns() {
     let path = temp_dir("dyn-reduced").join("study.toml");
-    let text = "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = 0\nto = 20\nsteps = 3\n[orientations]\nyaw = [-10, 10, 3]\n[dynamics]\nmetrics = [\"tau_accel_max\", \"tau_hold_max\"]\naccel_mps2 = 3\n";
+    let text = study_text("reduced-dynamics");
     std::fs::write(&path, text).unwrap();
     let study = Study::load(&path).unwrap();
     assert_eq!(
