@@ -1,0 +1,1416 @@
+//! `hexamap map` end to end: the shipped Fig. 3 study, thread-count determinism, the
+//! summary against the CSV read by an independent parser (Python's csv module), refusal
+//! to overwrite, and the bad-study corpus.
+
+use crate::common::{
+    bad_files, data, file_names, hexamap, python_json, repo, same_datasets, study_command,
+    study_template, study_text, write_file,
+};
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn temp_dir(tag: &str) -> PathBuf {
+    crate::common::fresh_dir("map", tag)
+}
+
+const READ_CSV: &str = r#"
+import csv, json, sys
+with open(sys.argv[1], newline="") as f:
+    rows = list(csv.DictReader(f))
+def num(r, k):
+    return float(r[k]) if r[k] != "" else None
+reach = [r for r in rows if r["reachable"] == "1"]
+print(json.dumps({
+    "rows": len(rows),
+    "header": list(rows[0].keys()),
+    "reachable": len(reach),
+    "in_band_t": sum(r["in_band_t"] == "1" for r in reach),
+    "gci": sum(1.0 / float(r["cond"]) for r in reach) / max(len(reach), 1),
+    "empty_metrics_when_unreachable": all(r["cond"] == "" and r["eig1"] == "" for r in rows if r["reachable"] == "0"),
+    "x": [float(r["x_mm"]) for r in rows],
+    "det": [num(r, "det_jx") for r in rows],
+    "fe_min": [num(r, "fe_min") for r in rows],
+    "fmax_z_max": max((float(r["fmax_z"]) for r in reach), default=None),
+}))
+"#;
+
+#[test]
+fn fig3_study_writes_a_map_that_python_reads_and_that_equals_hexamap_pose() {
+    let dir = temp_dir("fig3");
+    study_command("map", &repo("studies/paper-fig3.toml"), &dir)
+        .assert()
+        .success();
+    let csv = dir.join("map.csv");
+    let v = python_json(READ_CSV, &[&csv]);
+    assert_eq!(v["rows"], 201);
+    assert_eq!(v["reachable"], 201);
+    let header: Vec<String> = v["header"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(header, hexamap::output::columns());
+    for name in [
+        "x_mm",
+        "theta3_deg",
+        "det_jx_n",
+        "ti6",
+        "eig1",
+        "eigt3",
+        "in_band_r",
+        "fcap_rz",
+        "vmax_x",
+        "stiff_ry",
+        "fe_mid",
+        "singularity",
+    ] {
+        assert!(header.iter().any(|h| h == name), "{name}");
+    }
+    let x: Vec<f64> = v["x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!((x[0], x[200]), (0.0, 200.0));
+    let det: Vec<f64> = v["det"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let changes: Vec<usize> = (1..det.len())
+        .filter(|&k| det[k].signum() != det[k - 1].signum())
+        .collect();
+    assert_eq!(changes.len(), 1);
+    assert!(x[changes[0]] > 150.0 && x[changes[0]] <= 200.0);
+    // The row at x = 120 mm holds exactly what `hexamap pose --json` reports there.
+    let pose = hexamap()
+        .args(["pose", "--pose", "120,0,-350,0,0,0", "--json"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let pose: Value = serde_json::from_slice(&pose).unwrap();
+    let fe_min = v["fe_min"][120].as_f64().unwrap();
+    assert_eq!(fe_min, pose["fe_min"].as_f64().unwrap());
+    assert_eq!(det[120], pose["det_jx"].as_f64().unwrap());
+    // The summary, and the study kept beside the outputs.
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["poses"], 201);
+    assert!(
+        (summary["global_conditioning_index"].as_f64().unwrap() - v["gci"].as_f64().unwrap()).abs()
+            < 1e-12
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("study.toml")).unwrap(),
+        std::fs::read_to_string(repo("studies/paper-fig3.toml")).unwrap()
+    );
+    // No partial files are left behind.
+    assert!(file_names(&dir).iter().all(|n| !n.ends_with(".partial")));
+}
+
+fn run_small_grid(tag: &str, threads: &str) -> (Vec<u8>, Value, PathBuf) {
+    let dir = temp_dir(tag);
+    let study = dir.join("small.toml");
+    std::fs::write(&study, study_text("small-grid")).unwrap();
+    let out = dir.join("out");
+    study_command("map", &study, &out)
+        .args(["--threads", threads])
+        .assert()
+        .success();
+    let csv = std::fs::read(out.join("map.csv")).unwrap();
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (csv, summary, out)
+}
+
+#[test]
+fn maps_are_bitwise_identical_for_1_2_and_8_threads() {
+    let (one, s1, _) = run_small_grid("t1", "1");
+    let (two, s2, _) = run_small_grid("t2", "2");
+    let (eight, s8, _) = run_small_grid("t8", "8");
+    assert!(
+        one == two && two == eight,
+        "CSV differs between thread counts"
+    );
+    assert_eq!(s1, s2);
+    assert_eq!(s2, s8);
+}
+
+#[test]
+fn grid_summary_matches_the_csv_read_independently() {
+    let (_, summary, out) = run_small_grid("summary", "2");
+    let csv = out.join("map.csv");
+    let v = python_json(READ_CSV, &[&csv]);
+    assert_eq!(summary["poses"], 21 * 25 * 25);
+    assert_eq!(summary["reachable"], v["reachable"]);
+    assert!(
+        v["reachable"].as_u64().unwrap() > 100,
+        "the grid must cross the workspace"
+    );
+    assert!(
+        v["reachable"].as_u64().unwrap() < 21 * 25 * 25,
+        "and reach its boundary"
+    );
+    assert_eq!(summary["in_band_t"], v["in_band_t"]);
+    assert_eq!(v["empty_metrics_when_unreachable"], true);
+    assert!(
+        (summary["global_conditioning_index"].as_f64().unwrap() - v["gci"].as_f64().unwrap()).abs()
+            < 1e-12
+    );
+    assert_eq!(
+        summary["fmax_z"]["max"]["value"].as_f64(),
+        v["fmax_z_max"].as_f64()
+    );
+    assert_eq!(summary["grid_shape"], serde_json::json!([21, 25, 25]));
+    // The axis values: x (the last axis) varies fastest through the rows.
+    let axes = &summary["grid_axis_values"];
+    assert_eq!(axes["z_mm"].as_array().unwrap().len(), 21);
+    assert_eq!(axes["z_mm"][0], -900.0);
+    assert_eq!(axes["z_mm"][20], 100.0);
+    let x_values = axes["x_mm"].as_array().unwrap();
+    assert_eq!(x_values.len(), 25);
+    for (k, x) in v["x"].as_array().unwrap().iter().enumerate() {
+        assert_eq!(x, &x_values[k % 25], "row {k}");
+    }
+    // Sign changes of det_jx across grid edges, counted again from the CSV in C order.
+    let det: Vec<Option<f64>> = v["det"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_f64())
+        .collect();
+    let (nz, ny, nx) = (21usize, 25usize, 25usize);
+    let at = |z: usize, y: usize, x: usize| det[(z * ny + y) * nx + x];
+    let mut edges = 0;
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let here = at(z, y, x);
+                for there in [
+                    (z > 0).then(|| at(z - 1, y, x)),
+                    (y > 0).then(|| at(z, y - 1, x)),
+                    (x > 0).then(|| at(z, y, x - 1)),
+                ] {
+                    if let (Some(a), Some(Some(b))) = (here, there)
+                        && a != 0.0
+                        && b != 0.0
+                        && a.signum() != b.signum()
+                    {
+                        edges += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(summary["det_jx_sign_change_edges"], edges);
+    // A position grid: the reachable volume is the reachable cells' volume.
+    let cell = 0.05 * 0.05 * 0.05;
+    let volume = summary["workspace_volume_m3"].as_f64().unwrap();
+    assert!((volume - cell * v["reachable"].as_f64().unwrap()).abs() < 1e-12);
+}
+
+#[test]
+fn an_existing_output_is_kept_unless_forced() {
+    let dir = temp_dir("force");
+    let out = dir.join("out");
+    let study = repo("studies/paper-fig3.toml");
+    let map = || study_command("map", &study, &out);
+    map().assert().success();
+    let before = std::fs::read(out.join("map.csv")).unwrap();
+    let failed = map().assert().code(2).get_output().stderr.clone();
+    assert!(String::from_utf8(failed).unwrap().contains("--force"));
+    assert_eq!(std::fs::read(out.join("map.csv")).unwrap(), before);
+    map().arg("--force").assert().success();
+}
+
+#[test]
+fn every_bad_study_gives_its_expected_error() {
+    let mut seen = 0;
+    for (path, expected) in bad_files(&data("bad/studies"), |name| name.ends_with(".toml")) {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let out = temp_dir(&format!("bad-{name}"));
+        let stderr = study_command("map", &path, &out.join("o"))
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let stderr = String::from_utf8(stderr).unwrap();
+        assert!(
+            stderr.contains(&expected),
+            "{name}: expected '{expected}' in:\n{stderr}"
+        );
+        assert!(stderr.contains(&name), "{name}: the message names the file");
+        assert!(!out.join("o").exists(), "{name}: nothing written");
+        seen += 1;
+    }
+    assert!(seen >= 6, "only {seen} bad studies");
+}
+
+#[test]
+fn list_random_and_sobol_studies_run_and_keep_their_poses_in_order() {
+    let dir = temp_dir("samplers");
+    std::fs::write(dir.join("poses.csv"), "yaw_deg,x_mm,y_mm,z_mm,roll_deg,pitch_deg\n0,10,0,-450,0,0\n5,20,0,-450,0,0\n0,9000,0,-450,0,0\n").unwrap();
+    for (name, rows) in [("list", 3), ("random", 100), ("sobol", 64)] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("sampler-{name}")),
+        );
+        let out = dir.join(name);
+        study_command("map", &study, &out).assert().success();
+        let v = python_json(READ_CSV, &[&out.join("map.csv")]);
+        assert_eq!(v["rows"], rows, "{name}");
+        if name == "list" {
+            let x: Vec<f64> = v["x"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert_eq!(x, [10.0, 20.0, 9000.0]);
+            assert_eq!(
+                v["reachable"], 2,
+                "the third pose is out of reach and stays a row"
+            );
+        }
+    }
+}
+
+fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
+    let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
+    command.args([
+        "map",
+        study.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "1",
+        "--checkpoint-seconds",
+        "0",
+    ]);
+    if resume {
+        command.arg("--resume");
+    }
+    command.spawn().unwrap()
+}
+
+fn wait_for_checkpoint(out: &Path) {
+    let checkpoint = out.join(hexamap::run::map::CHECKPOINT);
+    for _ in 0..600 {
+        if checkpoint.exists() {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    panic!("no checkpoint appeared");
+}
+
+#[test]
+fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
+    let dir = temp_dir("resume");
+    let study = dir.join("long.toml");
+    std::fs::write(&study, study_text("long-grid")).unwrap();
+    let reference = dir.join("reference");
+    study_command("map", &study, &reference).assert().success();
+    let want_csv = std::fs::read(reference.join("map.csv")).unwrap();
+    let want_summary = std::fs::read(reference.join("summary.json")).unwrap();
+
+    // SIGTERM: a clean stop with a checkpoint and exit code 3, then --resume.
+    let out = dir.join("term");
+    let mut child = start_long_run(&study, &out, false);
+    wait_for_checkpoint(&out);
+    std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let status = child.wait().unwrap();
+    if status.code() == Some(3) {
+        assert!(
+            !out.join("map.csv").exists(),
+            "a stopped run has no complete map"
+        );
+        study_command("map", &study, &out).assert().code(2);
+        // A checkpoint whose next chunk lies outside the run is refused, not trusted.
+        let path = out.join(hexamap::run::map::CHECKPOINT);
+        let kept = std::fs::read_to_string(&path).unwrap();
+        // (Edited as text: the summary holds integers wider than serde_json's Value.)
+        let at = kept.find("\"next_chunk\":").unwrap() + "\"next_chunk\":".len();
+        let end = at + kept[at..].find(|c: char| !c.is_ascii_digit()).unwrap();
+        let edited = format!("{}999999{}", &kept[..at], &kept[end..]);
+        std::fs::write(&path, edited).unwrap();
+        let refused = study_command("map", &study, &out)
+            .arg("--resume")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&refused.stderr);
+        assert!(!refused.status.success(), "{stderr}");
+        assert!(
+            stderr.contains("next_chunk 999999 lies outside"),
+            "{stderr}"
+        );
+        std::fs::write(&path, kept).unwrap();
+        study_command("map", &study, &out)
+            .arg("--resume")
+            .assert()
+            .success();
+    } else {
+        assert!(
+            status.success(),
+            "{status:?}: the run finished before the signal, or failed"
+        );
+    }
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap() == want_csv,
+        "resumed CSV differs"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        want_summary
+    );
+
+    // kill -9 at a checkpoint or between two: resume loses nothing it had finished.
+    let out = dir.join("kill");
+    let mut child = start_long_run(&study, &out, false);
+    wait_for_checkpoint(&out);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    let killed = child.wait().unwrap();
+    if !killed.success() {
+        study_command("map", &study, &out)
+            .arg("--resume")
+            .assert()
+            .success();
+    }
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap() == want_csv,
+        "CSV after kill -9 and resume differs"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        want_summary
+    );
+    assert!(!out.join(hexamap::run::map::CHECKPOINT).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
+    let dir = temp_dir("edited");
+    let study = dir.join("long.toml");
+    std::fs::write(&study, study_text("long-grid")).unwrap();
+    let out = dir.join("out");
+    let mut child = start_long_run(&study, &out, false);
+    wait_for_checkpoint(&out);
+    child.kill().unwrap();
+    let _ = child.wait();
+    std::fs::write(&study, format!("{}\n# edited\n", study_text("long-grid"))).unwrap();
+    let err = study_command("map", &study, &out)
+        .arg("--resume")
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    let err = String::from_utf8(err).unwrap();
+    assert!(
+        err.contains("the study file (its text, comments included) changed since the run"),
+        "{err}"
+    );
+    let empty = dir.join("empty");
+    let err = study_command("map", &study, &empty)
+        .arg("--resume")
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    assert!(
+        String::from_utf8(err)
+            .unwrap()
+            .contains("nothing to resume")
+    );
+}
+
+#[test]
+fn a_reduced_map_equals_the_unreduced_map_of_the_same_poses_reduced_in_python() {
+    let dir = temp_dir("reduced");
+    for name in ["reduced", "full"] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("orientations-{name}")),
+        );
+        study_command("map", &study, &dir.join(name))
+            .assert()
+            .success();
+    }
+    let script = r#"
+import csv, json, math, sys
+full = list(csv.DictReader(open(sys.argv[1] + "/full/map.csv", newline="")))
+red = list(csv.DictReader(open(sys.argv[1] + "/reduced/map.csv", newline="")))
+n = 27
+problems = []
+def close(a, b):
+    if a is None or b is None:
+        return a is None and b is None
+    return abs(a - b) <= 1e-12 * max(abs(a), abs(b), 1e-300)
+def f(v):
+    return float(v) if v != "" else None
+for p, row in enumerate(red):
+    block = full[p * n:(p + 1) * n]
+    if any(float(b["x_mm"]) != float(row["x_mm"]) or float(b["z_mm"]) != float(row["z_mm"]) for b in block):
+        problems.append(("position", p))
+    reach = [b for b in block if b["reachable"] == "1"]
+    want = {
+        "orientations": n,
+        "reachable_fraction": len(reach) / n,
+        "in_band_t_fraction": sum(b["in_band_t"] == "1" for b in reach) / n,
+        "cond_min": min((float(b["cond"]) for b in reach), default=None),
+        "cond_max": max((float(b["cond"]) for b in reach), default=None),
+        "cond_mean": (sum(float(b["cond"]) for b in reach) / len(reach)) if reach else None,
+        "fcap_x_min": min((float(b["fcap_x"]) for b in reach), default=None),
+        "stiff_rz_min": min((float(b["stiff_rz"]) for b in reach), default=None),
+        "fe_min_min": min((float(b["fe_min"]) for b in reach), default=None),
+        "det_jx_n_min_abs": min((abs(float(b["det_jx_n"])) for b in reach), default=None),
+        "ti_min_abs": min((abs(float(b["ti%d" % j])) for b in reach for j in range(1, 7)), default=None),
+    }
+    for key, value in want.items():
+        if not close(f(row[key]), None if value is None else float(value)):
+            problems.append((p, key, row[key], value))
+print(json.dumps({"positions": len(red), "rows": len(full), "partial": sum(0 < float(r["reachable_fraction"]) < 1 for r in red), "problems": problems[:10]}))
+"#;
+    let v = python_json(script, &[&dir]);
+    assert_eq!(v["positions"], 35);
+    assert_eq!(v["rows"], 35 * 27);
+    assert!(
+        v["partial"].as_u64().unwrap() > 0,
+        "some positions must reach only part of the set"
+    );
+    assert_eq!(v["problems"], serde_json::json!([]), "{v}");
+    let header = std::fs::read_to_string(dir.join("reduced/map.csv"))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert_eq!(header, hexamap::output::reduced_map_columns().join(","));
+}
+
+/// Reads `map.csv` with Python's csv module and `map.h5` with h5py in the folder given,
+/// and reports every column whose values differ (NaN for an empty cell).
+const CSV_EQUALS_HDF5: &str = r#"
+import csv, json, math, sys
+import h5py
+folder = sys.argv[1]
+rows = list(csv.DictReader(open(folder + "/map.csv", newline="")))
+f = h5py.File(folder + "/map.h5", "r")
+bad = []
+for name in rows[0].keys():
+    data = f[name][()]
+    if len(data) != len(rows):
+        bad.append((name, "length"))
+        continue
+    if "units" not in f[name].attrs:
+        bad.append((name, "units"))
+    for k, r in enumerate(rows):
+        cell, value = r[name], data[k]
+        if isinstance(value, bytes):
+            ok = value.decode() == cell
+        elif cell == "":
+            ok = math.isnan(value) if data.dtype.kind == "f" else value == 0
+        else:
+            ok = float(value) == float(cell)
+        if not ok:
+            bad.append((name, k, cell, repr(value)))
+            break
+print(json.dumps({
+    "bad": bad[:5],
+    "datasets": len(f.keys()),
+    "study": f.attrs["study_toml"] if isinstance(f.attrs["study_toml"], str) else f.attrs["study_toml"].decode(),
+    "grid_shape": [int(v) for v in f.attrs["grid_shape"]],
+    "compression": f["x_mm"].compression,
+    "shuffle": bool(f["x_mm"].shuffle),
+    "length": float(f.attrs["characteristic_length_m"]),
+}))
+"#;
+
+#[test]
+fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
+    let dir = temp_dir("hdf5");
+    let text = format!(
+        "{}\n[output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 4\n",
+        study_text("small-grid")
+    );
+    let study = dir.join("h5.toml");
+    std::fs::write(&study, &text).unwrap();
+    let out = dir.join("out");
+    study_command("map", &study, &out).assert().success();
+    let v = python_json(CSV_EQUALS_HDF5, &[&out]);
+    assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    assert_eq!(
+        v["datasets"].as_u64().unwrap() as usize,
+        hexamap::output::columns().len()
+    );
+    assert_eq!(v["study"].as_str().unwrap(), text);
+    assert_eq!(v["grid_shape"], serde_json::json!([21, 25, 25]));
+    assert_eq!(v["compression"], "gzip");
+    assert_eq!(v["shuffle"], true);
+    assert_eq!(v["length"], 0.3);
+    let dump = std::process::Command::new("h5dump")
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .args(["-H", out.join("map.h5").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(dump.status.success());
+    let header = String::from_utf8_lossy(&dump.stdout);
+    for name in [
+        "det_jx_n",
+        "theta6_deg",
+        "fe_max",
+        "git_revision",
+        "robot_toml",
+    ] {
+        assert!(header.contains(name), "h5dump shows no {name}");
+    }
+    // A finished run leaves nothing to resume: --resume says so, succeeds (the run may
+    // have been killed while drawing its pictures) and leaves the map as it was.
+    let before = std::fs::read(out.join("map.h5")).unwrap();
+    let err = hexamap()
+        .args([
+            "map",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+            "--resume",
+            "--no-plots",
+        ])
+        .assert()
+        .success()
+        .get_output()
+        .stderr
+        .clone();
+    let err = String::from_utf8(err).unwrap();
+    assert!(
+        err.contains("already holds the complete map of this study: nothing was left to resume")
+    );
+    // It claims no run and no writing.
+    assert!(
+        err.contains("kept ") && !err.contains("wrote ") && !err.contains("done in"),
+        "{err}"
+    );
+    assert!(std::fs::read(out.join("map.h5")).unwrap() == before);
+}
+
+fn with_formats(study: &str, formats: &str) -> String {
+    format!("{study}\n[output]\nformats = {formats}\n")
+}
+
+fn run_map(study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    study_command("map", study, out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
+    let dir = temp_dir("kill-hdf5");
+    let study = dir.join("long.toml");
+    std::fs::write(
+        &study,
+        with_formats(&study_text("long-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
+    let reference = dir.join("reference");
+    assert!(run_map(&study, &reference, &[]).status.success());
+    let out = dir.join("killed");
+    // Killed at a different moment each time, every run checkpointing after each chunk
+    // (so the HDF5 map is written as many segments), then resumed to the end.
+    let mut resumes = 0;
+    for (attempt, wait_ms) in [150u64, 40, 260, 90].into_iter().enumerate() {
+        let mut child = start_long_run(&study, &out, attempt > 0);
+        std::thread::sleep(std::time::Duration::from_millis(wait_ms));
+        child.kill().unwrap();
+        let status = child.wait().unwrap();
+        if status.success() {
+            break;
+        }
+        resumes += 1;
+    }
+    let finish = run_map(&study, &out, &["--resume"]);
+    if !out.join("map.h5").exists() {
+        assert!(
+            finish.status.success(),
+            "{}",
+            String::from_utf8_lossy(&finish.stderr)
+        );
+    }
+    assert!(
+        resumes > 0,
+        "the run was never interrupted: lengthen tests/data/studies/long-grid.toml"
+    );
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap(),
+        "CSV after kills and resumes differs"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        std::fs::read(reference.join("summary.json")).unwrap()
+    );
+    same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+    // Nothing temporary is left.
+    let leftovers: Vec<_> = file_names(&out)
+        .into_iter()
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn shards_merge_into_exactly_the_unsharded_map() {
+    let dir = temp_dir("shards");
+    let study = dir.join("long.toml");
+    std::fs::write(
+        &study,
+        with_formats(&study_text("long-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
+    let reference = dir.join("reference");
+    assert!(run_map(&study, &reference, &[]).status.success());
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(reference.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["det_jx_sign_change_edges"].as_u64().unwrap() > 0,
+        "the grid must cross a singularity for the shard edges to matter"
+    );
+    // 3 shards split the 48 chunks evenly; 7 do not; 50 leave some shards empty.
+    for count in [3u64, 7, 50] {
+        let out = dir.join(format!("sharded-{count}"));
+        // Run in reverse order: the merge must not depend on it.
+        for index in (1..=count).rev() {
+            let run = run_map(
+                &study,
+                &out,
+                &["--shard", &format!("{index}/{count}"), "--threads", "1"],
+            );
+            assert!(
+                run.status.success(),
+                "{}",
+                String::from_utf8_lossy(&run.stderr)
+            );
+        }
+        let merge = study_command("merge", &study, &out).output().unwrap();
+        assert!(
+            merge.status.success(),
+            "{}",
+            String::from_utf8_lossy(&merge.stderr)
+        );
+        assert!(
+            std::fs::read(out.join("map.csv")).unwrap()
+                == std::fs::read(reference.join("map.csv")).unwrap(),
+            "merged CSV of {count} shards differs"
+        );
+        assert_eq!(
+            String::from_utf8(std::fs::read(out.join("summary.json")).unwrap()).unwrap(),
+            String::from_utf8(std::fs::read(reference.join("summary.json")).unwrap()).unwrap(),
+            "merged summary of {count} shards differs"
+        );
+        same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+    }
+    // A missing shard is named, with the command that makes it.
+    let out = dir.join("missing");
+    for index in [1, 3] {
+        assert!(
+            run_map(&study, &out, &["--shard", &format!("{index}/3")])
+                .status
+                .success()
+        );
+    }
+    let merge = hexamap()
+        .args([
+            "merge",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(merge.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&merge.stderr);
+    assert!(
+        message.contains("shard 2 of 3") && message.contains("--shard 2/3"),
+        "{message}"
+    );
+    // A bad --shard is a clear error.
+    let bad = run_map(&study, &out, &["--shard", "4/3"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("i/N"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn reduced_maps_write_hdf5_equal_to_their_csv() {
+    let dir = temp_dir("reduced-hdf5");
+    let study = dir.join("reduced.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "{}\n[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [0, 0, 1]\n",
+            study_text("small-grid")
+                .replace("fixed = [0, 0, 0, 5, 0, 0]", "fixed = [0, 0, 0, 0, 0, 0]")
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = run_map(&study, &out, &["--formats", "csv,hdf5"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let v = python_json(CSV_EQUALS_HDF5, &[&out]);
+    assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    assert_eq!(
+        v["datasets"].as_u64().unwrap() as usize,
+        hexamap::output::reduced_map_columns().len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A stand-in for Slurm's `sbatch`: runs the `--wrap` command at once, for every task of
+/// an `--array`, with the variables Slurm sets, and prints a job id.
+const FAKE_SBATCH: &str = r#"#!/usr/bin/env bash
+array="" wrap=""
+for a in "$@"; do
+    case $a in
+        --array=*) array=${a#--array=} ;;
+        --wrap=*) wrap=${a#--wrap=} ;;
+    esac
+done
+echo "sbatch $*" >> "$(dirname "$0")/calls.log"
+if [[ -n $array ]]; then
+    for id in ${array//,/ }; do
+        SLURM_ARRAY_TASK_ID=$id SLURM_CPUS_PER_TASK=1 bash -c "$wrap" >/dev/null 2>&1 || exit 1
+    done
+    echo 1000
+else
+    bash -c "$wrap" >/dev/null 2>&1 || exit 1
+    echo 1001
+fi
+"#;
+
+#[test]
+fn slurm_array_script_runs_the_shards_then_the_merge() {
+    let dir = temp_dir("slurm");
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let sbatch = bin.join("sbatch");
+    std::fs::write(&sbatch, FAKE_SBATCH).unwrap();
+    std::process::Command::new("chmod")
+        .arg("+x")
+        .arg(&sbatch)
+        .status()
+        .unwrap();
+    let study = dir.join("small.toml");
+    std::fs::write(
+        &study,
+        with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
+    let reference = dir.join("reference");
+    assert!(run_map(&study, &reference, &[]).status.success());
+    let out = dir.join("cluster");
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
+    let submit = || {
+        std::process::Command::new("bash")
+            .arg(repo("scripts/slurm-array.sh"))
+            .args([study.to_str().unwrap(), "4", out.to_str().unwrap()])
+            .env("PATH", &path)
+            .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
+            .output()
+            .unwrap()
+    };
+    let script = submit();
+    assert!(
+        script.status.success(),
+        "{}",
+        String::from_utf8_lossy(&script.stderr)
+    );
+    let calls = std::fs::read_to_string(bin.join("calls.log")).unwrap();
+    assert!(calls.contains("--array=1,2,3,4"), "{calls}");
+    assert!(calls.contains("--dependency=afterok:1000"), "{calls}");
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap()
+    );
+    same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+    // Run again after losing a shard: only that one is submitted.
+    std::fs::remove_dir_all(out.join("shard-3-of-4")).unwrap();
+    std::fs::remove_file(bin.join("calls.log")).unwrap();
+    let again = submit();
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let calls = std::fs::read_to_string(bin.join("calls.log")).unwrap();
+    assert!(calls.contains("--array=3 "), "{calls}");
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Without an output folder on its command line or in the study, the script looks where
+/// hexamap writes: `output/<name>` for a study with a top-level `name`.
+#[test]
+fn slurm_array_script_finds_the_folder_of_a_named_study() {
+    let dir = temp_dir("slurm-name");
+    let name = format!("slurm-name-{}", std::process::id());
+    let study = dir.join("file-stem.toml");
+    std::fs::write(
+        &study,
+        study_template("named-line", &[("name", name.as_str())]),
+    )
+    .unwrap();
+    let dry = std::process::Command::new("bash")
+        .arg(repo("scripts/slurm-array.sh"))
+        .args([study.to_str().unwrap(), "2"])
+        .env("HEXAMAP_DRY_RUN", "1")
+        .env("HEXAMAP_BIN", assert_cmd::cargo::cargo_bin("hexamap"))
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_dir_all(repo(&format!("output/{name}")));
+    assert!(
+        dry.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dry.stderr)
+    );
+    let commands = String::from_utf8_lossy(&dry.stdout);
+    assert!(
+        commands.contains(&format!("outputs in output/{name}")),
+        "{commands}"
+    );
+    assert!(!commands.contains("output/file-stem"), "{commands}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
+    let dir = temp_dir("unreachable");
+    let study = dir.join("far.toml");
+    std::fs::write(
+        &study,
+        study_text("small-grid")
+            .replace("from = -900\nto = 100", "from = 5000\nto = 6000")
+            .replace("steps = 25", "steps = 3"),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = run_map(&study, &out, &[]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        stderr.contains("warning: no pose of this study is reachable"),
+        "{stderr}"
+    );
+    let v = python_json(READ_CSV, &[&out.join("map.csv")]);
+    assert_eq!(v["rows"], 21 * 3 * 3);
+    assert_eq!(v["reachable"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_csv_longer_than_a_spreadsheet_is_announced_before_the_run() {
+    let dir = temp_dir("spreadsheet");
+    let study = dir.join("big.toml");
+    let text =
+        |count: u64| study_template("random-count", &[("count", count.to_string().as_str())]);
+    for (count, warned) in [(1_048_575u64, false), (1_048_576, true)] {
+        std::fs::write(&study, text(count)).unwrap();
+        let loaded = hexamap::input::study::Study::load(&study).unwrap();
+        let job = hexamap::run::map::MapJob::for_study(&loaded, &Default::default());
+        let warning = job.spreadsheet_warning();
+        assert_eq!(warning.is_some(), warned, "{count} rows: {warning:?}");
+        if let Some(w) = warning {
+            assert!(
+                w.contains("split = true") && w.contains("[output.csv]"),
+                "{w}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Compares the selected-column and f32 maps in a folder with the full f64 map in
+/// another: same rows, the selected columns only, values equal (or within f32 rounding).
+const COMPARE_VARIANT: &str = r#"
+import csv, json, sys
+import h5py
+import numpy as np
+full_dir, dir = sys.argv[1], sys.argv[2]
+full = list(csv.DictReader(open(full_dir + "/map.csv", newline="")))
+rows = list(csv.DictReader(open(dir + "/map.csv", newline="")))
+f = h5py.File(dir + "/map.h5", "r", locking=False)
+g = h5py.File(full_dir + "/map.h5", "r", locking=False)
+worst = 0.0
+mismatch = []
+for name in rows[0].keys():
+    for a, b in zip(full, rows):
+        if (a[name] == "") != (b[name] == ""):
+            mismatch.append(name); break
+        if a[name] == "" or name in ("status", "singularity"):
+            if a[name] != b[name]: mismatch.append(name); break
+            continue
+        x, y = float(a[name]), float(b[name])
+        if x != 0:
+            worst = max(worst, abs(y - x) / abs(x))
+        elif y != 0:
+            mismatch.append(name); break
+    h, k = f[name][()], g[name][()]
+    if h.dtype.kind == "f":
+        same = np.allclose(h, k, rtol=2**-24, atol=0, equal_nan=True)
+    else:
+        same = np.array_equal(h, k)
+    if not same:
+        mismatch.append("h5:" + name)
+print(json.dumps({"header": list(rows[0].keys()), "datasets": sorted(f.keys()), "rows": len(rows),
+    "dtypes": {n: str(f[n].dtype) for n in f}, "worst_relative": worst, "mismatch": mismatch,
+    "precision": f.attrs["precision"] if isinstance(f.attrs["precision"], str) else f.attrs["precision"].decode()}))
+"#;
+
+#[test]
+fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
+    let dir = temp_dir("variants");
+    let full_study = dir.join("full.toml");
+    std::fs::write(
+        &full_study,
+        with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
+    )
+    .unwrap();
+    let full = dir.join("full");
+    assert!(run_map(&full_study, &full, &[]).status.success());
+    for (tag, extra) in [
+        (
+            "columns",
+            "columns = [\"stiff_z\", \"cond\", \"det_jx\", \"fe_min\"]\n",
+        ),
+        ("f32", "precision = \"f32\"\n"),
+    ] {
+        let study = dir.join(format!("{tag}.toml"));
+        std::fs::write(
+            &study,
+            format!(
+                "{}{extra}",
+                with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#)
+            ),
+        )
+        .unwrap();
+        let out = dir.join(tag);
+        let run = run_map(&study, &out, &[]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let v = python_json(COMPARE_VARIANT, &[&full, &out]);
+        assert_eq!(v["mismatch"], serde_json::json!([]), "{tag}: {v}");
+        assert_eq!(v["rows"], 21 * 25 * 25);
+        let size = |folder: &Path, name: &str| std::fs::metadata(folder.join(name)).unwrap().len();
+        assert!(size(&out, "map.csv") < size(&full, "map.csv"), "{tag}");
+        assert!(size(&out, "map.h5") < size(&full, "map.h5"), "{tag}");
+        if tag == "columns" {
+            // Canonical order, whatever the order in the study.
+            let expected: Vec<&str> = hexamap::output::POSE_COLUMNS
+                .into_iter()
+                .chain(["reachable", "status", "det_jx", "cond", "stiff_z", "fe_min"])
+                .collect();
+            assert_eq!(v["header"], serde_json::json!(expected));
+            assert_eq!(v["datasets"].as_array().unwrap().len(), expected.len());
+            assert_eq!(v["worst_relative"], 0.0, "selected columns are exact");
+        } else {
+            assert_eq!(v["dtypes"]["cond"], "float32");
+            assert_eq!(v["dtypes"]["x_mm"], "float64", "pose coordinates stay f64");
+            let worst = v["worst_relative"].as_f64().unwrap();
+            // Rounding to f32 (2^-24), then the shortest decimal that reads back as the
+            // same f32 (up to another half f32 step): 2^-23 at most in the CSV. The HDF5
+            // f32 values were checked above within 2^-24.
+            assert!(
+                worst > 0.0 && worst <= 2f64.powi(-23),
+                "f32 rounding: {worst}"
+            );
+            eprintln!(
+                "f32 maps: worst relative error {worst:e}, CSV {} -> {} bytes, HDF5 {} -> {} bytes",
+                size(&full, "map.csv"),
+                size(&out, "map.csv"),
+                size(&full, "map.h5"),
+                size(&out, "map.h5")
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
+    let dir = temp_dir("split");
+    let whole_study = dir.join("whole.toml");
+    std::fs::write(&whole_study, study_text("long-grid")).unwrap();
+    let whole = dir.join("whole");
+    assert!(run_map(&whole_study, &whole, &[]).status.success());
+    let study = dir.join("long.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "{}\n[output]\nformats = [\"csv\"]\n[output.csv]\nsplit = true\npart_rows = 7000\n",
+            study_text("long-grid")
+        ),
+    )
+    .unwrap();
+    let out = dir.join("killed");
+    let mut child = start_long_run(&study, &out, false);
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    child.kill().unwrap();
+    let killed = child.wait().unwrap();
+    let finish = run_map(
+        &study,
+        &out,
+        if killed.success() {
+            &["--force"]
+        } else {
+            &["--resume"]
+        },
+    );
+    assert!(
+        finish.status.success(),
+        "{}",
+        String::from_utf8_lossy(&finish.stderr)
+    );
+    let want = std::fs::read(whole.join("map.csv")).unwrap();
+    let header_end = want.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let mut joined = want[..header_end].to_vec();
+    let parts = 196_000usize.div_ceil(7000);
+    for k in 1..=parts {
+        let part = std::fs::read(out.join(format!("map-{k:03}.csv"))).unwrap();
+        assert!(
+            part.starts_with(&want[..header_end]),
+            "part {k} has the header"
+        );
+        let rows = part.iter().filter(|&&b| b == b'\n').count() - 1;
+        assert_eq!(rows, 7000, "part {k}");
+        joined.extend_from_slice(&part[header_end..]);
+    }
+    assert!(!out.join(format!("map-{:03}.csv", parts + 1)).exists());
+    assert!(joined == want, "the parts do not join into the whole map");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `hexamap map` of `study` into `out`, checkpointing after every chunk, that strace
+/// kills (SIGKILL) at its `n`-th call of one of `calls` (e.g. "unlink,unlinkat").
+fn map_killed_at(
+    study: &Path,
+    out: &Path,
+    calls: &str,
+    n: usize,
+    extra: &[&str],
+) -> std::process::Output {
+    std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null", "-e"])
+        .arg(format!("inject={calls}:signal=KILL:when={n}"))
+        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
+        .args([
+            "map",
+            study.to_str().unwrap(),
+            "--output",
+            out.to_str().unwrap(),
+        ])
+        .args(["--quiet", "--no-plots", "--checkpoint-seconds", "0"])
+        .args(extra)
+        .output()
+        .expect("strace runs (scripts/setup.sh installs it)")
+}
+
+/// `kill -9` at any moment, the last steps included (renaming the outputs, removing the
+/// segments, writing the summary): strace delivers SIGKILL at the n-th rename, then the
+/// n-th unlink, of a run, for every n until the run gets through; each killed run is
+/// resumed, and must end with exactly the files of an uninterrupted run.
+#[test]
+fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
+    let dir = temp_dir("kill-at-syscall");
+    let study = dir.join("small.toml");
+    std::fs::write(&study, study_text("three-chunks")).unwrap();
+    let reference = dir.join("reference");
+    let run = run_map(
+        &study,
+        &reference,
+        &["--checkpoint-seconds", "0", "--no-plots"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let parts = ["map-001.csv", "map-002.csv", "map-003.csv"];
+    assert!(
+        file_names(&reference).iter().any(|f| f == parts[2]),
+        "{:?}",
+        file_names(&reference)
+    );
+    let mut kills = 0;
+    for calls in ["rename,renameat,renameat2", "unlink,unlinkat"] {
+        for n in 1.. {
+            let out = dir.join(format!("killed-{}-{n}", &calls[..6]));
+            let traced = map_killed_at(&study, &out, calls, n, &[]);
+            if traced.status.success() {
+                assert!(n > 3, "{calls}: only {n} calls: the run was never killed");
+                break;
+            }
+            kills += 1;
+            let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
+            if !out.exists() {
+                // Killed before its folder was made (checking the parent is writable).
+                let message = String::from_utf8_lossy(&resumed.stderr);
+                assert!(message.contains("run without --resume"), "{message}");
+                continue;
+            }
+            assert!(
+                resumed.status.success(),
+                "{calls} #{n}: resume failed: {}",
+                String::from_utf8_lossy(&resumed.stderr)
+            );
+            assert_eq!(file_names(&out), file_names(&reference), "{calls} #{n}");
+            for name in parts.iter().chain(&["summary.json"]) {
+                assert!(
+                    std::fs::read(out.join(name)).unwrap()
+                        == std::fs::read(reference.join(name)).unwrap(),
+                    "{calls} #{n}: {name} differs"
+                );
+            }
+            same_datasets(&out.join("map.h5"), &reference.join("map.h5"));
+            let _ = std::fs::remove_dir_all(&out);
+        }
+    }
+    assert!(kills >= 10, "{kills} kills");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A list sampler's poses are part of the run: a list file edited between a stop and
+/// `--resume` (same rows count, one value changed) is refused as an edited study is.
+#[test]
+fn an_edited_pose_list_is_refused_on_resume() {
+    let dir = temp_dir("edited-list");
+    let mut list = String::from("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n");
+    for k in 0..12_000 {
+        list += &format!("{},{},-450,0,0,0\n", k % 100, k / 100);
+    }
+    std::fs::write(dir.join("poses.csv"), &list).unwrap();
+    let study = dir.join("list.toml");
+    std::fs::write(&study, study_text("list-poses-csv")).unwrap();
+    let out = dir.join("out");
+    // Killed at its third checkpoint's rename: two chunks of three are done.
+    let killed = map_killed_at(
+        &study,
+        &out,
+        "rename,renameat,renameat2",
+        3,
+        &["--threads", "1"],
+    );
+    assert!(!killed.status.success());
+    assert!(out.join(hexamap::run::map::CHECKPOINT).exists());
+    std::fs::write(
+        dir.join("poses.csv"),
+        list.replacen("\n5,0,-450", "\n5,0,-451", 1),
+    )
+    .unwrap();
+    let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
+    assert_eq!(resumed.status.code(), Some(2), "{resumed:?}");
+    let message = String::from_utf8_lossy(&resumed.stderr);
+    assert!(
+        message.contains("the pose list file changed since the run"),
+        "{message}"
+    );
+    // The list as it was resumes.
+    std::fs::write(dir.join("poses.csv"), &list).unwrap();
+    let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Bytes from a size as `map` prints it ("7.4 MB", "312 kB").
+fn printed_bytes(text: &str) -> f64 {
+    let (number, unit) = text.trim().split_once(' ').expect("a number and a unit");
+    let scale = match unit {
+        "kB" => 1e3,
+        "MB" => 1e6,
+        "GB" => 1e9,
+        other => panic!("unit {other} in {text}"),
+    };
+    number.parse::<f64>().unwrap() * scale
+}
+
+/// The estimate printed before a run is close to the CSV it then writes, for a per-pose
+/// slice whose reachable region is a fraction of the grid and for a reduced study whose
+/// estimate thins the orientations: the disk-space check relies on it.
+#[test]
+fn the_printed_estimate_is_close_to_the_map_written() {
+    let dir = temp_dir("estimate");
+    for name in ["slice", "reduced"] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("estimate-{name}")),
+        );
+        let out = dir.join(name);
+        let run = hexamap()
+            .args([
+                "map",
+                study.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .arg("--no-plots")
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        let line = stderr
+            .lines()
+            .find(|l| l.starts_with("estimated:"))
+            .unwrap_or_else(|| panic!("no estimate in {stderr}"));
+        let csv = line
+            .split(", ")
+            .find_map(|part| part.strip_suffix(" of CSV"))
+            .unwrap_or_else(|| panic!("no CSV size in {line}"));
+        let estimated = printed_bytes(csv);
+        let real = std::fs::metadata(out.join("map.csv")).unwrap().len() as f64;
+        assert!(
+            (estimated / real - 1.0).abs() < 0.15,
+            "{name}: estimated {estimated} bytes, wrote {real}: {line}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Grid and path points stand for the round values of their study: a 10 mm grid from
+/// -860 mm and a 1.2° roll axis (which computed in SI gave `-330.00000000000006` and
+/// `-22.799999999999997`), and a path in 0.5 mm steps, are written as round numbers in
+/// the CSV and in the HDF5 map.
+#[test]
+fn grid_and_path_coordinates_are_written_as_the_round_values_they_stand_for() {
+    let dir = temp_dir("round");
+    for name in ["grid", "path"] {
+        let study = write_file(
+            &dir,
+            &format!("{name}.toml"),
+            study_text(&format!("round-{name}")),
+        );
+        let out = dir.join(name);
+        let run = run_map(&study, &out, &["--no-plots"]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let v = python_json(
+            r#"
+import csv, json, sys, h5py
+with open(sys.argv[1], newline="") as f:
+    rows = list(csv.DictReader(f))
+names = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"]
+# A round value has at most 3 decimals here; noise shows 10 or more digits.
+ugly = [r[n] for r in rows for n in names if len(r[n].split(".")[-1]) > 3]
+h5 = h5py.File(sys.argv[2], "r")
+h5_ugly = [(n, i) for n in names for i, x in enumerate(h5[n][()]) if x != float(rows[i][n])]
+print(json.dumps({"rows": len(rows), "ugly": ugly[:5], "h5_ugly": h5_ugly[:5],
+                  "z": sorted({float(r["z_mm"]) for r in rows})[:3]}))
+"#,
+            &[&out.join("map.csv"), &out.join("map.h5")],
+        );
+        assert_eq!(v["ugly"], serde_json::json!([]), "{name}: {v}");
+        assert_eq!(v["h5_ugly"], serde_json::json!([]), "{name}: {v}");
+        if name == "grid" {
+            assert_eq!(v["rows"], 117 * 41, "{v}");
+            assert_eq!(v["z"], serde_json::json!([-860.0, -850.0, -840.0]), "{v}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A second run into a folder another run is writing is refused, whatever its flags,
+/// and the first run ends as if alone; the lock is gone with it.
+#[test]
+fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
+    let dir = temp_dir("busy");
+    let study = dir.join("long.toml");
+    std::fs::write(&study, with_formats(&study_text("long-grid"), r#"["csv"]"#)).unwrap();
+    let reference = dir.join("reference");
+    assert!(
+        run_map(&study, &reference, &["--no-plots"])
+            .status
+            .success()
+    );
+    let out = dir.join("out");
+    let mut first = start_long_run(&study, &out, false);
+    wait_for_checkpoint(&out);
+    for flags in [&["--force"][..], &["--resume"], &[]] {
+        let second = run_map(&study, &out, flags);
+        let message = String::from_utf8_lossy(&second.stderr);
+        assert!(!second.status.success(), "{flags:?}: {message}");
+        assert!(
+            message.contains("another hexamap run is writing") && message.contains("--output"),
+            "{flags:?}: {message}"
+        );
+    }
+    assert!(first.wait().unwrap().success());
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap()
+            == std::fs::read(reference.join("map.csv")).unwrap()
+    );
+    assert!(!out.join(hexamap::run::map::LOCK).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// An axis of one point is a fixed coordinate: a 1-point z with a 21-point x is a line
+/// of 21 × 10 mm, not an area of zero.
+#[test]
+fn a_one_point_axis_gives_the_map_no_extent() {
+    let dir = temp_dir("one-point-axis");
+    let study = dir.join("line.toml");
+    std::fs::write(&study, study_text("one-point-axis")).unwrap();
+    let out = dir.join("out");
+    assert!(run_map(&study, &out, &["--no-plots"]).status.success());
+    let summary: Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["reachable"], 21, "{summary}");
+    let length = summary["workspace_length_m"].as_f64().expect("a length");
+    assert!((length - 0.21).abs() < 1e-12, "{summary}");
+    assert!(summary.get("workspace_area_m2").is_none(), "{summary}");
+    assert_eq!(
+        summary["grid_axis_values"]["z_mm"],
+        serde_json::json!([-450.0])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
