@@ -1,0 +1,719 @@
+//! The per-pose kernel: inverse kinematics, Jacobians, one LU of Jx, the QR and Jacobi
+//! spectra and every metric of [`Metrics`], for one pose or eight lanes at a time; and the
+//! dynamic metrics filled in after a batch.
+
+use crate::kinematics::inverse::solve_chains_into;
+use crate::kinematics::jacobian::jacobian_rows;
+use crate::kinematics::limits::check_limits;
+use crate::kinematics::{IkSolution, Pose, Unreachable};
+use crate::linalg::jacobi::{orthogonalize, squared_norms};
+use crate::linalg::lu::Lu6;
+use crate::linalg::qr::r_transposed;
+use crate::linalg::{Lane, Twice};
+use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings, DynamicsEvaluator};
+use crate::metrics::{Band, MetricSettings, Metrics, PoseResult, ReductionMetrics, Singularity};
+use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
+use wide::f64x4;
+
+/// The scalar part of a pose's evaluation: inverse kinematics and the Jacobians.
+#[derive(Debug, Clone, Copy)]
+struct Prepared {
+    theta: [f64; CHAINS],
+    /// Jx by rows.
+    jx: [[f64; 6]; CHAINS],
+    jq: [f64; CHAINS],
+    /// Π |h_j|.
+    rod_lengths: f64,
+    ti: [f64; CHAINS],
+}
+
+/// `scratch` holds the inverse kinematics (moving it in and out of `Result`s was a tenth
+/// of the time).
+#[inline(always)]
+fn prepare(
+    robot: &Robot,
+    pose: &Pose,
+    mode: WorkingMode,
+    scratch: &mut IkSolution,
+) -> Result<Prepared, Unreachable> {
+    // inverse_kinematics, in place.
+    solve_chains_into(robot, pose, mode, scratch)?;
+    check_limits(robot, scratch)?;
+    let ik = &*scratch;
+    let (jx, jq) = jacobian_rows(robot, ik);
+    let mut rod_lengths = 1.0;
+    let mut ti = [0.0; CHAINS];
+    for k in 0..CHAINS {
+        let h_len = ik.h[k].norm();
+        rod_lengths *= h_len;
+        ti[k] = jq[k] / (ik.l[k].norm() * h_len);
+    }
+    Ok(Prepared {
+        theta: ik.theta,
+        jx,
+        jq,
+        rod_lengths,
+        ti,
+    })
+}
+
+/// Compare-exchange networks: sorting lanes side by side, by compare and select (a NaN
+/// stays a NaN instead of being duplicated, as min/max would do).
+const SORT6: [(usize, usize); 12] = [
+    (0, 5),
+    (1, 3),
+    (2, 4),
+    (1, 2),
+    (3, 4),
+    (0, 3),
+    (2, 5),
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (1, 2),
+    (3, 4),
+];
+const SORT3: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 1)];
+
+/// Sorts ascending, lane by lane.
+#[inline(always)]
+fn sort_lanes<L: Lane, const N: usize>(mut values: [L; N], network: &[(usize, usize)]) -> [L; N] {
+    for &(a, b) in network {
+        let swap = values[b].less(values[a]);
+        let (x, y) = (values[a], values[b]);
+        values[a] = L::select(swap, y, x);
+        values[b] = L::select(swap, x, y);
+    }
+    values
+}
+
+fn all_in(band: &Band, values: &[f64]) -> bool {
+    values.iter().all(|v| band.contains(*v))
+}
+
+/// Widest lane type used: `Twice<f64x4>`.
+const MAX_WIDTH: usize = 8;
+
+/// One value per lane, from `lanes[k]` in lane k.
+#[inline(always)]
+fn gather<L: Lane>(lanes: &[&Prepared], value: impl Fn(&Prepared) -> f64) -> L {
+    let mut values = [0.0; MAX_WIDTH];
+    for (v, p) in values.iter_mut().zip(lanes) {
+        *v = value(p);
+    }
+    L::from_lanes(&values)
+}
+
+/// J and its inverse in lanes, for [`finish_reduced`]. These helpers repeat `finish`'s
+/// operations one for one; `finish` keeps its own copy because routing it through them
+/// made the full path about 4 % slower (codegen). The bitwise tests (reduced against full
+/// per-pose results) hold the two copies together.
+struct Inverse<L: Lane> {
+    det_jx: L,
+    /// J⁻ᵀ by columns = the rows of J⁻¹.
+    j_inv_t: [[L; 6]; 6],
+    /// J = Jq⁻¹·Jx by columns.
+    j: [[L; 6]; 6],
+    /// J_n = J·diag(L, L, L, 1, 1, 1) by columns.
+    jn: [[L; 6]; 6],
+}
+
+#[inline(always)]
+fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L> {
+    let one = L::splat(1.0);
+    let jx: [[L; 6]; 6] =
+        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
+    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
+    // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
+    let lu = Lu6::new(jx);
+    let det_jx = lu.determinant();
+    let jx_inv = lu.inverse();
+    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
+    let inv_jq = jq.map(|q| one / q);
+    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
+    let length = L::splat(settings.length);
+    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
+        if c < 3 {
+            j[c].map(|x| x * length)
+        } else {
+            j[c]
+        }
+    });
+    Inverse {
+        det_jx,
+        j_inv_t,
+        j,
+        jn,
+    }
+}
+
+/// L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
+/// (JᵀJ)⁻¹), each reduced to 3×3 by QR and orthogonalized together. For Aᵀ = Q·R, Jacobi
+/// on Rᵀ ends with columns σ_k·v_k, v_k the right singular vectors of R, which are those
+/// of Aᵀ: the force directions.
+#[inline(always)]
+fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
+    let (jn, j_inv_t) = (&inv.jn, &inv.j_inv_t);
+    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
+    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
+    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
+    let mut three = [rt_t, rt_r, rt_f];
+    orthogonalize(&mut three, None);
+    three
+}
+
+/// The per-DOF capabilities in lanes (as in `finish`).
+struct Capabilities<L: Lane> {
+    fcap: [L; 6],
+    vcap: [L; 6],
+    fmax: [L; 6],
+    vmax: [L; 6],
+    stiff: [L; 6],
+}
+
+#[inline(always)]
+fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
+    // Row i of J⁻¹ is J⁻ᵀ e_i, the torques that make a unit wrench along i; column i of J
+    // the joint rates of a unit twist along i.
+    let zero = L::splat(0.0);
+    let one = L::splat(1.0);
+    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
+    let mut fcap = [zero; 6];
+    let mut fmax = [zero; 6];
+    let mut vcap = [zero; 6];
+    let mut vmax = [zero; 6];
+    let mut stiff = [zero; 6];
+    for i in 0..6 {
+        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
+        for k in 0..CHAINS {
+            let t = inv.j_inv_t[i][k];
+            let t2 = t * t;
+            sum2 = sum2 + t2;
+            // |t| first: a NaN is skipped, as f64::max would.
+            inf = t.abs().max(inf);
+            compliance = t2.mul_add(compliance_of[k], compliance);
+        }
+        fcap[i] = one / sum2.sqrt();
+        fmax[i] = one / inf;
+        stiff[i] = one / compliance;
+        let (mut sum2, mut inf) = (zero, zero);
+        for k in 0..CHAINS {
+            let q = inv.j[i][k];
+            sum2 = q.mul_add(q, sum2);
+            inf = q.abs().max(inf);
+        }
+        vcap[i] = one / sum2.sqrt();
+        vmax[i] = one / inf;
+    }
+    Capabilities {
+        fcap,
+        vcap,
+        fmax,
+        vmax,
+        stiff,
+    }
+}
+
+/// det of Jx with rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
+#[inline(always)]
+fn det_jx_n(det_jx: f64, prepared: &Prepared, length: f64) -> f64 {
+    det_jx / (prepared.rod_lengths * length * length * length)
+}
+
+/// Finishes `count` ≤ `L::WIDTH` prepared poses, `lanes[k]` in lane k (`L::WIDTH` of
+/// them; those past `count` repeat a pose and are dropped), and writes lane k's metrics
+/// to `out[index[k]]`.
+#[inline(always)]
+fn finish<L: Lane>(
+    robot: &Robot,
+    settings: &MetricSettings,
+    lanes: &[&Prepared],
+    count: usize,
+    out: &mut [PoseResult],
+    index: &[usize],
+) {
+    let zero = L::splat(0.0);
+    let one = L::splat(1.0);
+    let jx: [[L; 6]; 6] =
+        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
+    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
+    // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
+    let lu = Lu6::new(jx);
+    let det_jx = lu.determinant();
+    let jx_inv = lu.inverse();
+    // J⁻ᵀ by columns = the rows of J⁻¹; J = Jq⁻¹·Jx by columns.
+    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
+    let inv_jq = jq.map(|q| one / q);
+    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
+    let length = L::splat(settings.length);
+    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
+        if c < 3 {
+            j[c].map(|x| x * length)
+        } else {
+            j[c]
+        }
+    });
+
+    // Spectra by one-sided Jacobi on Rᵀ after Householder QR (see linalg::qr): fewer
+    // sweeps, and 3×3 instead of 6×3 problems.
+    // J_n·P = Q·R with column pivoting; then J·P = J_n·D⁻¹·P = Q·R·D', D' = Pᵀ·D⁻¹·P
+    // diagonal (1/L for the translation columns), so one QR serves J_n and J.
+    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(jn);
+    let inv_length = L::splat(1.0 / settings.length);
+    let three_f = L::splat(3.0);
+    let d: [L; 6] = perm.map(|p| L::select(p.less(three_f), inv_length, one));
+    let rt_j: [[L; 6]; 6] = rt_n.map(|col| std::array::from_fn(|i| col[i] * d[i]));
+    let mut six = [rt_n, rt_j];
+    orthogonalize(&mut six, None);
+    // L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
+    // (JᵀJ)⁻¹). For Aᵀ = Q·R, Jacobi on Rᵀ ends with columns σ_k·v_k, v_k the right
+    // singular vectors of R, which are those of Aᵀ: the force directions.
+    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
+    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
+    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
+    let mut three = [rt_t, rt_r, rt_f];
+    orthogonalize(&mut three, None);
+
+    let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
+    let fe6 = sort_lanes(squared_norms(&six[1]).map(L::sqrt), &SORT6);
+    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
+    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
+    // Zero-torque ellipsoid: semi-axis 1/σ along the matching right vector, sorted.
+    let mut fe = squared_norms(&three[2]).map(|s2| one / s2.sqrt());
+    let mut fe_dir: [[L; 3]; 3] = std::array::from_fn(|k| three[2][k].map(|x| x * fe[k]));
+    for &(a, b) in &SORT3 {
+        let swap = fe[b].less(fe[a]);
+        let (x, y) = (fe[a], fe[b]);
+        fe[a] = L::select(swap, y, x);
+        fe[b] = L::select(swap, x, y);
+        for i in 0..3 {
+            let (x, y) = (fe_dir[a][i], fe_dir[b][i]);
+            fe_dir[a][i] = L::select(swap, y, x);
+            fe_dir[b][i] = L::select(swap, x, y);
+        }
+    }
+    // Per-DOF capabilities. Row i of J⁻¹ is J⁻ᵀ e_i, the torques that make a unit wrench
+    // along i; column i of J the joint rates of a unit twist along i.
+    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
+    let mut fcap = [zero; 6];
+    let mut fmax = [zero; 6];
+    let mut vcap = [zero; 6];
+    let mut vmax = [zero; 6];
+    let mut stiff = [zero; 6];
+    for i in 0..6 {
+        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
+        for k in 0..CHAINS {
+            let t = j_inv_t[i][k];
+            let t2 = t * t;
+            sum2 = sum2 + t2;
+            // |t| first: a NaN is skipped, as f64::max would.
+            inf = t.abs().max(inf);
+            compliance = t2.mul_add(compliance_of[k], compliance);
+        }
+        fcap[i] = one / sum2.sqrt();
+        fmax[i] = one / inf;
+        stiff[i] = one / compliance;
+        let (mut sum2, mut inf) = (zero, zero);
+        for k in 0..CHAINS {
+            let q = j[i][k];
+            sum2 = q.mul_add(q, sum2);
+            inf = q.abs().max(inf);
+        }
+        vcap[i] = one / sum2.sqrt();
+        vmax[i] = one / inf;
+    }
+
+    // In lanes too: ve6 = 1/σ reversed, cond = √(eig6/eig1).
+    let ve6: [L; 6] = std::array::from_fn(|k| one / fe6[5 - k]);
+    let cond = (eig[5] / eig[0]).sqrt();
+
+    // Transpose lanes to poses once, then assemble each pose's record.
+    let eig = by_lane(&eig);
+    let eigt = by_lane(&eigt);
+    let eigr = by_lane(&eigr);
+    let fe6 = by_lane(&fe6);
+    let ve6 = by_lane(&ve6);
+    let [cond, det_jx] = by_lane(&[cond, det_jx]);
+    let fcap = by_lane(&fcap);
+    let vcap = by_lane(&vcap);
+    let fmax = by_lane(&fmax);
+    let vmax = by_lane(&vmax);
+    let stiff = by_lane(&stiff);
+    let fe = by_lane(&fe);
+    let fe_dir = fe_dir.map(|d| by_lane(&d));
+    let th = &settings.thresholds;
+    let length = settings.length;
+    for (lane, prepared) in lanes.iter().enumerate().take(count) {
+        let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
+        let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
+        let (eig, eigt, eigr) = (pick(&eig), pick3(&eigt), pick3(&eigr));
+        let (cond, det_jx) = (cond[lane], det_jx[lane]);
+        // Rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
+        let det_jx_n = det_jx / (prepared.rod_lengths * length * length * length);
+        let serial = prepared.ti.iter().any(|t| t.abs() < th.ti);
+        let parallel = det_jx_n.abs() < th.det_jx_n || cond > th.cond || cond.is_nan();
+        let singularity = match (serial, parallel) {
+            (false, false) => Singularity::None,
+            (true, false) => Singularity::Serial,
+            (false, true) => Singularity::Parallel,
+            (true, true) => Singularity::Both,
+        };
+        out[index[lane]] = Ok(Metrics {
+            theta: prepared.theta,
+            det_jx,
+            det_jq: prepared.jq.iter().product(),
+            det_jx_n,
+            ti: prepared.ti,
+            eig,
+            cond,
+            in_band: all_in(&settings.band, &eig),
+            eigt,
+            eigr,
+            in_band_t: all_in(&settings.band, &eigt),
+            in_band_r: all_in(&settings.band, &eigr),
+            fcap: pick(&fcap),
+            vcap: pick(&vcap),
+            fmax: pick(&fmax),
+            vmax: pick(&vmax),
+            stiff: pick(&stiff),
+            fe: pick3(&fe),
+            fe_dir: fe_dir.map(|d| Vec3::new(d[0][lane], d[1][lane], d[2][lane])),
+            fe6: pick(&fe6),
+            ve6: pick(&ve6),
+            singularity,
+            dynamics: DynamicMetrics::NONE,
+        });
+    }
+}
+
+/// [`finish`] for an orientation reduction, on a batch of eight: only what
+/// [`ReductionMetrics`] holds, by the same operations (so the same bits); calls `each` with
+/// lanes 0 … `count` − 1 in order. It skips the Jacobi of J (`fe6`, `ve6`), the force
+/// directions, θ, det Jq and the singularity label.
+#[inline(always)]
+fn finish_reduced(
+    robot: &Robot,
+    settings: &MetricSettings,
+    lanes: &[&Prepared],
+    count: usize,
+    each: &mut impl FnMut(&ReductionMetrics),
+) {
+    let one = Batch::splat(1.0);
+    let inv = inverse::<Batch>(settings, lanes);
+    // The spectrum of J_n alone: the Jacobi kernel leaves each matrix as it would be
+    // without its neighbours, so dropping J changes no bit of J_n's.
+    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn);
+    let mut six = [rt_n];
+    orthogonalize(&mut six, None);
+    let three = three_by_three(&inv);
+
+    let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
+    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
+    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
+    // The same compare-exchanges as `finish`, without the directions riding along.
+    let fe = sort_lanes(squared_norms(&three[2]).map(|s2| one / s2.sqrt()), &SORT3);
+    let caps = capabilities(robot, &inv);
+    let cond = (eig[5] / eig[0]).sqrt();
+
+    let eig = by_lane(&eig);
+    let eigt = by_lane(&eigt);
+    let eigr = by_lane(&eigr);
+    let [cond, det_jx, fe_min] = by_lane(&[cond, inv.det_jx, fe[0]]);
+    let fcap = by_lane(&caps.fcap);
+    let vcap = by_lane(&caps.vcap);
+    let fmax = by_lane(&caps.fmax);
+    let vmax = by_lane(&caps.vmax);
+    let stiff = by_lane(&caps.stiff);
+    let band = &settings.band;
+    for (lane, prepared) in lanes.iter().enumerate().take(count) {
+        let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
+        let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
+        each(&ReductionMetrics {
+            cond: cond[lane],
+            in_band: all_in(band, &pick(&eig)),
+            in_band_t: all_in(band, &pick3(&eigt)),
+            in_band_r: all_in(band, &pick3(&eigr)),
+            fcap: pick(&fcap),
+            vcap: pick(&vcap),
+            fmax: pick(&fmax),
+            vmax: pick(&vmax),
+            stiff: pick(&stiff),
+            fe_min: fe_min[lane],
+            det_jx_n: det_jx_n(det_jx[lane], prepared, settings.length),
+            ti: prepared.ti,
+        });
+    }
+}
+
+/// `values[k]`, lane by lane: `out[k][lane]`.
+#[inline(always)]
+fn by_lane<L: Lane, const N: usize>(values: &[L; N]) -> [[f64; MAX_WIDTH]; N] {
+    let mut out = [[0.0; MAX_WIDTH]; N];
+    for (o, v) in out.iter_mut().zip(values) {
+        v.write_lanes(o);
+    }
+    out
+}
+
+/// The lanes of the batched path: eight poses, as two AVX2 registers operated on
+/// together (latency hiding, see [`Twice`]).
+type Batch = Twice<f64x4>;
+const BATCH: usize = 8;
+
+/// Every metric of one pose, or why it is unreachable.
+pub fn evaluate(
+    robot: &Robot,
+    pose: &Pose,
+    mode: WorkingMode,
+    settings: &MetricSettings,
+) -> PoseResult {
+    let mut scratch = ik_scratch();
+    let prepared = prepare(robot, pose, mode, &mut scratch)?;
+    let mut out = [Err(Unreachable::NoSolution {
+        chain: 0,
+        excess: f64::NAN,
+    })];
+    finish::<f64>(robot, settings, &[&prepared], 1, &mut out, &[0]);
+    if let Some(dynamics) = &settings.dynamics {
+        fill_dynamics(robot, std::slice::from_ref(pose), mode, dynamics, &mut out);
+    }
+    let [result] = out;
+    result
+}
+
+/// Evaluates many poses, eight at a time on SIMD lanes; results in input order, each
+/// bitwise equal to [`evaluate`] of its pose (every lane computes exactly what the
+/// scalar path computes; see the tests).
+pub fn evaluate_batch(
+    robot: &Robot,
+    poses: &[Pose],
+    mode: WorkingMode,
+    settings: &MetricSettings,
+    results: &mut Vec<PoseResult>,
+) {
+    results.clear();
+    results.reserve(poses.len());
+    // Reachable poses wait in `slots` (their places in `results` in `index`) until a
+    // batch of eight is ready; their places hold a cheap stand-in meanwhile.
+    let stand_in = Err(Unreachable::NoSolution {
+        chain: 0,
+        excess: f64::NAN,
+    });
+    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut index = [0usize; BATCH];
+    let mut count = 0;
+    let flush = |slots: &[Option<Prepared>; BATCH],
+                 index: &[usize; BATCH],
+                 count: usize,
+                 results: &mut Vec<PoseResult>| {
+        if count == 0 {
+            return;
+        }
+        let lanes: [&Prepared; BATCH] =
+            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        finish::<Batch>(robot, settings, &lanes, count, results, index);
+    };
+    let mut scratch = ik_scratch();
+    for (i, pose) in poses.iter().enumerate() {
+        match prepare(robot, pose, mode, &mut scratch) {
+            Ok(prepared) => {
+                results.push(stand_in);
+                slots[count] = Some(prepared);
+                index[count] = i;
+                count += 1;
+                if count == BATCH {
+                    flush(&slots, &index, count, results);
+                    count = 0;
+                }
+            }
+            Err(why) => results.push(Err(why)),
+        }
+    }
+    flush(&slots, &index, count, results);
+    // After the tuned kinematic batch, and only when asked for.
+    if let Some(dynamics) = &settings.dynamics {
+        fill_dynamics(robot, poses, mode, dynamics, results);
+    }
+}
+
+/// [`evaluate_batch`] for an orientation reduction: calls `each` with the
+/// [`ReductionMetrics`] of every reachable pose of `poses`, in input order (each bitwise
+/// the same as `ReductionMetrics::from` the pose's [`evaluate`]), skips the unreachable
+/// ones, and returns the number of poses. Nothing is allocated.
+pub fn evaluate_batch_reduced(
+    robot: &Robot,
+    poses: impl IntoIterator<Item = Pose>,
+    mode: WorkingMode,
+    settings: &MetricSettings,
+    mut each: impl FnMut(&ReductionMetrics),
+) -> usize {
+    let mut scratch = ik_scratch();
+    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut count = 0;
+    let mut poses_seen = 0;
+    let mut flush = |slots: &[Option<Prepared>; BATCH], count: usize| {
+        if count == 0 {
+            return;
+        }
+        let lanes: [&Prepared; BATCH] =
+            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        finish_reduced(robot, settings, &lanes, count, &mut each);
+    };
+    for pose in poses {
+        poses_seen += 1;
+        if let Ok(prepared) = prepare(robot, &pose, mode, &mut scratch) {
+            slots[count] = Some(prepared);
+            count += 1;
+            if count == BATCH {
+                flush(&slots, count);
+                count = 0;
+            }
+        }
+    }
+    flush(&slots, count);
+    poses_seen
+}
+
+fn ik_scratch() -> IkSolution {
+    let zero = Vec3::zeros();
+    IkSolution {
+        theta: [0.0; CHAINS],
+        rotation: nalgebra::Matrix3::zeros(),
+        b: [zero; CHAINS],
+        pa: [zero; CHAINS],
+        pi: [zero; CHAINS],
+        l: [zero; CHAINS],
+        h: [zero; CHAINS],
+    }
+}
+
+/// Fills the dynamic metrics of every reachable pose of `results` (`results[i]` the
+/// result of `poses[i]`), after the kinematic metrics are done.
+pub fn fill_dynamics(
+    robot: &Robot,
+    poses: &[Pose],
+    mode: WorkingMode,
+    settings: &DynamicSettings,
+    results: &mut [PoseResult],
+) {
+    let mut evaluator = DynamicsEvaluator::new(robot, mode, *settings);
+    for (pose, result) in poses.iter().zip(results) {
+        if let Ok(m) = result {
+            m.dynamics = evaluator.at(pose).unwrap_or(DynamicMetrics::NONE);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::jacobian::jacobians;
+    use crate::kinematics::solve_chains;
+    use crate::linalg::jacobi::{singular_values, singular_values_and_right_vectors};
+    use crate::robot::presets::preset;
+
+    fn poses(robot: &Robot) -> Vec<Pose> {
+        let mut poses = vec![Pose::from_mm_deg([0.0, 0.0, -450.0, 0.0, 0.0, 0.0])];
+        for k in 0..400u64 {
+            let f = |m: u64, span: f64| ((k * m) % 997) as f64 / 997.0 * 2.0 * span - span;
+            let pose = Pose::from_mm_deg([
+                f(7919, 180.0),
+                f(104729, 180.0),
+                -430.0 + f(1299709, 120.0),
+                f(15485863, 20.0),
+                f(32452843, 20.0),
+                f(49979687, 20.0),
+            ]);
+            if solve_chains(robot, &pose, robot.mode).is_ok() {
+                poses.push(pose);
+            }
+        }
+        poses
+    }
+
+    fn sorted<const N: usize>(mut v: [f64; N]) -> [f64; N] {
+        v.sort_by(f64::total_cmp);
+        v
+    }
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * a.abs().max(b.abs())
+    }
+
+    /// The QR-preconditioned spectra against plain one-sided Jacobi on the matrices of
+    /// hexa-model §6 themselves.
+    #[test]
+    fn spectra_match_plain_jacobi_on_the_unpreconditioned_matrices() {
+        let robot = preset("paper").unwrap();
+        let settings = MetricSettings::for_robot(&robot);
+        let length = settings.length;
+        for pose in poses(&robot) {
+            let m = evaluate(&robot, &pose, robot.mode, &settings).unwrap();
+            let ik = solve_chains(&robot, &pose, robot.mode).unwrap();
+            let jac = jacobians(&robot, &ik);
+            let j = jac.j();
+            let j_inv = j.try_inverse().unwrap();
+            let col =
+                |c: usize, scale: f64| -> [f64; 6] { std::array::from_fn(|i| j[(i, c)] * scale) };
+            let jn: [[f64; 6]; 6] =
+                std::array::from_fn(|c| col(c, if c < 3 { length } else { 1.0 }));
+            let eig = sorted(singular_values(jn).map(|s| s * s));
+            let fe6 = sorted(singular_values::<f64, 6, 6>(std::array::from_fn(|c| {
+                col(c, 1.0)
+            })));
+            let eigt = sorted(singular_values([jn[0], jn[1], jn[2]]).map(|s| s * s));
+            let eigr = sorted(singular_values([jn[3], jn[4], jn[5]]).map(|s| s * s));
+            let force: [[f64; 6]; 3] =
+                std::array::from_fn(|r| std::array::from_fn(|k| j_inv[(r, k)]));
+            let (sv, dirs) = singular_values_and_right_vectors(force);
+            for k in 0..6 {
+                assert!(
+                    close(m.eig[k], eig[k], 1e-11),
+                    "eig{k}: {:?} vs {eig:?}",
+                    m.eig
+                );
+                assert!(
+                    close(m.fe6[k], fe6[k], 1e-11),
+                    "fe6{k}: {:?} vs {fe6:?}",
+                    m.fe6
+                );
+            }
+            for k in 0..3 {
+                assert!(close(m.eigt[k], eigt[k], 1e-11) && close(m.eigr[k], eigr[k], 1e-11));
+                // Each axis: its length and (up to sign) its direction.
+                let plain = (0..3)
+                    .min_by(|a, b| {
+                        (1.0 / sv[*a] - m.fe[k])
+                            .abs()
+                            .total_cmp(&(1.0 / sv[*b] - m.fe[k]).abs())
+                    })
+                    .unwrap();
+                assert!(close(m.fe[k], 1.0 / sv[plain], 1e-11), "fe{k}");
+                let dir = Vec3::new(dirs[plain][0], dirs[plain][1], dirs[plain][2]);
+                // (Equal axes, as at the symmetric home pose, leave the direction free.)
+                let distinct = (0..3).all(|o| o == k || !close(m.fe[k], m.fe[o], 1e-6));
+                assert!(
+                    !distinct || (m.fe_dir[k].dot(&dir).abs() - 1.0).abs() < 1e-9,
+                    "fe_dir{k}"
+                );
+                assert!((m.fe_dir[k].norm() - 1.0).abs() < 1e-13);
+            }
+        }
+    }
+
+    /// Eight-lane batches (with a short tail) against the scalar path, bitwise, including
+    /// the symmetric home pose whose matrices have exact zeros.
+    #[test]
+    fn batches_are_bitwise_the_scalar_path() {
+        let robot = preset("paper").unwrap();
+        let settings = MetricSettings::for_robot(&robot);
+        let mut poses = poses(&robot);
+        poses.truncate(8 * 5 + 3);
+        let mut batch = Vec::new();
+        evaluate_batch(&robot, &poses, robot.mode, &settings, &mut batch);
+        for (pose, got) in poses.iter().zip(&batch) {
+            let want = evaluate(&robot, pose, robot.mode, &settings);
+            assert_eq!(format!("{got:?}"), format!("{want:?}"));
+        }
+    }
+}
