@@ -16,7 +16,7 @@ use crate::output::chunk::Chunk;
 use crate::robot::CHAINS;
 use crate::units::to_deg;
 use std::borrow::Cow;
-use std::sync::LazyLock;
+use std::sync::{Arc, LazyLock};
 
 /// How a column's cells are stored, in every format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,6 +44,21 @@ pub enum Role {
     Dynamic,
 }
 
+/// Where a column goes in the JSON object of one row (`hexamap pose --json`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Json {
+    /// Under its own name.
+    Own,
+    /// An element of the array `key`, which holds the consecutive columns that name it,
+    /// in column order (`ti1` … `ti6` are `"ti": [6 numbers]`).
+    In(&'static str),
+    /// Both: under its own name and an element of the array `key`.
+    OwnAndIn(&'static str),
+    /// An element of the array of arrays `key`, `n` to an inner array (the directions
+    /// `fe_min_dir_x` … `fe_max_dir_z` are `"fe_dir": [[x, y, z], …]`).
+    Rows(&'static str, usize),
+}
+
 /// One column.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Column {
@@ -53,17 +68,19 @@ pub struct Column {
     pub role: Role,
     /// The key under which `summary.json` gives this column's extremes, if it does.
     pub extremes: Option<String>,
+    /// Its place in a row's JSON object.
+    pub json: Json,
 }
 
 /// How the cells of a text column are computed from row `i` of a set of rows `R`.
 pub type TextOf<R> = dyn Fn(&R, usize) -> Cow<'_, str> + Send + Sync;
 
-/// One column of a group of mixed kinds: name, units, kind, and whether `summary.json`
-/// gives its extremes (under its name).
-type Spec = (String, &'static str, Kind, bool);
+/// One column of a group of mixed kinds: name, units, kind, whether `summary.json`
+/// gives its extremes (under its name), its place in a row's JSON object.
+type Spec = (String, &'static str, Kind, bool, Json);
 
 /// How a group of consecutive columns is computed from row `i` of a set of rows `R`.
-type FillNumbers<R> = Box<dyn Fn(&R, usize, &mut [f64]) + Send + Sync>;
+type FillNumbers<R> = Arc<dyn Fn(&R, usize, &mut [f64]) + Send + Sync>;
 type FillText<R> = Box<TextOf<R>>;
 
 enum Cells<R: ?Sized> {
@@ -77,6 +94,10 @@ struct Group<R: ?Sized> {
     start: usize,
     len: usize,
     cells: Cells<R>,
+    /// Writes the cells of the group's columns that have [`Column::extremes`], in order
+    /// (as many as `extremes_len`).
+    extremes: Option<FillNumbers<R>>,
+    extremes_len: usize,
 }
 
 /// The columns of one kind of row, in output order, and how to compute them from a set
@@ -112,6 +133,12 @@ impl<R: ?Sized> Table<R> {
         self.columns.iter().map(|c| c.name.clone()).collect()
     }
 
+    /// How many columns have [`Column::extremes`] (the cells [`Table::fill_extremes`]
+    /// writes).
+    pub fn extremes_len(&self) -> usize {
+        self.groups.iter().map(|g| g.extremes_len).sum()
+    }
+
     /// The column called `name`.
     pub fn column(&self, name: &str) -> Option<&Column> {
         self.columns.iter().find(|c| c.name == name)
@@ -126,7 +153,7 @@ impl<R: ?Sized> Table<R> {
         columns: Vec<(String, &'static str)>,
         fill: impl Fn(&R, usize, &mut [f64]) + Send + Sync + 'static,
     ) -> &mut Self {
-        self.group(kind, role, columns, Cells::Numbers(Box::new(fill)))
+        self.group(kind, role, columns, Cells::Numbers(Arc::new(fill)))
     }
 
     /// Appends one text column.
@@ -147,21 +174,30 @@ impl<R: ?Sized> Table<R> {
         )
     }
 
-    /// Appends a group of number columns of mixed kinds ([`Spec`]s), `fill` their cells.
+    /// Appends a group of number columns of mixed kinds ([`Spec`]s): `fill` their cells,
+    /// `extremes` the cells of those whose extremes `summary.json` gives.
     fn mixed(
         &mut self,
         role: Role,
         columns: Vec<Spec>,
         fill: impl Fn(&R, usize, &mut [f64]) + Send + Sync + 'static,
+        extremes: impl Fn(&R, usize, &mut [f64]) + Send + Sync + 'static,
     ) -> &mut Self {
         let start = self.columns.len();
-        let kinds: Vec<(Kind, bool)> = columns.iter().map(|c| (c.2, c.3)).collect();
+        let specs: Vec<(Kind, bool, Json)> = columns.iter().map(|c| (c.2, c.3, c.4)).collect();
         let columns = columns.into_iter().map(|(n, u, ..)| (n, u)).collect();
-        self.group(Kind::Float, role, columns, Cells::Numbers(Box::new(fill)));
-        for (c, (kind, extremes)) in self.columns[start..].iter_mut().zip(kinds) {
+        self.group(Kind::Float, role, columns, Cells::Numbers(Arc::new(fill)));
+        for (c, (kind, extremes, json)) in self.columns[start..].iter_mut().zip(specs) {
             c.kind = kind;
             c.extremes = extremes.then(|| c.name.clone());
+            c.json = json;
         }
+        let group = self.groups.last_mut().expect("the group just added");
+        group.extremes = Some(Arc::new(extremes));
+        group.extremes_len = self.columns[start..]
+            .iter()
+            .filter(|c| c.extremes.is_some())
+            .count();
         self
     }
 
@@ -177,6 +213,8 @@ impl<R: ?Sized> Table<R> {
             start: self.columns.len(),
             len: columns.len(),
             cells,
+            extremes: None,
+            extremes_len: 0,
         });
         for (name, units) in columns {
             self.text.push(text);
@@ -186,16 +224,33 @@ impl<R: ?Sized> Table<R> {
                 kind,
                 role,
                 extremes: None,
+                json: Json::Own,
             });
         }
         self
     }
 
-    /// Gives the last `n` columns their `summary.json` keys (see [`Column::extremes`]).
+    /// Gives the columns of the last `n` groups their `summary.json` keys (see
+    /// [`Column::extremes`]).
     fn extremes(&mut self, n: usize, key: impl Fn(&str) -> String) -> &mut Self {
+        let groups = self.groups.len();
+        for g in &mut self.groups[groups - n..] {
+            if let Cells::Numbers(fill) = &g.cells {
+                g.extremes = Some(fill.clone());
+                g.extremes_len = g.len;
+            }
+            for c in &mut self.columns[g.start..g.start + g.len] {
+                c.extremes = Some(key(&c.name));
+            }
+        }
+        self
+    }
+
+    /// Places the last `n` columns in a row's JSON object (see [`Column::json`]).
+    fn json(&mut self, n: usize, json: Json) -> &mut Self {
         let len = self.columns.len();
         for c in &mut self.columns[len - n..] {
-            c.extremes = Some(key(&c.name));
+            c.json = json;
         }
         self
     }
@@ -209,6 +264,20 @@ impl<R: ?Sized> Table<R> {
             match &g.cells {
                 Cells::Numbers(fill) => fill(rows, i, cells),
                 Cells::Text(_) => cells.fill(f64::NAN),
+            }
+        }
+    }
+
+    /// The cells of row `i` in the columns that have [`Column::extremes`], in column
+    /// order: `out` holds as many values as there are such columns. Cheaper than
+    /// [`Table::fill`] for the running summary, which reads no other cell.
+    pub fn fill_extremes(&self, rows: &R, i: usize, out: &mut [f64]) {
+        let mut at = 0;
+        for g in &self.groups {
+            if let Some(fill) = &g.extremes {
+                let n = g.extremes_len;
+                fill(rows, i, &mut out[at..at + n]);
+                at += n;
             }
         }
     }
@@ -282,16 +351,18 @@ fn flag(b: bool) -> f64 {
     if b { 1.0 } else { 0.0 }
 }
 
-/// Expands one list of column groups, each `(kind, summary extremes?, columns, |m| its
-/// values as an array)`, into the list of their [`Spec`]s and one function that fills a
-/// row with every group's values in that order: the per-pose writers are hot, and one
-/// fused fill is as fast as the hand-written row it replaced, where a call per group is
-/// not.
+/// Expands one list of column groups, each `(kind, summary extremes?, place in the JSON
+/// object, columns, |m| its values as an array)`, into the list of their [`Spec`]s, one
+/// function that fills a row with every group's values in that order, and one that
+/// fills only the groups whose extremes `summary.json` gives: the per-pose writers are
+/// hot, and one fused fill is as fast as the hand-written row it replaced, where a call
+/// per group is not.
 macro_rules! groups {
-    ($specs:ident, $fill:ident, $row:ty, [$(($kind:expr, $extremes:expr, $columns:expr, |$m:ident| $values:expr)),* $(,)?]) => {
+    ($specs:ident, $fill:ident, $extremes_fill:ident, $row:ty,
+     [$(($kind:expr, $extremes:expr, $json:expr, $columns:expr, |$m:ident| $values:expr)),* $(,)?]) => {
         fn $specs() -> Vec<Spec> {
             let mut out: Vec<Spec> = Vec::new();
-            $(out.extend($columns.into_iter().map(|(n, u)| (n, u, $kind, $extremes)));)*
+            $(out.extend($columns.into_iter().map(|(n, u)| (n, u, $kind, $extremes, $json)));)*
             out
         }
 
@@ -306,80 +377,138 @@ macro_rules! groups {
             })*
             debug_assert_eq!(at, out.len());
         }
+
+        #[inline]
+        fn $extremes_fill(row: &$row, out: &mut [f64]) {
+            let mut at = 0;
+            $(if $extremes {
+                let $m = row;
+                let values = $values;
+                out[at..at + values.len()].copy_from_slice(&values);
+                at += values.len();
+            })*
+            debug_assert_eq!(at, out.len());
+        }
     };
 }
 
 const F: Kind = Kind::Float;
+const OWN: Json = Json::Own;
 
 groups!(
     metric_specs,
     fill_metrics,
+    fill_metric_extremes,
     Metrics,
     [
-        (F, false, numbered("theta", 6, "_deg", "deg"), |m| m
-            .theta
-            .map(to_deg)),
         (
             F,
             false,
+            Json::In("theta_deg"),
+            numbered("theta", 6, "_deg", "deg"),
+            |m| m.theta.map(to_deg)
+        ),
+        (
+            F,
+            false,
+            OWN,
             [
                 ("det_jx".to_string(), "m^9"),
                 ("det_jq".to_string(), "m^12")
             ],
             |m| [m.det_jx, m.det_jq]
         ),
-        (F, false, named(&["det_jx_n"], "1"), |m| [m.det_jx_n]),
-        (F, false, numbered("ti", 6, "", "1"), |m| m.ti),
-        (F, false, numbered("eig", 6, "", "1"), |m| m.eig),
-        (F, false, named(&["cond"], "1"), |m| [m.cond]),
-        (Kind::Flag, false, named(&["in_band"], "1"), |m| [flag(
-            m.in_band
-        )]),
-        (F, false, numbered("eigt", 3, "", "1"), |m| m.eigt),
-        (F, false, numbered("eigr", 3, "", "1"), |m| m.eigr),
+        (F, false, OWN, named(&["det_jx_n"], "1"), |m| [m.det_jx_n]),
+        (F, false, Json::In("ti"), numbered("ti", 6, "", "1"), |m| m
+            .ti),
+        (
+            F,
+            false,
+            Json::In("eig"),
+            numbered("eig", 6, "", "1"),
+            |m| m.eig
+        ),
+        (F, false, OWN, named(&["cond"], "1"), |m| [m.cond]),
+        (Kind::Flag, false, OWN, named(&["in_band"], "1"), |m| [
+            flag(m.in_band)
+        ]),
+        (
+            F,
+            false,
+            Json::In("eigt"),
+            numbered("eigt", 3, "", "1"),
+            |m| m.eigt
+        ),
+        (
+            F,
+            false,
+            Json::In("eigr"),
+            numbered("eigr", 3, "", "1"),
+            |m| m.eigr
+        ),
         (
             Kind::Flag,
             false,
+            OWN,
             named(&["in_band_t", "in_band_r"], "1"),
             |m| [flag(m.in_band_t), flag(m.in_band_r)]
         ),
         (
             F,
             true,
+            Json::In("fcap"),
             per_dof("fcap", "", "N per N·m", "N·m per N·m"),
             |m| m.fcap
         ),
         (
             F,
             true,
+            Json::In("vcap"),
             per_dof("vcap", "", "m/s per rad/s", "rad/s per rad/s"),
             |m| m.vcap
         ),
         (
             F,
             true,
+            Json::In("fmax"),
             per_dof("fmax", "", "N per N·m", "N·m per N·m"),
             |m| m.fmax
         ),
         (
             F,
             true,
+            Json::In("vmax"),
             per_dof("vmax", "", "m/s per rad/s", "rad/s per rad/s"),
             |m| m.vmax
         ),
-        (F, true, per_dof("stiff", "", "N/m", "N·m/rad"), |m| m
-            .stiff),
-        (F, false, named(&FE_AXES, "N per N·m"), |m| m.fe),
-        (F, false, fe_directions(), |m| directions(m)),
+        (
+            F,
+            true,
+            Json::In("stiff"),
+            per_dof("stiff", "", "N/m", "N·m/rad"),
+            |m| m.stiff
+        ),
         (
             F,
             false,
+            Json::OwnAndIn("fe"),
+            named(&FE_AXES, "N per N·m"),
+            |m| m.fe
+        ),
+        (F, false, Json::Rows("fe_dir", 3), fe_directions(), |m| {
+            directions(m)
+        }),
+        (
+            F,
+            false,
+            Json::In("fe6"),
             numbered("fe6_", 6, "", "N or N·m per N·m"),
             |m| m.fe6
         ),
         (
             F,
             false,
+            Json::In("ve6"),
             numbered("ve6_", 6, "", "m/s or rad/s per rad/s"),
             |m| m.ve6
         ),
@@ -389,16 +518,23 @@ groups!(
 groups!(
     dynamic_specs,
     fill_dynamic,
+    fill_dynamic_extremes,
     DynamicMetrics,
     [
         (
             F,
             true,
+            OWN,
             named(&["tau_hold_max_nm", "tau_accel_max_nm"], "N·m"),
             |d| [d.tau_hold_max, d.tau_accel_max]
         ),
-        (F, false, numbered("tau_hold", CHAINS, "_nm", "N·m"), |d| d
-            .tau_hold),
+        (
+            F,
+            false,
+            Json::In("tau_hold_nm"),
+            numbered("tau_hold", CHAINS, "_nm", "N·m"),
+            |d| d.tau_hold
+        ),
     ]
 );
 
@@ -427,6 +563,7 @@ fn build_pose_table() -> Table<Chunk> {
     t.numbers(Kind::Float, Role::Key, pose_columns(6), |c, i, out| {
         out.copy_from_slice(&c.poses[i].to_mm_deg())
     });
+    t.json(6, Json::In("pose_mm_deg"));
     t.numbers(
         Kind::Flag,
         Role::Key,
@@ -443,12 +580,18 @@ fn build_pose_table() -> Table<Chunk> {
             Err(why) => Cow::Owned(why.status()),
         },
     );
-    t.mixed(Role::Metric, metric_specs(), |c, i, out| {
-        match &c.results[i] {
+    t.mixed(
+        Role::Metric,
+        metric_specs(),
+        |c, i, out| match &c.results[i] {
             Ok(m) => fill_metrics(m, out),
             Err(_) => out.fill(f64::NAN),
-        }
-    });
+        },
+        |c, i, out| match &c.results[i] {
+            Ok(m) => fill_metric_extremes(m, out),
+            Err(_) => out.fill(f64::NAN),
+        },
+    );
     t.text_column(
         "singularity",
         "text",
@@ -459,12 +602,18 @@ fn build_pose_table() -> Table<Chunk> {
             Err(_) => Cow::Borrowed(""),
         },
     );
-    t.mixed(Role::Dynamic, dynamic_specs(), |c, i, out| {
-        match &c.results[i] {
+    t.mixed(
+        Role::Dynamic,
+        dynamic_specs(),
+        |c, i, out| match &c.results[i] {
             Ok(m) => fill_dynamic(&m.dynamics, out),
             Err(_) => out.fill(f64::NAN),
-        }
-    });
+        },
+        |c, i, out| match &c.results[i] {
+            Ok(m) => fill_dynamic_extremes(&m.dynamics, out),
+            Err(_) => out.fill(f64::NAN),
+        },
+    );
     t
 }
 
@@ -528,7 +677,7 @@ fn build_reduced_table() -> Table<Chunk> {
         reduced(&mut t, m, columns, fill);
     }
     // summary.json names the worst case over orientations after the per-pose column.
-    t.extremes(30, |name| name.trim_end_matches("_min").to_string());
+    t.extremes(5, |name| name.trim_end_matches("_min").to_string());
     let rest = ["fe_min_min", "det_jx_n_min_abs", "ti_min_abs"];
     reduced(&mut t, m, named(&rest, ""), |r, o| {
         o.copy_from_slice(&[r.fe_min_min, r.det_jx_n_min_abs, r.ti_min_abs])
@@ -537,7 +686,7 @@ fn build_reduced_table() -> Table<Chunk> {
     reduced(&mut t, Role::Dynamic, maxima, |r, o| {
         o.copy_from_slice(&[r.tau_hold_max_max, r.tau_accel_max_max])
     });
-    t.extremes(2, str::to_string);
+    t.extremes(1, str::to_string);
     t
 }
 

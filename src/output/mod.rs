@@ -8,6 +8,7 @@ pub mod dynamics_report;
 pub mod folder;
 pub mod format;
 pub mod hdf5;
+pub mod json;
 pub mod report;
 pub mod robot_show;
 

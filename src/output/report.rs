@@ -4,6 +4,8 @@
 use crate::kinematics::jacobian::jacobians;
 use crate::kinematics::{ForwardError, ForwardSolution, Pose, solve_chains};
 use crate::metrics::{MetricSettings, Metrics, PoseResult};
+use crate::output::columns::{Role, one_row, pose_table};
+use crate::output::json::row_members;
 use crate::robot::{Robot, WorkingMode};
 use crate::units::{to_deg, to_mm};
 use serde_json::{Value, json};
@@ -175,59 +177,33 @@ impl PoseReport<'_> {
         }
     }
 
-    /// The JSON object: §6 names; numbered families as arrays; Jx, Jq (diagonal), J in SI,
-    /// row-major.
+    /// The JSON object: the per-pose map row (its columns placed as the column table
+    /// says: numbered families as arrays), then the chains near a serial singularity and
+    /// Jx, Jq (diagonal), J in SI, row-major.
     pub fn json(&self) -> Value {
         let s = self.settings;
-        let mut object = json!({
-            "robot": self.robot.name,
-            "mode": self.mode.name(),
-            "pose_mm_deg": self.pose.to_mm_deg(),
-            "length_mm": to_mm(s.length),
-            "band": [s.band.low, s.band.high],
+        let reachable = self.result.is_ok();
+        let row = one_row(*self.pose, *self.result);
+        let mut map = row_members(pose_table(), &row, 0, |c| match c.role {
+            Role::Key => true,
+            Role::Metric => reachable,
+            Role::Dynamic => reachable && s.dynamics.is_some(),
         });
-        let map = object.as_object_mut().expect("an object");
+        let about = [
+            ("robot", json!(self.robot.name)),
+            ("mode", json!(self.mode.name())),
+            ("length_mm", json!(to_mm(s.length))),
+            ("band", json!([s.band.low, s.band.high])),
+        ];
+        for (key, value) in about {
+            map.insert(key.into(), value);
+        }
         match self.result {
             Err(why) => {
-                map.insert("reachable".into(), json!(0));
-                map.insert("status".into(), json!(why.status()));
                 map.insert("reason".into(), json!(why.to_string()));
             }
             Ok(m) => {
-                let bit = |b: bool| json!(u8::from(b));
-                let fields = [
-                    ("reachable", json!(1)),
-                    ("status", json!("ok")),
-                    ("theta_deg", json!(m.theta.map(to_deg))),
-                    ("det_jx", json!(m.det_jx)),
-                    ("det_jq", json!(m.det_jq)),
-                    ("det_jx_n", json!(m.det_jx_n)),
-                    ("ti", json!(m.ti)),
-                    ("eig", json!(m.eig)),
-                    ("cond", json!(m.cond)),
-                    ("in_band", bit(m.in_band)),
-                    ("eigt", json!(m.eigt)),
-                    ("eigr", json!(m.eigr)),
-                    ("in_band_t", bit(m.in_band_t)),
-                    ("in_band_r", bit(m.in_band_r)),
-                    ("fcap", json!(m.fcap)),
-                    ("vcap", json!(m.vcap)),
-                    ("fmax", json!(m.fmax)),
-                    ("vmax", json!(m.vmax)),
-                    ("stiff", json!(m.stiff)),
-                    ("fe", json!(m.fe)),
-                    ("fe_min", json!(m.fe[0])),
-                    ("fe_mid", json!(m.fe[1])),
-                    ("fe_max", json!(m.fe[2])),
-                    ("fe_dir", json!(m.fe_dir.map(|d| [d.x, d.y, d.z]))),
-                    ("fe6", json!(m.fe6)),
-                    ("ve6", json!(m.ve6)),
-                    ("singularity", json!(m.singularity.name())),
-                    ("singular_chains", json!(self.singular_chains(m))),
-                ];
-                for (key, value) in fields {
-                    map.insert(key.into(), value);
-                }
+                map.insert("singular_chains".into(), json!(self.singular_chains(m)));
                 if let Ok(ik) = solve_chains(self.robot, self.pose, self.mode) {
                     let jac = jacobians(self.robot, &ik);
                     let row_major = |m: nalgebra::Matrix6<f64>| -> Vec<f64> {
@@ -239,7 +215,7 @@ impl PoseReport<'_> {
                 }
             }
         }
-        object
+        Value::Object(map)
     }
 }
 

@@ -4,7 +4,6 @@
 //! grid edges across which det Jx changes sign.
 
 use crate::kinematics::Pose;
-use crate::metrics::DOF;
 use crate::metrics::Metrics;
 use crate::metrics::reduced::Reduced;
 use crate::output::chunk::{Chunk, ChunkSink};
@@ -24,6 +23,7 @@ struct Extreme {
 /// Running summary; feed it every chunk in order, then call [`Summary::to_json`]. It is
 /// serialisable so a checkpoint can carry it across a stop and `--resume`.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(from = "SummaryFile", into = "SummaryFile")]
 pub struct Summary {
     grid: Option<GridShape>,
     poses: u64,
@@ -32,12 +32,9 @@ pub struct Summary {
     /// Σ 1/cond in fixed point (units of 2⁻⁶⁴): an exact integer sum, so the index is
     /// the same whatever order the poses are added in (shards, resumes).
     inverse_cond_sum: u128,
-    /// (min, max) per family and DOF: fcap, vcap, fmax, vmax, stiff.
-    extremes: Vec<[Option<(Extreme, Extreme)>; 6]>,
-    /// (min, max) of `tau_hold_max` and `tau_accel_max` (their max over orientations in
-    /// a reduced map), when the study computes them.
-    #[serde(default)]
-    torques: [Option<(Extreme, Extreme)>; 2],
+    /// (min, max) of every column the map's table gives extremes of
+    /// ([`Column::extremes`](crate::output::columns::Column::extremes)), in table order.
+    extremes: Vec<Option<(Extreme, Extreme)>>,
     /// Signs of det_jx for the last `stride of the first axis` poses (0: unreachable).
     recent_signs: VecDeque<i8>,
     sign_changes: u64,
@@ -48,18 +45,93 @@ pub struct Summary {
     strides: Vec<u64>,
 }
 
+/// [`Summary`] as checkpoints and shard files hold it, in the layout they have always
+/// had (so a run stopped or sharded by an earlier build resumes and merges): the
+/// extremes as five per-DOF families of six, then the two torques, then (`more`) any
+/// column added to the table since.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SummaryFile {
+    grid: Option<GridShape>,
+    poses: u64,
+    reachable: u64,
+    in_band: [u64; 3],
+    inverse_cond_sum: u128,
+    extremes: Vec<[Option<(Extreme, Extreme)>; 6]>,
+    #[serde(default)]
+    torques: [Option<(Extreme, Extreme)>; 2],
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    more: Vec<Option<(Extreme, Extreme)>>,
+    recent_signs: VecDeque<i8>,
+    sign_changes: u64,
+    reduced: bool,
+    fully_reachable: u64,
+    strides: Vec<u64>,
+}
+
+/// Extremes the file layout keeps as families ([`SummaryFile::extremes`]).
+const FAMILY_EXTREMES: usize = 5 * 6;
+
+impl From<Summary> for SummaryFile {
+    fn from(s: Summary) -> Self {
+        let mut flat = s.extremes;
+        flat.resize(flat.len().max(FAMILY_EXTREMES + 2), None);
+        let more = flat.split_off(FAMILY_EXTREMES + 2);
+        let torques = [flat[FAMILY_EXTREMES], flat[FAMILY_EXTREMES + 1]];
+        let families = flat[..FAMILY_EXTREMES].chunks(6);
+        SummaryFile {
+            grid: s.grid,
+            poses: s.poses,
+            reachable: s.reachable,
+            in_band: s.in_band,
+            inverse_cond_sum: s.inverse_cond_sum,
+            extremes: families.map(|f| f.try_into().expect("six")).collect(),
+            torques,
+            more,
+            recent_signs: s.recent_signs,
+            sign_changes: s.sign_changes,
+            reduced: s.reduced,
+            fully_reachable: s.fully_reachable,
+            strides: s.strides,
+        }
+    }
+}
+
+impl From<SummaryFile> for Summary {
+    fn from(f: SummaryFile) -> Self {
+        let mut extremes: Vec<_> = f.extremes.into_iter().flatten().collect();
+        extremes.resize(FAMILY_EXTREMES, None);
+        extremes.extend(f.torques);
+        extremes.extend(f.more);
+        extremes.resize(extreme_count().max(extremes.len()), None);
+        Summary {
+            grid: f.grid,
+            poses: f.poses,
+            reachable: f.reachable,
+            in_band: f.in_band,
+            inverse_cond_sum: f.inverse_cond_sum,
+            extremes,
+            recent_signs: f.recent_signs,
+            sign_changes: f.sign_changes,
+            reduced: f.reduced,
+            fully_reachable: f.fully_reachable,
+            strides: f.strides,
+        }
+    }
+}
+
 /// 1.0 in the fixed point of [`Summary::inverse_cond_sum`].
 const FIXED_ONE: f64 = 18_446_744_073_709_551_616.0;
 
-/// The per-DOF families whose extremes a summary keeps (fcap, vcap, fmax, vmax, stiff):
-/// the first [`DOF`]-long runs of the column table's extremes ([`extreme_keys`]).
-const FAMILIES: usize = 5;
-
-/// The `summary.json` keys of the extremes, from the map's column table: the per-DOF
-/// families (in [`family`] order), then the two torques.
+/// The `summary.json` keys of the extremes, from the map's column table, in its order.
 fn extreme_keys(reduced: bool) -> Vec<String> {
     let columns = map_table(reduced).columns().iter();
     columns.filter_map(|c| c.extremes.clone()).collect()
+}
+
+/// How many extremes a summary keeps: as many per pose as reduced (a test holds them
+/// together).
+fn extreme_count() -> usize {
+    map_table(false).extremes_len()
 }
 
 /// Notes `value` at `index` in the (min, max) of `slot`; non-finite values (a metric
@@ -103,16 +175,6 @@ fn merge_extremes(slot: &mut Option<(Extreme, Extreme)>, later: &Option<(Extreme
     }
 }
 
-fn family(m: &Metrics, k: usize) -> &[f64; 6] {
-    match k {
-        0 => &m.fcap,
-        1 => &m.vcap,
-        2 => &m.fmax,
-        3 => &m.vmax,
-        _ => &m.stiff,
-    }
-}
-
 impl Summary {
     pub fn new(grid: Option<GridShape>) -> Self {
         Summary {
@@ -121,8 +183,7 @@ impl Summary {
             reachable: 0,
             in_band: [0; 3],
             inverse_cond_sum: 0,
-            extremes: vec![[None; 6]; FAMILIES],
-            torques: [None; 2],
+            extremes: vec![None; extreme_count()],
             recent_signs: VecDeque::new(),
             sign_changes: 0,
             reduced: false,
@@ -143,7 +204,17 @@ impl Summary {
         strides
     }
 
-    fn add(&mut self, index: u64, pose: &Pose, metrics: Option<&Metrics>) {
+    /// Notes the extremes of row `k` of `chunk` (`cells`: scratch of
+    /// [`extreme_count`] values).
+    fn add_extremes(&mut self, chunk: &Chunk, k: usize, cells: &mut [f64]) {
+        map_table(self.reduced).fill_extremes(chunk, k, cells);
+        let (index, pose) = (chunk.first + k as u64, &chunk.poses[k]);
+        for (slot, &value) in self.extremes.iter_mut().zip(cells.iter()) {
+            note(slot, value, index, pose);
+        }
+    }
+
+    fn add(&mut self, index: u64, metrics: Option<&Metrics>) {
         self.poses += 1;
         let sign = match metrics {
             Some(m) => {
@@ -152,15 +223,6 @@ impl Summary {
                 self.in_band[1] += u64::from(m.in_band_t);
                 self.in_band[2] += u64::from(m.in_band_r);
                 self.add_inverse_cond(m.cond);
-                for k in 0..FAMILIES {
-                    for (d, &value) in family(m, k).iter().enumerate() {
-                        note(&mut self.extremes[k][d], value, index, pose);
-                    }
-                }
-                let torques = [m.dynamics.tau_hold_max, m.dynamics.tau_accel_max];
-                for (slot, value) in self.torques.iter_mut().zip(torques) {
-                    note(slot, value, index, pose);
-                }
                 m.det_jx.signum() as i8
             }
             None => 0,
@@ -227,21 +289,17 @@ impl Summary {
         self.sign_changes += later.sign_changes;
         self.reduced |= later.reduced;
         self.fully_reachable += later.fully_reachable;
-        for (mine, theirs) in self.extremes.iter_mut().zip(&later.extremes) {
-            for (slot, other) in mine.iter_mut().zip(theirs) {
-                merge_extremes(slot, other);
-            }
-        }
-        for (slot, other) in self.torques.iter_mut().zip(&later.torques) {
+        for (slot, other) in self.extremes.iter_mut().zip(&later.extremes) {
             merge_extremes(slot, other);
         }
         self.recent_signs = later.recent_signs.clone();
     }
 
     /// One position of a reduced map: counted when any orientation is reachable, in a
-    /// band when every orientation is in it; the per-DOF extremes are those of the
-    /// worst cases over orientations; the conditioning index averages 1/cond_mean.
-    fn add_reduced(&mut self, index: u64, pose: &Pose, row: &Reduced) {
+    /// band when every orientation is in it; the conditioning index averages
+    /// 1/cond_mean. (Its extremes are those of the reduced table's columns: the worst
+    /// cases over orientations.)
+    fn add_reduced(&mut self, row: &Reduced) {
         self.reduced = true;
         self.poses += 1;
         if row.reachable_fraction > 0.0 {
@@ -260,22 +318,6 @@ impl Summary {
         .enumerate()
         {
             self.in_band[k] += u64::from(*fraction == 1.0);
-        }
-        let families = [
-            &row.fcap_min,
-            &row.vcap_min,
-            &row.fmax_min,
-            &row.vmax_min,
-            &row.stiff_min,
-        ];
-        for (k, values) in families.iter().enumerate() {
-            for (d, &value) in values.iter().enumerate() {
-                note(&mut self.extremes[k][d], value, index, pose);
-            }
-        }
-        let torques = [row.tau_hold_max_max, row.tau_accel_max_max];
-        for (slot, value) in self.torques.iter_mut().zip(torques) {
-            note(slot, value, index, pose);
         }
     }
 
@@ -338,24 +380,9 @@ impl Summary {
             }
         }
         let extreme = |e: &Extreme| json!({ "value": e.value, "index": e.index, "pose_mm_deg": Pose::from_coordinates(e.pose).to_mm_deg() });
-        let keys = extreme_keys(self.reduced);
-        let (family_keys, torque_keys) = keys.split_at(FAMILIES * DOF.len());
-        for (slots, names) in self.extremes.iter().zip(family_keys.chunks(DOF.len())) {
-            for (slot, name) in slots.iter().zip(names) {
-                if let Some((lo, hi)) = slot {
-                    object.insert(
-                        name.clone(),
-                        json!({ "min": extreme(lo), "max": extreme(hi) }),
-                    );
-                }
-            }
-        }
-        for (slot, name) in self.torques.iter().zip(torque_keys) {
+        for (slot, name) in self.extremes.iter().zip(extreme_keys(self.reduced)) {
             if let Some((lo, hi)) = slot {
-                object.insert(
-                    name.into(),
-                    json!({ "min": extreme(lo), "max": extreme(hi) }),
-                );
+                object.insert(name, json!({ "min": extreme(lo), "max": extreme(hi) }));
             }
         }
         Value::Object(object)
@@ -364,12 +391,89 @@ impl Summary {
 
 impl ChunkSink for Summary {
     fn write(&mut self, chunk: &Chunk, _encoded: Vec<u8>) -> std::io::Result<()> {
-        for (k, (pose, result)) in chunk.poses.iter().zip(&chunk.results).enumerate() {
-            self.add(chunk.first + k as u64, pose, result.as_ref().ok());
+        let mut cells = vec![0.0; extreme_count()];
+        for (k, result) in chunk.results.iter().enumerate() {
+            self.add(chunk.first + k as u64, result.as_ref().ok());
+            if result.is_ok() {
+                self.add_extremes(chunk, k, &mut cells);
+            }
         }
-        for (k, (pose, row)) in chunk.poses.iter().zip(&chunk.reduced).enumerate() {
-            self.add_reduced(chunk.first + k as u64, pose, row);
+        for (k, row) in chunk.reduced.iter().enumerate() {
+            self.add_reduced(row);
+            self.add_extremes(chunk, k, &mut cells);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::{MetricSettings, evaluate};
+    use crate::robot::presets::preset;
+
+    /// A summary of a few poses, half of them unreachable.
+    fn some_summary() -> Summary {
+        let robot = preset("paper").unwrap();
+        let settings = MetricSettings::for_robot(&robot);
+        let poses: Vec<Pose> = (0..8)
+            .map(|k| Pose::from_mm_deg([k as f64 * 20.0, 0.0, -430.0, 0.0, 0.0, 0.0]))
+            .collect();
+        let mut far = poses[0];
+        far.position.x = 5.0;
+        let mut all = poses.clone();
+        all.push(far);
+        let results = all
+            .iter()
+            .map(|p| evaluate(&robot, p, robot.mode, &settings))
+            .collect();
+        let chunk = Chunk {
+            first: 0,
+            poses: all,
+            results,
+            reduced: Vec::new(),
+        };
+        let mut summary = Summary::new(None);
+        summary.write(&chunk, Vec::new()).unwrap();
+        summary
+    }
+
+    /// Checkpoints and shard files keep the layout of earlier builds (five families of
+    /// six extremes, then the torques), and read back to the same summary.
+    #[test]
+    fn a_saved_summary_keeps_its_layout_and_reads_back_the_same() {
+        let summary = some_summary();
+        let json = summary.to_json();
+        assert_eq!(json["reachable"], 8);
+        assert!(json["fcap_x"]["min"]["value"].as_f64().unwrap() > 0.0);
+        let saved = serde_json::to_value(&summary).unwrap();
+        let families = saved["extremes"].as_array().unwrap();
+        assert_eq!(families.len(), 5);
+        assert!(families.iter().all(|f| f.as_array().unwrap().len() == 6));
+        assert_eq!(saved["torques"].as_array().unwrap().len(), 2);
+        assert!(saved.get("more").is_none());
+        let back: Summary = serde_json::from_value(saved.clone()).unwrap();
+        assert_eq!(back.to_json(), json);
+        // Files from before the torques were kept still read.
+        let mut older = saved;
+        older.as_object_mut().unwrap().remove("torques");
+        let back: Summary = serde_json::from_value(older).unwrap();
+        assert_eq!(back.to_json(), json);
+    }
+
+    /// The extremes come from the column table: one per keyed column, at its pose.
+    #[test]
+    fn the_extremes_are_those_of_the_tables_keyed_columns() {
+        let json = some_summary().to_json();
+        for key in extreme_keys(false).iter().take(FAMILY_EXTREMES) {
+            let min = json[key]["min"]["value"].as_f64().unwrap();
+            let max = json[key]["max"]["value"].as_f64().unwrap();
+            assert!(min <= max, "{key}");
+        }
+        assert!(
+            json.get("tau_hold_max_nm").is_none(),
+            "no dynamics computed"
+        );
+        assert_eq!(extreme_keys(true).len(), extreme_count());
     }
 }
