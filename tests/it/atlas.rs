@@ -259,7 +259,7 @@ fn every_sign_change_of_the_map_is_refined_once() {
     assert!(rows.iter().all(|r| r["converged"] == "1"));
 }
 
-/// ρ − |K| of chain j at `pose` (hexa-model §3), from the robot geometry directly.
+/// ρ − |K| of chain j at `pose` (docs/model.md#inverse-kinematics), from the robot geometry directly.
 fn ik_gap(robot: &Robot, pose: &Pose, j: usize) -> f64 {
     let chain = &robot.chains[j];
     let pi = pose.position + pose.rotation() * chain.bp;

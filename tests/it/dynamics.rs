@@ -710,7 +710,7 @@ fn dynamics_command_writes_the_time_series_of_a_point_to_point_motion() {
     }
 }
 
-/// hexa-model §7: gravity defaults to (0, 0, −9.81) m/s², in the preset and in a robot
+/// docs/model.md#mass-model: gravity defaults to (0, 0, −9.81) m/s², in the preset and in a robot
 /// file whose [mass] table leaves it out; `gravity_m_s2` still sets any other value.
 #[test]
 fn gravity_defaults_to_the_contract_value_and_stays_settable() {

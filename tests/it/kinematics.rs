@@ -125,7 +125,7 @@ fn ik_closes_every_chain_and_the_two_modes_differ() {
     for (a, b) in out.iter().zip(&inward) {
         assert!((a - b).abs() > 0.1);
     }
-    // hexa-model §2: elbow out, all six θ ≈ 35.5° at Pc = (0, 0, −450 mm).
+    // docs/model.md#working-modes: elbow out, all six θ ≈ 35.5° at Pc = (0, 0, −450 mm).
     for t in out {
         assert!((t.to_degrees() - 35.5).abs() < 0.05, "{}", t.to_degrees());
     }

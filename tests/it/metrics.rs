@@ -224,7 +224,7 @@ fn paper_home_pose_has_three_fold_symmetric_metrics() {
     assert!(close(m.fcap[0], m.fcap[1], 1e-12) && close(m.vcap[3], m.vcap[4], 1e-12));
     assert!(close(m.fe[0], m.fe[1], 1e-9), "{:?}", m.fe);
     assert!(m.ti.iter().all(|t| close(*t, m.ti[0], 1e-12)));
-    // hexa-model §6: the full band fails here through one coupled direction while each
+    // docs/model.md#band: the full band fails here through one coupled direction while each
     // subspace passes.
     assert!(!m.in_band && m.in_band_t && m.in_band_r);
     assert_eq!(m.singularity, Singularity::None);
