@@ -52,7 +52,12 @@ pub enum Command {
     /// The paper's Fig. 3 pictures of a path study (the robot with its force ellipsoids
     /// at chosen points, the semi-axes along the path), without running the map.
     PlotFig3(PlotFig3Args),
-    /// Robot geometry: show a preset or robot file, list the presets.
+    /// Robot geometry: show a preset or robot file, list the presets, start a robot file.
+    #[command(
+        after_help = "Robot files, each of their keys, the model and every metric are \
+described in docs/model.md of the hexamap source. `hexamap robot new > my-robot.toml` starts \
+a robot file."
+    )]
     Robot {
         #[command(subcommand)]
         command: RobotCommand,
@@ -71,6 +76,17 @@ pub enum RobotCommand {
     },
     /// List the built-in presets.
     List,
+    /// Print a commented robot file to start from (the `paper` preset's values; every
+    /// key explained): `hexamap robot new > my-robot.toml`.
+    New {
+        /// The parametric form, `[hexa]`: three pairs of chains from a few lengths (the
+        /// default).
+        #[arg(long, conflicts_with = "explicit")]
+        parametric: bool,
+        /// The explicit form, `[[chain]]`: every joint position and axis given.
+        #[arg(long)]
+        explicit: bool,
+    },
 }
 
 #[derive(Debug, Args)]

@@ -113,6 +113,14 @@ fn robot(command: RobotCommand) -> Result<ExitCode> {
                 say!("{name}");
             }
         }
+        RobotCommand::New { explicit, .. } => {
+            let form = if explicit {
+                file::Form::Explicit
+            } else {
+                file::Form::Parametric
+            };
+            put!("{}", file::template(form));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

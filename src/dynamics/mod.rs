@@ -1,4 +1,4 @@
-//! Inverse dynamics (hexa-model §7, the paper's section 4): from the platform's pose,
+//! Inverse dynamics (docs/model.md#dynamics, the paper's section 4): from the platform's pose,
 //! twist and twist rate, the actuator torques and every joint force.
 //!
 //! Two independent formulations:

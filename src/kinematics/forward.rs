@@ -1,6 +1,6 @@
 //! Forward kinematics: the pose from six actuator angles, by Newton iteration on the
 //! 6-D pose. The step solves Jx·δx = −f with f_j = (|h_j|² − h_j²)/2, whose derivative
-//! along a twist δx = [δp; δω] is exactly row j of Jx (hexa-model §4).
+//! along a twist δx = [δp; δω] is exactly row j of Jx (docs/model.md#jacobians).
 
 use super::pose::{Pose, rotation_from_rpy};
 use crate::robot::{CHAINS, Robot, Vec3};

@@ -1,4 +1,4 @@
-//! Closed-form inverse kinematics, chain by chain (hexa-model §3).
+//! Closed-form inverse kinematics, chain by chain (docs/model.md#inverse-kinematics).
 
 use super::pose::{Pose, rotation_from_rpy};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};

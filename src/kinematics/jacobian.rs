@@ -1,4 +1,4 @@
-//! The velocity equation Jx·ẋ = Jq·q̇ and the Jacobian J = Jq⁻¹·Jx (hexa-model §4),
+//! The velocity equation Jx·ẋ = Jq·q̇ and the Jacobian J = Jq⁻¹·Jx (docs/model.md#jacobians),
 //! without the paper's factor 2 in Jq. ẋ = [v_Pc; ω] in world axes.
 
 use crate::kinematics::IkSolution;

@@ -1,4 +1,4 @@
-//! Every per-pose metric of hexa-model §6, from one LU of Jx and one-sided Jacobi SVDs.
+//! Every per-pose metric of docs/model.md#metrics, from one LU of Jx and one-sided Jacobi SVDs.
 //!
 //! A pose is evaluated in two steps: [`prepare`] (scalar: inverse kinematics, Jx and Jq)
 //! and [`finish`], on a [`Lane`]: one pose at a time, or eight side by side in
@@ -118,7 +118,7 @@ impl Singularity {
     }
 }
 
-/// All metrics of one reachable pose, SI (hexa-model §6 names in the comments).
+/// All metrics of one reachable pose, SI (docs/model.md#metrics names in the comments).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Metrics {
     /// `theta1..6` (rad; reports show degrees).

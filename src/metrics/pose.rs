@@ -641,7 +641,7 @@ mod tests {
     }
 
     /// The QR-preconditioned spectra against plain one-sided Jacobi on the matrices of
-    /// hexa-model §6 themselves.
+    /// docs/model.md#metrics themselves.
     #[test]
     fn spectra_match_plain_jacobi_on_the_unpreconditioned_matrices() {
         let robot = preset("paper").unwrap();

@@ -2,7 +2,7 @@
 //!
 //! A study may nest an [`OrientationSet`] (a roll-pitch-yaw grid or an explicit list)
 //! inside every position. Each position is evaluated at every orientation of the set
-//! ([`evaluate_position`]) and the per-pose results (hexa-model §6) are folded into one
+//! ([`evaluate_position`]) and the per-pose results (docs/model.md#metrics) are folded into one
 //! [`Reduced`] row ([`reduce`]): the dexterous workspace as a 3-D map.
 //!
 //! # What each value means

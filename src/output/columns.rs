@@ -557,7 +557,7 @@ fn directions(m: &Metrics) -> [f64; 9] {
 }
 
 /// The table of a per-pose map row: the pose, `reachable`, `status`, every kinematic
-/// metric of hexa-model §6 (the last one `singularity`), then the dynamic metrics.
+/// metric of docs/model.md#map-columns (the last one `singularity`), then the dynamic metrics.
 fn build_pose_table() -> Table<Chunk> {
     let mut t: Table<Chunk> = Table::default();
     t.numbers(Kind::Float, Role::Key, pose_columns(6), |c, i, out| {
@@ -712,7 +712,7 @@ pub fn map_table(reduced: bool) -> &'static Table<Chunk> {
     }
 }
 
-/// The units of a map column (hexa-model §6): `"1"` for dimensionless numbers and the
+/// The units of a map column (docs/model.md#map-columns): `"1"` for dimensionless numbers and the
 /// 0/1 flags, `"text"` for the string columns, `""` for a name that is not a column.
 pub fn units_of(column: &str) -> &'static str {
     pose_table()

@@ -1,5 +1,5 @@
 //! CSV maps for spreadsheets: one row a pose (or a position, when reduced), a header of
-//! hexa-model §6 names, `.` as the decimal separator, shortest round-trip floats, empty
+//! docs/model.md#map-columns names, `.` as the decimal separator, shortest round-trip floats, empty
 //! cells where a metric does not exist. Rows are formatted on the workers; one thread
 //! writes them in order, optionally into numbered parts (`map-001.csv`, ...) that each
 //! fit in a spreadsheet.

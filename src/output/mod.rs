@@ -1,4 +1,4 @@
-//! Map outputs: the column set shared by every format (hexa-model §6 names), and one
+//! Map outputs: the column set shared by every format (docs/model.md#map-columns names), and one
 //! writer per format.
 
 pub mod chunk;

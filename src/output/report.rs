@@ -1,5 +1,5 @@
 //! What `hexamap pose` and `hexamap fk` print: a readable report or one JSON object
-//! whose keys are the metric names of hexa-model §6.
+//! whose keys are the metric names of docs/model.md#metrics.
 
 use crate::kinematics::jacobian::jacobians;
 use crate::kinematics::{ForwardError, ForwardSolution, Pose, solve_chains};

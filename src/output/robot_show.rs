@@ -387,7 +387,7 @@ pub fn to_toml(robot: &Robot) -> String {
     out
 }
 
-/// A robot file in the parametric form (hexa-model §2) with no limits and the default
+/// A robot file in the parametric form (docs/model.md#parametric-form) with no limits and the default
 /// stiffness: it loads back to `hexa.chains()` bit for bit (each length is written as
 /// the decimal mm value that gives back its SI value, see [`edge_value`]).
 pub fn parametric_toml(name: &str, mode: WorkingMode, hexa: &ParametricHexa) -> String {

@@ -9,7 +9,7 @@
 use super::PlotError;
 use std::path::{Path, PathBuf};
 
-/// The band on the eigenvalues when the map does not say (hexa-model §6).
+/// The band on the eigenvalues when the map does not say (docs/model.md#band).
 pub const DEFAULT_BAND: (f64, f64) = (1.0 / 9.0, 9.0);
 
 /// One grid axis: its coordinate (`x` … `yaw`) and its values (mm or degrees).

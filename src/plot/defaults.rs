@@ -29,7 +29,7 @@ pub struct RunPictures {
 }
 
 /// The metrics drawn for a (not reduced) grid map, in order. The subspace bands too: on
-/// the `paper` preset the full band fails almost everywhere (hexa-model §6) while the
+/// the `paper` preset the full band fails almost everywhere (docs/model.md#band) while the
 /// translational and rotational ones show where the robot is well conditioned.
 pub const MAP_METRICS: [&str; 6] = [
     "cond",

@@ -1,5 +1,5 @@
 //! The robot at a pose as points and segments to draw, the zero-torque force ellipsoid at
-//! Pc (hexa-model §6), and an orthographic view that projects both onto a picture plane.
+//! Pc (docs/model.md#metrics), and an orthographic view that projects both onto a picture plane.
 //!
 //! Everything here is geometry, no drawing: world frame, SI (m) for positions, N per N·m
 //! for the ellipsoid's semi-axes. A picture turns force lengths into drawn lengths with a

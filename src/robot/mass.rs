@@ -1,4 +1,4 @@
-//! Mass properties for inverse dynamics (hexa-model §7): arms, rods, platform, an
+//! Mass properties for inverse dynamics (docs/model.md#mass-model): arms, rods, platform, an
 //! optional payload, gravity and an external wrench at Pc. All SI (kg, m, kg·m², m/s²,
 //! N, N·m).
 
@@ -6,7 +6,7 @@ use super::{CHAINS, Vec3};
 use crate::units::mm;
 use nalgebra::{Matrix3, Vector6};
 
-/// The default gravity's magnitude (m/s²), hexa-model §7: the default gravity is
+/// The default gravity's magnitude (m/s²), docs/model.md#mass-model: the default gravity is
 /// (0, 0, −9.81) in the world frame, whose z axis points up. Standard gravity (9.80665)
 /// or a local value is set with the robot file's `gravity_m_s2`.
 pub const DEFAULT_GRAVITY: f64 = 9.81;
@@ -105,7 +105,7 @@ impl MassModel {
         }
     }
 
-    /// The default gravity, (0, 0, −9.81) m/s² (hexa-model §7).
+    /// The default gravity, (0, 0, −9.81) m/s² (docs/model.md#mass-model).
     pub fn default_gravity() -> Vec3 {
         Vec3::new(0.0, 0.0, -DEFAULT_GRAVITY)
     }

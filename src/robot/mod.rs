@@ -58,7 +58,7 @@ impl Chain {
     }
 }
 
-/// Which of the two inverse-kinematic branches each chain takes (hexa-model §3).
+/// Which of the two inverse-kinematic branches each chain takes (docs/model.md#working-modes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WorkingMode {
     /// σ = +1: θ = atan2(B, A) − acos(K/ρ).
@@ -68,7 +68,7 @@ pub enum WorkingMode {
 }
 
 impl WorkingMode {
-    /// The branch sign σ of hexa-model §3.
+    /// The branch sign σ of docs/model.md#inverse-kinematics.
     pub fn sigma(self) -> f64 {
         match self {
             WorkingMode::ElbowOut => 1.0,
@@ -151,7 +151,7 @@ pub struct Robot {
 }
 
 impl Robot {
-    /// The default characteristic length of hexa-model §5: the (mean) arm length.
+    /// The default characteristic length of docs/model.md#normalisation: the (mean) arm length.
     pub fn arm_length(&self) -> f64 {
         self.chains.iter().map(|c| c.l).sum::<f64>() / CHAINS as f64
     }

@@ -1,4 +1,4 @@
-//! The parametric Hexa of hexa-model §2: three pairs of chains at 90°, 210° and 330°.
+//! The parametric Hexa of docs/model.md#parametric-form: three pairs of chains at 90°, 210° and 330°.
 
 use super::{CHAINS, Chain, Vec3};
 
@@ -58,7 +58,7 @@ fn radial_tangential(alpha: f64) -> (Vec3, Vec3) {
 }
 
 impl ParametricHexa {
-    /// The six chains, numbered as in hexa-model §2 (chain 2k+1 has s = −1, 2k+2 has s = +1).
+    /// The six chains, numbered as in docs/model.md#parametric-form (chain 2k+1 has s = −1, 2k+2 has s = +1).
     pub fn chains(&self) -> [Chain; CHAINS] {
         std::array::from_fn(|j| {
             let k = j / 2;

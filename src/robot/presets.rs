@@ -15,7 +15,7 @@ pub const DEFAULT_ACTUATOR_STIFFNESS: f64 = 1.0e4;
 /// Names accepted by [`preset`].
 pub const PRESET_NAMES: &[&str] = &["paper", "stewartjs"];
 
-/// The `paper` geometry of hexa-model §2.
+/// The `paper` geometry of docs/model.md#presets.
 pub fn paper_geometry() -> ParametricHexa {
     ParametricHexa {
         rb: mm(250.0),

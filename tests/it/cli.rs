@@ -252,3 +252,60 @@ fn bad_robot_files_fail_on_the_command_line_with_their_message() {
         "suggests the preset"
     );
 }
+
+/// `robot new` prints a file that loads as the `paper` preset: the parametric one to the
+/// same explicit file, the explicit one to the same derived geometry; every key is
+/// commented.
+#[test]
+fn robot_new_prints_a_commented_file_that_loads_as_the_paper_robot() {
+    let stdout = |args: &[&str]| -> String {
+        let out = hexamap()
+            .args(args)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        String::from_utf8(out).unwrap()
+    };
+    let dir = fresh_dir("cli", "robot-new");
+    for (form, shown) in [("--parametric", "--toml"), ("--explicit", "")] {
+        let text = stdout(&["robot", "new", form]);
+        // Every key is explained on its line or in a comment that names it.
+        let comments: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.split_once('#'))
+            .map(|c| c.1)
+            .collect();
+        let keys = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with('#') && l.contains(" = "));
+        for line in keys {
+            let key = line.split(" = ").next().unwrap().trim();
+            let named = comments
+                .iter()
+                .any(|c| c.split_whitespace().any(|w| w == key));
+            assert!(
+                line.contains('#') || named,
+                "{form}: a key without a comment: {line}"
+            );
+        }
+        let file = dir.join(format!("robot{form}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let path = file.to_str().unwrap();
+        let args = |robot: &str| -> Vec<String> {
+            let mut a = vec!["robot".to_string(), "show".into(), robot.into()];
+            a.extend((!shown.is_empty()).then(|| shown.to_string()));
+            a
+        };
+        let mine = stdout(&args(path).iter().map(String::as_str).collect::<Vec<_>>());
+        let paper = stdout(&args("paper").iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(mine, paper, "{form}");
+    }
+    assert_eq!(
+        stdout(&["robot", "new"]),
+        stdout(&["robot", "new", "--parametric"])
+    );
+    let help = stdout(&["robot", "--help"]);
+    assert!(help.contains("docs/model.md"), "{help}");
+}

@@ -25,7 +25,7 @@
 //!     not give keep the defaults of [`Limits::none`] (they matter only for the cones).
 //! - `[stiffness]` (optional): `actuator_nm_per_rad` = one number for every chain or an
 //!   array of six (N·m/rad, > 0). Default [`DEFAULT_ACTUATOR_STIFFNESS`].
-//! - `[mass]` (optional): the mass model for inverse dynamics (hexa-model §7), see
+//! - `[mass]` (optional): the mass model for inverse dynamics (docs/model.md#mass-model), see
 //!   [`crate::robot::mass`]. Masses in kg, lengths in mm, inertias in kg·m²:
 //!   - `arm_kg`, `c_ml_mm` (centre of mass from Ps along the arm), `arm_inertia_kg_m2`
 //!     (about the centre of mass, axis parallel to e), required; `rotor_inertia_kg_m2`
@@ -42,7 +42,7 @@
 //!     world axes (default zero);
 //!   - `assumption = "..."` (optional): says the values are assumed, shown in reports.
 //!
-//! # Parametric form (hexa-model §2)
+//! # Parametric form (docs/model.md#parametric-form)
 //! ```toml
 //! [hexa]
 //! rb_mm = 250        # R_b: base centre to the middle of a base pair
@@ -139,6 +139,24 @@ fn at_position(position: &Option<(usize, usize)>) -> String {
     match position {
         Some((line, column)) => format!(" at line {line}, column {column}"),
         None => String::new(),
+    }
+}
+
+/// The two forms of a robot file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Form {
+    /// `[hexa]`: three pairs of chains from a few lengths.
+    Parametric,
+    /// `[[chain]]`: every joint position and axis given.
+    Explicit,
+}
+
+/// A commented robot file to start a design from (`hexamap robot new`): every key with
+/// what it measures, its units and what it allows, set to the `paper` preset's values.
+pub fn template(form: Form) -> &'static str {
+    match form {
+        Form::Parametric => include_str!("templates/parametric.toml"),
+        Form::Explicit => include_str!("templates/explicit.toml"),
     }
 }
 

@@ -1,4 +1,4 @@
-//! Singularity atlas (hexa-model §4): every grid (or path) edge across which `det_jx`
+//! Singularity atlas (docs/model.md#atlas): every grid (or path) edge across which `det_jx`
 //! changes sign (type II, parallel), a chain's `ti_j` changes sign (type I, serial, chain
 //! j) or reachability changes (the workspace boundary), refined along the edge to a
 //! tolerance in mm and degrees; type III where det_jx_n and some ti vanish together.
