@@ -113,6 +113,29 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
         back["problems"]
     );
     assert_eq!(back["rows"], 1201);
+    check_columns_and_provenance(&back, &path);
+    let study = DynamicsStudy::load(&path).unwrap();
+    check_sample_against_newton_euler(&back["row"], &study, k);
+    let series = &back["series"];
+    check_summary_against_series(series, &out);
+    check_power_balance(series, &study);
+    check_replay(series, &path, &out);
+    check_refused_then_forced(&path, &out);
+}
+
+/// The written series `name` (every sample).
+fn series_of(series: &Value, name: &str) -> Vec<f64> {
+    series[name]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+/// Every column is in both files, with its units; the HDF5 file carries the study and
+/// the robot it ran.
+fn check_columns_and_provenance(back: &Value, path: &Path) {
     let header: Vec<&str> = back["header"]
         .as_array()
         .unwrap()
@@ -155,7 +178,7 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
     assert_eq!(back["units"]["tau1_nm"], "N·m");
     assert_eq!(back["units"]["f_b1_x_n"], "N");
     assert_eq!(back["units"]["a_pa3_x_m_s2"], "m/s^2");
-    let study_text = std::fs::read_to_string(&path).unwrap();
+    let study_text = std::fs::read_to_string(path).unwrap();
     assert_eq!(back["study_toml"], study_text.as_str());
     let robot =
         hexamap::input::robot_file::parse_str(back["robot_toml"].as_str().unwrap(), "robot_toml")
@@ -164,10 +187,10 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
         robot.chains,
         hexamap::robot::presets::preset("paper").unwrap().chains
     );
+}
 
-    // Sample k against a direct call at the trajectory's state.
-    let study = DynamicsStudy::load(&path).unwrap();
-    let row = &back["row"];
+/// Sample `k` against a direct call at the trajectory's state.
+fn check_sample_against_newton_euler(row: &Value, study: &DynamicsStudy, k: usize) {
     let cell = |name: &str| row[name].as_str().unwrap().parse::<f64>().unwrap();
     let t = cell("t_s");
     assert_eq!(t, study.times[k]);
@@ -202,12 +225,13 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
         assert!((f.sqrt() - cell(&format!("f_c{n}_n"))).abs() < 1e-12);
     }
     assert!(cell("check_difference_nm") < 1e-9);
+}
 
-    // The summary JSON: peaks and RMS from the series itself.
+/// The summary JSON: peaks and RMS from the series itself.
+fn check_summary_against_series(series: &Value, out: &Path) {
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("dynamics-summary.json")).unwrap())
             .unwrap();
-    let series = &back["series"];
     let times: Vec<f64> = series["t_s"]
         .as_array()
         .unwrap()
@@ -249,18 +273,14 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
             .unwrap()
             .contains("assumed")
     );
+}
 
-    // Power balance from the written series: Σ τ_j θ̇_j + W·ẋ = dE/dt, dE/dt by a
-    // five-point difference of the written energies, away from the segments' joints (where
-    // the jerk jumps).
-    let column = |name: &str| -> Vec<f64> {
-        series[name]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect()
-    };
+/// Power balance from the written series: Σ τ_j θ̇_j + W·ẋ = dE/dt, dE/dt by a
+/// five-point difference of the written energies, away from the segments' joints (where
+/// the jerk jumps).
+fn check_power_balance(series: &Value, study: &DynamicsStudy) {
+    let column = |name: &str| series_of(series, name);
+    let times = column("t_s");
     let energy: Vec<f64> = column("kinetic_energy_j")
         .iter()
         .zip(column("potential_energy_j"))
@@ -314,9 +334,15 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
         checked += 1;
     }
     assert!(checked > 1100, "{checked}");
+}
 
-    // The time, pose, twist and rate columns of dynamics.csv make a trajectory CSV (rates
-    // given, so each row is followed exactly): its run gives the same torques.
+/// The time, pose, twist and rate columns of dynamics.csv make a trajectory CSV (rates
+/// given, so each row is followed exactly): its run gives the same torques.
+fn check_replay(series: &Value, path: &Path, out: &Path) {
+    let times = series_of(series, "t_s");
+    let tau: Vec<Vec<f64>> = (1..=6)
+        .map(|j| series_of(series, &format!("tau{j}_nm")))
+        .collect();
     let written = std::fs::read_to_string(out.join("dynamics.csv")).unwrap();
     let mut trajectory = String::new();
     for line in written.lines() {
@@ -362,19 +388,21 @@ fn written_series_agree_with_each_other_and_with_newton_euler() {
             );
         }
     }
+}
 
-    // An existing output is refused, and replaced with --force.
-    let again = hexamap().arg("dynamics").arg(&path).output().unwrap();
+/// An existing output is refused, and replaced with --force.
+fn check_refused_then_forced(path: &Path, out: &Path) {
+    let again = hexamap().arg("dynamics").arg(path).output().unwrap();
     assert_eq!(again.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&again.stderr).contains("already exists: pass --force"));
     let forced = hexamap()
         .arg("dynamics")
-        .arg(&path)
+        .arg(path)
         .args(["--force", "--quiet"])
         .output()
         .unwrap();
     assert!(forced.status.success() && forced.stdout.is_empty());
-    let leftovers: Vec<_> = file_names(&out)
+    let leftovers: Vec<_> = file_names(out)
         .into_iter()
         .filter(|n| n.contains("partial"))
         .collect();

@@ -3,7 +3,7 @@
 
 use crate::common::{random_geometry, reachable_poses};
 use hexamap::kinematics::jacobian::jacobians;
-use hexamap::kinematics::{Pose, solve_chains};
+use hexamap::kinematics::{IkSolution, Pose, solve_chains};
 use hexamap::metrics::{
     MetricSettings, Metrics, ReductionMetrics, Singularity, evaluate, evaluate_batch,
     evaluate_batch_reduced,
@@ -43,9 +43,22 @@ fn check_pose(robot: &Robot, pose: &Pose, mode: WorkingMode, settings: &MetricSe
     let m = evaluate(robot, pose, mode, settings).unwrap();
     let Reference { j, jx, jq } = reference(robot, pose, mode);
     let ik = solve_chains(robot, pose, mode).unwrap();
-    let length = settings.length;
+    check_determinants(&m, robot, &ik, &jx, &jq, settings.length);
+    check_spectra(&m, &j, settings);
+    check_capabilities(&m, robot, &j);
+    check_force_ellipsoid(&m, &j);
+    m
+}
 
-    // Determinants and transmission indices.
+/// Determinants and transmission indices.
+fn check_determinants(
+    m: &Metrics,
+    robot: &Robot,
+    ik: &IkSolution,
+    jx: &Matrix6<f64>,
+    jq: &[f64; 6],
+    length: f64,
+) {
     assert!(close(m.det_jx, jx.determinant(), 1e-10));
     assert!(close(m.det_jq, jq.iter().product(), 1e-12));
     let jx_n = Matrix6::from_fn(|r, c| {
@@ -63,8 +76,11 @@ fn check_pose(robot: &Robot, pose: &Pose, mode: WorkingMode, settings: &MetricSe
             .dot(&ik.l[k].normalize().cross(&ik.h[k].normalize()));
         assert!(close(m.ti[k], ti, 1e-12));
     }
+}
 
-    // Spectra against nalgebra's SVD (and loosely against the eigenvalues of J_nᵀJ_n).
+/// Spectra against nalgebra's SVD (and loosely against the eigenvalues of J_nᵀJ_n).
+fn check_spectra(m: &Metrics, j: &Matrix6<f64>, settings: &MetricSettings) {
+    let length = settings.length;
     let scale = Matrix6::from_diagonal(&Vector6::new(length, length, length, 1.0, 1.0, 1.0));
     let jn = j * scale;
     let sv = sorted(jn.singular_values().iter().copied().collect());
@@ -103,9 +119,11 @@ fn check_pose(robot: &Robot, pose: &Pose, mode: WorkingMode, settings: &MetricSe
         assert!(close(m.fe6[k], svj[k], 1e-9));
         assert!(close(m.ve6[k], 1.0 / svj[5 - k], 1e-9));
     }
+}
 
-    // Per-DOF capabilities. The explicit inverses of Gram matrices are only a loose
-    // second opinion: they lose ε·cond² and are not checked where cond is large.
+/// Per-DOF capabilities. The explicit inverses of Gram matrices are only a loose
+/// second opinion: they lose ε·cond² and are not checked where cond is large.
+fn check_capabilities(m: &Metrics, robot: &Robot, j: &Matrix6<f64>) {
     let skip_gram_checks = m.cond > 1e3;
     let jtj_inv = (j.transpose() * j).try_inverse().unwrap();
     let jtj = j.transpose() * j;
@@ -157,10 +175,15 @@ fn check_pose(robot: &Robot, pose: &Pose, mode: WorkingMode, settings: &MetricSe
             "the box holds the ball"
         );
     }
+}
 
-    // Zero-torque force ellipsoid: fᵀMf = 1 with M the top-left block of (JᵀJ)⁻¹ = A·Aᵀ,
-    // A the force rows of J⁻¹. Reference: nalgebra's SVD of A (semi-axes 1/σ, directions
-    // its left vectors), and loosely the eigen-decomposition of M itself.
+/// Zero-torque force ellipsoid: fᵀMf = 1 with M the top-left block of (JᵀJ)⁻¹ = A·Aᵀ,
+/// A the force rows of J⁻¹. Reference: nalgebra's SVD of A (semi-axes 1/σ, directions
+/// its left vectors), and loosely the eigen-decomposition of M itself.
+fn check_force_ellipsoid(m: &Metrics, j: &Matrix6<f64>) {
+    let skip_gram_checks = m.cond > 1e3;
+    let jtj_inv = (j.transpose() * j).try_inverse().unwrap();
+    let jt_lu = j.transpose().lu();
     let j_inv = j.try_inverse().unwrap();
     let a: nalgebra::Matrix3x6<f64> = j_inv.fixed_rows::<3>(0).into_owned();
     let svd = a.svd(true, false);
@@ -199,7 +222,6 @@ fn check_pose(robot: &Robot, pose: &Pose, mode: WorkingMode, settings: &MetricSe
             .unwrap();
         assert!(close(tau.norm(), 1.0, 1e-9));
     }
-    m
 }
 
 #[test]

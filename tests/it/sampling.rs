@@ -642,11 +642,11 @@ fn message<T: std::fmt::Debug>(result: Result<T, SamplingError>) -> String {
     result.expect_err("an error").to_string()
 }
 
-#[test]
-fn every_constructor_error_names_the_field_and_the_fix() {
+/// The errors of grid axes: (the message, what it must say).
+fn grid_axis_errors() -> Vec<(String, &'static str)> {
     let grid = |axes: &[AxisRange]| message(Grid::new(axes, FIXED));
     let z = |from, to, spacing| AxisRange::new(2, from, to, spacing);
-    let cases: Vec<(String, &str)> = vec![
+    vec![
         (
             grid(&[z(-0.5, -0.4, Spacing::Steps(0))]),
             "grid axis `z`: steps must be at least 1, got 0",
@@ -719,6 +719,12 @@ fn every_constructor_error_names_the_field_and_the_fix() {
             ),
             "grid: the number of poses overflows",
         ),
+    ]
+}
+
+/// The errors of the other constructors: (the message, what it must say).
+fn other_sampler_errors() -> Vec<(String, &'static str)> {
+    vec![
         (
             message(Grid::new(&[], [0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0])),
             "grid: fixed value of `z` must be a finite number, got NaN",
@@ -809,7 +815,13 @@ fn every_constructor_error_names_the_field_and_the_fix() {
             ])),
             "pose list: pose 1 `yaw` must be a finite number, got -inf",
         ),
-    ];
+    ]
+}
+
+#[test]
+fn every_constructor_error_names_the_field_and_the_fix() {
+    let mut cases = grid_axis_errors();
+    cases.extend(other_sampler_errors());
     let failures: Vec<String> = cases
         .iter()
         .filter(|(got, expected)| !got.contains(expected))
