@@ -3,6 +3,7 @@
 use crate::input::error::KeyError;
 use crate::input::robot_file;
 use crate::input::robot_overrides::overridden_robot;
+use crate::robot::presets::preset;
 use crate::robot::{Robot, WorkingMode};
 use serde::Deserialize;
 use std::path::Path;
@@ -59,8 +60,10 @@ impl RobotSection {
     /// (map and dynamics studies alike).
     pub(crate) fn load(&self, base: &Path) -> Result<(Robot, WorkingMode), KeyError> {
         // A robot file is looked up beside the study unless the name works as it is (a
-        // preset, or a path from the working directory).
-        let spec = if robot_file::load(&self.robot).is_ok() || !base.join(&self.robot).exists() {
+        // preset, or a file from the working directory). Decided without loading, so the
+        // robot loads once.
+        let as_given = preset(&self.robot).is_some() || Path::new(&self.robot).is_file();
+        let spec = if as_given || !base.join(&self.robot).exists() {
             self.robot.clone()
         } else {
             base.join(&self.robot).display().to_string()
