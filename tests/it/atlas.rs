@@ -619,3 +619,49 @@ fn the_atlas_hdf5_read_by_h5py_equals_its_csv() {
     let tolerance: f64 = attrs["tolerance_mm"].as_str().unwrap().parse().unwrap();
     assert_eq!(tolerance, 1e-6);
 }
+
+/// Tolerances finer than the floats can resolve along an edge (1e-15 mm; an edge of
+/// 1e10 mm; a path from 1e308 mm) looped for ever in the refinement: the run now ends,
+/// the points it could not bring within the tolerance marked `converged = 0`. A hang
+/// fails after a generous deadline instead of stalling the suite.
+#[test]
+fn a_tolerance_finer_than_floats_resolve_ends_with_points_not_converged() {
+    let dir = temp_dir("unresolvable");
+    for (tag, from, to, tolerance) in [
+        ("fine", "[0,0,-350,0,0,0]", "[2000,0,-350,0,0,0]", "1e-15"),
+        ("long", "[0,0,-350,0,0,0]", "[1e10,0,-350,0,0,0]", "1e-15"),
+        ("far", "[1e308,0,-350,0,0,0]", "[200,0,-350,0,0,0]", "1e-3"),
+    ] {
+        let text = study_template(
+            "atlas-path",
+            &[
+                ("from", from),
+                ("to", to),
+                ("points", "11"),
+                ("tolerance", tolerance),
+            ],
+        );
+        let study = write_study(&dir, tag, &text);
+        let out = dir.join(tag);
+        let args = [
+            "atlas".as_ref(),
+            study.as_os_str(),
+            "--output".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+            "--no-plots".as_ref(),
+        ];
+        let ended = crate::common::run_with_deadline(&dir, &args, 120);
+        assert!(ended.status.success(), "{tag}: {}", ended.stderr);
+        let rows = read_csv(&out.join("atlas.csv"));
+        assert!(!rows.is_empty(), "{tag}: a crossing");
+        assert!(
+            rows.iter().any(|r| r["converged"] == "0"),
+            "{tag}: a point the floats cannot bring within {tolerance} mm is marked converged = 0"
+        );
+        let summary: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("atlas-summary.json")).unwrap())
+                .unwrap();
+        assert!(summary["not_converged"].as_u64().unwrap() >= 1, "{tag}");
+    }
+}

@@ -427,3 +427,53 @@ pub fn same_datasets(a: &std::path::Path, b: &std::path::Path) {
     assert_eq!(v["differ"], serde_json::json!([]), "datasets differ: {v}");
     assert_eq!(v["reachable_count"][0], v["reachable_count"][1], "{v}");
 }
+
+/// What a child run of hexamap ended with.
+pub struct Ended {
+    pub status: std::process::ExitStatus,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+/// Runs `hexamap args...` as a child and waits for it to exit, polling `try_wait`; panics
+/// (after killing it) if it has not exited after `deadline_seconds`, a generous bound for
+/// a run that should end at once: a hang fails the test instead of stalling the suite.
+/// Its output goes to files in `dir`, so that a full pipe cannot stop it.
+pub fn run_with_deadline<A: AsRef<std::ffi::OsStr>>(
+    dir: &std::path::Path,
+    args: &[A],
+    deadline_seconds: u64,
+) -> Ended {
+    struct Killed(std::process::Child);
+    impl Drop for Killed {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let (out, err) = (dir.join("child.stdout"), dir.join("child.stderr"));
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"))
+        .args(args)
+        .stdout(std::fs::File::create(&out).unwrap())
+        .stderr(std::fs::File::create(&err).unwrap())
+        .spawn()
+        .unwrap();
+    let mut child = Killed(child);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(deadline_seconds);
+    let status = loop {
+        if let Some(status) = child.0.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "hexamap {:?} has not exited after {deadline_seconds} s",
+            args.iter().map(|a| a.as_ref()).collect::<Vec<_>>()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    Ended {
+        status,
+        stdout: std::fs::read_to_string(&out).unwrap(),
+        stderr: std::fs::read_to_string(&err).unwrap(),
+    }
+}

@@ -57,7 +57,8 @@ pub struct Crossing {
     /// reachable side of the final boundary bracket.
     pub pose: Pose,
     /// False when refinement met a pose without IK solution inside a det/ti bracket
-    /// (a hole in the edge): the pose is the last bracket's estimate.
+    /// (a hole in the edge), or when the bracket stopped shrinking in floating point
+    /// before it reached the tolerance: the pose is the last bracket's estimate.
     pub converged: bool,
     /// Every metric at the refined pose (`None` when a limit excludes it).
     pub metrics: Option<Metrics>,

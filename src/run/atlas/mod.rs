@@ -14,7 +14,9 @@
 //! ti_j are refined by the Illinois variant of regula falsi, which keeps the sign
 //! bracket, with a bisection step whenever the bracket fails to halve in three steps;
 //! the boundary by bisection on reachability. Both stop when the bracket is within the
-//! tolerance in every coordinate that varies along the edge.
+//! tolerance in every coordinate that varies along the edge, or, marked `converged = 0`,
+//! when it no longer shrinks in floating point (a tolerance finer than the floats can
+//! resolve along that edge: 1e-15 mm, an edge of 1e10 mm, coordinates near 1e308).
 
 mod job;
 mod refine;
@@ -22,7 +24,7 @@ mod tables;
 
 pub use job::{Atlas, AtlasError, AtlasJob, BandCounts, BandNode, Crossing, CrossingType};
 use job::{DET_POSITIVE, REACHABLE, Task, node_bits, ti_min_abs};
-use refine::{along, excess, illinois, parameter_tolerance, probe, reachability, vanishes};
+use refine::{along, bisect, excess, illinois, parameter_tolerance, probe, reachability, vanishes};
 pub use tables::{
     BAND_HEADER, band_header, band_rows, band_table, csv_text, summary_json, table, write_hdf5,
 };
@@ -115,23 +117,14 @@ impl AtlasJob<'_> {
             }
             Task::Boundary { reachable_at_node } => {
                 // Bisection on reachability: `inside` reachable, `outside` not.
-                let (mut inside, mut outside) = if reachable_at_node {
+                let (inside, outside) = if reachable_at_node {
                     (0.0f64, 1.0f64)
                 } else {
                     (1.0, 0.0)
                 };
-                let mut why = reachability(self.robot, &along(&a, &b, outside), self.mode)
-                    .expect_err("the unreachable end of a boundary edge");
-                while (outside - inside).abs() > dt {
-                    let t = 0.5 * (inside + outside);
-                    match reachability(self.robot, &along(&a, &b, t), self.mode) {
-                        Ok(()) => inside = t,
-                        Err(w) => {
-                            outside = t;
-                            why = w;
-                        }
-                    }
-                }
+                let reachable = |t: f64| reachability(self.robot, &along(&a, &b, t), self.mode);
+                let why = reachable(outside).expect_err("the unreachable end of a boundary edge");
+                let (inside, why, converged) = bisect(reachable, inside, outside, why, dt);
                 let pose = along(&a, &b, inside);
                 let (quantity, value) = excess(&why);
                 Crossing {
@@ -145,7 +138,7 @@ impl AtlasJob<'_> {
                     value,
                     metrics: metrics_at(&pose),
                     pose,
-                    converged: true,
+                    converged,
                 }
             }
         }

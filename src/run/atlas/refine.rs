@@ -69,7 +69,10 @@ pub(super) fn parameter_tolerance(a: &[f64; 6], b: &[f64; 6], tol: Tolerances) -
 }
 
 /// Illinois regula falsi on f over [0, 1] with f(0) = fa and f(1) = fb of opposite
-/// signs (by sign bit). Returns the root estimate and whether every probe existed.
+/// signs (by sign bit). Returns the root estimate and whether it converged: every probe
+/// existed and the bracket reached `dt`. A bracket that no longer shrinks in floating
+/// point (a `dt` finer than the spacing of the floats near the root) stops there, not
+/// converged, instead of probing the same two ends again.
 pub(super) fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64) -> (f64, bool) {
     let (mut a, mut b, mut fa, mut fb) = (0.0f64, 1.0f64, fa, fb);
     let positive_a = fa.is_sign_positive();
@@ -97,6 +100,9 @@ pub(super) fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64
         // bracket to dt in one step instead of creeping towards it.
         let margin = 0.5 * dt;
         t = t.clamp(a + margin, b - margin);
+        if !(t > a && t < b) {
+            return (estimate(a, b, fa, fb), false);
+        }
         let Some(ft) = f(t) else {
             return (t, false);
         };
@@ -119,7 +125,34 @@ pub(super) fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64
             side = 1;
         }
     }
-    (estimate(a, b, fa, fb), true)
+    (estimate(a, b, fa, fb), b - a <= dt)
+}
+
+/// Bisection on reachability between `inside` (reachable) and `outside` (not, for the
+/// reason `why`) until the bracket is within `dt`. Returns the last reachable t, the
+/// reason at the last unreachable one and whether it converged: a bracket whose
+/// midpoint is one of its ends in floating point stops there, not converged.
+pub(super) fn bisect(
+    reachable: impl Fn(f64) -> Result<(), Unreachable>,
+    mut inside: f64,
+    mut outside: f64,
+    mut why: Unreachable,
+    dt: f64,
+) -> (f64, Unreachable, bool) {
+    while (outside - inside).abs() > dt {
+        let t = 0.5 * (inside + outside);
+        if t == inside || t == outside {
+            return (inside, why, false);
+        }
+        match reachable(t) {
+            Ok(()) => inside = t,
+            Err(w) => {
+                outside = t;
+                why = w;
+            }
+        }
+    }
+    (inside, why, true)
 }
 
 /// |q| ≤ |dq/dt|·dt at t, by a central difference: q vanishes within the tolerance.
@@ -192,6 +225,58 @@ mod tests {
         // A probe without a value stops it, reported as not converged.
         let (_, ok) = illinois(|t| (t < 0.4).then_some(t - 0.5), -0.5, 0.5, dt);
         assert!(!ok);
+    }
+
+    /// A tolerance finer than the floats near the root: both brackets stop after a
+    /// bounded number of probes, not converged (they looped for ever before).
+    #[test]
+    fn a_bracket_that_no_longer_shrinks_stops_not_converged() {
+        for dt in [1e-25, 1e-310, 0.0] {
+            let calls = std::cell::Cell::new(0);
+            let (t, ok) = illinois(
+                |t| {
+                    calls.set(calls.get() + 1);
+                    Some(if t < 0.3 { -1.0 } else { 1.0 })
+                },
+                -1.0,
+                1.0,
+                dt,
+            );
+            assert!(!ok, "dt {dt}");
+            assert!((t - 0.3).abs() < 1e-15, "dt {dt}: {t}");
+            assert!(calls.get() <= 400, "dt {dt}: {} probes", calls.get());
+            let why = Unreachable::NoSolution {
+                chain: 1,
+                excess: 1.0,
+            };
+            let calls = std::cell::Cell::new(0);
+            let (t, _, ok) = bisect(
+                |t| {
+                    calls.set(calls.get() + 1);
+                    if t < 0.3 { Ok(()) } else { Err(why) }
+                },
+                0.0,
+                1.0,
+                why,
+                dt,
+            );
+            assert!(!ok, "dt {dt}");
+            assert!((t - 0.3).abs() < 1e-15, "dt {dt}: {t}");
+            assert!(calls.get() <= 1100, "dt {dt}: {} probes", calls.get());
+        }
+        // A tolerance the floats can honour still converges, to within it.
+        let why = Unreachable::NoSolution {
+            chain: 1,
+            excess: 1.0,
+        };
+        let (t, _, ok) = bisect(
+            |t| if t > 0.6 { Ok(()) } else { Err(why) },
+            1.0,
+            0.0,
+            why,
+            1e-9,
+        );
+        assert!(ok && t > 0.6 && t - 0.6 <= 1e-9, "{t}");
     }
 
     #[test]
