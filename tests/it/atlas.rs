@@ -665,3 +665,56 @@ fn a_tolerance_finer_than_floats_resolve_ends_with_points_not_converged() {
         assert!(summary["not_converged"].as_u64().unwrap() >= 1, "{tag}");
     }
 }
+
+/// A path of 1e12 points aborted out of memory (exit 134, "memory allocation … failed");
+/// a grid whose slab (the nodes of one value of its first axis) is as large likewise:
+/// both are refused before anything is allocated or written, naming the count and the
+/// limit.
+#[test]
+fn an_atlas_too_large_for_memory_is_refused_up_front() {
+    let dir = temp_dir("too-large");
+    let path = study_template(
+        "atlas-path",
+        &[
+            ("from", "[0,0,-350,0,0,0]"),
+            ("to", "[200,0,-350,0,0,0]"),
+            ("points", "1000000000000"),
+            ("tolerance", "1e-3"),
+        ],
+    );
+    let mut grid = study_text("grid-origin");
+    for (axis, steps) in [("x", 2), ("y", 100_000), ("z", 10_000_000)] {
+        grid.push_str(&format!(
+            "[[sampler.axis]]\ncoordinate = \"{axis}\"\nfrom = -1\nto = 1\nsteps = {steps}\n"
+        ));
+    }
+    for (tag, text, count, fix) in [
+        ("path", path, "1000000000000 nodes", "use fewer `points`"),
+        (
+            "grid",
+            grid,
+            "1000000000000 nodes",
+            "the axes after the first (`y`, `z`)",
+        ),
+    ] {
+        let study = write_study(&dir, tag, &text);
+        let out = dir.join(tag);
+        let args = [
+            "atlas".as_ref(),
+            study.as_os_str(),
+            "--output".as_ref(),
+            out.as_os_str(),
+            "--no-plots".as_ref(),
+        ];
+        let ended = crate::common::run_with_deadline(&dir, &args, 120);
+        assert_eq!(ended.status.code(), Some(2), "{tag}: {}", ended.stderr);
+        for part in [count, "more than the", "half the memory available", fix] {
+            assert!(
+                ended.stderr.contains(part),
+                "{tag}: `{part}` in {}",
+                ended.stderr
+            );
+        }
+        assert!(!out.exists(), "{tag}: nothing written");
+    }
+}

@@ -101,6 +101,19 @@ pub enum AtlasError {
         "`orientations`: an atlas refines edges between single poses; remove [orientations] (or put the angles on grid axes)"
     )]
     Reduced,
+    /// More node values in memory at once than the machine can hold.
+    #[error(
+        "`sampler`: an atlas keeps {slab} nodes in memory at once ({what}), about {}, more than the {} it may use (half the memory available): {fix}",
+        crate::run::map::size(*needed),
+        crate::run::map::size(*limit)
+    )]
+    Memory {
+        slab: u64,
+        what: String,
+        needed: u64,
+        limit: u64,
+        fix: String,
+    },
     /// An existing output.
     #[error(transparent)]
     Folder(FolderError),

@@ -52,6 +52,67 @@ impl AtlasJob<'_> {
         }
     }
 
+    /// The nodes of a slab (a path is one slab), and the bytes the run holds for them at
+    /// its peak: a byte a node for the previous slab and twice that for the one being
+    /// evaluated (its pieces, then the joined slab), and each piece's header.
+    fn slab_memory(&self) -> (u64, u64) {
+        let (_, shape) = self.layout();
+        let slab = shape
+            .iter()
+            .skip(1)
+            .fold(1u64, |p, &n| p.saturating_mul(n as u64));
+        let slab = if shape.len() >= 2 {
+            slab
+        } else {
+            self.sampler.len()
+        };
+        let pieces = slab.div_ceil(SLAB_PIECE);
+        let piece_header = std::mem::size_of::<(Vec<u8>, u64, Vec<BandNode>)>() as u64;
+        (
+            slab,
+            slab.saturating_mul(3).saturating_add(pieces * piece_header),
+        )
+    }
+
+    /// Refuses, before anything is allocated, a run whose slabs would not fit in half the
+    /// memory available (`limit` bytes): it would abort mid-run otherwise.
+    fn check_memory(&self, limit: u64) -> Result<(), AtlasError> {
+        let (slab, needed) = self.slab_memory();
+        if needed <= limit {
+            return Ok(());
+        }
+        let (axes, _) = self.layout();
+        let (what, fix) = if axes.len() >= 2 {
+            (
+                format!(
+                    "a slab: every node with one value of `{}`, {} slabs",
+                    axes[0],
+                    self.sampler.len() / slab.max(1)
+                ),
+                format!(
+                    "use fewer steps on the axes after the first ({}), or put the longest axis first",
+                    axes[1..]
+                        .iter()
+                        .map(|a| format!("`{a}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        } else {
+            (
+                format!("the whole path of {} points", self.sampler.len()),
+                "use fewer `points`, or split the path into several studies".to_string(),
+            )
+        };
+        Err(AtlasError::Memory {
+            slab,
+            what,
+            needed,
+            limit,
+            fix,
+        })
+    }
+
     fn refine(&self, node: u64, axis: usize, neighbour: u64, task: Task) -> Crossing {
         let a = self.sampler.pose(node).coordinates();
         let b = self.sampler.pose(neighbour).coordinates();
@@ -146,7 +207,7 @@ impl AtlasJob<'_> {
 
     /// Evaluates nodes `range` in parallel: their bits, and the near-singular ones.
     fn slab(&self, range: std::ops::Range<u64>) -> (Vec<u8>, u64, Vec<BandNode>) {
-        const PIECE: u64 = 2048;
+        const PIECE: u64 = SLAB_PIECE;
         let pieces = (range.end - range.start).div_ceil(PIECE);
         let th = self.settings.thresholds;
         let parts: Vec<(Vec<u8>, u64, Vec<BandNode>)> = (0..pieces)
@@ -301,6 +362,23 @@ impl AtlasJob<'_> {
     }
 }
 
+/// Nodes evaluated as one task of a slab.
+const SLAB_PIECE: u64 = 2048;
+
+/// The memory an atlas may hold: half of what `/proc/meminfo` says is available (the
+/// rest for its crossings, the band and other programs), or 4 GB where it cannot be read.
+fn memory_limit() -> u64 {
+    let available = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|text| {
+            let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib.saturating_mul(1024))
+        })
+        .unwrap_or(8_000_000_000);
+    available / 2
+}
+
 /// Options of [`run_study`].
 #[derive(Debug, Clone, Default)]
 pub struct AtlasOptions {
@@ -339,6 +417,8 @@ pub fn run_study(
     if study.orientations.is_some() {
         return Err(AtlasError::Reduced);
     }
+    let job = atlas_job(study);
+    job.check_memory(memory_limit())?;
     let folder = options
         .folder
         .clone()
@@ -348,7 +428,6 @@ pub fn run_study(
     let files = outputs(&folder, hdf5);
     OutputFolder::refuse_existing(&files, options.force)?;
     OutputFolder::new(&folder).create()?;
-    let job = atlas_job(study);
     let atlas = evaluate_and_write_band(&job, &folder, options, progress)?;
     let summary = summary_json(&atlas, &job, &study.name);
     let write = |path: &Path, text: &str| -> Result<(), AtlasError> {
