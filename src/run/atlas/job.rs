@@ -142,21 +142,27 @@ pub struct AtlasJob<'a> {
     pub tolerances: Tolerances,
 }
 
-/// Node bits: reachable, det_jx ≥ +0, ti_j ≥ +0 (bits 0..6).
+/// Node bits: reachable, det_jx ≥ 0, ti_j ≥ 0 (bits 0..6).
 pub(super) const REACHABLE: u8 = 0x80;
 pub(super) const DET_POSITIVE: u8 = 0x40;
+
+/// The sign side of a quantity for crossings: not negative. Both zeros are on the same
+/// side (−0 and +0 are one value, never a sign change), and NaN keeps the side its sign
+/// bit gave before.
+pub(super) fn not_negative(x: f64) -> bool {
+    x >= 0.0 || (x.is_nan() && x.is_sign_positive())
+}
 
 pub(super) fn node_bits(result: &PoseResult) -> u8 {
     match result {
         Err(_) => 0,
         Ok(m) => {
-            // The sign rule of the map summary: det_jx.signum() (+0 positive, -0 negative).
             let mut bits = REACHABLE;
-            if m.det_jx.is_sign_positive() {
+            if not_negative(m.det_jx) {
                 bits |= DET_POSITIVE;
             }
             for j in 0..CHAINS {
-                if m.ti[j].is_sign_positive() {
+                if not_negative(m.ti[j]) {
                     bits |= 1 << j;
                 }
             }
@@ -186,4 +192,36 @@ pub(super) enum Task {
     Det,
     Ti(usize),
     Boundary { reachable_at_node: bool },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A robot with two coincident chains gave det_jx = ±0 at every node, and the atlas
+    /// reported type II crossings between −0 and +0.
+    #[test]
+    fn minus_and_plus_zero_are_on_the_same_side() {
+        let robot = crate::robot::presets::preset("paper").unwrap();
+        let pose = Pose::from_mm_deg([0.0, 0.0, -450.0, 0.0, 0.0, 0.0]);
+        let settings = MetricSettings::for_robot(&robot);
+        let mut m = crate::metrics::evaluate(&robot, &pose, robot.mode, &settings).unwrap();
+        let mut bits = |det: f64, ti: f64| {
+            m.det_jx = det;
+            m.ti[2] = ti;
+            node_bits(&Ok(m))
+        };
+        assert_eq!(bits(-0.0, -0.0), bits(0.0, 0.0));
+        assert_eq!(bits(-0.0, 0.0), bits(1e-300, 1e-300));
+        assert_ne!(
+            bits(-1e-300, 0.5),
+            bits(0.0, 0.5),
+            "a true sign change stays one"
+        );
+        assert_ne!(
+            bits(0.5, -1e-300),
+            bits(0.5, -0.0),
+            "a true sign change stays one"
+        );
+    }
 }

@@ -2,6 +2,7 @@
 //! reachability, the pose along an edge, the parameter tolerance, the Illinois
 //! regula falsi, the vanishing test and a limit's excess at the boundary.
 
+use super::job::not_negative;
 use crate::input::study::Tolerances;
 use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
@@ -68,14 +69,14 @@ pub(super) fn parameter_tolerance(a: &[f64; 6], b: &[f64; 6], tol: Tolerances) -
     dt
 }
 
-/// Illinois regula falsi on f over [0, 1] with f(0) = fa and f(1) = fb of opposite
-/// signs (by sign bit). Returns the root estimate and whether it converged: every probe
+/// Illinois regula falsi on f over [0, 1] with f(0) = fa and f(1) = fb on opposite
+/// sides of zero (negative, or not: [`not_negative`], so −0 is +0's side). Returns the root estimate and whether it converged: every probe
 /// existed and the bracket reached `dt`. A bracket that no longer shrinks in floating
 /// point (a `dt` finer than the spacing of the floats near the root) stops there, not
 /// converged, instead of probing the same two ends again.
 pub(super) fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64) -> (f64, bool) {
     let (mut a, mut b, mut fa, mut fb) = (0.0f64, 1.0f64, fa, fb);
-    let positive_a = fa.is_sign_positive();
+    let positive_a = not_negative(fa);
     let mut side = 0i8;
     let mut widths = [1.0f64; 3];
     let mut step = 0usize;
@@ -109,7 +110,7 @@ pub(super) fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64
         if ft == 0.0 {
             return (t, true);
         }
-        if ft.is_sign_positive() == positive_a {
+        if not_negative(ft) == positive_a {
             a = t;
             fa = ft;
             if side == -1 {
