@@ -75,6 +75,7 @@ impl Reader<'_> {
             (None, Some(value)) => self.explicit(value)?,
         };
 
+        self.distinct_chains(&chains, top.has("hexa"))?;
         let (limits, home) = self.limits(&top, &extras)?;
         let actuator_stiffness = self.stiffness(&top, &extras)?;
         let mass = self.mass(&top)?;
@@ -108,7 +109,8 @@ impl Reader<'_> {
         self.check_keys(&s)?;
         let length = |key: &str| -> Result<f64, RobotError> {
             let value = self.positive(&s, key)?;
-            self.required(&s, key, value).map(mm)
+            let value = self.required(&s, key, value)?;
+            self.physical_length(&s.field(key), value).map(mm)
         };
         let rb = length("rb_mm")?;
         let db = length("db_mm")?;
@@ -117,7 +119,8 @@ impl Reader<'_> {
         let l = length("l_mm")?;
         let h = length("h_mm")?;
         let tool_mm = self.number(&s, "tool_mm")?;
-        let tool = mm(self.required(&s, "tool_mm", tool_mm)?);
+        let tool_mm = self.required(&s, "tool_mm", tool_mm)?;
+        let tool = mm(self.physical_coordinates(&s.field("tool_mm"), &[tool_mm])?[0]);
         let pairing_text = self.string(&s, "pairing")?;
         let pairing_text = self.required(&s, "pairing", pairing_text)?;
         let pairing = Pairing::from_name(pairing_text).ok_or_else(|| {
@@ -190,11 +193,11 @@ impl Reader<'_> {
                 let value = self.numbers::<3>(&s, key)?;
                 self.required(&s, key, value)
             };
-            let ps = vector("ps_mm")?;
+            let ps = self.physical_coordinates(&s.field("ps_mm"), &vector("ps_mm")?)?;
             let e = self.unit(&s.field("e"), vector("e")?)?;
             let r_raw = vector("r")?;
             let mut r = self.unit(&s.field("r"), r_raw)?;
-            let bp = vector("bp_mm")?;
+            let bp = self.physical_coordinates(&s.field("bp_mm"), &vector("bp_mm")?)?;
             let dot = e.dot(&r);
             if dot.abs() > UNIT_TOLERANCE {
                 let fixed = (r - e * dot).normalize();
@@ -212,7 +215,8 @@ impl Reader<'_> {
             }
             let length = |key: &str| -> Result<f64, RobotError> {
                 let value = self.positive(&s, key)?;
-                self.required(&s, key, value).map(mm)
+                let value = self.required(&s, key, value)?;
+                self.physical_length(&s.field(key), value).map(mm)
             };
             let l = length("l_mm")?;
             let h = length("h_mm")?;
@@ -256,4 +260,115 @@ impl Reader<'_> {
         }
         Ok((chains, extras))
     }
+
+    /// A length of the geometry (mm, already positive) within [`LENGTH_MM`].
+    fn physical_length(&self, field: &str, x: f64) -> Result<f64, RobotError> {
+        let (low, high) = LENGTH_MM;
+        if (low..=high).contains(&x) {
+            return Ok(x);
+        }
+        let (side, bound) = if x < low {
+            ("below", low)
+        } else {
+            ("above", high)
+        };
+        Err(self.invalid(
+            field,
+            format!(
+                "`{field}` = {} mm is {side} {bound:e} mm: a length of the geometry must lie within [{low:e}, {high:e}] mm (a nanometre to a kilometre), {PHYSICAL_WHY}: give the length in mm",
+                compact(x)
+            ),
+        ))
+    }
+
+    /// Coordinates of the geometry (mm) within ±[`LENGTH_MM`]'s upper bound.
+    fn physical_coordinates<const N: usize>(
+        &self,
+        field: &str,
+        v: &[f64; N],
+    ) -> Result<[f64; N], RobotError> {
+        let high = LENGTH_MM.1;
+        if let Some(x) = v.iter().find(|x| x.abs() > high) {
+            return Err(self.invalid(
+                field,
+                format!(
+                    "`{field}` holds {} mm, beyond ±{high:e} mm: a joint of the geometry must lie within a kilometre of the origin, {PHYSICAL_WHY}: give the coordinates in mm",
+                    compact(*x)
+                ),
+            ));
+        }
+        Ok(*v)
+    }
+
+    /// Refuses two chains that coincide within [`COINCIDENT`] of the robot's size: the
+    /// same actuated joint `ps` and axis `e`, the same platform joint `bp` and the same
+    /// lengths (`r`, the zero of θ, may differ). The inverse kinematics then puts both
+    /// rods on one line, Jx has two equal rows and every pose is singular: every
+    /// `det_jx` is ±0 and every `cond` 1e16 or more, with no sign of why.
+    fn distinct_chains(
+        &self,
+        chains: &[Chain; CHAINS],
+        parametric: bool,
+    ) -> Result<(), RobotError> {
+        let size = chains
+            .iter()
+            .map(|c| c.ps.norm().max(c.bp.norm()).max(c.l).max(c.h))
+            .fold(0.0f64, f64::max);
+        let within = COINCIDENT * size;
+        for j in 1..CHAINS {
+            for i in 0..j {
+                let (a, b) = (&chains[i], &chains[j]);
+                let same = (a.ps - b.ps).norm() <= within
+                    && (a.bp - b.bp).norm() <= within
+                    && (a.l - b.l).abs() <= within
+                    && (a.h - b.h).abs() <= within
+                    && (a.e - b.e).norm() <= COINCIDENT;
+                if !same {
+                    continue;
+                }
+                let (first, second) = (i + 1, j + 1);
+                let why = format!(
+                    "the same actuated joint and axis, platform joint and lengths (within {COINCIDENT:e} of the robot's size, {:.3e} mm), so Jx has two equal rows and every pose is singular (det_jx = 0)",
+                    within * 1e3
+                );
+                return Err(if parametric {
+                    self.invalid(
+                        "hexa",
+                        format!(
+                            "[hexa]: chains {first} and {second} coincide: {why}: make `hexa.db_mm` and `hexa.dp_mm` larger"
+                        ),
+                    )
+                } else {
+                    self.invalid(
+                        &format!("chain[{second}]"),
+                        format!(
+                            "`chain[{first}]` and `chain[{second}]` coincide: {why}: move or turn one of them (six distinct chains hold the platform)"
+                        ),
+                    )
+                });
+            }
+        }
+        Ok(())
+    }
 }
+
+/// A number as written, with an exponent when it is very large or very small (1e300,
+/// not its 301 digits).
+fn compact(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The lengths of a geometry (mm): a nanometre to a kilometre.
+pub(super) const LENGTH_MM: (f64, f64) = (1e-6, 1e6);
+
+/// Why: beyond them, squares and products of lengths overflow or underflow (a rod of 1e300
+/// mm gave "misses the arm's circle by inf mm").
+const PHYSICAL_WHY: &str = "since no parallel robot is smaller or larger, and beyond them the squares and products of lengths in the kinematics overflow or lose their precision";
+
+/// Chains closer than this fraction of the robot's size (and axes closer than this)
+/// coincide.
+const COINCIDENT: f64 = 1e-9;
