@@ -935,6 +935,35 @@ fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A rod of 20 mm on the paper geometry said only "no pose of this study is reachable":
+/// the warning names the chain and the status that failed most often, with an example.
+#[test]
+fn a_study_with_nothing_reachable_names_the_chain_and_limit_that_fail_most() {
+    let dir = temp_dir("unreachable-why");
+    let study = dir.join("short-rod.toml");
+    std::fs::write(
+        &study,
+        study_text("round-path").replace("[sampler]", "[robot.set]\nhexa.h_mm = 20\n[sampler]"),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = run_map(&study, &out, &["--formats", "csv"]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    let warning = stderr
+        .lines()
+        .find(|l| l.contains("warning: no pose of this study is reachable"))
+        .unwrap_or_else(|| panic!("{stderr}"));
+    for part in [
+        "fails most often: `no_ik_chain",
+        "of 201 poses sampled",
+        "cannot reach: the rod misses the arm's circle by",
+    ] {
+        assert!(warning.contains(part), "`{part}` in {warning}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_csv_longer_than_a_spreadsheet_is_announced_before_the_run() {
     let dir = temp_dir("spreadsheet");

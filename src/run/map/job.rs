@@ -1,6 +1,7 @@
 //! A map job: what a study's run needs, already validated (`MapJob`), the command line's
 //! options, what a run reports, and the job's ranges, files and warnings.
 
+use crate::kinematics::Unreachable;
 use crate::metrics::MetricSettings;
 use crate::output::Layout;
 use crate::output::csv::{SPREADSHEET_ROWS, csv_files};
@@ -129,6 +130,9 @@ pub struct MapOutcome {
     /// The outputs were complete already (`--resume` with nothing left) and are untouched.
     pub unchanged: bool,
 }
+
+/// Poses at most whose failure a map with nothing reachable samples for its warning.
+const FAILURE_SAMPLE: u64 = 2048;
 
 /// Seconds between checkpoints of a running sweep, by default.
 pub const CHECKPOINT_SECONDS: f64 = 2.0;
@@ -278,11 +282,58 @@ impl MapJob<'_> {
         let rows = self.row_range().end - self.row_range().start;
         if rows > 0 && summary["reachable"].as_u64() == Some(0) {
             warnings.push(format!(
-                "no {} of this study is reachable: check the robot's ranges and the sampled region (`hexamap robot show`, and `hexamap pose` at one of the poses)",
-                if self.orientations.is_some() { "position" } else { "pose" }
+                "no {} of this study is reachable{}: check the robot's ranges and the sampled region (`hexamap robot show`, and `hexamap pose` at one of the poses)",
+                if self.orientations.is_some() { "position" } else { "pose" },
+                self.most_frequent_failure()
+                    .map_or_else(String::new, |f| format!(" ({f})"))
             ));
         }
         warnings
+    }
+
+    /// Why the poses of a map with nothing reachable fail, most often: the status of a
+    /// sample of them spread over the rows (at most [`FAILURE_SAMPLE`] poses), as "chain 3
+    /// fails most often: `no_ik_chain3` at 12 of 20 poses sampled, e.g. chain 3 cannot
+    /// reach: ...". None when no sampled pose fails (cannot happen when none is reachable).
+    fn most_frequent_failure(&self) -> Option<String> {
+        let range = self.row_range();
+        let rows = range.end - range.start;
+        let per_row = self.orientations.map_or(1, |set| set.len().max(1) as u64);
+        let wanted = FAILURE_SAMPLE.div_ceil(per_row).clamp(1, rows.max(1));
+        let mut counts: std::collections::BTreeMap<String, (u64, Unreachable)> = Default::default();
+        let mut sampled = 0u64;
+        for k in 0..wanted {
+            let row = range.start + k * rows / wanted;
+            let at = self.source.pose(row);
+            let poses: Vec<crate::kinematics::Pose> = match self.orientations {
+                None => vec![at],
+                Some(set) => set.poses_at(at.position).collect(),
+            };
+            for pose in &poses {
+                sampled += 1;
+                if let Err(why) =
+                    crate::metrics::evaluate(self.robot, pose, self.mode, &self.settings)
+                {
+                    counts.entry(why.status()).or_insert((0, why)).0 += 1;
+                }
+            }
+        }
+        // The most frequent; on a tie the first status in order (stable across runs).
+        let (status, (count, example)) = counts.into_iter().rev().max_by_key(|(_, (c, _))| *c)?;
+        let what = match example {
+            Unreachable::RodInterference { chains: (a, b), .. } => {
+                format!("the rods of chains {a} and {b}")
+            }
+            other => format!("chain {}", other.chain()),
+        };
+        let unit = if self.orientations.is_some() {
+            "poses of the sampled positions"
+        } else {
+            "poses sampled"
+        };
+        Some(format!(
+            "{what} fails most often: `{status}` at {count} of {sampled} {unit}, e.g. {example}"
+        ))
     }
 
     /// The same job over the whole sweep, as one unsharded run (the borrowed parts shared).
