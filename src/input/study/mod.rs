@@ -134,9 +134,28 @@ pub fn name_and_output(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default()
     });
+    if let Some(folder) = &folder
+        && folder.trim().is_empty()
+    {
+        return Err(KeyError::at(
+            "output.folder",
+            format!(
+                "`output.folder` = {folder:?} is empty, which would write into the current folder: give the folder to write, e.g. \"output/{name}\" (the default when the key is left out)"
+            ),
+        ));
+    }
     let folder = PathBuf::from(folder.unwrap_or_else(|| format!("output/{name}")));
     let formats = match formats {
         None => vec![Format::Csv],
+        Some(names) if names.is_empty() => {
+            return Err(KeyError::at(
+                "output.formats",
+                format!(
+                    "`output.formats` = [] lists no format, so nothing but study.toml and summary.json would be written: give at least one of {:?}, or remove the key for the default [\"csv\"]",
+                    Format::ALL.map(Format::name)
+                ),
+            ));
+        }
         Some(names) => names
             .iter()
             .map(|f| {

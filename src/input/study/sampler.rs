@@ -253,6 +253,9 @@ fn orientation_set(section: &OrientationsSection) -> Result<OrientationSet, KeyE
         &section.list,
         section.roll.or(section.pitch).or(section.yaw),
     ) {
+        (None, None) => Err(fail(
+            &"the table is empty, which would evaluate every position at the one orientation [0, 0, 0]: give `roll`, `pitch` and/or `yaw` = [from, to, steps] in degrees, or `list` = [[roll, pitch, yaw], ...]; or remove [orientations] for a map of single poses",
+        )),
         (Some(_), Some(_)) => Err(fail(
             &"give either `list` or `roll`/`pitch`/`yaw` grids, not both",
         )),
