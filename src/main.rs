@@ -239,6 +239,9 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
         hexamap::run::atlas::run_study(&study, &args.options(), &mut |done| progress.set(done))
             .with_context(|| format!("atlas of '{}'", args.study.display()))?;
     progress.finish();
+    for warning in text::atlas_warnings(&summary) {
+        note!("warning: {warning}");
+    }
     if !args.quiet {
         note!(
             "done in {:.2} s (nodes {:.2} s, refinement {:.2} s)",

@@ -143,6 +143,18 @@ pub fn atlas_headline(summary: &Value) -> String {
     key_lines(summary, &KEYS, 16)
 }
 
+/// Warnings about a finished atlas (printed even when quiet): points that did not reach
+/// the tolerance.
+pub fn atlas_warnings(summary: &Value) -> Vec<String> {
+    let crossings = summary["crossings"].as_u64().unwrap_or(0);
+    match summary["not_converged"].as_u64() {
+        Some(n) if n > 0 => vec![format!(
+            "{n} of {crossings} atlas points did not reach the tolerance (`converged` = 0 in atlas.csv), each its last bracket's estimate: a pose out of reach inside the edge's bracket, or a tolerance finer than floating point resolves along the edge (then a coarser `[atlas] tolerance_mm` or `tolerance_deg`, or shorter edges, help)"
+        )],
+        _ => Vec::new(),
+    }
+}
+
 /// `key value` lines of the `keys` in `summary` that it has, keys padded to `width`.
 fn key_lines(summary: &Value, keys: &[&str], width: usize) -> String {
     keys.iter()

@@ -663,6 +663,13 @@ fn a_tolerance_finer_than_floats_resolve_ends_with_points_not_converged() {
             serde_json::from_str(&std::fs::read_to_string(out.join("atlas-summary.json")).unwrap())
                 .unwrap();
         assert!(summary["not_converged"].as_u64().unwrap() >= 1, "{tag}");
+        assert!(
+            ended
+                .stderr
+                .contains("atlas points did not reach the tolerance (`converged` = 0"),
+            "{tag}: a warning, even with --quiet: {}",
+            ended.stderr
+        );
     }
 }
 
