@@ -381,6 +381,12 @@ fn bad_files_cover_the_required_cases() {
         "mass_typo",
         "mass_per_chain_length",
         "mass_zero_gear",
+        "coincident_chains",
+        "coincident_within_rounding",
+        "rod_too_long",
+        "arm_too_short",
+        "rod_diameter_absurd",
+        "joint_far_away",
     ] {
         assert!(
             data("bad").join(format!("{name}.toml")).is_file(),

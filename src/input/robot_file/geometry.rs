@@ -262,7 +262,7 @@ impl Reader<'_> {
     }
 
     /// A length of the geometry (mm, already positive) within [`LENGTH_MM`].
-    fn physical_length(&self, field: &str, x: f64) -> Result<f64, RobotError> {
+    pub(super) fn physical_length(&self, field: &str, x: f64) -> Result<f64, RobotError> {
         let (low, high) = LENGTH_MM;
         if (low..=high).contains(&x) {
             return Ok(x);

@@ -50,7 +50,10 @@ impl Reader<'_> {
             }
             limits.cone_pa = self.cone(&s, "cone_pa_deg")?;
             limits.cone_pi = self.cone(&s, "cone_pi_deg")?;
-            limits.rod_diameter = self.positive(&s, "rod_diameter_mm")?.map(mm);
+            limits.rod_diameter = match self.positive(&s, "rod_diameter_mm")? {
+                Some(d) => Some(mm(self.physical_length(&s.field("rod_diameter_mm"), d)?)),
+                None => None,
+            };
             home = self.numbers::<6>(&s, "home_mm_deg")?;
         }
         for (j, extra) in extras.iter().enumerate() {
