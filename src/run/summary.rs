@@ -134,6 +134,12 @@ fn extreme_count() -> usize {
     map_table(false).extremes_len()
 }
 
+/// The side of det Jx = 0 a pose is on: −0 and +0 are the same side (a robot whose Jx is
+/// exactly singular everywhere has no sign change), NaN none (0).
+fn det_sign(det_jx: f64) -> i8 {
+    (det_jx + 0.0).signum() as i8
+}
+
 /// Notes `value` at `index` in the (min, max) of `slot`; non-finite values (a metric
 /// that does not exist there) are left out.
 fn note(slot: &mut Option<(Extreme, Extreme)>, value: f64, index: u64, pose: &Pose) {
@@ -223,7 +229,7 @@ impl Summary {
                 self.in_band[1] += u64::from(m.in_band_t);
                 self.in_band[2] += u64::from(m.in_band_r);
                 self.add_inverse_cond(m.cond);
-                m.det_jx.signum() as i8
+                det_sign(m.det_jx)
             }
             None => 0,
         };
@@ -273,7 +279,7 @@ impl Summary {
 
     /// The det Jx sign a summary keeps for a pose (0 when unreachable).
     pub fn sign_of(result: &crate::metrics::PoseResult) -> i8 {
-        result.as_ref().map_or(0, |m| m.det_jx.signum() as i8)
+        result.as_ref().map_or(0, |m| det_sign(m.det_jx))
     }
 
     /// Appends the summary of the poses that follow this one's (the next part of the
@@ -459,6 +465,46 @@ mod tests {
         older.as_object_mut().unwrap().remove("torques");
         let back: Summary = serde_json::from_value(older).unwrap();
         assert_eq!(back.to_json(), json);
+    }
+
+    /// −0 and +0 are one side of det Jx = 0: a grid of both counts no sign change; −1
+    /// and +1 count one.
+    #[test]
+    fn minus_and_plus_zero_are_not_a_sign_change() {
+        let robot = preset("paper").unwrap();
+        let settings = MetricSettings::for_robot(&robot);
+        let pose = Pose::from_mm_deg([0.0, 0.0, -430.0, 0.0, 0.0, 0.0]);
+        let m = evaluate(&robot, &pose, robot.mode, &settings).unwrap();
+        // (Struct update syntax in this closure makes rustc 1.95 panic: set the field.)
+        let with_det = |det_jx: f64| {
+            let mut one = m;
+            one.det_jx = det_jx;
+            one
+        };
+        let changes = |dets: &[f64]| -> u64 {
+            let results = dets.iter().map(|&det| Ok(with_det(det))).collect();
+            let chunk = Chunk {
+                first: 0,
+                poses: vec![pose; dets.len()],
+                results,
+                reduced: Vec::new(),
+            };
+            let grid = GridShape {
+                axes: vec!["x".into()],
+                lengths: vec![dets.len()],
+                position_spacing: None,
+                values: Vec::new(),
+            };
+            let mut summary = Summary::new(Some(grid));
+            summary.write(&chunk, Vec::new()).unwrap();
+            summary.to_json()["det_jx_sign_change_edges"]
+                .as_u64()
+                .unwrap()
+        };
+        assert_eq!(changes(&[-0.0, 0.0, -0.0, 0.0]), 0);
+        assert_eq!(changes(&[-1.0, 1.0]), 1);
+        assert_eq!(changes(&[-1.0, f64::NAN, 1.0]), 0);
+        assert_eq!(Summary::sign_of(&Ok(with_det(-0.0))), 1);
     }
 
     /// The extremes come from the column table: one per keyed column, at its pose.

@@ -14,7 +14,9 @@
 //! ti_j are refined by the Illinois variant of regula falsi, which keeps the sign
 //! bracket, with a bisection step whenever the bracket fails to halve in three steps;
 //! the boundary by bisection on reachability. Both stop when the bracket is within the
-//! tolerance in every coordinate that varies along the edge.
+//! tolerance in every coordinate that varies along the edge, or, marked `converged = 0`,
+//! when it no longer shrinks in floating point (a tolerance finer than the floats can
+//! resolve along that edge: 1e-15 mm, an edge of 1e10 mm, coordinates near 1e308).
 
 mod job;
 mod refine;
@@ -22,7 +24,7 @@ mod tables;
 
 pub use job::{Atlas, AtlasError, AtlasJob, BandCounts, BandNode, Crossing, CrossingType};
 use job::{DET_POSITIVE, REACHABLE, Task, node_bits, ti_min_abs};
-use refine::{along, excess, illinois, parameter_tolerance, probe, reachability, vanishes};
+use refine::{along, bisect, excess, illinois, parameter_tolerance, probe, reachability, vanishes};
 pub use tables::{
     BAND_HEADER, band_header, band_rows, band_table, csv_text, summary_json, table, write_hdf5,
 };
@@ -48,6 +50,67 @@ impl AtlasJob<'_> {
             ),
             _ => (vec!["path".to_string()], vec![self.sampler.len() as usize]),
         }
+    }
+
+    /// The nodes of a slab (a path is one slab), and the bytes the run holds for them at
+    /// its peak: a byte a node for the previous slab and twice that for the one being
+    /// evaluated (its pieces, then the joined slab), and each piece's header.
+    fn slab_memory(&self) -> (u64, u64) {
+        let (_, shape) = self.layout();
+        let slab = shape
+            .iter()
+            .skip(1)
+            .fold(1u64, |p, &n| p.saturating_mul(n as u64));
+        let slab = if shape.len() >= 2 {
+            slab
+        } else {
+            self.sampler.len()
+        };
+        let pieces = slab.div_ceil(SLAB_PIECE);
+        let piece_header = std::mem::size_of::<(Vec<u8>, u64, Vec<BandNode>)>() as u64;
+        (
+            slab,
+            slab.saturating_mul(3).saturating_add(pieces * piece_header),
+        )
+    }
+
+    /// Refuses, before anything is allocated, a run whose slabs would not fit in half the
+    /// memory available (`limit` bytes): it would abort mid-run otherwise.
+    fn check_memory(&self, limit: u64) -> Result<(), AtlasError> {
+        let (slab, needed) = self.slab_memory();
+        if needed <= limit {
+            return Ok(());
+        }
+        let (axes, _) = self.layout();
+        let (what, fix) = if axes.len() >= 2 {
+            (
+                format!(
+                    "a slab: every node with one value of `{}`, {} slabs",
+                    axes[0],
+                    self.sampler.len() / slab.max(1)
+                ),
+                format!(
+                    "use fewer steps on the axes after the first ({}), or put the longest axis first",
+                    axes[1..]
+                        .iter()
+                        .map(|a| format!("`{a}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        } else {
+            (
+                format!("the whole path of {} points", self.sampler.len()),
+                "use fewer `points`, or split the path into several studies".to_string(),
+            )
+        };
+        Err(AtlasError::Memory {
+            slab,
+            what,
+            needed,
+            limit,
+            fix,
+        })
     }
 
     fn refine(&self, node: u64, axis: usize, neighbour: u64, task: Task) -> Crossing {
@@ -115,23 +178,14 @@ impl AtlasJob<'_> {
             }
             Task::Boundary { reachable_at_node } => {
                 // Bisection on reachability: `inside` reachable, `outside` not.
-                let (mut inside, mut outside) = if reachable_at_node {
+                let (inside, outside) = if reachable_at_node {
                     (0.0f64, 1.0f64)
                 } else {
                     (1.0, 0.0)
                 };
-                let mut why = reachability(self.robot, &along(&a, &b, outside), self.mode)
-                    .expect_err("the unreachable end of a boundary edge");
-                while (outside - inside).abs() > dt {
-                    let t = 0.5 * (inside + outside);
-                    match reachability(self.robot, &along(&a, &b, t), self.mode) {
-                        Ok(()) => inside = t,
-                        Err(w) => {
-                            outside = t;
-                            why = w;
-                        }
-                    }
-                }
+                let reachable = |t: f64| reachability(self.robot, &along(&a, &b, t), self.mode);
+                let why = reachable(outside).expect_err("the unreachable end of a boundary edge");
+                let (inside, why, converged) = bisect(reachable, inside, outside, why, dt);
                 let pose = along(&a, &b, inside);
                 let (quantity, value) = excess(&why);
                 Crossing {
@@ -145,7 +199,7 @@ impl AtlasJob<'_> {
                     value,
                     metrics: metrics_at(&pose),
                     pose,
-                    converged: true,
+                    converged,
                 }
             }
         }
@@ -153,7 +207,7 @@ impl AtlasJob<'_> {
 
     /// Evaluates nodes `range` in parallel: their bits, and the near-singular ones.
     fn slab(&self, range: std::ops::Range<u64>) -> (Vec<u8>, u64, Vec<BandNode>) {
-        const PIECE: u64 = 2048;
+        const PIECE: u64 = SLAB_PIECE;
         let pieces = (range.end - range.start).div_ceil(PIECE);
         let th = self.settings.thresholds;
         let parts: Vec<(Vec<u8>, u64, Vec<BandNode>)> = (0..pieces)
@@ -308,6 +362,23 @@ impl AtlasJob<'_> {
     }
 }
 
+/// Nodes evaluated as one task of a slab.
+const SLAB_PIECE: u64 = 2048;
+
+/// The memory an atlas may hold: half of what `/proc/meminfo` says is available (the
+/// rest for its crossings, the band and other programs), or 4 GB where it cannot be read.
+fn memory_limit() -> u64 {
+    let available = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|text| {
+            let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+            let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kib.saturating_mul(1024))
+        })
+        .unwrap_or(8_000_000_000);
+    available / 2
+}
+
 /// Options of [`run_study`].
 #[derive(Debug, Clone, Default)]
 pub struct AtlasOptions {
@@ -346,6 +417,8 @@ pub fn run_study(
     if study.orientations.is_some() {
         return Err(AtlasError::Reduced);
     }
+    let job = atlas_job(study);
+    job.check_memory(memory_limit())?;
     let folder = options
         .folder
         .clone()
@@ -355,7 +428,6 @@ pub fn run_study(
     let files = outputs(&folder, hdf5);
     OutputFolder::refuse_existing(&files, options.force)?;
     OutputFolder::new(&folder).create()?;
-    let job = atlas_job(study);
     let atlas = evaluate_and_write_band(&job, &folder, options, progress)?;
     let summary = summary_json(&atlas, &job, &study.name);
     let write = |path: &Path, text: &str| -> Result<(), AtlasError> {
