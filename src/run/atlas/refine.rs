@@ -70,8 +70,9 @@ pub(super) fn parameter_tolerance(a: &[f64; 6], b: &[f64; 6], tol: Tolerances) -
 }
 
 /// Illinois regula falsi on f over [0, 1] with f(0) = fa and f(1) = fb on opposite
-/// sides of zero (negative, or not: [`not_negative`], so −0 is +0's side). Returns the root estimate and whether it converged: every probe
-/// existed and the bracket reached `dt`. A bracket that no longer shrinks in floating
+/// sides of zero (negative, or not: [`not_negative`], so −0 is +0's side). Returns the
+/// root estimate and whether it converged: every probe existed and the bracket reached
+/// `dt`. A bracket that no longer shrinks in floating
 /// point (a `dt` finer than the spacing of the floats near the root) stops there, not
 /// converged, instead of probing the same two ends again.
 pub(super) fn illinois(f: impl Fn(f64) -> Option<f64>, fa: f64, fb: f64, dt: f64) -> (f64, bool) {
