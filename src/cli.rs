@@ -122,6 +122,10 @@ pub struct MapArgs {
     /// Write no pictures and no report.html.
     #[arg(long)]
     pub no_plots: bool,
+    /// Print what the run would take (rows, output sizes, time on these threads, the
+    /// disk space it needs and has; of one shard with --shard) and stop: writes nothing.
+    #[arg(long, conflicts_with_all = ["resume", "force"])]
+    pub estimate: bool,
 }
 
 #[derive(Debug, Args)]

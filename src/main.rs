@@ -169,6 +169,12 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     let rows = job.row_range();
     let total = rows.end - rows.start;
     let estimate = job.estimate();
+    if args.estimate {
+        put!("{}\n", text::banner(&study, &job, args.shard));
+        put!("{}\n", text::estimate(&job, &estimate));
+        put!("{}\n", text::disk(&job, &estimate));
+        return Ok(ExitCode::SUCCESS);
+    }
     if !args.quiet {
         note!("{}", text::banner(&study, &job, args.shard));
         note!("{}", text::estimate(&job, &estimate));

@@ -5,7 +5,7 @@
 use crate::input::study::Study;
 use crate::plot::defaults::RunPictures;
 use crate::plot::figure3::Figure3Data;
-use crate::run::map::{Estimate, MapJob, Shard, duration, size};
+use crate::run::map::{Estimate, MapJob, Shard, duration, free_space, size};
 use serde_json::Value;
 use std::path::Path;
 
@@ -14,7 +14,7 @@ use std::path::Path;
 pub fn banner(study: &Study, job: &MapJob, shard: Option<Shard>) -> String {
     let rows = job.row_range();
     format!(
-        "study {}: {} {} ({} sampler){}, robot {} ({}), {} threads -> {}",
+        "study {}: {} {} ({} sampler){}, robot {} ({}), {} thread{} -> {}",
         study.name,
         rows.end - rows.start,
         match &study.orientations {
@@ -32,6 +32,7 @@ pub fn banner(study: &Study, job: &MapJob, shard: Option<Shard>) -> String {
         study.robot.name,
         study.mode.name(),
         job.threads,
+        if job.threads == 1 { "" } else { "s" },
         job.output_folder().display()
     )
 }
@@ -54,6 +55,28 @@ pub fn estimate(job: &MapJob, estimate: &Estimate) -> String {
         sizes.join(", "),
         duration(estimate.seconds)
     )
+}
+
+/// "disk: needs about 170 MB at its peak; 40.2 GB free in output": the space a run needs
+/// (the CSV, and twice the HDF5 map while its segments are joined) against what the disk
+/// has where it writes.
+pub fn disk(job: &MapJob, estimate: &Estimate) -> String {
+    let needed = size(estimate.space_needed(1.0));
+    match free_space(&job.output_folder()) {
+        Ok((probe, free)) => {
+            let verdict = if estimate.space_needed(1.0) * 21 / 20 > free {
+                ": it does not fit"
+            } else {
+                ""
+            };
+            format!(
+                "disk: needs about {needed} at its peak; {} free in {}{verdict}",
+                size(free),
+                probe.display()
+            )
+        }
+        Err(e) => format!("disk: needs about {needed} at its peak; free space unknown ({e})"),
+    }
 }
 
 /// The options that name a run's folder again: ` --output DIR` and ` --shard i/N`.

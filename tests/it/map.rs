@@ -1343,6 +1343,66 @@ fn the_printed_estimate_is_close_to_the_map_written() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `map --estimate` prints the banner, the estimate and the disk space, of the whole run or
+/// of one shard, and writes nothing: no output folder, no lock, no checkpoint.
+#[test]
+fn map_estimate_prints_the_figures_and_writes_nothing() {
+    let dir = temp_dir("estimate-only");
+    let study = write_file(&dir, "slice.toml", study_text("estimate-slice"));
+    let out = dir.join("out");
+    let estimate = |extra: &[&str]| -> String {
+        let run = hexamap()
+            .args(["map", study.to_str().unwrap(), "--estimate", "--output"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(!out.exists(), "--estimate wrote {}", out.display());
+        String::from_utf8(run.stdout).unwrap()
+    };
+    let whole = estimate(&[]);
+    let lines: Vec<&str> = whole.lines().collect();
+    assert_eq!(lines.len(), 3, "{whole}");
+    assert!(lines[0].starts_with("study "), "{whole}");
+    assert!(
+        lines[1].starts_with("estimated: ") && lines[1].contains(" of CSV"),
+        "{whole}"
+    );
+    assert!(
+        lines[2].starts_with("disk: needs about ") && lines[2].contains(" free in "),
+        "{whole}"
+    );
+    let rows = |text: &str| -> u64 {
+        let line = text.lines().nth(1).unwrap();
+        let n = line
+            .strip_prefix("estimated: ")
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap();
+        n.parse().unwrap()
+    };
+    let shard = estimate(&["--shard", "2/4"]);
+    assert!(shard.contains("shard 2/4 (rows "), "{shard}");
+    let total = rows(&whole);
+    assert!(
+        rows(&shard).abs_diff(total / 4) <= total / 100 + 8192,
+        "{shard}"
+    );
+    // Not with --resume or --force: they act on an output.
+    let both = hexamap()
+        .args(["map", study.to_str().unwrap(), "--estimate", "--force"])
+        .output()
+        .unwrap();
+    assert_eq!(both.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Grid and path points stand for the round values of their study: a 10 mm grid from
 /// -860 mm and a 1.2° roll axis (which computed in SI gave `-330.00000000000006` and
 /// `-22.799999999999997`), and a path in 0.5 mm steps, are written as round numbers in

@@ -25,7 +25,7 @@ pub struct Estimate {
 impl Estimate {
     /// Disk space a run needs at its peak, with `fraction_left` of its rows still to
     /// write: the CSV, and twice the HDF5 map when its segments are joined at the end.
-    pub(super) fn space_needed(&self, fraction_left: f64) -> u64 {
+    pub fn space_needed(&self, fraction_left: f64) -> u64 {
         ((self.bytes + 2 * self.hdf5_bytes) as f64 * fraction_left) as u64
     }
 }
@@ -48,6 +48,10 @@ const ESTIMATE_ROWS: u64 = 2048;
 const ESTIMATE_BLOCK: u64 = 8;
 const ESTIMATE_POSITIONS: u64 = 64;
 const ESTIMATE_POSES: u64 = 200_000;
+/// How long sampling goes on past its first blocks, at most, and at most how many times
+/// as many blocks it takes then.
+const ESTIMATE_SECONDS: f64 = 0.25;
+const ESTIMATE_MORE: u64 = 16;
 
 /// Where sample `k` of `count` falls in `0..blocks`: every block when there are no more
 /// than `count`, else the golden-ratio sequence, which spreads the samples evenly without
@@ -107,8 +111,15 @@ pub(super) fn estimate(job: &Sampled) -> Estimate {
         chunk_size: block as usize,
         ..job.sweep
     };
+    let block_at = |k: u64| range.start / block + sample_block(k, count, blocks);
+    // One untimed block first: the first evaluation in a process pays for loading the
+    // code and building tables, which scaled up misled by several times.
+    let _ = sweep.chunk(block_at(0));
     // The sampled rows, evaluated block by block, then encoded as one chunk: closer to
-    // a real chunk's compression than many small ones.
+    // a real chunk's compression than many small ones. Past the `count` blocks wanted,
+    // sampling goes on along the same sequence until it has taken
+    // [`ESTIMATE_SECONDS`] (or every block, or [`ESTIMATE_MORE`] times as many): a
+    // sample of a few milliseconds is at the mercy of one context switch.
     let started = std::time::Instant::now();
     let mut sample = Chunk {
         first: 0,
@@ -116,12 +127,14 @@ pub(super) fn estimate(job: &Sampled) -> Estimate {
         results: Vec::new(),
         reduced: Vec::new(),
     };
-    for k in 0..count {
-        let row = range.start + sample_block(k, count, blocks) * block;
-        let chunk = sweep.chunk(row / block);
+    let most = (count * ESTIMATE_MORE).min(blocks);
+    let mut k = 0;
+    while k < count || (k < most && started.elapsed().as_secs_f64() < ESTIMATE_SECONDS) {
+        let chunk = sweep.chunk(block_at(k));
         sample.poses.extend(chunk.poses);
         sample.results.extend(chunk.results);
         sample.reduced.extend(chunk.reduced);
+        k += 1;
     }
     let evaluating = started.elapsed().as_secs_f64() * time_scale;
     let started = std::time::Instant::now();
@@ -156,19 +169,30 @@ pub(super) enum SpaceError {
     Full { needed: u64, available: u64 },
 }
 
-/// Refuses a run into `folder` (which may not exist yet) that needs `needed` bytes more
-/// than the disk has, with a margin of 5 % for the estimate's error.
-pub(super) fn check_space(folder: &Path, needed: u64) -> Result<(), SpaceError> {
+/// The folder a run into `folder` (which may not exist yet) measures: `folder` or the
+/// nearest existing one above it.
+fn existing_ancestor(folder: &Path) -> &Path {
     let mut probe = folder;
     while !probe.exists() {
         match probe.parent() {
             Some(parent) if !parent.as_os_str().is_empty() => probe = parent,
-            _ => {
-                probe = Path::new(".");
-                break;
-            }
+            _ => return Path::new("."),
         }
     }
+    probe
+}
+
+/// The free space where a run into `folder` writes, and where it was measured. Writes
+/// nothing.
+pub fn free_space(folder: &Path) -> std::io::Result<(PathBuf, u64)> {
+    let probe = existing_ancestor(folder);
+    Ok((probe.to_path_buf(), fs4::available_space(probe)?))
+}
+
+/// Refuses a run into `folder` (which may not exist yet) that needs `needed` bytes more
+/// than the disk has, with a margin of 5 % for the estimate's error.
+pub(super) fn check_space(folder: &Path, needed: u64) -> Result<(), SpaceError> {
+    let probe = existing_ancestor(folder);
     // A folder that cannot be written is the real cause, whatever the free space.
     let test = probe.join(format!(".hexamap-write-test-{}", std::process::id()));
     std::fs::File::create(&test).map_err(|cause| SpaceError::Io {
@@ -176,7 +200,7 @@ pub(super) fn check_space(folder: &Path, needed: u64) -> Result<(), SpaceError> 
         cause,
     })?;
     let _ = std::fs::remove_file(&test);
-    let available = fs4::available_space(probe).map_err(|cause| SpaceError::Io {
+    let (_, available) = free_space(probe).map_err(|cause| SpaceError::Io {
         path: probe.to_path_buf(),
         cause,
     })?;
