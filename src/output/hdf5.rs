@@ -53,13 +53,16 @@ impl Default for Hdf5Options {
     }
 }
 
-/// The value of an HDF5 attribute: a UTF-8 string, an f64, an f64 array or a u64.
+/// The value of an HDF5 attribute: a UTF-8 string, an f64, an f64 array, a u64, a u64
+/// array or an array of UTF-8 strings.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AttributeValue {
     Text(String),
     Number(f64),
     Numbers(Vec<f64>),
     Integer(u64),
+    Integers(Vec<u64>),
+    Texts(Vec<String>),
 }
 
 /// Why an HDF5 map could not be written.
@@ -111,6 +114,23 @@ pub(crate) fn set_attribute(
             .with_data(values.as_slice())
             .create(name)
             .map(|_| ()),
+        AttributeValue::Integers(values) => location
+            .new_attr_builder()
+            .with_data(values.as_slice())
+            .create(name)
+            .map(|_| ()),
+        AttributeValue::Texts(texts) => {
+            let texts = texts
+                .iter()
+                .map(|t| t.parse::<VarLenUnicode>())
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| hdf5::Error::from(format!("attribute text: {e}")))?;
+            location
+                .new_attr_builder()
+                .with_data(texts.as_slice())
+                .create(name)
+                .map(|_| ())
+        }
     }
 }
 

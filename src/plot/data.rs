@@ -139,14 +139,24 @@ impl GridMap {
         };
         let numbers =
             |name: &str| -> Option<Vec<f64>> { file.attr(name).ok()?.read_raw::<f64>().ok() };
-        let axes_text = text("grid_axes").ok_or_else(|| {
+        // An array of names; maps of earlier builds hold one text, "z,y,x".
+        let axis_names = || -> Option<Vec<String>> {
+            let attr = file.attr("grid_axes").ok()?;
+            match attr.read_raw::<hdf5::types::VarLenUnicode>() {
+                Ok(names) if attr.ndim() == 1 => {
+                    Some(names.iter().map(|n| n.as_str().to_string()).collect())
+                }
+                _ => text("grid_axes").map(|t| t.split(',').map(str::to_string).collect()),
+            }
+        };
+        let axis_names = axis_names().ok_or_else(|| {
             input(
                 &path,
                 "not a grid study (no `grid_axes` attribute): heatmaps need a map of a grid sampler",
             )
         })?;
         let mut axes = Vec::new();
-        for name in axes_text.split(',') {
+        for name in axis_names.iter().map(String::as_str) {
             let unit = if ["x", "y", "z"].contains(&name) {
                 "mm"
             } else {

@@ -536,6 +536,10 @@ print(json.dumps({
     "datasets": len(f.keys()),
     "study": f.attrs["study_toml"] if isinstance(f.attrs["study_toml"], str) else f.attrs["study_toml"].decode(),
     "grid_shape": [int(v) for v in f.attrs["grid_shape"]],
+    "grid_shape_kind": f.attrs["grid_shape"].dtype.kind,
+    "grid_axes": [a if isinstance(a, str) else a.decode() for a in f.attrs["grid_axes"]],
+    "reshaped": list(f["x_mm"][()].reshape(f.attrs["grid_shape"]).shape),
+    "units": {name: (lambda u: u if isinstance(u, str) else u.decode())(f[name].attrs["units"]) for name in f.keys()},
     "compression": f["x_mm"].compression,
     "shuffle": bool(f["x_mm"].shuffle),
     "length": float(f.attrs["characteristic_length_m"]),
@@ -561,6 +565,10 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     );
     assert_eq!(v["study"].as_str().unwrap(), text);
     assert_eq!(v["grid_shape"], serde_json::json!([21, 25, 25]));
+    // Integers and a list of names: `reshape(f.attrs["grid_shape"])` works as is.
+    assert_eq!(v["grid_shape_kind"], "u");
+    assert_eq!(v["grid_axes"], serde_json::json!(["z", "y", "x"]));
+    assert_eq!(v["reshaped"], serde_json::json!([21, 25, 25]));
     assert_eq!(v["compression"], "gzip");
     assert_eq!(v["shuffle"], true);
     assert_eq!(v["length"], 0.3);
@@ -784,6 +792,18 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::output::reduced_map_columns().len()
     );
+    // Each reduction in the units of what it reduces.
+    for (name, units) in [
+        ("x_mm", "mm"),
+        ("reachable_fraction", "1"),
+        ("cond_mean", "1"),
+        ("fcap_x_min", "N per N·m"),
+        ("stiff_rz_min", "N·m/rad"),
+        ("fe_min_min", "N per N·m"),
+        ("ti_min_abs", "1"),
+    ] {
+        assert_eq!(v["units"][name], units, "{name}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

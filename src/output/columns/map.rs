@@ -316,15 +316,15 @@ fn reduced(
 }
 
 /// The table of a reduced map row: the position, then the reductions over the
-/// orientation set ([`crate::metrics::reduced`]), then the dynamic ones. Their units are
-/// empty but for the position and the torques (as the map files have always had them).
+/// orientation set ([`crate::metrics::reduced`]), then the dynamic ones, each in the
+/// units of what it reduces (counts and fractions `"1"`).
 fn build_reduced_table() -> Table<Chunk> {
     let mut t: Table<Chunk> = Table::default();
     t.numbers(Kind::Float, Role::Key, pose_columns(3), |c, i, out| {
         out.copy_from_slice(&c.poses[i].to_mm_deg()[..3])
     });
     let m = Role::Metric;
-    reduced(&mut t, m, named(&["orientations"], ""), |r, o| {
+    reduced(&mut t, m, named(&["orientations"], "1"), |r, o| {
         o[0] = r.orientations as f64
     });
     let fractions = [
@@ -333,7 +333,7 @@ fn build_reduced_table() -> Table<Chunk> {
         "in_band_t_fraction",
         "in_band_r_fraction",
     ];
-    reduced(&mut t, m, named(&fractions, ""), |r, o| {
+    reduced(&mut t, m, named(&fractions, "1"), |r, o| {
         o.copy_from_slice(&[
             r.reachable_fraction,
             r.in_band_fraction,
@@ -342,7 +342,7 @@ fn build_reduced_table() -> Table<Chunk> {
         ])
     });
     let cond = ["cond_min", "cond_mean", "cond_max"];
-    reduced(&mut t, m, named(&cond, ""), |r, o| {
+    reduced(&mut t, m, named(&cond, "1"), |r, o| {
         o.copy_from_slice(&[r.cond_min, r.cond_mean, r.cond_max])
     });
     let families: [fn(&Reduced, &mut [f64]); 5] = [
@@ -353,20 +353,26 @@ fn build_reduced_table() -> Table<Chunk> {
         |r, o| o.copy_from_slice(&r.stiff_min),
     ];
     // The worst case of each per-DOF family of the per-pose table, `fcap_x_min` ….
-    let per_pose: Vec<String> = metric_specs()
+    let per_pose: Vec<(String, &'static str)> = metric_specs()
         .into_iter()
         .filter(|c| c.3)
-        .map(|c| c.0)
+        .map(|c| (c.0, c.1))
         .collect();
     for (family, fill) in per_pose.chunks(DOF.len()).zip(families) {
-        let columns = family.iter().map(|n| (format!("{n}_min"), "")).collect();
+        let columns = family
+            .iter()
+            .map(|(n, u)| (format!("{n}_min"), *u))
+            .collect();
         reduced(&mut t, m, columns, fill);
     }
     // summary.json names the worst case over orientations after the per-pose column.
     t.extremes(5, |name| name.trim_end_matches("_min").to_string());
-    let rest = ["fe_min_min", "det_jx_n_min_abs", "ti_min_abs"];
-    reduced(&mut t, m, named(&rest, ""), |r, o| {
-        o.copy_from_slice(&[r.fe_min_min, r.det_jx_n_min_abs, r.ti_min_abs])
+    reduced(&mut t, m, named(&["fe_min_min"], "N per N·m"), |r, o| {
+        o[0] = r.fe_min_min
+    });
+    let rest = ["det_jx_n_min_abs", "ti_min_abs"];
+    reduced(&mut t, m, named(&rest, "1"), |r, o| {
+        o.copy_from_slice(&[r.det_jx_n_min_abs, r.ti_min_abs])
     });
     let maxima = named(&["tau_hold_max_max_nm", "tau_accel_max_max_nm"], "N·m");
     reduced(&mut t, Role::Dynamic, maxima, |r, o| {
@@ -495,13 +501,33 @@ mod tests {
         }
     }
 
-    /// Every map column keeps the units its name gave it; the flags and text columns
-    /// are those the writers treated as such by name.
+    /// The units of a reduced column: those of the per-pose column it reduces (`fcap_x`
+    /// for `fcap_x_min`), `"1"` for counts, fractions and the conditioning.
+    fn reduced_units(column: &str) -> &'static str {
+        let reduces = ["_min_abs", "_min", "_mean", "_max", "_fraction"]
+            .iter()
+            .find_map(|suffix| column.strip_suffix(suffix))
+            .unwrap_or(column);
+        match reduces {
+            "orientations" | "reachable" | "in_band" | "in_band_t" | "in_band_r" | "ti" => "1",
+            _ if column.ends_with("_nm") => "N·m",
+            _ => pose_table().column(reduces).map_or("?", |c| c.units),
+        }
+    }
+
+    /// Every map column keeps the units its name gave it (a reduced one, those of what
+    /// it reduces); the flags and text columns are those the writers treated as such by
+    /// name.
     #[test]
     fn map_columns_keep_their_units_and_kinds() {
-        for table in [pose_table(), reduced_table()] {
+        for (table, reduced) in [(pose_table(), false), (reduced_table(), true)] {
             for c in table.columns() {
-                assert_eq!(c.units, guessed_units(&c.name), "{}", c.name);
+                let units = if reduced && c.role != Role::Key {
+                    reduced_units(&c.name)
+                } else {
+                    guessed_units(&c.name)
+                };
+                assert_eq!(c.units, units, "{}", c.name);
                 let flag = matches!(
                     c.name.as_str(),
                     "reachable" | "in_band" | "in_band_t" | "in_band_r"

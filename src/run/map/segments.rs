@@ -97,7 +97,7 @@ impl OpenSegment {
 impl MapJob<'_> {
     /// The root attributes of `map.h5`: the robot, the study, the settings, provenance.
     fn hdf5_attributes(&self, start_time: f64) -> Vec<(&'static str, AttributeValue)> {
-        use AttributeValue::{Integer, Number, Numbers, Text};
+        use AttributeValue::{Integer, Integers, Number, Numbers, Text, Texts};
         let chains: Vec<f64> = self
             .robot
             .chains
@@ -135,9 +135,9 @@ impl MapJob<'_> {
         if let Some(grid) = &self.grid {
             attributes.push((
                 "grid_shape",
-                Numbers(grid.lengths.iter().map(|&n| n as f64).collect()),
+                Integers(grid.lengths.iter().map(|&n| n as u64).collect()),
             ));
-            attributes.push(("grid_axes", Text(grid.axes.join(","))));
+            attributes.push(("grid_axes", Texts(grid.axes.clone())));
             for (axis, values) in grid.axes.iter().zip(&grid.values) {
                 let name = match axis.as_str() {
                     "x" => "grid_axis_x_mm",
@@ -153,10 +153,7 @@ impl MapJob<'_> {
         if let Some(shard) = self.shard {
             let rows = self.row_range();
             attributes.push(("shard", Text(format!("{}/{}", shard.index, shard.count))));
-            attributes.push((
-                "shard_rows",
-                Numbers(vec![rows.start as f64, rows.end as f64]),
-            ));
+            attributes.push(("shard_rows", Integers(vec![rows.start, rows.end])));
         }
         attributes
     }
