@@ -55,7 +55,7 @@ fi
 # before any [section]), else output/<file name without .toml>.
 folder=${output:-$(sed -n 's/^folder *= *"\(.*\)"/\1/p' "$study" | head -1)}
 name=$(awk '/^[[:space:]]*\[/ { exit } match($0, /^name *= *"[^"]*"/) { sub(/^name *= *"/, ""); sub(/".*$/, ""); print; exit }' "$study")
-folder=$(realpath -m "${folder:-output/${name:-$(basename "$study" .toml)}}")
+folder=${folder:-output/${name:-$(basename "$study" .toml)}}
 [[ $dry == 1 ]] || mkdir -p "$folder/slurm-logs"
 
 # The cores a task asks for: HEXAMAP_CPUS, else what every node of the partition offers

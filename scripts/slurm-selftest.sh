@@ -14,7 +14,7 @@
 #    map.csv and summary.json byte-identical to one unsharded `hexamap map`, map.h5's
 #    datasets and attributes by scripts/compare_h5.py (run times and git revision aside).
 # 4. A shard stopped by Slurm's time-limit warning (--time=1 --signal=B:TERM@20, on a
-#    reduced study of about 70 s of one core): each stop must requeue the task, which
+#    reduced study of about 60 s of one core): each stop must requeue the task, which
 #    resumes, the merge (afterany) must wait for it, and the result must be the bytes of an
 #    unsharded run.
 # 5. A shard that fails for good: the merge must still run, and refuse naming the shard.
@@ -112,7 +112,7 @@ AuthType=auth/munge
 # cred_expire is also how long a requeued job waits before it may start again (default
 # 120 s), and the scheduler looks for startable jobs every sched_interval (default 60 s):
 # shortened so that the requeues below take seconds, not minutes.
-AuthInfo=socket=$c/munge/munge.socket,cred_expire=10
+AuthInfo=socket=$c/munge/munge.socket,cred_expire=5
 SchedulerParameters=sched_interval=2,bf_interval=2
 CredType=cred/munge
 StateSaveLocation=$c/state
@@ -135,6 +135,7 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU
 ReturnToService=2
 MinJobAge=600
+MailProg=/bin/true
 KillWait=10
 NodeName=$node NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=selftest Nodes=$node Default=YES MaxTime=INFINITE State=UP
@@ -244,16 +245,23 @@ step="time-limited shards"
 # A reduced study (positions x an orientation set) as 1 shard with --time=1 and
 # --signal=B:TERM@20: slurmctld sends the warning at its first time-limit check (every
 # 30 s) at most 30 s before it is due, so 10–40 s into each run, before the kill at
-# 60–90 s. The shard's work is sized from this machine's speed to about 70 s of one
+# 60–90 s. The shard's work is sized from this machine's speed to about 60 s of one
 # core, so that at least one warning comes, whatever the machine: each must make the task
 # checkpoint, requeue itself and resume, and the merge (afterany) wait for it. The
 # unsharded reference runs meanwhile on the other core.
 study_file "$w/calibrate.toml" calibrate 100 100 50 9 # 8,700 positions x 729
-t0=$EPOCHREALTIME
-"$bin" map "$w/calibrate.toml" --output "$w/calibrate" --threads 1 --quiet --no-plots ||
-    fail "the calibration run failed"
-steps=$(python3 -c 'import sys; t = float(sys.argv[2]) - float(sys.argv[1])
-print(max(12, min(80, round(9 * (70 / max(t, 0.01)) ** (1 / 3)))))' "$t0" "$EPOCHREALTIME")
+# The fastest of three runs (about 1 s each here): a busy moment must not make the
+# shard's work too short to be stopped.
+seconds=()
+for k in 1 2 3; do
+    t0=$EPOCHREALTIME
+    "$bin" map "$w/calibrate.toml" --output "$w/calibrate" --threads 1 --quiet --no-plots --force ||
+        fail "the calibration run failed"
+    seconds+=("$t0" "$EPOCHREALTIME")
+done
+steps=$(python3 -c 'import sys; t = sys.argv[1:]
+fastest = min(float(t[k + 1]) - float(t[k]) for k in range(0, len(t), 2))
+print(max(12, min(80, round(9 * (60 / max(fastest, 0.01)) ** (1 / 3)))))' "${seconds[@]}")
 study_file "$w/long.toml" long 100 100 50 "$steps"
 say "time-limited shard: 8,700 positions x $steps^3 orientations"
 "$bin" map "$w/long.toml" --output "$w/long-unsharded" --threads 1 --quiet --no-plots &
@@ -270,6 +278,7 @@ stops=$(grep -c "requeueing job" "$log") || fail "the task was never stopped by 
 resumes=$(grep -c "restart [1-9][0-9]*, --resume" "$log") || fail "the task never resumed: $(cat "$log")"
 ((stops == restarts && resumes == restarts)) ||
     fail "$stops stops, $resumes resumes, Slurm counts $restarts restarts: $(cat "$log")"
+grep "hexamap-slurm:" "$log" | sed 's/^/  | /'
 same_outputs "$w/long-unsharded" "$w/long-sharded" 1
 say "time-limited shard: stopped, requeued and resumed $restarts times, identical to the unsharded run ($((SECONDS - started)) s)"
 

@@ -848,7 +848,7 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
     );
     let calls = std::fs::read_to_string(bin.join("calls.log")).unwrap();
     assert!(calls.contains("--array=1,2,3,4"), "{calls}");
-    assert!(calls.contains("--dependency=afterok:1000"), "{calls}");
+    assert!(calls.contains("--dependency=afterany:1000"), "{calls}");
     assert!(
         std::fs::read(out.join("map.csv")).unwrap()
             == std::fs::read(reference.join("map.csv")).unwrap()
