@@ -11,11 +11,13 @@
 # Each task writes into <output-folder>/shard-i-of-N/ with the cores it is given:
 # HEXAMAP_CPUS (--cpus-per-task), by default the fewest CPUs a node of the partition has
 # (sinfo; the --partition among the extra options, else the default one), at most 8, or 1
-# when sinfo cannot tell. SIGTERM reaches hexamap 120 s before the time limit (and on
-# preemption): it checkpoints and exits 3, and the task requeues itself (scontrol
-# requeue) to continue with --resume. The merge job waits for every task to end
-# (afterany), requeued ones included, and refuses to merge while a shard is missing,
-# naming it. Re-running the script reruns only the shards without a finished shard.json.
+# when sinfo cannot tell; a --cpus-per-task among the extra options wins. 120 s before
+# the time limit Slurm sends the task SIGUSR1 (--signal=B:USR1@120; another time: pass
+# --signal=B:USR1@<seconds>): hexamap checkpoints and exits 3, and the task requeues
+# itself (scontrol requeue) to continue with --resume; scancel stops it for good. The
+# merge job waits for every task to end (afterany), requeued ones included, and refuses
+# to merge while a shard is missing, naming it. Re-running the script reruns only the
+# shards without a finished shard.json.
 # Logs: <output-folder>/slurm-logs/, one file per job (never overwritten).
 # HEXAMAP_BIN: a hexamap binary built elsewhere (default: cargo build --release here).
 # HEXAMAP_DRY_RUN=1: print the sbatch commands instead of submitting them.
@@ -62,15 +64,20 @@ folder=${folder:-output/${name:-$(basename "$study" .toml)}}
 # (a request no node can meet pends forever with reason PartitionConfig).
 max_cpus=8
 partition=${SBATCH_PARTITION:-}
+cpus_given=""
 for ((k = 0; k < ${#extra[@]}; k++)); do
     case ${extra[k]} in
     --partition=*) partition=${extra[k]#--partition=} ;;
     -p?*) partition=${extra[k]#-p} ;;
     --partition | -p) partition=${extra[k + 1]:-} ;;
+    --cpus-per-task* | -c*) cpus_given=1 ;;
     esac
 done
 partition=${partition%%,*}
-if [[ -n ${HEXAMAP_CPUS:-} ]]; then
+cpus_option=()
+if [[ -n $cpus_given ]]; then
+    : # the sbatch options say it
+elif [[ -n ${HEXAMAP_CPUS:-} ]]; then
     cpus=$HEXAMAP_CPUS
     if ! [[ $cpus =~ ^[1-9][0-9]*$ ]]; then
         echo "error: HEXAMAP_CPUS must be a positive whole number, got '$cpus'" >&2
@@ -93,6 +100,7 @@ else
         echo "each task asks for 1 CPU: sinfo could not tell what partition '${partition:-(default)}' offers (HEXAMAP_CPUS to change)"
     fi
 fi
+[[ -n $cpus_given ]] || cpus_option=(--cpus-per-task="$cpus")
 
 # Dry run: print each sbatch command on stdout (fd 3) and pretend it gave a job id.
 exec 3>&1
@@ -117,25 +125,28 @@ for ((i = 1; i <= shards; i++)); do
     [[ -f "$folder/shard-$i-of-$shards/shard.json" ]] || todo+=("$i")
 done
 
-# One array task. hexamap runs as a child of the batch shell, which passes SIGTERM on
-# (Slurm signals only the batch shell: --signal=B:...). Exit 3 is hexamap's "stopped,
-# resumable": the task then requeues itself, and starts again with --resume. A TERM that
-# came before hexamap could catch it counts as a stop too. Any other failure ends the task
-# FAILED, and the merge names the shard.
+# One array task. hexamap runs as a child of the batch shell, which Slurm warns with
+# SIGUSR1 120 s before the time limit (--signal=B:USR1@120, the batch shell only). The
+# shell passes it on as SIGTERM: hexamap checkpoints and exits 3 ("stopped, resumable"),
+# and the task requeues itself, to start again with --resume (also when the warning came
+# before hexamap could catch it). A plain SIGTERM (scancel; Slurm's own preemption, which
+# requeues the job itself) is passed on too, without a requeue: a cancelled task stays
+# cancelled. Any other failure ends the task FAILED, and the merge names the shard.
 read -r -d '' task <<EOF || true
 i=\$SLURM_ARRAY_TASK_ID
 if [ -f $(q "$folder")/shard-\$i-of-$shards/.hexamap-checkpoint.json ]; then r=--resume; else r=--force; fi
 echo "hexamap-slurm: shard \$i/$shards, job \$SLURM_JOB_ID, restart \${SLURM_RESTART_COUNT:-0}, \$r, on \$(hostname) at \$(date -u +%FT%TZ)"
-term=0
-trap 'term=1; kill -TERM \$pid 2>/dev/null' TERM
+warned=0
+trap 'warned=1; echo "hexamap-slurm: time-limit warning at \$(date -u +%FT%TZ)"; kill -TERM \$pid 2>/dev/null' USR1
+trap 'kill -TERM \$pid 2>/dev/null' TERM
 $(q "$bin") map $(q "$study") $out_args --shard \$i/$shards --threads \${SLURM_CPUS_PER_TASK:-1} \$r &
 pid=\$!
 wait \$pid; rc=\$?
 while kill -0 \$pid 2>/dev/null; do wait \$pid; rc=\$?; done
-if [ \$rc -eq 3 ] || { [ \$term = 1 ] && [ \$rc -ne 0 ]; }; then
+if [ \$warned = 1 ] && [ \$rc -ne 0 ]; then
     echo "hexamap-slurm: shard \$i stopped (exit \$rc), requeueing job \$SLURM_JOB_ID at \$(date -u +%FT%TZ)"
     scontrol requeue \$SLURM_JOB_ID && exit 0
-    echo "hexamap-slurm: scontrol requeue failed: resubmit with scripts/slurm-array.sh" >&2
+    echo "hexamap-slurm: scontrol requeue failed: rerun scripts/slurm-array.sh to resubmit the shard" >&2
 fi
 exit \$rc
 EOF
@@ -144,7 +155,7 @@ dependency=()
 if [[ ${#todo[@]} -gt 0 ]]; then
     list=$(IFS=,; echo "${todo[*]}")
     array_job=$(submit sbatch --job-name=hexamap-shards --parsable --array="$list" \
-        --cpus-per-task="$cpus" --requeue --signal=B:TERM@120 --open-mode=append \
+        "${cpus_option[@]}" --requeue --signal=B:USR1@120 --open-mode=append \
         --output="$folder/slurm-logs/shard-%a-of-$shards.job-%A_%a.log" "${extra[@]}" \
         --wrap="$task")
     # afterany, not afterok: a task that failed for good must not leave the merge pending

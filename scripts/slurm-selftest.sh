@@ -13,11 +13,12 @@
 # 3. A small grid study of the paper preset (csv + hdf5) as a 4-shard array plus merge:
 #    map.csv and summary.json byte-identical to one unsharded `hexamap map`, map.h5's
 #    datasets and attributes by scripts/compare_h5.py (run times and git revision aside).
-# 4. A shard stopped by Slurm's time-limit warning (--time=1 --signal=B:TERM@20, on a
+# 4. A shard stopped by Slurm's time-limit warning (--time=1 --signal=B:USR1@20, on a
 #    reduced study of about 60 s of one core): each stop must requeue the task, which
 #    resumes, the merge (afterany) must wait for it, and the result must be the bytes of an
 #    unsharded run.
-# 5. A shard that fails for good: the merge must still run, and refuse naming the shard.
+# 5. A cancelled shard (scancel) must stay cancelled, and the merge refuse.
+# 6. A shard that fails for good: the merge must still run, and refuse naming the shard.
 # Every wait polls a job's state against a deadline. Prints one PASS/FAIL line at the end
 # and exits non-zero on failure. HEXAMAP_SELFTEST_KEEP=1 keeps the temporary folder.
 set -euo pipefail
@@ -37,6 +38,12 @@ tmp=""
 cleanup() {
     local rc=$?
     trap - EXIT
+    # Jobs still there (after a failure) are cancelled first, so that no slurmstepd and
+    # no hexamap outlive the daemons.
+    if [[ -n ${SLURM_CONF:-} ]] && ((${#pids[@]} == 3)) && [[ -n $(squeue -h -o %i 2>/dev/null) ]]; then
+        scancel --quiet $(squeue -h -o %i 2>/dev/null) 2>/dev/null || true
+        for _ in $(seq 50); do [[ -z $(squeue -h -o %i 2>/dev/null) ]] && break; sleep 0.2; done
+    fi
     for ((k = ${#pids[@]} - 1; k >= 0; k--)); do
         kill -TERM "${pids[k]}" 2>/dev/null || true
     done
@@ -56,7 +63,7 @@ cleanup() {
     fi
     local seconds=$((SECONDS - started))
     if ((rc == 0)); then
-        echo "slurm-selftest: PASS (4-shard array + merge identical to one run; time-limited shards requeued and resumed identically; failed shard refused by the merge) in ${seconds} s"
+        echo "slurm-selftest: PASS (4-shard array + merge identical to one run; time-limited shard requeued and resumed identically; cancelled and failed shards refused by the merge) in ${seconds} s"
     else
         echo "slurm-selftest: FAIL at '$step' (exit $rc) after ${seconds} s"
     fi
@@ -171,6 +178,8 @@ job_states() { squeue -h -j "$1" -o %T 2>/dev/null | sort -u | tr '\n' ' '; }
 job_state() { scontrol -o show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -1 | cut -d= -f2; }
 wait_job() { # <job id> <seconds> -> prints the final state
     local id=$1 deadline=$((SECONDS + $2)) state
+    # and never past 290 s from the start: the whole test stays within 5 minutes.
+    ((deadline <= started + 290)) || deadline=$((started + 290))
     while :; do
         state=$(job_state "$id")
         case $state in
@@ -180,7 +189,7 @@ wait_job() { # <job id> <seconds> -> prints the final state
             ;;
         esac
         if ((SECONDS >= deadline)); then
-            echo "job $id still ${state:-unknown} after $2 s ($(scontrol -o show job "$id" | grep -o 'Reason=[^ ]*'))" >&2
+            echo "job $id still ${state:-unknown} at $((SECONDS - started)) s from the start ($(scontrol -o show job "$id" | grep -o 'Reason=[^ ]*'))" >&2
             squeue >&2 || true
             return 1
         fi
@@ -243,7 +252,7 @@ say "4-shard array + merge: identical to the unsharded run ($((SECONDS - started
 
 step="time-limited shards"
 # A reduced study (positions x an orientation set) as 1 shard with --time=1 and
-# --signal=B:TERM@20: slurmctld sends the warning at its first time-limit check (every
+# --signal=B:USR1@20: slurmctld sends the warning at its first time-limit check (every
 # 30 s) at most 30 s before it is due, so 10–40 s into each run, before the kill at
 # 60–90 s. The shard's work is sized from this machine's speed to about 60 s of one
 # core, so that at least one warning comes, whatever the machine: each must make the task
@@ -266,7 +275,7 @@ study_file "$w/long.toml" long 100 100 50 "$steps"
 say "time-limited shard: 8,700 positions x $steps^3 orientations"
 "$bin" map "$w/long.toml" --output "$w/long-unsharded" --threads 1 --quiet --no-plots &
 reference=$!
-HEXAMAP_CPUS=1 submit "$w/long.toml" 1 "$w/long-sharded" -- --time=1 --signal=B:TERM@20
+HEXAMAP_CPUS=1 submit "$w/long.toml" 1 "$w/long-sharded" -- --time=1 --signal=B:USR1@20
 wait "$reference" || fail "the unsharded run failed"
 [[ $(wait_job "$merge_job" 240) == COMPLETED ]] ||
     fail "merge job $merge_job did not complete: $(cat "$w"/long-sharded/slurm-logs/merge.* 2>&1)"
@@ -281,6 +290,22 @@ resumes=$(grep -c "restart [1-9][0-9]*, --resume" "$log") || fail "the task neve
 grep "hexamap-slurm:" "$log" | sed 's/^/  | /'
 same_outputs "$w/long-unsharded" "$w/long-sharded" 1
 say "time-limited shard: stopped, requeued and resumed $restarts times, identical to the unsharded run ($((SECONDS - started)) s)"
+
+step="cancelled shard"
+# scancel stops a task for good: SIGTERM without the time-limit warning checkpoints
+# hexamap, and the task must not requeue itself; the merge then refuses.
+submit "$w/long.toml" 1 "$w/cancelled"
+deadline=$((SECONDS + 60))
+until [[ -f $w/cancelled/shard-1-of-1/.hexamap-checkpoint.json ]]; do
+    ((SECONDS < deadline)) || fail "no checkpoint of the task within 60 s: $(job_state "${array_job}_1")"
+    sleep 0.2
+done
+scancel "$array_job"
+[[ $(wait_job "$merge_job" 60) == FAILED ]] || fail "merge job $merge_job did not fail"
+t=${array_job}_1
+[[ $(job_state "$t") == CANCELLED ]] || fail "the cancelled task is $(job_state "$t")"
+scontrol -o show job "$t" | grep -q 'Restarts=0' || fail "the cancelled task was requeued"
+say "cancelled shard: stayed cancelled, the merge refused ($((SECONDS - started)) s)"
 
 step="failed shard"
 # Shard 2 cannot make its folder (a file is in the way): it fails for good, and the merge
