@@ -35,14 +35,24 @@ fail() {
 # Daemons started here, stopped by PID on every exit.
 pids=()
 tmp=""
+reference="" # the unsharded run beside the time-limited shard, when running
 cleanup() {
     local rc=$?
     trap - EXIT
+    if [[ -n $reference ]] && kill -0 "$reference" 2>/dev/null; then
+        kill -TERM "$reference" 2>/dev/null || true
+        wait "$reference" 2>/dev/null || true
+    fi
     # Jobs still there (after a failure) are cancelled first, so that no slurmstepd and
     # no hexamap outlive the daemons.
-    if [[ -n ${SLURM_CONF:-} ]] && ((${#pids[@]} == 3)) && [[ -n $(squeue -h -o %i 2>/dev/null) ]]; then
-        scancel --quiet $(squeue -h -o %i 2>/dev/null) 2>/dev/null || true
-        for _ in $(seq 50); do [[ -z $(squeue -h -o %i 2>/dev/null) ]] && break; sleep 0.2; done
+    local jobs
+    if ((${#pids[@]} == 3)) && jobs=$(squeue -h -o %i 2>/dev/null) && [[ -n $jobs ]]; then
+        say "cancelling the jobs left: $(echo $jobs)"
+        scancel --quiet $jobs 2>/dev/null || true
+        for _ in $(seq 150); do
+            jobs=$(squeue -h -o %i 2>/dev/null) && [[ -z $jobs ]] && break
+            sleep 0.2
+        done
     fi
     for ((k = ${#pids[@]} - 1; k >= 0; k--)); do
         kill -TERM "${pids[k]}" 2>/dev/null || true
@@ -52,6 +62,15 @@ cleanup() {
         kill -KILL "$pid" 2>/dev/null || true
         wait "$pid" 2>/dev/null || true
     done
+    # A job step's slurmstepd, started by this slurmd, has this cluster's SLURM_CONF in
+    # its environment; one that is still there (its job outlived the wait) is stopped.
+    if [[ -n ${SLURM_CONF:-} ]]; then
+        for pid in $(pgrep -x slurmstepd || true); do
+            if tr '\0' '\n' <"/proc/$pid/environ" 2>/dev/null | grep -qxF "SLURM_CONF=$SLURM_CONF"; then
+                kill -KILL "$pid" 2>/dev/null || true
+            fi
+        done
+    fi
     if [[ -n $tmp ]]; then
         if ((rc != 0)) && [[ -d $tmp/cluster ]]; then
             for log in "$tmp"/cluster/log/*.log; do
@@ -173,8 +192,7 @@ until [[ $(sinfo -h -N -o %T 2>/dev/null) =~ ^(idle|mixed|allocated) ]]; do
 done
 say "cluster up in $((SECONDS - started)) s: node $node, $cpus CPUs, slurmctld :$ctld_port, slurmd :$slurmd_port"
 
-# The state of a job (array: every task's), polled until it ends or the deadline passes.
-job_states() { squeue -h -j "$1" -o %T 2>/dev/null | sort -u | tr '\n' ' '; }
+# The state of a job; wait_job polls it until the job ends or the deadline passes.
 job_state() { scontrol -o show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -1 | cut -d= -f2; }
 wait_job() { # <job id> <seconds> -> prints the final state
     local id=$1 deadline=$((SECONDS + $2)) state
@@ -277,6 +295,7 @@ say "time-limited shard: 8,700 positions x $steps^3 orientations"
 reference=$!
 HEXAMAP_CPUS=1 submit "$w/long.toml" 1 "$w/long-sharded" -- --time=1 --signal=B:USR1@20
 wait "$reference" || fail "the unsharded run failed"
+reference=""
 [[ $(wait_job "$merge_job" 240) == COMPLETED ]] ||
     fail "merge job $merge_job did not complete: $(cat "$w"/long-sharded/slurm-logs/merge.* 2>&1)"
 t=${array_job}_1
