@@ -12,7 +12,8 @@
 #    munge and Slurm configuration are not touched.
 # 3. A small grid study of the paper preset (csv + hdf5) as a 4-shard array plus merge:
 #    map.csv and summary.json byte-identical to one unsharded `hexamap map`, map.h5's
-#    datasets and attributes by scripts/compare_h5.py (run times and git revision aside).
+#    datasets and attributes by scripts/compare_h5.py (start and end times aside; the
+#    merge's own merged_from_shards attribute checked apart).
 # 4. A shard stopped by Slurm's time-limit warning (--time=1 --signal=B:USR1@20, on a
 #    reduced study of about 60 s of one core): each stop must requeue the task, which
 #    resumes, the merge (afterany) must wait for it, and the result must be the bytes of an
