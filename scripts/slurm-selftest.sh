@@ -67,7 +67,7 @@ cleanup() {
     # its environment; one that is still there (its job outlived the wait) is stopped.
     if [[ -n ${SLURM_CONF:-} ]]; then
         for pid in $(pgrep -x slurmstepd || true); do
-            if tr '\0' '\n' <"/proc/$pid/environ" 2>/dev/null | grep -qxF "SLURM_CONF=$SLURM_CONF"; then
+            if { tr '\0' '\n' <"/proc/$pid/environ"; } 2>/dev/null | grep -qxF "SLURM_CONF=$SLURM_CONF"; then
                 kill -KILL "$pid" 2>/dev/null || true
             fi
         done
