@@ -27,6 +27,125 @@ pub enum FolderError {
     },
 }
 
+/// A job that writes an output folder. Each knows the names of the files it writes there
+/// (its outputs, pictures and report, their temporary names, its checkpoint and
+/// segments), so that a forced run removes what an earlier run of the same job wrote,
+/// and nothing else: a user's notes stay, and so do another job's files (a map and an
+/// atlas of one study share its folder).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Job {
+    Map,
+    Atlas,
+    Dynamics,
+}
+
+/// The coordinates a picture's axes are named by (`cond-x-z.png`).
+const PICTURE_AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// The metrics of a map's default pictures, `<metric>-<axis>-<axis>.png`
+/// (`plot::defaults` draws them; a test there checks it draws no other).
+pub const MAP_PICTURE_METRICS: [&str; 7] = [
+    "cond",
+    "det_jx_n",
+    "fe_min",
+    "in_band",
+    "in_band_t",
+    "in_band_r",
+    "in_band_fraction",
+];
+
+/// The map's checkpoint, its HDF5 segments (`<prefix><first chunk>`) and a shard's record.
+const MAP_CHECKPOINT: &str = ".hexamap-checkpoint.json";
+const MAP_SEGMENT_PREFIX: &str = ".map.h5.segment-";
+const MAP_SHARD_RECORD: &str = "shard.json";
+
+/// The probe file a run writes to see that its folder can be written.
+const WRITE_TEST_PREFIX: &str = ".hexamap-write-test-";
+
+/// Whether `name` is `<prefix><axis>-<axis><suffix>`.
+fn is_picture(name: &str, prefix: &str, suffix: &str) -> bool {
+    let Some(axes) = name
+        .strip_prefix(prefix)
+        .and_then(|rest| rest.strip_suffix(suffix))
+    else {
+        return false;
+    };
+    axes.split_once('-')
+        .is_some_and(|(a, b)| PICTURE_AXES.contains(&a) && PICTURE_AXES.contains(&b) && a != b)
+}
+
+/// `name` without its temporary wrapping (`.map.csv.partial` is `map.csv`'s), if it has one.
+fn final_name_of(name: &str) -> Option<&str> {
+    name.strip_prefix('.')?.strip_suffix(".partial")
+}
+
+impl Job {
+    /// Whether `name`, a file name in an output folder, is one this job writes: an output,
+    /// a picture, the report, or the temporary files of a run (the lock aside: a run
+    /// holds it while it writes).
+    pub fn writes(self, name: &str) -> bool {
+        if name.starts_with(WRITE_TEST_PREFIX) {
+            return true;
+        }
+        let name = final_name_of(name).unwrap_or(name);
+        match self {
+            Job::Map => {
+                matches!(
+                    name,
+                    "map.csv"
+                        | "map.h5"
+                        | "summary.json"
+                        | "study.toml"
+                        | "report.html"
+                        | MAP_SHARD_RECORD
+                        | MAP_CHECKPOINT
+                ) || name.starts_with(MAP_SEGMENT_PREFIX)
+                    || name
+                        .strip_prefix("map-")
+                        .and_then(|rest| rest.strip_suffix(".csv"))
+                        .is_some_and(|n| n.len() >= 3 && n.bytes().all(|b| b.is_ascii_digit()))
+                    || MAP_PICTURE_METRICS
+                        .iter()
+                        .any(|m| is_picture(name, &format!("{m}-"), ".png"))
+                    || [
+                        "fig3-robot.png",
+                        "fig3-robot.svg",
+                        "fig3-semi-axes.png",
+                        "fig3-semi-axes.svg",
+                    ]
+                    .contains(&name)
+            }
+            Job::Atlas => {
+                matches!(
+                    name,
+                    "atlas.csv"
+                        | "atlas-band.csv"
+                        | "atlas-summary.json"
+                        | "atlas.h5"
+                        | "atlas-report.html"
+                ) || is_picture(name, "atlas-", ".png")
+            }
+            Job::Dynamics => matches!(
+                name,
+                "dynamics.csv"
+                    | "dynamics.h5"
+                    | "dynamics-summary.json"
+                    | "dynamics-report.html"
+                    | "dynamics-torques.png"
+                    | "dynamics-torques.svg"
+                    | "dynamics-forces.png"
+                    | "dynamics-forces.svg"
+            ),
+        }
+    }
+
+    /// Whether `name` is one of the temporary files of this job's runs (a `.….partial`,
+    /// a checkpoint, a segment): nothing a finished run leaves.
+    pub fn is_temporary(self, name: &str) -> bool {
+        name.starts_with('.') && self.writes(name)
+    }
+}
+
 /// An output folder, and its lock once taken.
 #[derive(Debug)]
 pub struct OutputFolder {
@@ -117,10 +236,76 @@ impl OutputFolder {
     }
 
     /// Writes `bytes` to `file` under its temporary name, then gives it its final name.
+    /// A failure (a full disk) removes the temporary file: none is left half written.
     pub fn write_atomically(file: &Path, bytes: impl AsRef<[u8]>) -> Result<(), FolderError> {
-        std::fs::write(Self::temporary(file), bytes).map_err(io_error(file))?;
-        Self::put_in_place(file)
+        let temporary = Self::temporary(file);
+        let written = std::fs::write(&temporary, bytes)
+            .map_err(io_error(file))
+            .and_then(|()| Self::put_in_place(file));
+        if written.is_err() {
+            let _ = std::fs::remove_file(&temporary);
+        }
+        written
     }
+
+    /// The files in this folder that `job` writes (its outputs, pictures, report and
+    /// temporary files, the lock aside), sorted; none when the folder does not exist.
+    pub fn files_of(&self, job: Job) -> Vec<PathBuf> {
+        let Ok(entries) = std::fs::read_dir(&self.path) else {
+            return Vec::new();
+        };
+        let mut files: Vec<PathBuf> = entries
+            .flatten()
+            .filter(|entry| entry.file_type().is_ok_and(|t| t.is_file()))
+            .filter(|entry| {
+                let name = entry.file_name().to_string_lossy().into_owned();
+                name != LOCK && job.writes(&name)
+            })
+            .map(|entry| entry.path())
+            .collect();
+        files.sort();
+        files
+    }
+
+    /// What a new run of `job` removes before it writes: every file an earlier run of it
+    /// left ([`OutputFolder::files_of`]) when `force`, else only the temporary ones of a
+    /// run that was stopped or failed. Nothing it did not write is among them.
+    pub fn replaced_by(&self, job: Job, force: bool) -> Vec<PathBuf> {
+        self.files_of(job)
+            .into_iter()
+            .filter(|file| {
+                force
+                    || file
+                        .file_name()
+                        .is_some_and(|n| job.is_temporary(&n.to_string_lossy()))
+            })
+            .collect()
+    }
+
+    /// Removes `files` (those already gone are fine).
+    pub fn remove_files(files: &[PathBuf]) -> Result<(), FolderError> {
+        for file in files {
+            match std::fs::remove_file(file) {
+                Err(cause) if cause.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(FolderError::Io {
+                        path: file.clone(),
+                        cause,
+                    });
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The bytes `files` hold (0 for a file that is gone).
+pub fn bytes_in(files: &[PathBuf]) -> u64 {
+    files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum()
 }
 
 #[cfg(test)]
@@ -206,6 +391,131 @@ mod tests {
         let missing = path.join("atlas.csv");
         let error = OutputFolder::put_in_place(&missing).unwrap_err();
         assert!(matches!(&error, FolderError::Io { path, .. } if *path == missing));
+        std::fs::remove_dir_all(&path).unwrap();
+    }
+    #[test]
+    fn each_job_knows_the_names_it_writes_and_no_other() {
+        for name in [
+            "map.csv",
+            "map-001.csv",
+            "map-1234.csv",
+            ".map-002.csv.partial",
+            "map.h5",
+            ".map.h5.partial",
+            ".map.h5.segment-000000000042",
+            "summary.json",
+            "study.toml",
+            ".study.toml.partial",
+            "report.html",
+            "shard.json",
+            ".hexamap-checkpoint.json",
+            "..hexamap-checkpoint.json.partial",
+            "cond-x-z.png",
+            "in_band_fraction-x-y.png",
+            "det_jx_n-roll-pitch.png",
+            "fig3-robot.png",
+            "fig3-semi-axes.svg",
+            ".hexamap-write-test-123",
+        ] {
+            assert!(Job::Map.writes(name), "{name}");
+            assert!(
+                !Job::Atlas.writes(name) || name.starts_with(".hexamap-write"),
+                "{name}"
+            );
+        }
+        for name in [
+            "atlas.csv",
+            "atlas-band.csv",
+            ".atlas-band.csv.partial",
+            "atlas-summary.json",
+            "atlas.h5",
+            "atlas-report.html",
+            "atlas-x-z.png",
+        ] {
+            assert!(Job::Atlas.writes(name) && !Job::Map.writes(name), "{name}");
+        }
+        for name in [
+            "dynamics.csv",
+            "dynamics.h5",
+            "dynamics-summary.json",
+            "dynamics-report.html",
+            "dynamics-torques.png",
+            "dynamics-forces.svg",
+        ] {
+            assert!(
+                Job::Dynamics.writes(name) && !Job::Map.writes(name),
+                "{name}"
+            );
+        }
+        // What no job writes.
+        for name in [
+            "notes.txt",
+            "map.csv.bak",
+            "map-1.csv",
+            "map-00a.csv",
+            "my-map.csv",
+            "cond-x-x.png",
+            "cond-x-w.png",
+            "cond.png",
+            "atlas-x-z.svg",
+            ".notes.partial",
+            LOCK,
+        ] {
+            for job in [Job::Map, Job::Atlas, Job::Dynamics] {
+                assert!(!job.writes(name), "{job:?} {name}");
+            }
+        }
+        assert!(Job::Map.is_temporary(".map.csv.partial") && !Job::Map.is_temporary("map.csv"));
+    }
+
+    #[test]
+    fn an_earlier_run_is_removed_file_by_file_and_nothing_else() {
+        let path = scratch("earlier");
+        let names = [
+            "map-001.csv",
+            "map-002.csv",
+            "map.h5",
+            "summary.json",
+            "cond-x-z.png",
+            ".hexamap-checkpoint.json",
+            "atlas.csv",
+            "notes.txt",
+            LOCK,
+        ];
+        for name in names {
+            std::fs::write(path.join(name), "old").unwrap();
+        }
+        std::fs::create_dir(path.join("shard-1-of-2")).unwrap();
+        let folder = OutputFolder::new(&path);
+        assert_eq!(folder.files_of(Job::Map).len(), 6);
+        assert_eq!(bytes_in(&folder.files_of(Job::Map)), 18);
+        // Not forced: only the temporary files of a stopped run.
+        assert_eq!(
+            folder.replaced_by(Job::Map, false),
+            [path.join(".hexamap-checkpoint.json")]
+        );
+        OutputFolder::remove_files(&folder.replaced_by(Job::Map, true)).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(&path)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, [LOCK, "atlas.csv", "notes.txt", "shard-1-of-2"]);
+        // A folder that does not exist holds nothing to remove.
+        let absent = OutputFolder::new(path.join("absent"));
+        assert!(absent.replaced_by(Job::Map, true).is_empty());
+        std::fs::remove_dir_all(&path).unwrap();
+    }
+
+    #[test]
+    fn a_failed_atomic_write_leaves_no_temporary_file() {
+        let path = scratch("failed-write");
+        // The final name is a folder that is not empty: the rename fails.
+        let file = path.join("summary.json");
+        std::fs::create_dir_all(file.join("inside")).unwrap();
+        let error = OutputFolder::write_atomically(&file, "new").unwrap_err();
+        assert!(matches!(&error, FolderError::Io { path, .. } if *path == file));
+        assert!(!OutputFolder::temporary(&file).exists());
         std::fs::remove_dir_all(&path).unwrap();
     }
 }
