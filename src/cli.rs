@@ -97,7 +97,7 @@ pub struct MapArgs {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Worker threads, 1 to 1024 (default: one per core).
-    #[arg(long, value_parser = parse_threads)]
+    #[arg(long, value_parser = parse_threads, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Overwrite an existing output (or a stopped run).
     #[arg(long)]
@@ -107,7 +107,7 @@ pub struct MapArgs {
     pub resume: bool,
     /// Seconds between checkpoints: a crash loses at most this much work (default 2, or
     /// 30 when HDF5 is written: each checkpoint closes an HDF5 segment, joined at the end).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_seconds, allow_hyphen_values = true)]
     pub checkpoint_seconds: Option<f64>,
     /// No progress and no printed summary (for scripts).
     #[arg(long)]
@@ -132,7 +132,7 @@ pub struct AtlasArgs {
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Worker threads, 1 to 1024 (default: one per core).
-    #[arg(long, value_parser = parse_threads)]
+    #[arg(long, value_parser = parse_threads, allow_hyphen_values = true)]
     pub threads: Option<usize>,
     /// Overwrite an existing atlas.
     #[arg(long)]
@@ -491,6 +491,17 @@ fn parse_threads(text: &str) -> Result<usize, String> {
     }
 }
 
+/// Seconds between checkpoints: a finite number, 0 or more.
+fn parse_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s >= 0.0 && s.is_finite() => Ok(s),
+        _ => Err(
+            "expected a finite number of seconds, 0 or more (0: a checkpoint after every chunk)"
+                .into(),
+        ),
+    }
+}
+
 /// low,high: checked by the rule of a study's `metrics.band`.
 fn parse_band(text: &str) -> Result<Band, String> {
     match parse_numbers(text)?.as_slice() {
@@ -503,14 +514,8 @@ fn parse_band(text: &str) -> Result<Band, String> {
 }
 
 impl MapArgs {
-    /// The map job's options; `--checkpoint-seconds` must be 0 or more.
+    /// The map job's options (`--checkpoint-seconds` is checked when parsed).
     pub fn run_options(&self) -> anyhow::Result<hexamap::run::map::RunOptions> {
-        if self
-            .checkpoint_seconds
-            .is_some_and(|s| !(s >= 0.0 && s.is_finite()))
-        {
-            anyhow::bail!("--checkpoint-seconds must be a number of seconds, 0 or more");
-        }
         Ok(hexamap::run::map::RunOptions {
             folder: self.output.clone(),
             threads: self.threads,
