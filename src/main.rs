@@ -189,6 +189,9 @@ fn map(args: MapArgs) -> Result<ExitCode> {
     progress.finish();
     let output = args.output.as_deref();
     if let hexamap::run::sweep::SweepEnd::Stopped { next } = outcome.end {
+        for warning in &outcome.warnings {
+            note!("warning: {warning}");
+        }
         note!(
             "{}",
             text::stopped(&args.study, output, args.shard, next - rows.start, total)

@@ -213,7 +213,8 @@ impl CsvMap {
         Ok(map)
     }
 
-    fn path_of(folder: &Path, part_rows: Option<u64>, part: u32) -> PathBuf {
+    /// The final name of part `part` (`map.csv` when the map is not split).
+    pub fn path_of(folder: &Path, part_rows: Option<u64>, part: u32) -> PathBuf {
         match part_rows {
             None => folder.join("map.csv"),
             Some(_) => folder.join(part_name(part)),

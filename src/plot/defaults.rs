@@ -293,6 +293,35 @@ mod tests {
     use super::*;
     use crate::output::columns::{Kind, Role, pose_table, reduced_table};
 
+    /// A forced run removes the pictures an earlier one drew: every name drawn here is
+    /// one `output::folder::Job` knows as its job's.
+    #[test]
+    fn every_default_picture_is_known_as_its_jobs_file() {
+        use crate::output::folder::{Job, MAP_PICTURE_METRICS};
+        for metric in MAP_METRICS.iter().chain(&["in_band_fraction"]) {
+            assert!(MAP_PICTURE_METRICS.contains(metric), "{metric}");
+            assert!(Job::Map.writes(&format!("{metric}-x-z.png")), "{metric}");
+        }
+        for ext in ["png", "svg"] {
+            for name in [
+                super::super::figure3::ROBOT_PICTURE,
+                super::super::figure3::SEMI_AXES_PICTURE,
+            ] {
+                assert!(Job::Map.writes(&format!("{name}.{ext}")), "{name}");
+            }
+            for name in [
+                super::super::dynamics::TORQUES_PICTURE,
+                super::super::dynamics::FORCES_PICTURE,
+            ] {
+                assert!(Job::Dynamics.writes(&format!("{name}.{ext}")), "{name}");
+            }
+        }
+        assert!(Job::Atlas.writes("atlas-x-z.png"));
+        assert!(Job::Map.writes("report.html"));
+        assert!(Job::Atlas.writes("atlas-report.html"));
+        assert!(Job::Dynamics.writes("dynamics-report.html"));
+    }
+
     /// Every default picture draws a number column of its map's table (the reduced
     /// one's is named where the pictures are chosen).
     #[test]

@@ -13,7 +13,7 @@ use crate::dynamics::{
 use crate::input::dynamics_study::DynamicsStudy;
 use crate::kinematics::Pose;
 use crate::output::columns::{Column, Kind, Role, Table};
-use crate::output::folder::{FolderError, OutputFolder};
+use crate::output::folder::{FolderError, Job, OutputFolder};
 use crate::output::hdf5::AttributeValue;
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
@@ -648,6 +648,25 @@ pub fn run_study(
         .unwrap_or_else(|| study.folder.clone());
     let files = outputs(&folder, &study.formats);
     OutputFolder::refuse_existing(&files, options.force)?;
+    // The folder's lock, as a map run takes it: a second run into it is refused.
+    let mut out = OutputFolder::new(&folder);
+    out.lock()?;
+    out.create()?;
+    out.lock()?;
+    let written = write_run(study, &files, &out, options.force);
+    out.remove_lock_file();
+    written
+}
+
+/// Evaluates `study` and writes `files` into `out`, locked: what an earlier dynamics run
+/// left there removed first (only its temporary files unless `force`).
+fn write_run(
+    study: &DynamicsStudy,
+    files: &[PathBuf],
+    out: &OutputFolder,
+    force: bool,
+) -> Result<(Vec<SampleResult>, RunSummary, Vec<PathBuf>), RunError> {
+    OutputFolder::remove_files(&out.replaced_by(Job::Dynamics, force))?;
     let write_error = |path: &Path| {
         let path = path.to_path_buf();
         move |e: std::io::Error| RunError::Write {
@@ -655,10 +674,9 @@ pub fn run_study(
             cause: e.to_string(),
         }
     };
-    OutputFolder::new(&folder).create()?;
     let samples = evaluate(study);
     let summary = summarise(&samples);
-    for file in &files {
+    for file in files {
         let partial = OutputFolder::temporary(file);
         match file.extension().and_then(|e| e.to_str()) {
             Some("csv") => {
@@ -695,15 +713,15 @@ pub fn run_study(
                 })?;
             }
             _ => {
-                let mut text = serde_json::to_string_pretty(&summary_json(study, &summary, &files))
+                let mut text = serde_json::to_string_pretty(&summary_json(study, &summary, files))
                     .unwrap_or_default();
                 text.push('\n');
                 std::fs::write(&partial, text).map_err(write_error(file))?;
             }
         }
     }
-    for file in &files {
+    for file in files {
         OutputFolder::put_in_place(file)?;
     }
-    Ok((samples, summary, files))
+    Ok((samples, summary, files.to_vec()))
 }

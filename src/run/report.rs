@@ -67,7 +67,8 @@ fn same_run(output: Option<&Path>, shard: Option<Shard>) -> String {
     output + &shard
 }
 
-/// How a stopped run (`done` of `total` rows) continues.
+/// How a stopped run (`done` of `total` rows) continues; a run stopped with every row
+/// written was joining its HDF5 segments into map.h5.
 pub fn stopped(
     study: &Path,
     output: Option<&Path>,
@@ -75,8 +76,13 @@ pub fn stopped(
     done: u64,
     total: u64,
 ) -> String {
+    let at = if done == total && total > 0 {
+        format!("stopped while joining map.h5, all {total} rows written")
+    } else {
+        format!("stopped after {done} of {total} rows")
+    };
     format!(
-        "stopped after {done} of {total} rows; continue with: hexamap map {} --resume{}",
+        "{at}; continue with: hexamap map {} --resume{}",
         study.display(),
         same_run(output, shard)
     )
@@ -212,6 +218,10 @@ mod tests {
                 40
             ),
             "stopped after 10 of 40 rows; continue with: hexamap map s.toml --resume --output out --shard 2/8"
+        );
+        assert_eq!(
+            stopped(Path::new("s.toml"), None, None, 40, 40),
+            "stopped while joining map.h5, all 40 rows written; continue with: hexamap map s.toml --resume"
         );
         assert_eq!(
             shard_done(shard, Path::new("s.toml"), None),

@@ -10,6 +10,7 @@ mod dynamic_maps;
 mod dynamics;
 mod dynamics_study;
 mod dynamics_trajectory;
+mod folders;
 mod hdf5;
 mod kinematics;
 mod map;

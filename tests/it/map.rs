@@ -304,13 +304,48 @@ fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child
 
 fn wait_for_checkpoint(out: &Path) {
     let checkpoint = out.join(hexamap::run::map::CHECKPOINT);
-    for _ in 0..600 {
-        if checkpoint.exists() {
-            return;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
+    // A bound against a hang only, generous for a loaded machine: the test acts on the
+    // checkpoint once it is there.
+    let started = std::time::Instant::now();
+    while !checkpoint.exists() {
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(120),
+            "no checkpoint appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    panic!("no checkpoint appeared");
+}
+
+/// The chunk the checkpoint in `out` resumes from, if there is one (read as text: the
+/// summary holds integers wider than serde_json's Value).
+fn checkpoint_chunk(out: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(out.join(hexamap::run::map::CHECKPOINT)).ok()?;
+    let at = text.find("\"next_chunk\":")? + "\"next_chunk\":".len();
+    let digits: String = text[at..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    digits.parse().ok()
+}
+
+/// Waits until the run `child` writing `out` has checkpointed chunk `chunk` or a later one
+/// (true), or has exited (false): a kill acts on an observed state, never after a fixed
+/// time.
+fn wait_for_chunk(child: &mut std::process::Child, out: &Path, chunk: u64) -> bool {
+    let started = std::time::Instant::now();
+    loop {
+        if checkpoint_chunk(out).is_some_and(|c| c >= chunk) {
+            return true;
+        }
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(120),
+            "no checkpoint of chunk {chunk} after 120 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
 }
 
 #[test]
@@ -376,12 +411,11 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
         want_summary
     );
 
-    // kill -9 at a checkpoint or between two: resume loses nothing it had finished.
+    // kill -9 once a few chunks are checkpointed: resume loses nothing it had finished.
     let out = dir.join("kill");
     let mut child = start_long_run(&study, &out, false);
-    wait_for_checkpoint(&out);
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    child.kill().unwrap();
+    wait_for_chunk(&mut child, &out, 5);
+    let _ = child.kill();
     let killed = child.wait().unwrap();
     if !killed.success() {
         study_command("map", &study, &out)
@@ -424,8 +458,11 @@ fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
         err.contains("the study file (its text, comments included) changed since the run"),
         "{err}"
     );
-    let empty = dir.join("empty");
-    let err = study_command("map", &study, &empty)
+    // A folder holding another map, and no checkpoint.
+    let other = dir.join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("summary.json"), "{}").unwrap();
+    let err = study_command("map", &study, &other)
         .arg("--resume")
         .assert()
         .code(2)
@@ -632,13 +669,15 @@ fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let out = dir.join("killed");
-    // Killed at a different moment each time, every run checkpointing after each chunk
-    // (so the HDF5 map is written as many segments), then resumed to the end.
+    // Killed at a different chunk each time (once its checkpoint is seen), every run
+    // checkpointing after each chunk (so the HDF5 map is written as many segments), then
+    // resumed to the end. (Kills before the first checkpoint, and at every rename and
+    // unlink, are in a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files.)
     let mut resumes = 0;
-    for (attempt, wait_ms) in [150u64, 40, 260, 90].into_iter().enumerate() {
+    for (attempt, chunk) in [2u64, 9, 21, 34].into_iter().enumerate() {
         let mut child = start_long_run(&study, &out, attempt > 0);
-        std::thread::sleep(std::time::Duration::from_millis(wait_ms));
-        child.kill().unwrap();
+        wait_for_chunk(&mut child, &out, chunk);
+        let _ = child.kill();
         let status = child.wait().unwrap();
         if status.success() {
             break;
@@ -1113,8 +1152,9 @@ fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
     .unwrap();
     let out = dir.join("killed");
     let mut child = start_long_run(&study, &out, false);
-    std::thread::sleep(std::time::Duration::from_millis(200));
-    child.kill().unwrap();
+    // Killed in its third part (7000 rows a part, 4096 a chunk).
+    wait_for_chunk(&mut child, &out, 5);
+    let _ = child.kill();
     let killed = child.wait().unwrap();
     let finish = run_map(
         &study,
@@ -1210,13 +1250,9 @@ fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
                 break;
             }
             kills += 1;
+            // Killed before its folder was made (checking the parent is writable) or
+            // before its first checkpoint, it starts afresh.
             let resumed = run_map(&study, &out, &["--resume", "--no-plots"]);
-            if !out.exists() {
-                // Killed before its folder was made (checking the parent is writable).
-                let message = String::from_utf8_lossy(&resumed.stderr);
-                assert!(message.contains("run without --resume"), "{message}");
-                continue;
-            }
             assert!(
                 resumed.status.success(),
                 "{calls} #{n}: resume failed: {}",

@@ -319,24 +319,115 @@ fn a_disk_full_before_the_first_checkpoint_leaves_a_way_to_the_complete_map() {
     assert!(err.contains("No space left"), "{err}");
     assert!(!out.join("map.csv").exists(), "map.csv after: {err}");
     std::fs::remove_file(disk.path.join("filler")).unwrap();
-    if checkpoint_chunk(&out).is_some() {
-        // A slow machine reached the first checkpoint: resume from it.
-        map(&study, &out).arg("--resume").assert().success();
+    // From its first checkpoint (saved before any row), or afresh without one.
+    map(&study, &out).arg("--resume").assert().success();
+    assert!(
+        std::fs::read(out.join("map.csv")).unwrap() == want_csv,
+        "the CSV differs from the uninterrupted one"
+    );
+    assert_eq!(
+        std::fs::read(out.join("summary.json")).unwrap(),
+        want_summary
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The figure in MB (or kB) right after `before` in `text`, in bytes (rounded as printed).
+fn size_after(text: &str, before: &str) -> f64 {
+    let start = text
+        .find(before)
+        .unwrap_or_else(|| panic!("no '{before}' in: {text}"))
+        + before.len();
+    let figure: String = text[start..]
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    let value: f64 = figure.parse().unwrap();
+    let unit = &text[start + figure.len()..];
+    if unit.starts_with(" MB") {
+        value * 1e6
     } else {
-        let refused = map(&study, &out)
+        assert!(unit.starts_with(" kB"), "{text}");
+        value * 1e3
+    }
+}
+
+/// A run stopped by a full disk resumes on that very disk once the rest fits: the check
+/// counts the files the resume replaces (all the CSV written after the checkpoint: here
+/// only the first, before any row, exists), and the failure leaves no half-written
+/// temporary file beside what the resume needs.
+#[test]
+fn resume_on_the_disk_that_filled_counts_the_files_it_replaces() {
+    let Some(disk) = Tmpfs::mount("replaced", "size=16m") else {
+        return;
+    };
+    let dir = temp_dir("replaced");
+    let study = write_file(&dir, "reduced.toml", study_text("errors-slow-reduced"));
+    let (want_csv, want_summary) = reference(&dir, &study);
+    let out = disk.path.join("out");
+    let partial = out.join(".map.csv.partial");
+    let mut run = Running::start(
+        &study,
+        &out,
+        dir.join("stderr.txt"),
+        &["--checkpoint-seconds", "100000"],
+    );
+    // The header is on disk at the first checkpoint; rows come a 1 MiB buffer at a time.
+    wait_until(&mut run, "a MiB of rows on disk", || {
+        std::fs::metadata(&partial).is_ok_and(|m| m.len() >= 1 << 20)
+    });
+    let filler = disk.fill("filler");
+    let (status, err) = run.finish();
+    assert_eq!(status.code(), Some(2), "{err}");
+    assert_eq!(checkpoint_chunk(&out), Some(0), "{err}");
+    let names = file_names(&out);
+    for name in &names {
+        assert!(
+            [
+                ".hexamap-checkpoint.json",
+                ".hexamap.lock",
+                ".map.csv.partial",
+                ".study.toml.partial"
+            ]
+            .contains(&name.as_str()),
+            "{name} left after the failure: {names:?}"
+        );
+    }
+    let replaced = std::fs::metadata(&partial).unwrap().len();
+    assert!(replaced >= 1 << 20, "{replaced} bytes of CSV");
+    // Free a little less than the estimate (with its 5 % margin) needs, but more than
+    // that once the CSV past the checkpoint is counted.
+    let refused = String::from_utf8(
+        map(&study, &out)
             .arg("--resume")
             .assert()
             .code(2)
             .get_output()
             .stderr
-            .clone();
-        let refused = String::from_utf8(refused).unwrap();
-        assert!(refused.contains("run without --resume"), "{refused}");
-        map(&study, &out).assert().success();
-    }
+            .clone(),
+    )
+    .unwrap();
+    let needed = size_after(&refused, "needs about ");
+    let free = (needed - 0.05e6) * 1.05 - 64e3;
+    assert!(
+        (needed + 0.05e6) * 1.05 < free + replaced as f64,
+        "{refused}"
+    );
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&filler)
+        .unwrap();
+    let len = file.metadata().unwrap().len();
+    file.set_len(len - (free as u64).saturating_sub(disk.available()))
+        .unwrap();
+    drop(file);
+    assert!((disk.available() as f64) < (needed - 0.05e6) * 1.05);
+    let mut resumed = Running::start(&study, &out, dir.join("resume.txt"), &["--resume"]);
+    let (status, err) = resumed.finish();
+    assert!(status.success(), "{err}");
     assert!(
         std::fs::read(out.join("map.csv")).unwrap() == want_csv,
-        "the CSV differs from the uninterrupted one"
+        "the resumed CSV differs from the uninterrupted one"
     );
     assert_eq!(
         std::fs::read(out.join("summary.json")).unwrap(),

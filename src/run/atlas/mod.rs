@@ -31,7 +31,7 @@ pub use tables::{
 
 use crate::kinematics::Pose;
 use crate::metrics::{MetricSettings, evaluate, evaluate_batch};
-use crate::output::folder::OutputFolder;
+use crate::output::folder::{Job, OutputFolder};
 use crate::output::hdf5::AttributeValue;
 use crate::robot::CHAINS;
 use crate::sampling::Sampler;
@@ -427,9 +427,31 @@ pub fn run_study(
     let hdf5 = formats.contains(&crate::output::format::Format::Hdf5);
     let files = outputs(&folder, hdf5);
     OutputFolder::refuse_existing(&files, options.force)?;
-    OutputFolder::new(&folder).create()?;
-    let atlas = evaluate_and_write_band(&job, &folder, options, progress)?;
-    let summary = summary_json(&atlas, &job, &study.name);
+    // The folder's lock, as a map run takes it: a second run into it is refused.
+    let mut out = OutputFolder::new(&folder);
+    out.lock()?;
+    out.create()?;
+    out.lock()?;
+    let written = write_atlas(study, &job, &files, hdf5, &out, options, progress);
+    out.remove_lock_file();
+    written
+}
+
+/// Evaluates the atlas of `job` and writes `files` into `out`, locked: what an earlier
+/// atlas left there removed first (only its temporary files unless forced).
+fn write_atlas(
+    study: &crate::input::study::Study,
+    job: &AtlasJob,
+    files: &[PathBuf],
+    hdf5: bool,
+    out: &OutputFolder,
+    options: &AtlasOptions,
+    progress: &mut (dyn FnMut(u64) + Send),
+) -> Result<(Atlas, Value, Vec<PathBuf>), AtlasError> {
+    OutputFolder::remove_files(&out.replaced_by(Job::Atlas, options.force))?;
+    let folder = out.path();
+    let atlas = evaluate_and_write_band(job, folder, options, progress)?;
+    let summary = summary_json(&atlas, job, &study.name);
     let write = |path: &Path, text: &str| -> Result<(), AtlasError> {
         std::fs::write(OutputFolder::temporary(path), text).map_err(write_error(path))
     };
@@ -449,10 +471,10 @@ pub fn run_study(
             }
         })?;
     }
-    for file in &files {
+    for file in files {
         OutputFolder::put_in_place(file)?;
     }
-    Ok((atlas, summary, files))
+    Ok((atlas, summary, files.to_vec()))
 }
 
 /// The error of writing `path`.

@@ -36,11 +36,13 @@ pub enum MapError {
         "the {what} changed since the run in '{folder}' was stopped: resuming would mix two studies; undo the change, or start over with --force"
     )]
     Changed { folder: PathBuf, what: String },
-    #[error("the map needs about {} but '{}' has {} free: free some space, write elsewhere with --output, or shrink the study", size(*needed), folder.display(), size(*available))]
+    #[error("the map needs about {} but '{}' has {} free{}: free some space, write elsewhere with --output, or shrink the study", size(*needed), folder.display(), size(*available), replaced_text(*replaced))]
     DiskFull {
         folder: PathBuf,
         needed: u64,
         available: u64,
+        /// Bytes of earlier files the run would replace, counted as free.
+        replaced: u64,
     },
     #[error(transparent)]
     Hdf5(#[from] crate::output::hdf5::Hdf5MapError),
@@ -72,12 +74,26 @@ impl MapError {
     pub(super) fn no_space(folder: &Path) -> impl FnOnce(SpaceError) -> MapError + '_ {
         move |error| match error {
             SpaceError::Io { path, cause } => MapError::Io { path, cause },
-            SpaceError::Full { needed, available } => MapError::DiskFull {
+            SpaceError::Full {
+                needed,
+                available,
+                replaced,
+            } => MapError::DiskFull {
                 folder: folder.to_path_buf(),
                 needed,
                 available,
+                replaced,
             },
         }
+    }
+}
+
+/// ", and 2.1 MB in files the run replaces" when it replaces some.
+fn replaced_text(replaced: u64) -> String {
+    if replaced == 0 {
+        String::new()
+    } else {
+        format!(" and {} in files the run replaces", size(replaced))
     }
 }
 

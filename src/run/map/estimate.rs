@@ -152,13 +152,19 @@ pub(super) enum SpaceError {
         path: PathBuf,
         cause: std::io::Error,
     },
-    /// The estimate, with a margin, exceeds the free space.
-    Full { needed: u64, available: u64 },
+    /// The estimate, with a margin, exceeds the free space and what the run replaces.
+    Full {
+        needed: u64,
+        available: u64,
+        replaced: u64,
+    },
 }
 
 /// Refuses a run into `folder` (which may not exist yet) that needs `needed` bytes more
-/// than the disk has, with a margin of 5 % for the estimate's error.
-pub(super) fn check_space(folder: &Path, needed: u64) -> Result<(), SpaceError> {
+/// than the disk has, with a margin of 5 % for the estimate's error; `replaced` bytes of
+/// files the run removes or truncates before it writes (an earlier or a stopped run's)
+/// count as free.
+pub(super) fn check_space(folder: &Path, needed: u64, replaced: u64) -> Result<(), SpaceError> {
     let mut probe = folder;
     while !probe.exists() {
         match probe.parent() {
@@ -180,8 +186,12 @@ pub(super) fn check_space(folder: &Path, needed: u64) -> Result<(), SpaceError> 
         path: probe.to_path_buf(),
         cause,
     })?;
-    if needed + needed / 20 > available {
-        return Err(SpaceError::Full { needed, available });
+    if needed + needed / 20 > available.saturating_add(replaced) {
+        return Err(SpaceError::Full {
+            needed,
+            available,
+            replaced,
+        });
     }
     Ok(())
 }
@@ -246,11 +256,19 @@ mod tests {
     fn a_folder_not_yet_created_is_measured_at_its_nearest_parent() {
         let folder =
             std::env::temp_dir().join(format!("hexamap-estimate-{}/not/yet", std::process::id()));
-        check_space(&folder, 0).unwrap();
+        check_space(&folder, 0, 0).unwrap();
         assert!(matches!(
-            check_space(&folder, u64::MAX / 2),
+            check_space(&folder, u64::MAX / 2, 0),
             Err(SpaceError::Full { needed, .. }) if needed == u64::MAX / 2
         ));
+        // What the run replaces counts as free.
+        let available = match check_space(&folder, u64::MAX / 2, 0) {
+            Err(SpaceError::Full { available, .. }) => available,
+            _ => unreachable!(),
+        };
+        let needed = available + available / 2;
+        assert!(check_space(&folder, needed, 0).is_err());
+        check_space(&folder, needed, available).unwrap();
         assert!(!folder.exists(), "checking creates nothing");
     }
 

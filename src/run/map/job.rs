@@ -208,14 +208,16 @@ impl MapJob<'_> {
     }
 
     /// Refuses, with the figures, a run whose estimated output (`fraction_left` of it
-    /// still to write) does not fit on the disk.
+    /// still to write) does not fit on the disk, counting the `replaced` bytes of files
+    /// it removes or truncates first as free.
     pub(super) fn check_space(
         &self,
         folder: &Path,
         estimate: &Estimate,
         fraction_left: f64,
+        replaced: u64,
     ) -> Result<(), MapError> {
-        estimate::check_space(folder, estimate.space_needed(fraction_left))
+        estimate::check_space(folder, estimate.space_needed(fraction_left), replaced)
             .map_err(MapError::no_space(folder))
     }
 

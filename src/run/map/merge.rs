@@ -3,7 +3,7 @@
 //! HDF5 datasets, the same summary). The shard folders are left as they are.
 
 use crate::output::csv::CsvMap;
-use crate::output::folder::OutputFolder;
+use crate::output::folder::{Job, OutputFolder};
 use crate::output::hdf5::AttributeValue;
 use crate::run::map::error::{MapError, io_error};
 use crate::run::map::job::{MapJob, MapOutcome};
@@ -20,6 +20,26 @@ impl MapJob<'_> {
         let records = self.shard_records(&folder)?;
         let unsharded = self.unsharded();
         OutputFolder::refuse_existing(&unsharded.outputs(), self.force)?;
+        // Locked as a run is; forced, what an earlier map left in the folder (its own
+        // files, not the shards' folders) goes first.
+        let mut out = OutputFolder::new(&folder);
+        out.lock()?;
+        if self.force {
+            OutputFolder::remove_files(&out.replaced_by(Job::Map, true))?;
+        }
+        let merged = self.merge_records(&folder, &records, &unsharded);
+        out.remove_lock_file();
+        merged
+    }
+
+    /// Joins the shards of `records` into `folder`.
+    fn merge_records(
+        &self,
+        folder: &Path,
+        records: &[(Shard, ShardRecord)],
+        unsharded: &MapJob,
+    ) -> Result<MapOutcome, MapError> {
+        let folder = folder.to_path_buf();
         let mut summary = records[0].1.summary.clone();
         for (_, record) in &records[1..] {
             summary.merge(&record.summary);
@@ -46,18 +66,22 @@ impl MapJob<'_> {
                     AttributeValue::Integer(records.len() as u64),
                 ),
             ];
-            files.push(unsharded.join_into_map(
+            // A merge is not stopped halfway (it has no checkpoint): it joins to the end.
+            let never = std::sync::atomic::AtomicBool::new(false);
+            let joined = unsharded.join_into_map(
                 &folder,
                 &parts,
                 self.source.len(),
                 &finals,
                 start,
-            )?);
+                &never,
+            )?;
+            files.push(joined.expect("a join that is never stopped ends with the map"));
         }
         if self.csv {
             let mut csv = CsvMap::create(&folder, self.layout.clone(), self.csv_part_rows)
                 .map_err(io_error(&folder.join("map.csv")))?;
-            for (shard, _) in &records {
+            for (shard, _) in records {
                 let part = folder.join(shard.folder_name()).join("map.csv");
                 append_csv_body(&part, &mut csv).map_err(io_error(&part))?;
             }

@@ -31,12 +31,11 @@ pub use crate::run::map::job::{
 };
 pub use crate::run::map::shard::{SHARD_RECORD, Shard};
 
-use crate::output::folder::OutputFolder;
+use crate::output::folder::{Job, OutputFolder};
 use crate::run::map::checkpoint::Checkpoint;
 use crate::run::map::outputs::{OpenOutputs, unix_now};
-use crate::run::map::segments::is_segment;
 use crate::run::sweep::{Flow, SweepEnd};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 impl MapJob<'_> {
@@ -72,23 +71,55 @@ impl MapJob<'_> {
         if !resume || folder.join(CHECKPOINT).exists() {
             return self.sweep_and_finish(resume, estimate, stop, progress, out);
         }
-        if self.outputs().iter().all(|f| f.exists()) || !Self::has_run_leftovers(&folder) {
+        if self.outputs().iter().all(|f| f.exists()) {
             let outcome = self.already_complete(&folder);
             if outcome.is_ok() {
                 out.remove_lock_file();
             }
             return outcome;
         }
-        // Killed before its first checkpoint: nothing was finished, so it starts again.
+        // No checkpoint: a run killed before its first one (or before it made its folder),
+        // which a requeued job resumes, starts again; a folder holding another map is not
+        // thrown away.
+        let why = self.nothing_finished(&folder)?;
         let mut outcome = self.sweep_and_finish(false, estimate, stop, progress, out)?;
         outcome.warnings.insert(
             0,
             format!(
-                "'{}' holds a run stopped before its first checkpoint: it started again from the beginning",
+                "nothing to resume in '{}' ({why}): the run started from the beginning",
                 folder.display()
             ),
         );
         Ok(outcome)
+    }
+
+    /// Why `--resume` of `folder`, which has no checkpoint, may start this study afresh:
+    /// the folder does not exist, or holds no map (only this study's temporary files, a
+    /// user's own, another job's); an error when it holds map files, or a stopped run of
+    /// another study.
+    fn nothing_finished(&self, folder: &Path) -> Result<&'static str, MapError> {
+        if !folder.exists() {
+            return Ok("the folder does not exist yet");
+        }
+        let files = OutputFolder::new(folder).files_of(Job::Map);
+        let name = |f: &PathBuf| f.file_name().map(|n| n.to_string_lossy().into_owned());
+        if files
+            .iter()
+            .any(|f| name(f).is_some_and(|n| !Job::Map.is_temporary(&n)))
+        {
+            return Err(MapError::NoCheckpoint {
+                folder: folder.to_path_buf(),
+            });
+        }
+        let marker = OutputFolder::temporary(&folder.join("study.toml"));
+        match std::fs::read_to_string(&marker) {
+            Ok(text) if text != self.study_text => Err(MapError::Changed {
+                folder: folder.to_path_buf(),
+                what: "study file (its text, comments included)".into(),
+            }),
+            _ if files.is_empty() => Ok("no checkpoint, no map file"),
+            _ => Ok("it was stopped before its first checkpoint"),
+        }
     }
 
     /// `--resume` of a folder without a checkpoint: fine when it holds this study's
@@ -127,24 +158,6 @@ impl MapJob<'_> {
         })
     }
 
-    /// Whether `folder` is what a run leaves before its first checkpoint: empty (just
-    /// created), or holding the temporary files a run writes before its outputs are
-    /// complete (a `.….partial` file or an HDF5 segment).
-    fn has_run_leftovers(folder: &Path) -> bool {
-        let Ok(entries) = std::fs::read_dir(folder) else {
-            return false;
-        };
-        let names: Vec<String> = entries
-            .flatten()
-            .map(|entry| entry.file_name().to_string_lossy().into_owned())
-            .filter(|name| name != LOCK)
-            .collect();
-        names.is_empty()
-            || names.iter().any(|name| {
-                is_segment(name) || (name.starts_with('.') && name.ends_with(".partial"))
-            })
-    }
-
     /// Opens the outputs (fresh, or at the checkpoint when `resume`), checkpoints before
     /// the first chunk so a failure at any later point can be resumed, then sweeps.
     fn sweep_and_finish(
@@ -160,7 +173,7 @@ impl MapJob<'_> {
             let saved = Checkpoint::load(&folder, &self.identity())?;
             if saved.is_finishing() {
                 return self
-                    .finish_outputs(out, &saved, unix_now(), 0)
+                    .finish_outputs(out, &saved, unix_now(), 0, stop)
                     .map_err(MapError::resumable(&folder));
             }
             OpenOutputs::resume(self, &folder, saved, estimate)?
@@ -228,6 +241,6 @@ impl MapJob<'_> {
         let start_time = outputs.start_time;
         let finishing = outputs.close()?;
         let evaluated = rows.end - self.first_row(first_chunk);
-        self.finish_outputs(out, &finishing, start_time, evaluated)
+        self.finish_outputs(out, &finishing, start_time, evaluated, stop)
     }
 }

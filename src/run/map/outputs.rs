@@ -4,7 +4,7 @@
 
 use crate::output::chunk::{Chunk, ChunkEncoder, ChunkSink};
 use crate::output::csv::CsvMap;
-use crate::output::folder::OutputFolder;
+use crate::output::folder::{Job, OutputFolder, bytes_in};
 use crate::output::hdf5::Hdf5Encoder;
 use crate::run::map::checkpoint::{CHECKPOINT, Checkpoint, Finishing, RunIdentity, Segment};
 use crate::run::map::error::{MapError, io_error};
@@ -15,12 +15,56 @@ use crate::run::map::shard::{SHARD_RECORD, ShardRecord};
 use crate::run::summary::Summary;
 use crate::run::sweep::SweepEnd;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 /// Seconds since the Unix epoch: a run's start time, kept in `map.h5`.
 pub(super) fn unix_now() -> f64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// The file name of `path`, as text.
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// The bytes a resume from `saved` frees before it writes: the temporary files of the
+/// stopped run beyond what the checkpoint keeps (the CSV past its checkpointed length,
+/// parts begun after it, segments it does not list, a half-written file of a failure).
+fn replaced_on_resume(job: &MapJob, folder: &Path, saved: &Checkpoint) -> u64 {
+    let part_rows = job.part_rows();
+    let kept = |name: &str| -> u64 {
+        if name == CHECKPOINT || saved.hdf5_segments.iter().any(|s| s.file == name) {
+            return u64::MAX;
+        }
+        let Some(at) = saved.csv else {
+            return 0;
+        };
+        let part = |k: u32| {
+            file_name(&OutputFolder::temporary(&CsvMap::path_of(
+                folder, part_rows, k,
+            )))
+        };
+        if name == part(at.part) {
+            at.bytes
+        } else if part_rows.is_some() && (1..at.part).any(|k| name == part(k)) {
+            u64::MAX
+        } else {
+            0
+        }
+    };
+    OutputFolder::new(folder)
+        .files_of(Job::Map)
+        .iter()
+        .filter(|file| Job::Map.is_temporary(&file_name(file)))
+        .filter_map(|file| {
+            let len = std::fs::metadata(file).ok()?.len();
+            Some(len.saturating_sub(kept(&file_name(file))))
+        })
+        .sum()
 }
 
 /// The outputs of a run while it writes them, from the chunk it started at.
@@ -75,12 +119,19 @@ impl<'j> OpenOutputs<'j> {
             return Err(MapError::Stopped { folder });
         }
         OutputFolder::refuse_existing(&job.outputs(), job.force)?;
-        job.check_space(&folder, estimate, 1.0)?;
+        // A forced run replaces every file an earlier map run wrote here (split parts,
+        // map.h5, pictures, the report), so none is left to be mistaken for its own; any
+        // run, the temporary files of a stopped or failed one.
+        let replaced = out.replaced_by(Job::Map, job.force);
+        job.check_space(&folder, estimate, 1.0, bytes_in(&replaced))?;
         out.create()?;
         out.lock()?;
-        let _ = std::fs::remove_file(&checkpoint_path);
+        OutputFolder::remove_files(&replaced)?;
         let _ = std::fs::remove_file(folder.join(SHARD_RECORD));
-        remove_stray_segments(&folder, &[]);
+        // The study's text under study.toml's temporary name (renamed when the map is
+        // whole): it tells a run stopped before its first checkpoint as this study's.
+        let marker = OutputFolder::temporary(&folder.join("study.toml"));
+        std::fs::write(&marker, &job.study_text).map_err(io_error(&marker))?;
         let csv = if job.csv {
             Some(
                 CsvMap::create(&folder, job.layout.clone(), job.part_rows())
@@ -112,7 +163,12 @@ impl<'j> OpenOutputs<'j> {
         let chunks = job.chunk_range();
         let left =
             (chunks.end - saved.next_chunk) as f64 / (chunks.end - chunks.start).max(1) as f64;
-        job.check_space(folder, estimate, left)?;
+        job.check_space(
+            folder,
+            estimate,
+            left,
+            replaced_on_resume(job, folder, &saved),
+        )?;
         let csv = match saved.csv {
             Some(at) => Some(
                 CsvMap::reopen(folder, job.layout.clone(), job.part_rows(), at)
@@ -265,19 +321,36 @@ impl MapJob<'_> {
     /// Gives every output of a finished run its final name, from its finishing checkpoint,
     /// then writes the summary and the study and removes the checkpoint and the lock file.
     /// Safe to repeat after a crash at any step: a file is renamed only while its
-    /// temporary name exists, and segments are removed only once `map.h5` holds them.
+    /// temporary name exists, and segments are removed only once `map.h5` holds them. A
+    /// stop request during the join of HDF5 segments (`stop`) ends it as a stopped run,
+    /// every row written: `--resume` finishes.
     pub(super) fn finish_outputs(
         &self,
         out: &OutputFolder,
         saved: &Checkpoint,
         start_time: f64,
         rows_evaluated: u64,
+        stop: &AtomicBool,
     ) -> Result<MapOutcome, MapError> {
         let folder = out.path();
         let summary_json = saved.summary.to_json();
         let mut files = Vec::new();
         if self.hdf5.is_some() {
-            files.push(self.finish_hdf5(folder, saved, start_time)?);
+            match self.finish_hdf5(folder, saved, start_time, stop)? {
+                Some(file) => files.push(file),
+                None => {
+                    return Ok(MapOutcome {
+                        end: SweepEnd::Stopped {
+                            next: self.row_range().end,
+                        },
+                        summary: summary_json,
+                        files,
+                        warnings: Vec::new(),
+                        rows_evaluated,
+                        unchanged: false,
+                    });
+                }
+            }
         }
         if let Some(at) = saved.csv {
             files.extend(

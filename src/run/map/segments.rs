@@ -13,9 +13,13 @@ use crate::run::map::job::MapJob;
 use crate::run::summary::Summary;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Prefix of the HDF5 segment files of a running map.
 const SEGMENT_PREFIX: &str = ".map.h5.segment-";
+
+/// Chunks a join copies between two looks at the stop request: a few MB.
+pub(super) const JOIN_BLOCK: u64 = 8;
 
 /// The file name of the segment that starts at chunk `from`.
 pub(super) fn segment_name(from: u64) -> String {
@@ -186,7 +190,9 @@ impl MapJob<'_> {
 
     /// Joins `parts` (HDF5 files, each with the chunks of its range) into `map.h5` in
     /// `folder`, a complete map of `rows` rows: written under its temporary name, renamed
-    /// when whole.
+    /// when whole. A stop request (`stop`) is honoured between blocks of
+    /// [`JOIN_BLOCK`] chunks: the temporary file is removed and None returned, the parts
+    /// are left as they were, so the join can be done again.
     pub(super) fn join_into_map(
         &self,
         folder: &Path,
@@ -194,28 +200,40 @@ impl MapJob<'_> {
         rows: u64,
         finals: &[(&'static str, AttributeValue)],
         start_time: f64,
-    ) -> Result<PathBuf, MapError> {
+        stop: &AtomicBool,
+    ) -> Result<Option<PathBuf>, MapError> {
         let options = self.hdf5.expect("a job that writes HDF5");
         let h5_path = folder.join("map.h5");
-        let mut joined =
-            self.create_hdf5(&OutputFolder::temporary(&h5_path), options, start_time)?;
+        let temporary = OutputFolder::temporary(&h5_path);
+        let mut joined = self.create_hdf5(&temporary, options, start_time)?;
         for (part, chunks) in parts {
-            joined.copy_chunks(part, chunks.clone())?;
+            for from in chunks.clone().step_by(JOIN_BLOCK as usize) {
+                if stop.load(Ordering::Relaxed) {
+                    drop(joined);
+                    let _ = std::fs::remove_file(&temporary);
+                    return Ok(None);
+                }
+                joined.copy_chunks(part, from..(from + JOIN_BLOCK).min(chunks.end))?;
+            }
         }
         joined.finish(rows, finals)?;
         OutputFolder::put_in_place(&h5_path)?;
-        Ok(h5_path)
+        Ok(Some(h5_path))
     }
 
     /// Gives the finished run's HDF5 map its final name, from its finishing checkpoint:
     /// the one whole segment renamed, or the segments joined, then removed. Safe to repeat
     /// after a crash at any step: segments are removed only once `map.h5` holds them.
+    ///
+    /// None when a stop request ended the join: the segments and the finishing checkpoint
+    /// are kept, and `--resume` joins them again.
     pub(super) fn finish_hdf5(
         &self,
         folder: &Path,
         saved: &Checkpoint,
         start_time: f64,
-    ) -> Result<PathBuf, MapError> {
+        stop: &AtomicBool,
+    ) -> Result<Option<PathBuf>, MapError> {
         let rows = self.row_range();
         let h5_path = folder.join("map.h5");
         let finished = saved
@@ -241,7 +259,13 @@ impl MapJob<'_> {
                     .map(|s| (folder.join(&s.file), s.from..s.to))
                     .collect();
                 let finals = self.hdf5_finals(&saved.summary);
-                self.join_into_map(folder, &parts, rows.end - rows.start, &finals, start_time)?;
+                let rows = rows.end - rows.start;
+                if self
+                    .join_into_map(folder, &parts, rows, &finals, start_time, stop)?
+                    .is_none()
+                {
+                    return Ok(None);
+                }
             }
             None => {}
         }
@@ -257,7 +281,7 @@ impl MapJob<'_> {
                 ),
             });
         }
-        Ok(h5_path)
+        Ok(Some(h5_path))
     }
 }
 
@@ -271,6 +295,11 @@ mod tests {
         assert!(segment_name(9) < segment_name(10));
         assert!(is_segment(&segment_name(0)));
         assert!(!is_segment("map.h5") && !is_segment(".map.h5.partial"));
+        // A forced run removes them, and they are temporary files of a map run.
+        use crate::output::folder::Job;
+        assert!(Job::Map.is_temporary(&segment_name(7)));
+        assert!(Job::Map.is_temporary(crate::run::map::CHECKPOINT));
+        assert!(Job::Map.writes(crate::run::map::SHARD_RECORD));
     }
 
     #[test]
