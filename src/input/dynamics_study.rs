@@ -456,6 +456,17 @@ impl DynamicsStudy {
 
     /// The study of the file at `path`, whose text is `text`.
     fn from_text(path: &Path, text: String) -> Result<DynamicsStudy, KeyError> {
+        // A map study is another kind of file: say which command runs it rather than
+        // which of its keys a dynamics study does not know.
+        if let Ok(table) = text.parse::<toml::Table>()
+            && table.contains_key("sampler")
+            && !table.contains_key("kind")
+        {
+            return Err(KeyError::at(
+                "sampler",
+                "`sampler`: this is a map study (it has a [sampler]): run it with `hexamap map <study.toml>`; a dynamics study has `kind = \"dynamics\"` and a [trajectory]",
+            ));
+        }
         let parsed: DynamicsFile = toml::from_str(&text)
             .map_err(|e| KeyError::whole_file(with_suggestion(&e.to_string())))?;
         if parsed.version != 1 {

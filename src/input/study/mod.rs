@@ -252,8 +252,14 @@ fn parse(text: &str) -> Result<StudyFile, KeyError> {
         ));
     }
     let parsed: StudyFile = toml::from_str(text).map_err(|e| {
-        sampler::sampler_error(text)
-            .unwrap_or_else(|| KeyError::whole_file(with_suggestion(&e.to_string())))
+        sampler::sampler_error(text).unwrap_or_else(|| {
+            // TOML holds 64-bit integers: a longer one fails as the text is read.
+            let message = e.to_string().replace(
+                " as i128, expected any value",
+                " is too large: whole numbers in a study are at most 9223372036854775807",
+            );
+            KeyError::whole_file(with_suggestion(&message))
+        })
     })?;
     if parsed.version != 1 {
         return Err(KeyError::at(

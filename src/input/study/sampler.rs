@@ -25,7 +25,10 @@ pub(super) fn sampler_error(text: &str) -> Option<KeyError> {
         if let Some(unknown) = unknown_field(&message) {
             return Some((message.clone(), Some(unknown.to_string())));
         }
-        let key = t.keys().find(|k| {
+        // `kind` last: without the tag every message changes, whichever key is wrong.
+        let mut keys: Vec<&String> = t.keys().filter(|k| *k != "kind").collect();
+        keys.extend(t.keys().filter(|k| *k == "kind"));
+        let key = keys.into_iter().find(|k| {
             let mut without = t.clone();
             without.remove(*k);
             read(toml::Value::Table(without)).err().as_ref() != Some(&message)
@@ -70,8 +73,9 @@ pub(super) fn sampler_error(text: &str) -> Option<KeyError> {
         .filter(|(_, keys)| key.as_deref().is_some_and(|k| keys.contains(&k)))
         .map(|(kind, _)| *kind)
         .collect();
-    if let (Some(key), false) = (&key, owners.is_empty()) {
-        let kind = sampler.get("kind").and_then(|k| k.as_str()).unwrap_or("?");
+    let kind = sampler.get("kind").and_then(|k| k.as_str()).unwrap_or("?");
+    // A key of this very kind has a wrong value: that is the message.
+    if let (Some(key), false) = (&key, owners.is_empty() || owners.contains(&kind)) {
         let message = format!(
             "`sampler` (line {}): `{key}` is a key of {} samplers, not of `kind = \"{kind}\"`: remove it, or change `kind`",
             at.map_or("?".to_string(), |l| l.to_string()),
@@ -127,7 +131,22 @@ fn located(
     if let Some(line) = line {
         place += &format!(" (line {line})");
     }
-    KeyError::at(path, format!("{place}: {}", with_suggestion(message))).on_line(line)
+    KeyError::at(
+        path,
+        format!("{place}: {}", in_words(&with_suggestion(message))),
+    )
+    .on_line(line)
+}
+
+/// serde's names of integer types in words: what the key takes.
+fn in_words(message: &str) -> String {
+    message
+        .replace(
+            " as i128, expected i64",
+            " (too large), expected a whole number",
+        )
+        .replace(", expected u64", ", expected a whole number, 0 or more")
+        .replace(", expected i64", ", expected a whole number")
 }
 
 fn ordinal(n: usize) -> String {
