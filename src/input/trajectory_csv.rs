@@ -142,6 +142,8 @@ pub fn parse_str(
     ends: SplineEnds,
 ) -> Result<CsvTrajectory, TrajectoryCsvError> {
     let fail = Fail { file };
+    // A byte order mark (spreadsheets write one) is not part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()

@@ -288,6 +288,10 @@ fn trajectory_csv_spline_goes_through_every_row_at_rest_at_the_ends() {
     let text = csv(&rows, "", &[]);
     for ends in [SplineEnds::AtRest, SplineEnds::Natural] {
         let trajectory = trajectory_csv::parse_str(&text, "rows.csv", ends).unwrap();
+        // The same file as a spreadsheet saves it, with a UTF-8 byte order mark.
+        let with_bom = trajectory_csv::parse_str(&format!("\u{feff}{text}"), "bom.csv", ends)
+            .unwrap_or_else(|e| panic!("a byte order mark is refused: {e}"));
+        assert_eq!(with_bom.knots(), trajectory.knots());
         assert!(!trajectory.with_rates);
         assert_eq!(trajectory.start_time, 1.0);
         assert!((trajectory.duration() - 0.4).abs() < 1e-12);
