@@ -125,7 +125,8 @@ impl MapJob<'_> {
                 || record.chunk_size != now.chunk_size
             {
                 return Err(fail(format!(
-                    "shard {index} of {count} was run with another study, robot or settings: rerun it with --force"
+                    "shard {index} of {count} ({}) was run with another study, robot or settings than this merge's: if this is the wrong study file, merge with the one the shards ran; if that shard is stale, rerun it with `hexamap map <study> --shard {index}/{count} --force` (it overwrites that shard)",
+                    folder.join(shard.folder_name()).display()
                 )));
             }
             let expected = shard.chunks(self.source.len().div_ceil(self.chunk_size as u64));
@@ -147,6 +148,11 @@ fn shard_count(folder: &Path) -> Result<u64, MapError> {
         folder: folder.to_path_buf(),
         message,
     };
+    if !folder.is_dir() {
+        return Err(fail(
+            "the folder does not exist: run `hexamap map <study> --shard i/N` for every i first, or give the folder the shards were written into with --output".into(),
+        ));
+    }
     let mut counts: Vec<u64> = std::fs::read_dir(folder)
         .map_err(io_error(folder))?
         .flatten()
