@@ -3,7 +3,7 @@
 //! HDF5 datasets, the same summary). The shard folders are left as they are.
 
 use crate::output::csv::CsvMap;
-use crate::output::folder::OutputFolder;
+use crate::output::folder::{Job, OutputFolder};
 use crate::output::hdf5::AttributeValue;
 use crate::run::map::error::{MapError, io_error};
 use crate::run::map::job::{MapJob, MapOutcome};
@@ -20,6 +20,26 @@ impl MapJob<'_> {
         let records = self.shard_records(&folder)?;
         let unsharded = self.unsharded();
         OutputFolder::refuse_existing(&unsharded.outputs(), self.force)?;
+        // Locked as a run is; forced, what an earlier map left in the folder (its own
+        // files, not the shards' folders) goes first.
+        let mut out = OutputFolder::new(&folder);
+        out.lock()?;
+        if self.force {
+            OutputFolder::remove_files(&out.replaced_by(Job::Map, true))?;
+        }
+        let merged = self.merge_records(&folder, &records, &unsharded);
+        out.remove_lock_file();
+        merged
+    }
+
+    /// Joins the shards of `records` into `folder`.
+    fn merge_records(
+        &self,
+        folder: &Path,
+        records: &[(Shard, ShardRecord)],
+        unsharded: &MapJob,
+    ) -> Result<MapOutcome, MapError> {
+        let folder = folder.to_path_buf();
         let mut summary = records[0].1.summary.clone();
         for (_, record) in &records[1..] {
             summary.merge(&record.summary);
@@ -46,18 +66,22 @@ impl MapJob<'_> {
                     AttributeValue::Integer(records.len() as u64),
                 ),
             ];
-            files.push(unsharded.join_into_map(
+            // A merge is not stopped halfway (it has no checkpoint): it joins to the end.
+            let never = std::sync::atomic::AtomicBool::new(false);
+            let joined = unsharded.join_into_map(
                 &folder,
                 &parts,
                 self.source.len(),
                 &finals,
                 start,
-            )?);
+                &never,
+            )?;
+            files.push(joined.expect("a join that is never stopped ends with the map"));
         }
         if self.csv {
             let mut csv = CsvMap::create(&folder, self.layout.clone(), self.csv_part_rows)
                 .map_err(io_error(&folder.join("map.csv")))?;
-            for (shard, _) in &records {
+            for (shard, _) in records {
                 let part = folder.join(shard.folder_name()).join("map.csv");
                 append_csv_body(&part, &mut csv).map_err(io_error(&part))?;
             }
@@ -101,7 +125,8 @@ impl MapJob<'_> {
                 || record.chunk_size != now.chunk_size
             {
                 return Err(fail(format!(
-                    "shard {index} of {count} was run with another study, robot or settings: rerun it with --force"
+                    "shard {index} of {count} ({}) was run with another study, robot or settings than this merge's: if this is the wrong study file, merge with the one the shards ran; if that shard is stale, rerun it with `hexamap map <study> --shard {index}/{count} --force` (it overwrites that shard)",
+                    folder.join(shard.folder_name()).display()
                 )));
             }
             let expected = shard.chunks(self.source.len().div_ceil(self.chunk_size as u64));
@@ -123,6 +148,11 @@ fn shard_count(folder: &Path) -> Result<u64, MapError> {
         folder: folder.to_path_buf(),
         message,
     };
+    if !folder.is_dir() {
+        return Err(fail(
+            "the folder does not exist: run `hexamap map <study> --shard i/N` for every i first, or give the folder the shards were written into with --output".into(),
+        ));
+    }
     let mut counts: Vec<u64> = std::fs::read_dir(folder)
         .map_err(io_error(folder))?
         .flatten()
