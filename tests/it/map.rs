@@ -1520,6 +1520,16 @@ fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
     let out = dir.join("out");
     let mut first = start_long_run(&study, &out, false);
     wait_for_checkpoint(&out);
+    // The first run is paused while it holds the folder, so it cannot finish (and let a
+    // second one in) however slowly the attempts below start.
+    let signal = |name: &str| {
+        let sent = std::process::Command::new("kill")
+            .args([name, &first.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success(), "kill {name}");
+    };
+    signal("-STOP");
     for flags in [&["--force"][..], &["--resume"], &[]] {
         let second = run_map(&study, &out, flags);
         let message = String::from_utf8_lossy(&second.stderr);
@@ -1529,6 +1539,7 @@ fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
             "{flags:?}: {message}"
         );
     }
+    signal("-CONT");
     assert!(first.wait().unwrap().success());
     assert!(
         std::fs::read(out.join("map.csv")).unwrap()
