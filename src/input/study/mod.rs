@@ -129,6 +129,16 @@ pub fn name_and_output(
     folder: Option<String>,
     formats: Option<Vec<String>>,
 ) -> Result<(String, PathBuf, Vec<Format>), KeyError> {
+    if let Some(given) = &name
+        && (given.trim().is_empty() || given.contains(['/', '\\']))
+    {
+        return Err(KeyError::at(
+            "name",
+            format!(
+                "`name` = {given:?} cannot name the default output folder output/<name> (it is empty or holds a path separator): give a plain name such as \"my-study\", or remove the key to use the file's name"
+            ),
+        ));
+    }
     let name = name.unwrap_or_else(|| {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
