@@ -87,6 +87,11 @@ pub(super) fn sampler_error(text: &str) -> Option<KeyError> {
         );
         return Some(KeyError::at(format!("sampler.{key}"), message).on_line(at));
     }
+    // A grid without axes: say what a grid needs, not which key serde was reading.
+    if kind == "grid" && message.starts_with("missing field `axis`") {
+        let message = "`sampler`: a grid needs at least one `[[sampler.axis]]` table (`coordinate`, `from`, `to` and `steps` or `step`), one per coordinate that varies: add one, or use `kind = \"list\"` for single poses";
+        return Some(KeyError::at("sampler.axis", message));
+    }
     Some(located("sampler", None, key.as_deref(), at, &message))
 }
 
