@@ -5,7 +5,7 @@
 use crate::input::study::Study;
 use crate::plot::defaults::RunPictures;
 use crate::plot::figure3::Figure3Data;
-use crate::run::map::{Estimate, MapJob, Shard, duration, free_space, size};
+use crate::run::map::{Estimate, MapJob, Shard, duration, fits, free_space, size};
 use serde_json::Value;
 use std::path::Path;
 
@@ -64,7 +64,7 @@ pub fn disk(job: &MapJob, estimate: &Estimate) -> String {
     let needed = size(estimate.space_needed(1.0));
     match free_space(&job.output_folder()) {
         Ok((probe, free)) => {
-            let verdict = if estimate.space_needed(1.0) * 21 / 20 > free {
+            let verdict = if !fits(estimate.space_needed(1.0), free) {
                 ": it does not fit"
             } else {
                 ""

@@ -116,8 +116,7 @@ fn fig3_study_writes_a_map_that_python_reads_and_that_equals_hexamap_pose() {
 
 fn run_small_grid(tag: &str, threads: &str) -> (Vec<u8>, Value, PathBuf) {
     let dir = temp_dir(tag);
-    let study = dir.join("small.toml");
-    std::fs::write(&study, study_text("small-grid")).unwrap();
+    let study = write_file(&dir, "small.toml", study_text("small-grid"));
     let out = dir.join("out");
     study_command("map", &study, &out)
         .args(["--threads", threads])
@@ -351,8 +350,7 @@ fn wait_for_chunk(child: &mut std::process::Child, out: &Path, chunk: u64) -> bo
 #[test]
 fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
     let dir = temp_dir("resume");
-    let study = dir.join("long.toml");
-    std::fs::write(&study, study_text("long-grid")).unwrap();
+    let study = write_file(&dir, "long.toml", study_text("long-grid"));
     let reference = dir.join("reference");
     study_command("map", &study, &reference).assert().success();
     let want_csv = std::fs::read(reference.join("map.csv")).unwrap();
@@ -438,8 +436,7 @@ fn sigterm_and_kill_9_then_resume_give_the_uninterrupted_map() {
 #[test]
 fn resume_refuses_an_edited_study_and_a_folder_with_nothing_to_resume() {
     let dir = temp_dir("edited");
-    let study = dir.join("long.toml");
-    std::fs::write(&study, study_text("long-grid")).unwrap();
+    let study = write_file(&dir, "long.toml", study_text("long-grid"));
     let out = dir.join("out");
     let mut child = start_long_run(&study, &out, false);
     wait_for_checkpoint(&out);
@@ -590,8 +587,7 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
         "{}\n[output]\nformats = [\"csv\", \"hdf5\"]\ndeflate_level = 4\n",
         study_text("small-grid")
     );
-    let study = dir.join("h5.toml");
-    std::fs::write(&study, &text).unwrap();
+    let study = write_file(&dir, "h5.toml", &text);
     let out = dir.join("out");
     study_command("map", &study, &out).assert().success();
     let v = python_json(CSV_EQUALS_HDF5, &[&out]);
@@ -668,12 +664,11 @@ fn run_map(study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 #[test]
 fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
     let dir = temp_dir("kill-hdf5");
-    let study = dir.join("long.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "long.toml",
         with_formats(&study_text("long-grid"), r#"["csv", "hdf5"]"#),
-    )
-    .unwrap();
+    );
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let out = dir.join("killed");
@@ -726,12 +721,11 @@ fn csv_and_hdf5_survive_repeated_kill_9_and_resume() {
 #[test]
 fn shards_merge_into_exactly_the_unsharded_map() {
     let dir = temp_dir("shards");
-    let study = dir.join("long.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "long.toml",
         with_formats(&study_text("long-grid"), r#"["csv", "hdf5"]"#),
-    )
-    .unwrap();
+    );
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let summary: Value =
@@ -808,16 +802,15 @@ fn shards_merge_into_exactly_the_unsharded_map() {
 #[test]
 fn reduced_maps_write_hdf5_equal_to_their_csv() {
     let dir = temp_dir("reduced-hdf5");
-    let study = dir.join("reduced.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "reduced.toml",
         format!(
             "{}\n[orientations]\nroll = [-10, 10, 3]\npitch = [-10, 10, 3]\nyaw = [0, 0, 1]\n",
             study_text("small-grid")
                 .replace("fixed = [0, 0, 0, 5, 0, 0]", "fixed = [0, 0, 0, 0, 0, 0]")
         ),
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     let run = run_map(&study, &out, &["--formats", "csv,hdf5"]);
     assert!(
@@ -873,19 +866,17 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
     let dir = temp_dir("slurm");
     let bin = dir.join("bin");
     std::fs::create_dir_all(&bin).unwrap();
-    let sbatch = bin.join("sbatch");
-    std::fs::write(&sbatch, FAKE_SBATCH).unwrap();
+    let sbatch = write_file(&bin, "sbatch", FAKE_SBATCH);
     std::process::Command::new("chmod")
         .arg("+x")
         .arg(&sbatch)
         .status()
         .unwrap();
-    let study = dir.join("small.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "small.toml",
         with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
-    )
-    .unwrap();
+    );
     let reference = dir.join("reference");
     assert!(run_map(&study, &reference, &[]).status.success());
     let out = dir.join("cluster");
@@ -937,12 +928,11 @@ fn slurm_array_script_runs_the_shards_then_the_merge() {
 fn slurm_array_script_finds_the_folder_of_a_named_study() {
     let dir = temp_dir("slurm-name");
     let name = format!("slurm-name-{}", std::process::id());
-    let study = dir.join("file-stem.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "file-stem.toml",
         study_template("named-line", &[("name", name.as_str())]),
-    )
-    .unwrap();
+    );
     let dry = std::process::Command::new("bash")
         .arg(repo("scripts/slurm-array.sh"))
         .args([study.to_str().unwrap(), "2"])
@@ -968,14 +958,13 @@ fn slurm_array_script_finds_the_folder_of_a_named_study() {
 #[test]
 fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
     let dir = temp_dir("unreachable");
-    let study = dir.join("far.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "far.toml",
         study_text("small-grid")
             .replace("from = -900\nto = 100", "from = 5000\nto = 6000")
             .replace("steps = 25", "steps = 3"),
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     let run = run_map(&study, &out, &[]);
     assert!(
@@ -999,12 +988,11 @@ fn a_study_with_nothing_reachable_warns_and_still_writes_its_map() {
 #[test]
 fn a_study_with_nothing_reachable_names_the_chain_and_limit_that_fail_most() {
     let dir = temp_dir("unreachable-why");
-    let study = dir.join("short-rod.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "short-rod.toml",
         study_text("round-path").replace("[sampler]", "[robot.set]\nhexa.h_mm = 20\n[sampler]"),
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     let run = run_map(&study, &out, &["--formats", "csv"]);
     let stderr = String::from_utf8_lossy(&run.stderr);
@@ -1085,12 +1073,11 @@ print(json.dumps({"header": list(rows[0].keys()), "datasets": sorted(f.keys()), 
 #[test]
 fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
     let dir = temp_dir("variants");
-    let full_study = dir.join("full.toml");
-    std::fs::write(
-        &full_study,
+    let full_study = write_file(
+        &dir,
+        "full.toml",
         with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
-    )
-    .unwrap();
+    );
     let full = dir.join("full");
     assert!(run_map(&full_study, &full, &[]).status.success());
     for (tag, extra) in [
@@ -1157,19 +1144,17 @@ fn column_selection_and_f32_write_the_same_values_in_fewer_bytes() {
 #[test]
 fn a_split_csv_survives_kill_9_and_its_parts_join_into_the_whole_map() {
     let dir = temp_dir("split");
-    let whole_study = dir.join("whole.toml");
-    std::fs::write(&whole_study, study_text("long-grid")).unwrap();
+    let whole_study = write_file(&dir, "whole.toml", study_text("long-grid"));
     let whole = dir.join("whole");
     assert!(run_map(&whole_study, &whole, &[]).status.success());
-    let study = dir.join("long.toml");
-    std::fs::write(
-        &study,
+    let study = write_file(
+        &dir,
+        "long.toml",
         format!(
             "{}\n[output]\nformats = [\"csv\"]\n[output.csv]\nsplit = true\npart_rows = 7000\n",
             study_text("long-grid")
         ),
-    )
-    .unwrap();
+    );
     let out = dir.join("killed");
     let mut child = start_long_run(&study, &out, false);
     // Killed in its third part (7000 rows a part, 4096 a chunk).
@@ -1241,8 +1226,7 @@ fn map_killed_at(
 #[test]
 fn a_run_killed_at_any_rename_or_unlink_resumes_to_the_same_files() {
     let dir = temp_dir("kill-at-syscall");
-    let study = dir.join("small.toml");
-    std::fs::write(&study, study_text("three-chunks")).unwrap();
+    let study = write_file(&dir, "small.toml", study_text("three-chunks"));
     let reference = dir.join("reference");
     let run = run_map(
         &study,
@@ -1304,8 +1288,7 @@ fn an_edited_pose_list_is_refused_on_resume() {
         list += &format!("{},{},-450,0,0,0\n", k % 100, k / 100);
     }
     std::fs::write(dir.join("poses.csv"), &list).unwrap();
-    let study = dir.join("list.toml");
-    std::fs::write(&study, study_text("list-poses-csv")).unwrap();
+    let study = write_file(&dir, "list.toml", study_text("list-poses-csv"));
     let out = dir.join("out");
     // Killed at its third checkpoint's rename: two chunks of three are done.
     let killed = map_killed_at(
@@ -1509,8 +1492,11 @@ print(json.dumps({"rows": len(rows), "ugly": ugly[:5], "h5_ugly": h5_ugly[:5],
 #[test]
 fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
     let dir = temp_dir("busy");
-    let study = dir.join("long.toml");
-    std::fs::write(&study, with_formats(&study_text("long-grid"), r#"["csv"]"#)).unwrap();
+    let study = write_file(
+        &dir,
+        "long.toml",
+        with_formats(&study_text("long-grid"), r#"["csv"]"#),
+    );
     let reference = dir.join("reference");
     assert!(
         run_map(&study, &reference, &["--no-plots"])
@@ -1554,8 +1540,7 @@ fn a_second_run_into_a_busy_folder_is_refused_and_the_first_ends_well() {
 #[test]
 fn a_one_point_axis_gives_the_map_no_extent() {
     let dir = temp_dir("one-point-axis");
-    let study = dir.join("line.toml");
-    std::fs::write(&study, study_text("one-point-axis")).unwrap();
+    let study = write_file(&dir, "line.toml", study_text("one-point-axis"));
     let out = dir.join("out");
     assert!(run_map(&study, &out, &["--no-plots"]).status.success());
     let summary: Value =

@@ -193,6 +193,12 @@ pub fn free_space(folder: &Path) -> std::io::Result<(PathBuf, u64)> {
     Ok((probe.to_path_buf(), fs4::available_space(probe)?))
 }
 
+/// Whether `needed` bytes fit in `available`, with a margin of 5 % for the estimate's
+/// error.
+pub fn fits(needed: u64, available: u64) -> bool {
+    needed + needed / 20 <= available
+}
+
 /// Refuses a run into `folder` (which may not exist yet) that needs `needed` bytes more
 /// than the disk has, with a margin of 5 % for the estimate's error; `replaced` bytes of
 /// files the run removes or truncates before it writes (an earlier or a stopped run's)
@@ -210,7 +216,7 @@ pub(super) fn check_space(folder: &Path, needed: u64, replaced: u64) -> Result<(
         path: probe.to_path_buf(),
         cause,
     })?;
-    if needed + needed / 20 > available.saturating_add(replaced) {
+    if !fits(needed, available.saturating_add(replaced)) {
         return Err(SpaceError::Full {
             needed,
             available,

@@ -25,7 +25,7 @@ mod shard;
 pub use crate::output::folder::LOCK;
 pub use crate::run::map::checkpoint::CHECKPOINT;
 pub use crate::run::map::error::MapError;
-pub use crate::run::map::estimate::{Estimate, duration, free_space, size};
+pub use crate::run::map::estimate::{Estimate, duration, fits, free_space, size};
 pub use crate::run::map::job::{
     CHECKPOINT_SECONDS, HDF5_CHECKPOINT_SECONDS, MapJob, MapOutcome, RunOptions,
 };
