@@ -1,6 +1,7 @@
 //! Input: study files, robot files (with their `set` overrides) and recorded trajectories,
 //! read into validated values of the core. Errors name the file, the field and the fix.
 
+pub mod design_study;
 pub mod dynamics_study;
 pub mod error;
 pub mod robot_file;

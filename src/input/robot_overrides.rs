@@ -14,13 +14,32 @@ type Reached = Vec<(String, String)>;
 /// The robot of `spec` with the robot-file keys of `robot.set` written over its own (see
 /// [`robot_file::source_table`]), validated as a robot file.
 pub fn overridden_robot(spec: &str, set: &Table) -> Result<Robot, KeyError> {
+    let (table, origin, reached) = overridden(spec, set)?;
+    validated(&table, &origin, &reached)
+}
+
+/// The robot file of `spec` with the keys of `set` written over it, as a TOML table (a
+/// complete robot file: a design writes its best robots this way), and the origin to
+/// load it with; the robot itself is not checked (see [`overridden_robot`]).
+pub fn overridden_table(spec: &str, set: &Table) -> Result<(Table, String), KeyError> {
+    let (table, origin, _) = overridden(spec, set)?;
+    Ok((table, origin))
+}
+
+fn overridden(spec: &str, set: &Table) -> Result<(Table, String, Reached), KeyError> {
     let (mut table, origin) = robot_file::source_table(spec)
         .map_err(|e| KeyError::at("robot.use", format!("`robot.use`: {e}")))?;
     if set.contains_key("chain") && table.contains_key("hexa") && !set.contains_key("hexa") {
         table = explicit_form(&table, &origin)?;
     }
     let reached = apply_overrides(&mut table, set)?;
-    robot_file::from_table(&table, &origin).map_err(|e| {
+    Ok((table, origin, reached))
+}
+
+/// The robot of the overridden robot file `table`, an error naming the `robot.set` key
+/// (of `reached`) that made it invalid.
+fn validated(table: &Table, origin: &str, reached: &Reached) -> Result<Robot, KeyError> {
+    robot_file::from_table(table, origin).map_err(|e| {
         let message = match &e {
             robot_file::RobotError::Invalid { message, .. } => message.clone(),
             other => other.to_string(),

@@ -327,6 +327,37 @@ impl Summary {
         }
     }
 
+    /// Rows seen (poses, or positions of a reduced map).
+    pub fn rows(&self) -> u64 {
+        self.poses
+    }
+
+    /// Rows reachable throughout: reachable poses, or positions reachable at every
+    /// orientation.
+    pub fn fully_reachable_rows(&self) -> u64 {
+        if self.reduced {
+            self.fully_reachable
+        } else {
+            self.reachable
+        }
+    }
+
+    /// Rows inside the band (0), the translational (1) or the rotational one (2): poses,
+    /// or positions inside it at every orientation.
+    pub fn in_band_rows(&self, band: usize) -> u64 {
+        self.in_band[band]
+    }
+
+    /// The mean of 1/cond over the reachable poses (of 1/cond_mean over the reachable
+    /// positions of a reduced map); NaN when none is reachable.
+    pub fn global_conditioning_index(&self) -> f64 {
+        if self.reachable > 0 {
+            self.inverse_cond_sum as f64 / FIXED_ONE / self.reachable as f64
+        } else {
+            f64::NAN
+        }
+    }
+
     /// The summary as `summary.json` holds it.
     pub fn to_json(&self) -> Value {
         let mut object = Map::new();
@@ -345,12 +376,10 @@ impl Summary {
         object.insert("in_band".into(), json!(self.in_band[0]));
         object.insert("in_band_t".into(), json!(self.in_band[1]));
         object.insert("in_band_r".into(), json!(self.in_band[2]));
-        let gci = if self.reachable > 0 {
-            self.inverse_cond_sum as f64 / FIXED_ONE / self.reachable as f64
-        } else {
-            f64::NAN
-        };
-        object.insert("global_conditioning_index".into(), json!(gci));
+        object.insert(
+            "global_conditioning_index".into(),
+            json!(self.global_conditioning_index()),
+        );
         if let Some(grid) = &self.grid {
             object.insert("grid_shape".into(), json!(grid.lengths));
             object.insert("grid_axes".into(), json!(grid.axes));

@@ -199,6 +199,14 @@ impl Study {
         Study::from_parsed(path, parsed, text.clone()).map_err(fail)
     }
 
+    /// The study of `text`, as if read from the file `path` (files it names are looked up
+    /// beside it): a design study builds its task and workspace studies this way, so
+    /// they are exactly the studies `hexamap map` reads from the files it writes.
+    pub fn from_text(path: &Path, text: String) -> Result<Study, KeyError> {
+        let parsed = parse(&text)?;
+        Study::from_parsed(path, parsed, text)
+    }
+
     /// The study of the file at `path`, read as `parsed` from `text`.
     fn from_parsed(path: &Path, parsed: StudyFile, text: String) -> Result<Study, KeyError> {
         let base = path.parent().unwrap_or(Path::new("."));
@@ -254,6 +262,8 @@ fn parse(text: &str) -> Result<StudyFile, KeyError> {
             "kind",
             if kind == "dynamics" {
                 "`kind` = \"dynamics\": this is a dynamics study, run it with `hexamap dynamics <study.toml>`".to_string()
+            } else if kind == "design" {
+                "`kind` = \"design\": this is a design study, run it with `hexamap design <study.toml>`".to_string()
             } else {
                 format!(
                     "`kind` = \"{kind}\": a map study has no `kind` (a dynamics study has `kind = \"dynamics\"`)"

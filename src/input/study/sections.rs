@@ -50,24 +50,16 @@ pub(crate) struct RobotSection {
     /// A preset name or a robot file, relative to the study file.
     #[serde(rename = "use")]
     pub(crate) robot: String,
-    pub(super) mode: Option<String>,
+    pub(crate) mode: Option<String>,
     /// Robot-file keys that replace those of the robot in `use`.
-    pub(super) set: Option<toml::Table>,
+    pub(crate) set: Option<toml::Table>,
 }
 
 impl RobotSection {
     /// The robot and working mode of a study's `[robot]`, for a study file in `base`
     /// (map and dynamics studies alike).
     pub(crate) fn load(&self, base: &Path) -> Result<(Robot, WorkingMode), KeyError> {
-        // A robot file is looked up beside the study unless the name works as it is (a
-        // preset, or a file from the working directory). Decided without loading, so the
-        // robot loads once.
-        let as_given = preset(&self.robot).is_some() || Path::new(&self.robot).is_file();
-        let spec = if as_given || !base.join(&self.robot).exists() {
-            self.robot.clone()
-        } else {
-            base.join(&self.robot).display().to_string()
-        };
+        let spec = self.spec(base);
         let robot = match &self.set {
             None => robot_file::load(&spec)
                 .map_err(|e| KeyError::at("robot.use", format!("`robot.use`: {e}")))?,
@@ -83,6 +75,21 @@ impl RobotSection {
             })?,
         };
         Ok((robot, mode))
+    }
+}
+
+impl RobotSection {
+    /// What `use` names for a study file in `base`: a preset, or a robot file path that
+    /// opens from the working directory. A robot file is looked up beside the study
+    /// unless the name works as it is (a preset, or a file from the working directory).
+    /// Decided without loading, so the robot loads once.
+    pub(crate) fn spec(&self, base: &Path) -> String {
+        let as_given = preset(&self.robot).is_some() || Path::new(&self.robot).is_file();
+        if as_given || !base.join(&self.robot).exists() {
+            self.robot.clone()
+        } else {
+            base.join(&self.robot).display().to_string()
+        }
     }
 }
 
