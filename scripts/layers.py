@@ -16,7 +16,7 @@ import sys
 
 SRC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src")
 LAYER = {"units": 0, "suggest": 0, "linalg": 0, "robot": 0, "kinematics": 0, "metrics": 0,
-         "dynamics": 0, "sampling": 0, "lib": 0,
+         "dynamics": 0, "sampling": 0, "optimise": 0, "lib": 0,
          "output": 1, "input": 2, "run": 3, "plot": 3, "main": 4, "cli": 4, "progress": 4}
 LAYER_NAME = {0: "core", 1: "output", 2: "input", 3: "run/plot", 4: "binary"}
 # Upward imports and circles we keep, each with its reason (as "from -> to").

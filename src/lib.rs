@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod linalg;
 pub mod metrics;
+pub mod optimise;
 pub mod robot;
 pub mod sampling;
 pub mod suggest;

@@ -1,0 +1,146 @@
+//! NSGA-II (Deb, Pratap, Agarwal and Meyarivan, 2002) with constrained domination:
+//! binary tournaments on (rank, crowding), simulated binary crossover and polynomial
+//! mutation in their bounded forms (Deb and Agrawal 1995; Deb and Goyal 1996), and the
+//! elitist survival of the best half of parents plus offspring.
+
+use std::cmp::Ordering;
+
+use super::Score;
+use super::Variable;
+use super::ranking::{crowding, fronts, rank_and_crowding};
+use super::rng::Rng;
+
+/// Distribution index of the crossover: larger keeps children nearer their parents.
+const ETA_CROSSOVER: f64 = 15.0;
+/// Distribution index of the mutation.
+const ETA_MUTATION: f64 = 20.0;
+/// Probability that a pair of parents is crossed at all.
+const P_CROSSOVER: f64 = 0.9;
+/// Probability that a crossed pair exchanges a given variable.
+const P_VARIABLE: f64 = 0.5;
+/// Parents closer than this along a variable are copied, not crossed (the SBX spread
+/// formula divides by their distance).
+const TOO_CLOSE: f64 = 1e-14;
+
+/// The smallest population NSGA-II works with (two tournaments of two).
+pub(super) const MIN_POPULATION: usize = 4;
+
+/// `population.len()` children of `population`: pairs of tournament winners crossed,
+/// each child mutated and admitted (bounds, steps).
+pub(super) fn offspring(
+    variables: &[Variable],
+    population: &[Vec<f64>],
+    scores: &[Score],
+    rng: &mut Rng,
+) -> Vec<Vec<f64>> {
+    let n = population.len();
+    let (rank, crowd) = rank_and_crowding(scores);
+    let tournament = |rng: &mut Rng| {
+        let (a, b) = (rng.below(n), rng.below(n));
+        let a_wins = rank[a] < rank[b] || (rank[a] == rank[b] && crowd[a] >= crowd[b]);
+        if a_wins { a } else { b }
+    };
+    let mut children = Vec::with_capacity(n + 1);
+    while children.len() < n {
+        let (p1, p2) = (tournament(rng), tournament(rng));
+        let (mut c1, mut c2) = (population[p1].clone(), population[p2].clone());
+        if rng.unit() < P_CROSSOVER {
+            for (j, v) in variables.iter().enumerate() {
+                crossover(v, &mut c1[j], &mut c2[j], rng);
+            }
+        }
+        for mut child in [c1, c2] {
+            let rate = 1.0 / variables.len() as f64;
+            for (j, v) in variables.iter().enumerate() {
+                if rng.unit() < rate {
+                    child[j] = mutate(v, child[j], rng);
+                }
+                child[j] = v.admit(child[j]);
+            }
+            children.push(child);
+        }
+    }
+    children.truncate(n);
+    children
+}
+
+/// The spread factor β_q of bounded SBX for a uniform draw `u`, where `beta` measures
+/// the room between the nearer parent and its bound in units of half the parents' gap.
+fn spread(beta: f64, u: f64) -> f64 {
+    let power = 1.0 / (ETA_CROSSOVER + 1.0);
+    let alpha = 2.0 - beta.powf(-(ETA_CROSSOVER + 1.0));
+    if u <= 1.0 / alpha {
+        (u * alpha).powf(power)
+    } else {
+        (1.0 / (2.0 - u * alpha)).powf(power)
+    }
+}
+
+/// Bounded simulated binary crossover of one variable, in place. The spread is scaled
+/// so that children never pass the bounds; which child gets which side is random.
+fn crossover(v: &Variable, x1: &mut f64, x2: &mut f64, rng: &mut Rng) {
+    if rng.unit() >= P_VARIABLE || (*x1 - *x2).abs() <= TOO_CLOSE || v.width() <= 0.0 {
+        return;
+    }
+    let (low, high) = (x1.min(*x2), x1.max(*x2));
+    let gap = high - low;
+    let u = rng.unit();
+    let below = spread(1.0 + 2.0 * (low - v.low) / gap, u);
+    let above = spread(1.0 + 2.0 * (v.high - high) / gap, u);
+    let c1 = (0.5 * ((low + high) - below * gap)).clamp(v.low, v.high);
+    let c2 = (0.5 * ((low + high) + above * gap)).clamp(v.low, v.high);
+    if rng.unit() < 0.5 {
+        (*x1, *x2) = (c2, c1);
+    } else {
+        (*x1, *x2) = (c1, c2);
+    }
+}
+
+/// Bounded polynomial mutation of one value: the perturbation's distribution shrinks
+/// towards a bound as the value nears it, so the result stays inside.
+fn mutate(v: &Variable, x: f64, rng: &mut Rng) -> f64 {
+    let width = v.width();
+    if width <= 0.0 {
+        return x;
+    }
+    let power = 1.0 / (ETA_MUTATION + 1.0);
+    let u = rng.unit();
+    let delta = if u < 0.5 {
+        let room = 1.0 - (x - v.low) / width;
+        let base = 2.0 * u + (1.0 - 2.0 * u) * room.powf(ETA_MUTATION + 1.0);
+        base.powf(power) - 1.0
+    } else {
+        let room = 1.0 - (v.high - x) / width;
+        let base = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * room.powf(ETA_MUTATION + 1.0);
+        1.0 - base.powf(power)
+    };
+    (x + delta * width).clamp(v.low, v.high)
+}
+
+/// Elitist survival: the indices of the `size` members of `scores` (parents then
+/// offspring) kept, front by front; the front that does not fit whole gives its least
+/// crowded members (ties by index). Ascending within each front.
+pub(super) fn survivors(scores: &[Score], size: usize) -> Vec<usize> {
+    let mut kept = Vec::with_capacity(size);
+    for front in fronts(scores) {
+        if kept.len() + front.len() <= size {
+            kept.extend(&front);
+            continue;
+        }
+        let distance = crowding(scores, &front);
+        let mut order: Vec<usize> = (0..front.len()).collect();
+        order.sort_by(|&a, &b| {
+            distance[b]
+                .partial_cmp(&distance[a])
+                .unwrap_or(Ordering::Equal)
+        });
+        let mut rest: Vec<usize> = order[..size - kept.len()]
+            .iter()
+            .map(|&k| front[k])
+            .collect();
+        rest.sort_unstable();
+        kept.extend(rest);
+        break;
+    }
+    kept
+}
