@@ -38,6 +38,14 @@ pub enum Command {
     /// Singularity atlas of a grid or path study: every det_jx (type II), ti_j (type I)
     /// and reachability sign change along an edge, refined (atlas.csv, atlas-summary.json).
     Atlas(AtlasArgs),
+    /// Design optimisation of a design study: search the robot-file variables for the
+    /// geometry whose task map best meets the objectives under the constraints
+    /// (designs.csv, best.toml, best-task.toml, design-summary.json; pareto.csv with
+    /// several objectives).
+    #[command(
+        after_help = "Design studies, each of their keys and every quantity are described in docs/model.md#design-studies of the hexamap source; studies/paper-design.toml is an example."
+    )]
+    Design(DesignArgs),
     /// Inverse dynamics (Newton-Euler): a dynamics study's trajectory (dynamics.csv,
     /// dynamics.h5, dynamics-summary.json), or one state: actuator torques and every
     /// joint force.
@@ -126,6 +134,34 @@ pub struct MapArgs {
     /// disk space it needs and has; of one shard with --shard) and stop: writes nothing.
     #[arg(long, conflicts_with_all = ["resume", "force"])]
     pub estimate: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// The design study (TOML, `kind = "design"`, see studies/paper-design.toml).
+    pub study: std::path::PathBuf,
+    /// Output folder instead of the study's.
+    #[arg(long)]
+    pub output: Option<std::path::PathBuf>,
+    /// Worker threads, 1 to 1024 (default: one per core); the designs do not depend on it.
+    #[arg(long, value_parser = parse_threads, allow_hyphen_values = true)]
+    pub threads: Option<usize>,
+    /// Overwrite an existing design run (or a stopped one).
+    #[arg(long)]
+    pub force: bool,
+    /// Continue a run stopped by Ctrl-C, SIGTERM or a crash, from its last generation.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
+    /// Print what the run would take (candidates, task poses, time on these threads) and
+    /// stop: writes nothing.
+    #[arg(long, conflicts_with_all = ["resume", "force"])]
+    pub estimate: bool,
+    /// No progress and no printed summary (for scripts).
+    #[arg(long)]
+    pub quiet: bool,
+    /// Output formats instead of the study's (`hdf5` adds designs.h5).
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub formats: Option<Vec<Format>>,
 }
 
 #[derive(Debug, Args)]
@@ -539,6 +575,18 @@ impl MergeArgs {
             formats: self.formats.clone(),
             force: self.force,
             ..Default::default()
+        }
+    }
+}
+
+impl DesignArgs {
+    pub fn options(&self) -> hexamap::run::design::DesignOptions {
+        hexamap::run::design::DesignOptions {
+            folder: self.output.clone(),
+            threads: self.threads,
+            force: self.force,
+            resume: self.resume,
+            formats: self.formats.clone(),
         }
     }
 }

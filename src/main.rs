@@ -31,8 +31,8 @@ mod progress;
 use anyhow::{Context, Result};
 use clap::Parser;
 use cli::{
-    AtlasArgs, Cli, Command, DynamicsArgs, FkArgs, MapArgs, MergeArgs, PlotArgs, PoseArgs,
-    RobotArgs, RobotCommand,
+    AtlasArgs, Cli, Command, DesignArgs, DynamicsArgs, FkArgs, MapArgs, MergeArgs, PlotArgs,
+    PoseArgs, RobotArgs, RobotCommand,
 };
 use hexamap::input::robot_file as file;
 use hexamap::input::study::Study;
@@ -64,6 +64,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Map(args) => map(args),
         Command::Merge(args) => merge(args),
         Command::Atlas(args) => atlas(args),
+        Command::Design(args) => design(args),
         Command::Dynamics(args) => match &args.study {
             Some(path) => dynamics_study(path, &args),
             None => dynamics(*args),
@@ -276,6 +277,55 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
         report_pictures(defaults::atlas_pictures(&folder, &study), args.quiet);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `hexamap design <study.toml>`. Exit code 3 when stopped (Ctrl-C, SIGTERM): the run
+/// can be resumed; 1 when no design meets the constraints.
+fn design(args: DesignArgs) -> Result<ExitCode> {
+    use hexamap::run::design as run;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let study = hexamap::input::design_study::DesignStudy::load(&args.study)?;
+    let options = args.options();
+    if args.estimate {
+        let estimate = run::estimate(&study, options.threads)?;
+        put!("{}\n", text::design_banner(&study));
+        put!("{}\n", text::design_estimate(&study, &estimate));
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !args.quiet {
+        note!("{}", text::design_banner(&study));
+    }
+    let budget = (run::generations(&study) * study.search.population) as u64;
+    let mut progress = Progress::new(budget, "designs", args.quiet);
+    static STOP: AtomicBool = AtomicBool::new(false);
+    ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C / SIGTERM handler")?;
+    let outcome = run::run(&study, &options, &STOP, &mut |at| {
+        progress.set_message(text::design_progress(&study, at));
+        progress.set(at.evaluations as u64);
+    })
+    .with_context(|| format!("design of '{}'", args.study.display()))?;
+    progress.finish();
+    if outcome.end == run::DesignEnd::Stopped {
+        note!(
+            "{}",
+            text::design_stopped(&args.study, outcome.records.len())
+        );
+        return Ok(ExitCode::from(3));
+    }
+    if !args.quiet {
+        for file in &outcome.files {
+            note!("wrote {}", file.display());
+        }
+        put!("{}", text::design_headline(&study, &outcome));
+    }
+    let feasible = outcome.best.is_some_and(|b| outcome.records[b].feasible());
+    if !feasible {
+        note!(
+            "warning: no design met every constraint: best.toml is the one closest to meeting them (see `violation` in designs.csv)"
+        );
+    }
+    Ok(success_if(feasible))
 }
 
 /// `hexamap dynamics <study.toml>`: the study's trajectory through Newton-Euler, written

@@ -18,6 +18,8 @@ pub struct Progress {
     start: Option<(u64, Instant)>,
     /// Poses a unit stands for (a reduced row's orientations), shown as poses/s.
     poses_per_unit: u64,
+    /// What the run says of itself besides the count (a design run's best so far).
+    message: String,
 }
 
 impl Progress {
@@ -26,7 +28,8 @@ impl Progress {
         let terminal = std::io::stderr().is_terminal();
         let bar = if !quiet && terminal {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-            let template = format!("{{bar:40}} {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{eta}}");
+            let template =
+                format!("{{bar:40}} {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{eta}} {{msg}}");
             bar.set_style(ProgressStyle::with_template(&template).expect("a valid template"));
             bar
         } else {
@@ -40,6 +43,7 @@ impl Progress {
             unit,
             start: None,
             poses_per_unit: 1,
+            message: String::new(),
         }
     }
 
@@ -70,7 +74,16 @@ impl Progress {
                 }
             }
         }
+        if !self.message.is_empty() {
+            text += &format!(", {}", self.message);
+        }
         text
+    }
+
+    /// What the bar and the plain lines say besides the count, from now on.
+    pub fn set_message(&mut self, message: String) {
+        self.bar.set_message(message.clone());
+        self.message = message;
     }
 
     /// `done` units are finished.

@@ -28,7 +28,7 @@ mod evolution;
 mod nsga2;
 mod ranking;
 mod rng;
-mod serial;
+pub mod serial;
 mod space;
 
 use std::fmt;

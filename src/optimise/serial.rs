@@ -20,14 +20,14 @@ fn text(x: f64) -> Option<&'static str> {
 }
 
 /// One f64, a number or one of the three texts.
-pub(super) fn serialize<S: Serializer>(x: &f64, serializer: S) -> Result<S::Ok, S::Error> {
+pub fn serialize<S: Serializer>(x: &f64, serializer: S) -> Result<S::Ok, S::Error> {
     match text(*x) {
         Some(t) => serializer.serialize_str(t),
         None => serializer.serialize_f64(*x),
     }
 }
 
-pub(super) fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
+pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<f64, D::Error> {
     deserializer.deserialize_any(Float)
 }
 
@@ -59,13 +59,10 @@ impl Visitor<'_> for Float {
 }
 
 /// A list of f64, each as [`serialize`] writes one.
-pub(super) mod list {
+pub mod list {
     use super::*;
 
-    pub(in super::super) fn serialize<S: Serializer>(
-        xs: &[f64],
-        serializer: S,
-    ) -> Result<S::Ok, S::Error> {
+    pub fn serialize<S: Serializer>(xs: &[f64], serializer: S) -> Result<S::Ok, S::Error> {
         let mut seq = serializer.serialize_seq(Some(xs.len()))?;
         for x in xs {
             seq.serialize_element(&One(*x))?;
@@ -73,9 +70,7 @@ pub(super) mod list {
         seq.end()
     }
 
-    pub(in super::super) fn deserialize<'de, D: Deserializer<'de>>(
-        deserializer: D,
-    ) -> Result<Vec<f64>, D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<f64>, D::Error> {
         deserializer.deserialize_seq(List)
     }
 

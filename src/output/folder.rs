@@ -37,6 +37,7 @@ pub enum Job {
     Map,
     Atlas,
     Dynamics,
+    Design,
 }
 
 /// The coordinates a picture's axes are named by (`cond-x-z.png`).
@@ -58,6 +59,9 @@ pub const MAP_PICTURE_METRICS: [&str; 7] = [
 const MAP_CHECKPOINT: &str = ".hexamap-checkpoint.json";
 const MAP_SEGMENT_PREFIX: &str = ".map.h5.segment-";
 const MAP_SHARD_RECORD: &str = "shard.json";
+
+/// The design run's checkpoint (`run::design::CHECKPOINT`).
+const DESIGN_CHECKPOINT: &str = ".hexamap-design-checkpoint.json";
 
 /// The probe file a run writes to see that its folder can be written.
 const WRITE_TEST_PREFIX: &str = ".hexamap-write-test-";
@@ -124,6 +128,26 @@ impl Job {
                         | "atlas.h5"
                         | "atlas-report.html"
                 ) || is_picture(name, "atlas-", ".png")
+            }
+            Job::Design => {
+                matches!(
+                    name,
+                    "designs.csv"
+                        | "designs.h5"
+                        | "pareto.csv"
+                        | "best.toml"
+                        | "best-task.toml"
+                        | "best-workspace.toml"
+                        | "design-summary.json"
+                        | "design-study.toml"
+                        | "design-report.html"
+                        | DESIGN_CHECKPOINT
+                ) || name
+                    .strip_prefix("pareto-")
+                    .and_then(|rest| rest.strip_suffix(".toml"))
+                    .is_some_and(|n| n.len() >= 3 && n.bytes().all(|b| b.is_ascii_digit()))
+                    || (name.starts_with("design-")
+                        && (name.ends_with(".png") || name.ends_with(".svg")))
             }
             Job::Dynamics => matches!(
                 name,

@@ -3,6 +3,7 @@
 //! jobs of the commands of the same names; `summary` accumulates a map's summary.json.
 
 pub mod atlas;
+pub mod design;
 pub mod dynamics;
 pub mod map;
 pub mod motion;

@@ -2,9 +2,11 @@
 //! continue, the headline figures of a summary, the pictures written, the figures of the
 //! paper's Fig. 3.
 
+use crate::input::design_study::DesignStudy;
 use crate::input::study::Study;
 use crate::plot::defaults::RunPictures;
 use crate::plot::figure3::Figure3Data;
+use crate::run::design::{DesignEstimate, DesignOutcome, DesignProgress};
 use crate::run::map::{Estimate, MapJob, Shard, duration, fits, free_space, size};
 use serde_json::Value;
 use std::path::Path;
@@ -223,6 +225,124 @@ pub fn fig3(data: &Figure3Data) -> String {
         text += &format!("det_jx_n changes sign at s = {s:.3} mm (type II)\n");
     }
     text + &data.scale_text() + "\n"
+}
+
+/// "design NAME: 6 variables, maximise gci and workspace_mm under 4 constraints, nsga2,
+/// 40 a generation x 50 generations, task of 1,125 poses -> FOLDER".
+pub fn design_banner(study: &DesignStudy) -> String {
+    let per_row = study
+        .task
+        .orientations
+        .as_ref()
+        .map_or(1, |o| o.len() as u64);
+    let objectives: Vec<String> = study.objectives.iter().map(|o| o.describe()).collect();
+    let generations = crate::run::design::generations(study);
+    format!(
+        "design {}: {} variables, {} under {} constraints; {} ({} a generation x {} generations, seed {}); task of {} poses ({} sampler{}) -> {}",
+        study.name,
+        study.variables.len(),
+        objectives.join(" and "),
+        study.bounds.len() + study.relations.len(),
+        study.search.method.name(),
+        study.search.population,
+        generations,
+        study.search.seed,
+        study.task.sampler.len() * per_row,
+        study.task.sampler.kind(),
+        if per_row > 1 {
+            format!(", {per_row} orientations a position")
+        } else {
+            String::new()
+        },
+        study.folder.display()
+    )
+}
+
+/// "estimate: 2,000 designs at 25 ms each on 2 threads (from 4): about 50 s".
+pub fn design_estimate(study: &DesignStudy, estimate: &DesignEstimate) -> String {
+    let workspace = if study.workspace.is_some() {
+        " (with the regular workspace's bisection)"
+    } else {
+        ""
+    };
+    format!(
+        "estimate: {} designs at {:.1} ms each{workspace} on {} thread{} (timed on {} candidates of the first generation): about {}",
+        estimate.evaluations,
+        1e3 * estimate.sample_seconds / estimate.sample.max(1) as f64 * estimate.threads as f64,
+        estimate.threads,
+        if estimate.threads == 1 { "" } else { "s" },
+        estimate.sample,
+        duration(estimate.seconds)
+    )
+}
+
+/// "generation 3/50, best gci 0.41 (feasible), 37 % feasible" for the progress line.
+pub fn design_progress(study: &DesignStudy, at: &DesignProgress) -> String {
+    let best = match at.best {
+        Some((value, feasible)) => format!(
+            "best {} {value:.6} ({})",
+            study.objectives[0].quantity.name(),
+            if feasible {
+                "feasible"
+            } else {
+                "none feasible yet"
+            }
+        ),
+        None => "no design yet".into(),
+    };
+    format!(
+        "generation {}/{}, {best}, {:.0} % feasible",
+        at.generation,
+        at.generations,
+        100.0 * at.feasible as f64 / at.evaluations.max(1) as f64
+    )
+}
+
+/// How to go on after a stop.
+pub fn design_stopped(study: &Path, evaluated: usize) -> String {
+    format!(
+        "stopped after {evaluated} designs (the last whole generation is checkpointed): continue with `hexamap design {} --resume`",
+        study.display()
+    )
+}
+
+/// The best design's figures (and the front's size), one line each.
+pub fn design_headline(study: &DesignStudy, outcome: &DesignOutcome) -> String {
+    let mut text = String::new();
+    let quantities = crate::run::design::figures(study);
+    let feasible = outcome.records.iter().filter(|r| r.feasible()).count();
+    text.push_str(&format!(
+        "{} designs evaluated, {feasible} feasible\n",
+        outcome.records.len()
+    ));
+    if let Some(b) = outcome.best {
+        let r = &outcome.records[b];
+        let variables: Vec<String> = study
+            .variables
+            .iter()
+            .zip(&r.values)
+            .map(|(v, x)| format!("{} = {x}", v.name))
+            .collect();
+        let figures: Vec<String> = quantities
+            .iter()
+            .zip(&r.evaluation.figures)
+            .map(|(q, x)| format!("{} = {x}", q.name()))
+            .collect();
+        text.push_str(&format!(
+            "best: design {} (generation {}): {}\n      {}\n",
+            b + 1,
+            r.generation,
+            variables.join(", "),
+            figures.join(", ")
+        ));
+    }
+    if study.objectives.len() > 1 {
+        text.push_str(&format!(
+            "Pareto front: {} designs (pareto.csv, pareto-001.toml ...)\n",
+            outcome.pareto.len()
+        ));
+    }
+    text
 }
 
 #[cfg(test)]
