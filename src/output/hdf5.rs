@@ -174,9 +174,10 @@ pub fn write_table<R: ?Sized>(
             }
             Kind::Text { width: 24 } => text_dataset::<24>(&file, name, texts())?,
             Kind::Text { width: 32 } => text_dataset::<32>(&file, name, texts())?,
+            Kind::Text { width: 256 } => text_dataset::<256>(&file, name, texts())?,
             Kind::Text { width } => {
                 return Err(hdf5::Error::from(format!(
-                    "column {name}: text of {width} bytes is not supported (24 or 32)"
+                    "column {name}: text of {width} bytes is not supported (24, 32 or 256)"
                 )));
             }
         };

@@ -6,6 +6,7 @@ mod common;
 
 mod atlas;
 mod cli;
+mod design;
 mod dynamic_maps;
 mod dynamics;
 mod dynamics_study;

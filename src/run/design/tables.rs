@@ -32,8 +32,8 @@ pub struct Designs {
     pub pareto: Vec<bool>,
 }
 
-/// Bytes of `why` in HDF5.
-const WHY_WIDTH: usize = 200;
+/// Bytes of `why` in HDF5 (a longer reason is written empty there; the CSV has it all).
+const WHY_WIDTH: usize = 256;
 
 /// The units of a design variable, by its name's suffix.
 fn units_of_key(name: &str) -> &'static str {
