@@ -42,8 +42,11 @@ pub use ranking::{better, non_dominated};
 /// An integer variable is `step: Some(1.0)` with an integer `low`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variable {
+    /// The lowest value asked (finite).
     pub low: f64,
+    /// The highest value asked (finite, ≥ low).
     pub high: f64,
+    /// The grid spacing from `low` (positive), or None for a continuous variable.
     pub step: Option<f64>,
 }
 
@@ -52,8 +55,10 @@ pub struct Variable {
 /// violation as infinite. Non-finite values are written "NaN", "inf", "-inf" by serde.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Score {
+    /// The objective values, each minimised, as many as the search has objectives.
     #[serde(with = "serial::list")]
     pub objectives: Vec<f64>,
+    /// The total constraint violation: 0 when every constraint holds, else how far off.
     #[serde(with = "serial")]
     pub violation: f64,
 }
@@ -237,7 +242,7 @@ impl Search {
                 members.extend(asked);
                 let mut all = std::mem::take(&mut self.scores);
                 all.extend_from_slice(scores);
-                let kept = nsga2::survivors(&all, size);
+                let kept = nsga2::survivors(&members, &all, size);
                 self.population = kept.iter().map(|&i| members[i].clone()).collect();
                 self.scores = kept.iter().map(|&i| all[i].clone()).collect();
             }

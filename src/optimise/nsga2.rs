@@ -4,6 +4,7 @@
 //! elitist survival of the best half of parents plus offspring.
 
 use std::cmp::Ordering;
+use std::collections::BTreeSet;
 
 use super::Score;
 use super::Variable;
@@ -117,17 +118,24 @@ fn mutate(v: &Variable, x: f64, rng: &mut Rng) -> f64 {
     (x + delta * width).clamp(v.low, v.high)
 }
 
-/// Elitist survival: the indices of the `size` members of `scores` (parents then
-/// offspring) kept, front by front; the front that does not fit whole gives its least
-/// crowded members (ties by index). Ascending within each front.
-pub(super) fn survivors(scores: &[Score], size: usize) -> Vec<usize> {
+/// Elitist survival: the indices of the `size` members kept out of `members` (parents
+/// then offspring) and their `scores`, front by front; the front that does not fit whole
+/// gives its least crowded members (ties by index). A member equal to an earlier one is
+/// kept only when the distinct ones do not fill the population: copies (common with
+/// step variables, where children round back onto a parent) would otherwise crowd out
+/// the diversity the search lives on. Ascending within each front.
+pub(super) fn survivors(members: &[Vec<f64>], scores: &[Score], size: usize) -> Vec<usize> {
+    let mut seen = BTreeSet::new();
+    let (distinct, copies): (Vec<usize>, Vec<usize>) = (0..members.len())
+        .partition(|&i| seen.insert(members[i].iter().map(|v| v.to_bits()).collect::<Vec<u64>>()));
+    let chosen: Vec<Score> = distinct.iter().map(|&i| scores[i].clone()).collect();
     let mut kept = Vec::with_capacity(size);
-    for front in fronts(scores) {
+    for front in fronts(&chosen) {
         if kept.len() + front.len() <= size {
-            kept.extend(&front);
+            kept.extend(front.iter().map(|&k| distinct[k]));
             continue;
         }
-        let distance = crowding(scores, &front);
+        let distance = crowding(&chosen, &front);
         let mut order: Vec<usize> = (0..front.len()).collect();
         order.sort_by(|&a, &b| {
             distance[b]
@@ -136,11 +144,67 @@ pub(super) fn survivors(scores: &[Score], size: usize) -> Vec<usize> {
         });
         let mut rest: Vec<usize> = order[..size - kept.len()]
             .iter()
-            .map(|&k| front[k])
+            .map(|&k| distinct[front[k]])
             .collect();
         rest.sort_unstable();
         kept.extend(rest);
         break;
     }
+    let missing = size - kept.len();
+    kept.extend(copies.into_iter().take(missing));
     kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(f1: f64, f2: f64) -> Score {
+        Score {
+            objectives: vec![f1, f2],
+            violation: 0.0,
+        }
+    }
+
+    #[test]
+    fn survival_keeps_fronts_then_the_least_crowded_and_drops_copies_first() {
+        let members: Vec<Vec<f64>> = [0.0, 0.0, 1.0, 2.0, 3.0, 4.0]
+            .iter()
+            .map(|&x| vec![x])
+            .collect();
+        // 0 and 1 are the same point; 0, 2, 3, 4 a front where 2 and 3 sit close together
+        // (crowding 1.05 and 1.0); 5 dominated.
+        let scores = [
+            s(0.0, 4.0),
+            s(0.0, 4.0),
+            s(2.0, 2.0),
+            s(2.1, 1.9),
+            s(4.0, 0.0),
+            s(5.0, 5.0),
+        ];
+        assert_eq!(survivors(&members, &scores, 4), vec![0, 2, 3, 4]);
+        // The front 0, 2, 3, 4 does not fit in 3: 3 is the most crowded.
+        assert_eq!(survivors(&members, &scores, 3), vec![0, 2, 4]);
+        // Not enough distinct members: the copy comes last.
+        assert_eq!(survivors(&members, &scores, 6), vec![0, 2, 3, 4, 5, 1]);
+    }
+
+    #[test]
+    fn variation_stays_inside_the_bounds() {
+        let v = Variable {
+            low: -1.0,
+            high: 2.0,
+            step: None,
+        };
+        let mut rng = Rng::new(9);
+        for _ in 0..10_000 {
+            let (mut a, mut b) = (rng.between(-1.0, 2.0), rng.between(-1.0, 2.0));
+            crossover(&v, &mut a, &mut b, &mut rng);
+            let m = mutate(&v, a, &mut rng);
+            assert!(
+                [a, b, m].iter().all(|x| (-1.0..=2.0).contains(x)),
+                "{a} {b} {m}"
+            );
+        }
+    }
 }

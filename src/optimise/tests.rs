@@ -123,8 +123,8 @@ fn feasibility_rules_find_the_g06_optimum() {
 #[test]
 fn both_methods_meet_a_linear_constraint() {
     // min x² + y² subject to x + y ≥ 1: (0.5, 0.5), f = 0.5. 30 members, 150 generations
-    // (4500 evaluations). DE gets within 1e-8; NSGA-II with one objective stalls 0.7e-2 to
-    // 2.5e-2 away (seeds 0–7): on the line, a one-variable mutation cannot improve, and
+    // (4500 evaluations). DE gets within 1e-8; NSGA-II with one objective stalls 0.4e-2 to
+    // 3.3e-2 away (seeds 1–7): on the line, a one-variable mutation cannot improve, and
     // the (μ+λ) truncation collapses the population. Use DE for one objective.
     let f = |x: &[f64]| Score {
         objectives: vec![x[0] * x[0] + x[1] * x[1]],
@@ -221,7 +221,7 @@ fn generational_distance(front: &[(Vec<f64>, Score)]) -> f64 {
 
 #[test]
 fn nsga2_converges_to_the_zdt1_front_and_spreads_over_it() {
-    // 100 members, 200 generations (20 000 evaluations). Seeds 0–7: distance 0.0018 to
+    // 100 members, 200 generations (20 000 evaluations). Seeds 0–7: distance 0.0019 to
     // 0.0028, f1 from below 1e-4 to above 0.997, all 100 members on the front.
     let mut search = Search::new(Method::Nsga2, free(0.0, 1.0, 30), 2, 100, 7, None).unwrap();
     run(&mut search, 200, zdt1);
@@ -236,6 +236,61 @@ fn nsga2_converges_to_the_zdt1_front_and_spreads_over_it() {
     assert!(gd < 0.01, "generational distance {gd}");
     assert!(low < 0.1 && high > 0.9, "f1 spans [{low}, {high}]");
     assert!(front.len() >= 50, "{} points on the front", front.len());
+}
+
+/// CONSTR (Deb 2001): minimise x1 and (1 + x2)/x1 subject to x2 + 9·x1 ≥ 6 and
+/// 9·x1 − x2 ≥ 1, on [0.1, 1] × [0, 5]. The front is f2 = 7/f1 − 9 for f1 in [7/18, 2/3]
+/// (the first constraint active) and f2 = 1/f1 for f1 in [2/3, 1] (x2 = 0).
+fn constr(x: &[f64]) -> Score {
+    let g1 = 6.0 - x[1] - 9.0 * x[0];
+    let g2 = 1.0 + x[1] - 9.0 * x[0];
+    Score {
+        objectives: vec![x[0], (1.0 + x[1]) / x[0]],
+        violation: g1.max(0.0) + g2.max(0.0),
+    }
+}
+
+#[test]
+fn nsga2_finds_the_constrained_front_of_constr() {
+    // 60 members, 100 generations (6000 evaluations). Seeds 0–7: mean distance to the
+    // true front 0.0015 to 0.0026, f1 from 0.391–0.397 (the least feasible is 0.389) to
+    // 1.0, every member of the front feasible.
+    let variables = vec![
+        Variable {
+            low: 0.1,
+            high: 1.0,
+            step: None,
+        },
+        Variable {
+            low: 0.0,
+            high: 5.0,
+            step: None,
+        },
+    ];
+    let mut search = Search::new(Method::Nsga2, variables, 2, 60, 8, None).unwrap();
+    run(&mut search, 100, constr);
+    let front = search.front();
+    assert!(front.iter().all(|(_, s)| s.violation == 0.0));
+    let truth: Vec<(f64, f64)> = (0..=60_000)
+        .map(|k| {
+            let f1 = 7.0 / 18.0 + (1.0 - 7.0 / 18.0) * k as f64 / 60_000.0;
+            (f1, (7.0 / f1 - 9.0).max(1.0 / f1))
+        })
+        .collect();
+    let distance = |s: &Score| {
+        let (a, b) = (s.objectives[0], s.objectives[1]);
+        truth
+            .iter()
+            .map(|(t1, t2)| ((a - t1).powi(2) + (b - t2).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mean = front.iter().map(|(_, s)| distance(s)).sum::<f64>() / front.len() as f64;
+    let f1 = front.iter().map(|(_, s)| s.objectives[0]);
+    let (low, high) = f1.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    assert!(mean < 0.01, "mean distance {mean}");
+    assert!(low < 0.41 && high > 0.99, "f1 spans [{low}, {high}]");
 }
 
 /// A problem whose infeasible candidates carry NaN and ±∞ objectives: the minimum of
