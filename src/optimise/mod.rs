@@ -14,11 +14,10 @@
 //!
 //! **Determinism.** A run is a pure function of its inputs and seed: the random numbers
 //! come from our own xoshiro256** ([`rng`]), orders are ties-by-index, no hash maps, and
-//! sums run in a fixed order. The whole state is serde, so a search saved between
-//! generations (or between ask and tell) and read back continues bitwise as if never
-//! stopped. The NSGA-II operators call `f64::powf` (the platform's libm), so bitwise
-//! equality across operating systems or libm versions is not promised for that method;
-//! on one platform it is.
+//! sums run in a fixed order, and the arithmetic is IEEE-exact operations only (+ − × ÷
+//! and square roots, no libm), so a seed gives the same run on every platform and build.
+//! The whole state is serde, so a search saved between generations (or between ask and
+//! tell) and read back continues bitwise as if never stopped.
 //!
 //! Hand-written rather than a crate: none of cmaes, argmin or moors offers ask/tell with
 //! a serde state and a generator whose values are fixed across versions (see

@@ -2,6 +2,11 @@
 //! binary tournaments on (rank, crowding), simulated binary crossover and polynomial
 //! mutation in their bounded forms (Deb and Agrawal 1995; Deb and Goyal 1996), and the
 //! elitist survival of the best half of parents plus offspring.
+//!
+//! Both distribution indices are 15 (η + 1 = 16), so the operators' powers x¹⁶ and x^(1/16)
+//! are four squarings and four square roots: only IEEE-exact operations, no libm `pow`,
+//! whose last bit may vary across platforms and Rust versions. A seed thus gives the same
+//! run everywhere. (η_m = 15 rather than the usual 20 spreads mutations a little wider.)
 
 use std::cmp::Ordering;
 use std::collections::BTreeSet;
@@ -11,10 +16,6 @@ use super::Variable;
 use super::ranking::{crowding, fronts, rank_and_crowding};
 use super::rng::Rng;
 
-/// Distribution index of the crossover: larger keeps children nearer their parents.
-const ETA_CROSSOVER: f64 = 15.0;
-/// Distribution index of the mutation.
-const ETA_MUTATION: f64 = 20.0;
 /// Probability that a pair of parents is crossed at all.
 const P_CROSSOVER: f64 = 0.9;
 /// Probability that a crossed pair exchanges a given variable.
@@ -65,15 +66,27 @@ pub(super) fn offspring(
     children
 }
 
+/// x^(η + 1) = x¹⁶ for the distribution index η = 15 of both operators.
+fn power(x: f64) -> f64 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    x8 * x8
+}
+
+/// x^(1/(η + 1)) = x^(1/16), for x ≥ 0.
+fn root(x: f64) -> f64 {
+    x.sqrt().sqrt().sqrt().sqrt()
+}
+
 /// The spread factor β_q of bounded SBX for a uniform draw `u`, where `beta` measures
 /// the room between the nearer parent and its bound in units of half the parents' gap.
 fn spread(beta: f64, u: f64) -> f64 {
-    let power = 1.0 / (ETA_CROSSOVER + 1.0);
-    let alpha = 2.0 - beta.powf(-(ETA_CROSSOVER + 1.0));
+    let alpha = 2.0 - 1.0 / power(beta);
     if u <= 1.0 / alpha {
-        (u * alpha).powf(power)
+        root(u * alpha)
     } else {
-        (1.0 / (2.0 - u * alpha)).powf(power)
+        root(1.0 / (2.0 - u * alpha))
     }
 }
 
@@ -104,16 +117,13 @@ fn mutate(v: &Variable, x: f64, rng: &mut Rng) -> f64 {
     if width <= 0.0 {
         return x;
     }
-    let power = 1.0 / (ETA_MUTATION + 1.0);
     let u = rng.unit();
     let delta = if u < 0.5 {
         let room = 1.0 - (x - v.low) / width;
-        let base = 2.0 * u + (1.0 - 2.0 * u) * room.powf(ETA_MUTATION + 1.0);
-        base.powf(power) - 1.0
+        root(2.0 * u + (1.0 - 2.0 * u) * power(room)) - 1.0
     } else {
         let room = 1.0 - (v.high - x) / width;
-        let base = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * room.powf(ETA_MUTATION + 1.0);
-        1.0 - base.powf(power)
+        1.0 - root(2.0 * (1.0 - u) + 2.0 * (u - 0.5) * power(room))
     };
     (x + delta * width).clamp(v.low, v.high)
 }
@@ -187,6 +197,14 @@ mod tests {
         assert_eq!(survivors(&members, &scores, 3), vec![0, 2, 4]);
         // Not enough distinct members: the copy comes last.
         assert_eq!(survivors(&members, &scores, 6), vec![0, 2, 3, 4, 5, 1]);
+    }
+
+    #[test]
+    fn powers_are_the_sixteenth() {
+        assert_eq!(power(2.0), 65536.0);
+        assert_eq!(root(65536.0), 2.0);
+        assert!((root(0.3) - 0.3f64.powf(1.0 / 16.0)).abs() < 1e-15);
+        assert_eq!(1.0 / power(1e300), 0.0);
     }
 
     #[test]

@@ -123,8 +123,8 @@ fn feasibility_rules_find_the_g06_optimum() {
 #[test]
 fn both_methods_meet_a_linear_constraint() {
     // min x² + y² subject to x + y ≥ 1: (0.5, 0.5), f = 0.5. 30 members, 150 generations
-    // (4500 evaluations). DE gets within 1e-8; NSGA-II with one objective stalls 0.4e-2 to
-    // 3.3e-2 away (seeds 1–7): on the line, a one-variable mutation cannot improve, and
+    // (4500 evaluations). DE gets within 1e-8; NSGA-II with one objective stalls 0.5e-3 to
+    // 3.7e-2 away (seeds 0–7): on the line, a one-variable mutation cannot improve, and
     // the (μ+λ) truncation collapses the population. Use DE for one objective.
     let f = |x: &[f64]| Score {
         objectives: vec![x[0] * x[0] + x[1] * x[1]],
@@ -221,8 +221,8 @@ fn generational_distance(front: &[(Vec<f64>, Score)]) -> f64 {
 
 #[test]
 fn nsga2_converges_to_the_zdt1_front_and_spreads_over_it() {
-    // 100 members, 200 generations (20 000 evaluations). Seeds 0–7: distance 0.0019 to
-    // 0.0028, f1 from below 1e-4 to above 0.997, all 100 members on the front.
+    // 100 members, 200 generations (20 000 evaluations). Seeds 0–7: distance 0.0018 to
+    // 0.0022, f1 from below 1e-4 to above 0.999, all 100 members on the front.
     let mut search = Search::new(Method::Nsga2, free(0.0, 1.0, 30), 2, 100, 7, None).unwrap();
     run(&mut search, 200, zdt1);
     let front = search.front();
@@ -253,7 +253,7 @@ fn constr(x: &[f64]) -> Score {
 #[test]
 fn nsga2_finds_the_constrained_front_of_constr() {
     // 60 members, 100 generations (6000 evaluations). Seeds 0–7: mean distance to the
-    // true front 0.0015 to 0.0026, f1 from 0.391–0.397 (the least feasible is 0.389) to
+    // true front 0.0013 to 0.0027, f1 from 0.390–0.402 (the least feasible is 0.389) to
     // 1.0, every member of the front feasible.
     let variables = vec![
         Variable {
@@ -551,4 +551,33 @@ fn new_refuses_what_cannot_be_searched() {
         2
     ];
     assert!(Search::new(Method::Evolution, fixed, 1, 4, 0, None).is_ok());
+}
+
+/// FNV-1a over the bits of every asked value: a fingerprint of a whole run.
+fn fingerprint(history: &[Vec<Vec<f64>>]) -> u64 {
+    bits(history)
+        .iter()
+        .flat_map(|b| b.to_le_bytes())
+        .fold(0xcbf2_9ce4_8422_2325, |h, byte| {
+            (h ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+}
+
+#[test]
+fn a_seed_gives_the_same_run_on_later_builds() {
+    // Pinned runs: a shipped design study must find the same designs on every later
+    // build. A change here changes every study's results: say so in the CHANGELOG.
+    let first = awkward_search(Method::Evolution, 42).ask();
+    assert_eq!(first[0], vec![0.0, 0.0, 0.5]);
+    assert_eq!(
+        first[1],
+        vec![-1.5994878512355961, -0.12650012757429208, 0.75]
+    );
+    for (method, expected) in [
+        (Method::Evolution, 0x895b_1e8d_b12c_f35f),
+        (Method::Nsga2, 0x05db_736d_5c2e_e7f4),
+    ] {
+        let history = run(&mut awkward_search(method, 42), 20, awkward_score(method));
+        assert_eq!(fingerprint(&history), expected, "{method}");
+    }
 }
