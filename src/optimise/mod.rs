@@ -9,11 +9,11 @@
 //!
 //! | method | objectives | algorithm |
 //! | --- | --- | --- |
-//! | [`Method::Evolution`] | one | DE/current-to-pbest/1/bin, dithered F, Deb's rules ([`evolution`]) |
-//! | [`Method::Nsga2`] | one or more | NSGA-II: constrained domination, crowding, SBX, polynomial mutation ([`nsga2`]) |
+//! | [`Method::Evolution`] | one | DE/current-to-pbest/1/bin, dithered F, Deb's rules (evolution.rs) |
+//! | [`Method::Nsga2`] | one or more | NSGA-II: constrained domination, crowding, SBX, polynomial mutation (nsga2.rs) |
 //!
 //! **Determinism.** A run is a pure function of its inputs and seed: the random numbers
-//! come from our own xoshiro256** ([`rng`]), orders are ties-by-index, no hash maps, and
+//! come from our own xoshiro256** (rng.rs), orders are ties-by-index, no hash maps, and
 //! sums run in a fixed order, and the arithmetic is IEEE-exact operations only (+ − × ÷
 //! and square roots, no libm), so a seed gives the same run on every platform and build.
 //! The whole state is serde, so a search saved between generations (or between ask and
@@ -125,7 +125,8 @@ pub enum OptimiseError {
 
 /// A search's whole state: what `tell` needs to go on, and nothing derived from outside.
 /// Serialise it between generations (serde_json with `float_roundtrip`) to resume
-/// bitwise.
+/// bitwise. Its field names are a checkpoint format: renaming one breaks older
+/// checkpoints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Search {
     method: Method,
@@ -246,6 +247,22 @@ impl Search {
                 self.scores = kept.iter().map(|&i| all[i].clone()).collect();
             }
         }
+    }
+
+    /// The method, variables and objective count the search was made with: compare them
+    /// with the study's before resuming a saved search.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// See [`method`](Self::method).
+    pub fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    /// See [`method`](Self::method).
+    pub fn objectives(&self) -> usize {
+        self.objectives
     }
 
     /// Completed generations: the number of tells (the first generation counts).

@@ -344,15 +344,15 @@ fn awkward_search(method: Method, seed: u64) -> Search {
         },
     ];
     let objectives = if method == Method::Nsga2 { 2 } else { 1 };
-    let awkward1 = Search::new(
+    Search::new(
         method,
         variables,
         objectives,
         12,
         seed,
         Some(vec![0.0, 0.0, 0.5]),
-    );
-    awkward1.unwrap()
+    )
+    .unwrap()
 }
 
 fn awkward_score(method: Method) -> impl Fn(&[f64]) -> Score {
@@ -407,6 +407,11 @@ fn a_search_read_back_from_json_goes_on_bitwise() {
         assert_eq!(bits(&history), bits(&whole), "{method}");
         assert_eq!(resumed.best(), straight.best(), "{method}");
         assert_eq!(resumed.evaluations(), straight.evaluations());
+        assert_eq!(resumed.generation(), 40);
+        assert_eq!(
+            (resumed.method(), resumed.variables()),
+            (method, straight.variables())
+        );
         let (x, score) = straight.best().unwrap();
         assert_eq!(score.violation, 0.0, "{method}: {x:?}");
     }
