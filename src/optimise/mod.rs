@@ -9,16 +9,15 @@
 //!
 //! | method | objectives | algorithm |
 //! | --- | --- | --- |
-//! | [`Method::Evolution`] | one | DE/current-to-pbest/1/bin, dithered F, Deb's rules ([`evolution`]) |
-//! | [`Method::Nsga2`] | one or more | NSGA-II: constrained domination, crowding, SBX, polynomial mutation ([`nsga2`]) |
+//! | [`Method::Evolution`] | one | DE/current-to-pbest/1/bin, dithered F, Deb's rules (evolution.rs) |
+//! | [`Method::Nsga2`] | one or more | NSGA-II: constrained domination, crowding, SBX, polynomial mutation (nsga2.rs) |
 //!
 //! **Determinism.** A run is a pure function of its inputs and seed: the random numbers
-//! come from our own xoshiro256** ([`rng`]), orders are ties-by-index, no hash maps, and
-//! sums run in a fixed order. The whole state is serde, so a search saved between
-//! generations (or between ask and tell) and read back continues bitwise as if never
-//! stopped. The NSGA-II operators call `f64::powf` (the platform's libm), so bitwise
-//! equality across operating systems or libm versions is not promised for that method;
-//! on one platform it is.
+//! come from our own xoshiro256** (rng.rs), orders are ties-by-index, no hash maps, and
+//! sums run in a fixed order, and the arithmetic is IEEE-exact operations only (+ − × ÷
+//! and square roots, no libm), so a seed gives the same run on every platform and build.
+//! The whole state is serde, so a search saved between generations (or between ask and
+//! tell) and read back continues bitwise as if never stopped.
 //!
 //! Hand-written rather than a crate: none of cmaes, argmin or moors offers ask/tell with
 //! a serde state and a generator whose values are fixed across versions (see
@@ -42,8 +41,11 @@ pub use ranking::{better, non_dominated};
 /// An integer variable is `step: Some(1.0)` with an integer `low`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variable {
+    /// The lowest value asked (finite).
     pub low: f64,
+    /// The highest value asked (finite, ≥ low).
     pub high: f64,
+    /// The grid spacing from `low` (positive), or None for a continuous variable.
     pub step: Option<f64>,
 }
 
@@ -52,8 +54,10 @@ pub struct Variable {
 /// violation as infinite. Non-finite values are written "NaN", "inf", "-inf" by serde.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Score {
+    /// The objective values, each minimised, as many as the search has objectives.
     #[serde(with = "serial::list")]
     pub objectives: Vec<f64>,
+    /// The total constraint violation: 0 when every constraint holds, else how far off.
     #[serde(with = "serial")]
     pub violation: f64,
 }
@@ -121,7 +125,8 @@ pub enum OptimiseError {
 
 /// A search's whole state: what `tell` needs to go on, and nothing derived from outside.
 /// Serialise it between generations (serde_json with `float_roundtrip`) to resume
-/// bitwise.
+/// bitwise. Its field names are a checkpoint format: renaming one breaks older
+/// checkpoints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Search {
     method: Method,
@@ -237,11 +242,27 @@ impl Search {
                 members.extend(asked);
                 let mut all = std::mem::take(&mut self.scores);
                 all.extend_from_slice(scores);
-                let kept = nsga2::survivors(&all, size);
+                let kept = nsga2::survivors(&members, &all, size);
                 self.population = kept.iter().map(|&i| members[i].clone()).collect();
                 self.scores = kept.iter().map(|&i| all[i].clone()).collect();
             }
         }
+    }
+
+    /// The method, variables and objective count the search was made with: compare them
+    /// with the study's before resuming a saved search.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// See [`method`](Self::method).
+    pub fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    /// See [`method`](Self::method).
+    pub fn objectives(&self) -> usize {
+        self.objectives
     }
 
     /// Completed generations: the number of tells (the first generation counts).

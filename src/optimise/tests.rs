@@ -123,8 +123,8 @@ fn feasibility_rules_find_the_g06_optimum() {
 #[test]
 fn both_methods_meet_a_linear_constraint() {
     // min x² + y² subject to x + y ≥ 1: (0.5, 0.5), f = 0.5. 30 members, 150 generations
-    // (4500 evaluations). DE gets within 1e-8; NSGA-II with one objective stalls 0.7e-2 to
-    // 2.5e-2 away (seeds 0–7): on the line, a one-variable mutation cannot improve, and
+    // (4500 evaluations). DE gets within 1e-8; NSGA-II with one objective stalls 0.5e-3 to
+    // 3.7e-2 away (seeds 0–7): on the line, a one-variable mutation cannot improve, and
     // the (μ+λ) truncation collapses the population. Use DE for one objective.
     let f = |x: &[f64]| Score {
         objectives: vec![x[0] * x[0] + x[1] * x[1]],
@@ -222,7 +222,7 @@ fn generational_distance(front: &[(Vec<f64>, Score)]) -> f64 {
 #[test]
 fn nsga2_converges_to_the_zdt1_front_and_spreads_over_it() {
     // 100 members, 200 generations (20 000 evaluations). Seeds 0–7: distance 0.0018 to
-    // 0.0028, f1 from below 1e-4 to above 0.997, all 100 members on the front.
+    // 0.0022, f1 from below 1e-4 to above 0.999, all 100 members on the front.
     let mut search = Search::new(Method::Nsga2, free(0.0, 1.0, 30), 2, 100, 7, None).unwrap();
     run(&mut search, 200, zdt1);
     let front = search.front();
@@ -236,6 +236,61 @@ fn nsga2_converges_to_the_zdt1_front_and_spreads_over_it() {
     assert!(gd < 0.01, "generational distance {gd}");
     assert!(low < 0.1 && high > 0.9, "f1 spans [{low}, {high}]");
     assert!(front.len() >= 50, "{} points on the front", front.len());
+}
+
+/// CONSTR (Deb 2001): minimise x1 and (1 + x2)/x1 subject to x2 + 9·x1 ≥ 6 and
+/// 9·x1 − x2 ≥ 1, on [0.1, 1] × [0, 5]. The front is f2 = 7/f1 − 9 for f1 in [7/18, 2/3]
+/// (the first constraint active) and f2 = 1/f1 for f1 in [2/3, 1] (x2 = 0).
+fn constr(x: &[f64]) -> Score {
+    let g1 = 6.0 - x[1] - 9.0 * x[0];
+    let g2 = 1.0 + x[1] - 9.0 * x[0];
+    Score {
+        objectives: vec![x[0], (1.0 + x[1]) / x[0]],
+        violation: g1.max(0.0) + g2.max(0.0),
+    }
+}
+
+#[test]
+fn nsga2_finds_the_constrained_front_of_constr() {
+    // 60 members, 100 generations (6000 evaluations). Seeds 0–7: mean distance to the
+    // true front 0.0013 to 0.0027, f1 from 0.390–0.402 (the least feasible is 0.389) to
+    // 1.0, every member of the front feasible.
+    let variables = vec![
+        Variable {
+            low: 0.1,
+            high: 1.0,
+            step: None,
+        },
+        Variable {
+            low: 0.0,
+            high: 5.0,
+            step: None,
+        },
+    ];
+    let mut search = Search::new(Method::Nsga2, variables, 2, 60, 8, None).unwrap();
+    run(&mut search, 100, constr);
+    let front = search.front();
+    assert!(front.iter().all(|(_, s)| s.violation == 0.0));
+    let truth: Vec<(f64, f64)> = (0..=60_000)
+        .map(|k| {
+            let f1 = 7.0 / 18.0 + (1.0 - 7.0 / 18.0) * k as f64 / 60_000.0;
+            (f1, (7.0 / f1 - 9.0).max(1.0 / f1))
+        })
+        .collect();
+    let distance = |s: &Score| {
+        let (a, b) = (s.objectives[0], s.objectives[1]);
+        truth
+            .iter()
+            .map(|(t1, t2)| ((a - t1).powi(2) + (b - t2).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mean = front.iter().map(|(_, s)| distance(s)).sum::<f64>() / front.len() as f64;
+    let f1 = front.iter().map(|(_, s)| s.objectives[0]);
+    let (low, high) = f1.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    assert!(mean < 0.01, "mean distance {mean}");
+    assert!(low < 0.41 && high > 0.99, "f1 spans [{low}, {high}]");
 }
 
 /// A problem whose infeasible candidates carry NaN and ±∞ objectives: the minimum of
@@ -289,15 +344,15 @@ fn awkward_search(method: Method, seed: u64) -> Search {
         },
     ];
     let objectives = if method == Method::Nsga2 { 2 } else { 1 };
-    let awkward1 = Search::new(
+    Search::new(
         method,
         variables,
         objectives,
         12,
         seed,
         Some(vec![0.0, 0.0, 0.5]),
-    );
-    awkward1.unwrap()
+    )
+    .unwrap()
 }
 
 fn awkward_score(method: Method) -> impl Fn(&[f64]) -> Score {
@@ -352,6 +407,11 @@ fn a_search_read_back_from_json_goes_on_bitwise() {
         assert_eq!(bits(&history), bits(&whole), "{method}");
         assert_eq!(resumed.best(), straight.best(), "{method}");
         assert_eq!(resumed.evaluations(), straight.evaluations());
+        assert_eq!(resumed.generation(), 40);
+        assert_eq!(
+            (resumed.method(), resumed.variables()),
+            (method, straight.variables())
+        );
         let (x, score) = straight.best().unwrap();
         assert_eq!(score.violation, 0.0, "{method}: {x:?}");
     }
@@ -496,4 +556,33 @@ fn new_refuses_what_cannot_be_searched() {
         2
     ];
     assert!(Search::new(Method::Evolution, fixed, 1, 4, 0, None).is_ok());
+}
+
+/// FNV-1a over the bits of every asked value: a fingerprint of a whole run.
+fn fingerprint(history: &[Vec<Vec<f64>>]) -> u64 {
+    bits(history)
+        .iter()
+        .flat_map(|b| b.to_le_bytes())
+        .fold(0xcbf2_9ce4_8422_2325, |h, byte| {
+            (h ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+}
+
+#[test]
+fn a_seed_gives_the_same_run_on_later_builds() {
+    // Pinned runs: a shipped design study must find the same designs on every later
+    // build. A change here changes every study's results: say so in the CHANGELOG.
+    let first = awkward_search(Method::Evolution, 42).ask();
+    assert_eq!(first[0], vec![0.0, 0.0, 0.5]);
+    assert_eq!(
+        first[1],
+        vec![-1.5994878512355961, -0.12650012757429208, 0.75]
+    );
+    for (method, expected) in [
+        (Method::Evolution, 0x895b_1e8d_b12c_f35f),
+        (Method::Nsga2, 0x05db_736d_5c2e_e7f4),
+    ] {
+        let history = run(&mut awkward_search(method, 42), 20, awkward_score(method));
+        assert_eq!(fingerprint(&history), expected, "{method}");
+    }
 }
