@@ -120,11 +120,23 @@ pub fn push_rows<R: ?Sized>(
                 CellFormat::Count if !v.is_nan() => {
                     out.extend_from_slice((v as u64).to_string().as_bytes())
                 }
-                CellFormat::Text => out.extend_from_slice(table.text(rows, i, j).as_bytes()),
+                CellFormat::Text => push_text(out, &table.text(rows, i, j)),
                 _ => {}
             }
         }
         out.push(b'\n');
+    }
+}
+
+/// A text cell as RFC 4180 has it: as is, or quoted (with its quotes doubled) when it
+/// holds a comma, a quote or a line break, so that a spreadsheet reads one cell.
+fn push_text(out: &mut Vec<u8>, text: &str) {
+    if text.contains([',', '"', '\n', '\r']) {
+        out.push(b'"');
+        out.extend_from_slice(text.replace('"', "\"\"").as_bytes());
+        out.push(b'"');
+    } else {
+        out.extend_from_slice(text.as_bytes());
     }
 }
 

@@ -233,7 +233,7 @@ fn the_best_design_mapped_by_hexamap_map_gives_its_figures_exactly() {
     }
     // designs.h5 holds designs.csv's columns (h5py, an independent reader).
     let h5 = crate::common::python_json(
-        "import h5py, json, sys\nf = h5py.File(sys.argv[1])\nprint(json.dumps({k: f[k][()].tolist() for k in ['design', 'gci', 'feasible']}))",
+        "import h5py, json, sys\nf = h5py.File(sys.argv[1])\nprint(json.dumps({k: [None if x != x else x for x in f[k][()].tolist()] for k in ['design', 'gci', 'feasible']}))",
         &[out.join("designs.h5")],
     );
     let rows = read_csv(&out.join("designs.csv"));
