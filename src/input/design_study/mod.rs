@@ -215,44 +215,7 @@ impl DesignStudy {
         study.start = study.check_variables()?;
         study.relations = variables::relations(&file.constraints.relations, &study.variables)?;
         let has_workspace = study.workspace.is_some();
-        let all = |quantity| Bound {
-            quantity,
-            at_most: None,
-            at_least: Some(1.0),
-        };
-        if file.constraints.reachable.unwrap_or(true) {
-            study.bounds.push(all(Quantity::ReachableShare));
-        }
-        for band in criteria::band_kinds(&file.constraints.in_band.clone().unwrap_or_default())? {
-            study.bounds.push(all(Quantity::InBandShare(band)));
-        }
-        for (k, b) in file.constraints.bounds.iter().enumerate() {
-            let key = format!("constraints.bounds[{}]", k + 1);
-            let quantity =
-                criteria::quantity(&b.of, &format!("{key}.of"), &study.task, has_workspace)?;
-            if b.at_most.is_none() == b.at_least.is_none() {
-                return Err(KeyError::at(
-                    key.clone(),
-                    format!(
-                        "`{key}` (of \"{}\") needs one of `at_most` and `at_least`",
-                        b.of
-                    ),
-                ));
-            }
-            if let Some(v) = b.at_most.or(b.at_least)
-                && !v.is_finite()
-            {
-                return Err(KeyError::at(
-                    key.clone(),
-                    format!("`{key}`: the bound {v} is not a finite number"),
-                ));
-            }
-            study.bounds.push(Bound {
-                quantity,
-                at_most: b.at_most,
-                at_least: b.at_least,
-            });
-        }
+        study.bounds = bounds(&file.constraints, &study.task, has_workspace)?;
         study.objectives = objectives(&file.objectives, &study.task, has_workspace)?;
         study.search = search(&file.search, study.objectives.len(), study.variables.len())?;
         Ok(study)
@@ -555,6 +518,54 @@ fn workspace(section: &WorkspaceSection) -> Result<Workspace, KeyError> {
         points: points as usize,
         tolerance_mm,
     })
+}
+
+/// `[constraints]` as bounds: `reachable` (an `at_least = 1` on `reachable_share`),
+/// `in_band` (on `in_band_share`, ...), then `bounds` in the file's order.
+fn bounds(
+    constraints: &sections::ConstraintsSection,
+    task: &Study,
+    has_workspace: bool,
+) -> Result<Vec<Bound>, KeyError> {
+    let mut out = Vec::new();
+    let all = |quantity| Bound {
+        quantity,
+        at_most: None,
+        at_least: Some(1.0),
+    };
+    if constraints.reachable.unwrap_or(true) {
+        out.push(all(Quantity::ReachableShare));
+    }
+    for band in criteria::band_kinds(&constraints.in_band.clone().unwrap_or_default())? {
+        out.push(all(Quantity::InBandShare(band)));
+    }
+    for (k, b) in constraints.bounds.iter().enumerate() {
+        let key = format!("constraints.bounds[{}]", k + 1);
+        let quantity = criteria::quantity(&b.of, &format!("{key}.of"), task, has_workspace)?;
+        if b.at_most.is_none() == b.at_least.is_none() {
+            return Err(KeyError::at(
+                key.clone(),
+                format!(
+                    "`{key}` (of \"{}\") needs one of `at_most` and `at_least`",
+                    b.of
+                ),
+            ));
+        }
+        if let Some(v) = b.at_most.or(b.at_least)
+            && !v.is_finite()
+        {
+            return Err(KeyError::at(
+                key.clone(),
+                format!("`{key}`: the bound {v} is not a finite number"),
+            ));
+        }
+        out.push(Bound {
+            quantity,
+            at_most: b.at_most,
+            at_least: b.at_least,
+        });
+    }
+    Ok(out)
 }
 
 fn objectives(

@@ -33,6 +33,9 @@ pub struct Evaluation {
     pub violation: f64,
     /// Why it was not evaluated (a relation, the robot file's refusal); empty when it was.
     pub why: String,
+    /// Poses evaluated for it: its task map's and its regular workspace's.
+    #[serde(default)]
+    pub poses: u64,
 }
 
 /// The quantities a design study reports of every candidate, in designs.csv's order:
@@ -58,6 +61,7 @@ pub fn evaluate(study: &DesignStudy, quantities: &[Quantity], values: &[f64]) ->
         figures: vec![f64::NAN; quantities.len()],
         violation,
         why,
+        poses: 0,
     };
     let broken: Vec<_> = study
         .relations
@@ -78,9 +82,12 @@ pub fn evaluate(study: &DesignStudy, quantities: &[Quantity], values: &[f64]) ->
     };
     let columns = columns_of(quantities.iter());
     let on_task = MapFigures::of(&task, &columns);
-    let workspace_side = quantities
-        .contains(&Quantity::WorkspaceMm)
-        .then(|| workspace_side(study, values));
+    let mut poses = on_task.poses;
+    let workspace_side = quantities.contains(&Quantity::WorkspaceMm).then(|| {
+        let (side, cube_poses) = workspace_side(study, values);
+        poses += cube_poses;
+        side
+    });
     let figures: Vec<f64> = quantities
         .iter()
         .map(|q| match q {
@@ -105,6 +112,7 @@ pub fn evaluate(study: &DesignStudy, quantities: &[Quantity], values: &[f64]) ->
         figures,
         violation,
         why: String::new(),
+        poses,
     }
 }
 
@@ -144,6 +152,8 @@ fn columns_of<'a>(quantities: impl Iterator<Item = &'a Quantity>) -> Vec<String>
 /// columns the study reads.
 struct MapFigures {
     summary: Summary,
+    /// Poses evaluated (rows × orientations of a reduced map).
+    poses: u64,
     /// Per column of `columns`: (min, max, sum, count) over the rows that have a value.
     columns: Vec<(f64, f64, f64, u64)>,
 }
@@ -205,7 +215,9 @@ impl MapFigures {
                 }
             }
         }
+        let per_row = study.orientations.as_ref().map_or(1, |o| o.len() as u64);
         MapFigures {
+            poses: summary.rows() * per_row,
             summary,
             columns: folds,
         }
@@ -247,17 +259,22 @@ impl MapFigures {
 
 /// The side of the largest cube, centred on the z axis at the design's height, whose
 /// grid meets every pose constraint of the study (mm): the largest side the bisection
-/// found to meet them, 0 when none did. The bisection assumes that a cube that fails
-/// has larger ones failing too.
-pub fn workspace_side(study: &DesignStudy, values: &[f64]) -> f64 {
+/// found to meet them, 0 when none did; and the poses evaluated for it. The bisection
+/// assumes that a cube that fails has larger ones failing too.
+pub fn workspace_side(study: &DesignStudy, values: &[f64]) -> (f64, u64) {
     let workspace = study.workspace.expect("a study with a [workspace]");
     let columns = columns_of(study.bounds.iter().map(|b| &b.quantity));
-    let meets = |side: f64| match study.workspace_study(values, side) {
-        Ok(cube) => MapFigures::of(&cube, &columns).meets(study, &columns),
+    let mut poses = 0;
+    let mut meets = |side: f64| match study.workspace_study(values, side) {
+        Ok(cube) => {
+            let figures = MapFigures::of(&cube, &columns);
+            poses += figures.poses;
+            figures.meets(study, &columns)
+        }
         Err(_) => false,
     };
     if meets(workspace.max_mm) {
-        return workspace.max_mm;
+        return (workspace.max_mm, poses);
     }
     let (mut inside, mut outside) = (0.0, workspace.max_mm);
     while outside - inside > workspace.tolerance_mm {
@@ -268,7 +285,7 @@ pub fn workspace_side(study: &DesignStudy, values: &[f64]) -> f64 {
             outside = side;
         }
     }
-    inside
+    (inside, poses)
 }
 
 /// max over chains of |Ps_xy| + l (mm): the circle about the z axis that the arms sweep.

@@ -517,8 +517,42 @@ fn write_outputs(
         write("pareto.csv", &csv_text(&designs_table, &front))?;
     }
     let mut written: Vec<PathBuf> = files.to_vec();
+    written.extend(write_robot_files(
+        study, quantities, &records, best, &pareto, folder, &write,
+    )?);
+    let summary = summary_json(study, quantities, &records, best, &pareto, seconds, options);
+    let mut text = serde_json::to_string_pretty(&summary).unwrap_or_default();
+    text.push('\n');
+    write("design-summary.json", &text)?;
+    write("design-study.toml", &study.text)?;
+    for file in &written {
+        OutputFolder::put_in_place(file)?;
+    }
+    Ok(DesignOutcome {
+        end: DesignEnd::Complete,
+        records,
+        best,
+        pareto,
+        files: written,
+        summary,
+        resumed_after: 0,
+    })
+}
+
+/// best.toml, best-task.toml, best-workspace.toml and each pareto-NNN.toml (through
+/// `write`, under temporary names); returns the Pareto files written.
+fn write_robot_files(
+    study: &DesignStudy,
+    quantities: &[Quantity],
+    records: &[Record],
+    best: Option<usize>,
+    pareto: &[usize],
+    folder: &Path,
+    write: &dyn Fn(&str, &str) -> Result<(), DesignError>,
+) -> Result<Vec<PathBuf>, DesignError> {
+    let mut written = Vec::new();
     if let Some(b) = best {
-        let robot = robot_file_text(study, quantities, &records, b, "the best design")?;
+        let robot = robot_file_text(study, quantities, records, b, "the best design")?;
         write("best.toml", &robot)?;
         let head = format!(
             "# hexamap design: the task of {} with its best design (best.toml): `hexamap map` on\n# this file gives the task figures of design-summary.json's best design.\n",
@@ -533,7 +567,7 @@ fn write_outputs(
                 .iter()
                 .position(|q| *q == Quantity::WorkspaceMm)
                 .map(|k| records[b].evaluation.figures[k])
-                .unwrap_or_else(|| workspace_side(study, &records[b].values));
+                .unwrap_or_else(|| workspace_side(study, &records[b].values).0);
             let head = format!(
                 "# hexamap design: the regular workspace of {}'s best design (best.toml), a cube\n# of side {side} mm whose every pose meets the study's constraints.\n",
                 study.name
@@ -562,28 +596,12 @@ fn write_outputs(
             );
             write(
                 &name,
-                &robot_file_text(study, quantities, &records, k, &what)?,
+                &robot_file_text(study, quantities, records, k, &what)?,
             )?;
             written.push(folder.join(name));
         }
     }
-    let summary = summary_json(study, quantities, &records, best, &pareto, seconds, options);
-    let mut text = serde_json::to_string_pretty(&summary).unwrap_or_default();
-    text.push('\n');
-    write("design-summary.json", &text)?;
-    write("design-study.toml", &study.text)?;
-    for file in &written {
-        OutputFolder::put_in_place(file)?;
-    }
-    Ok(DesignOutcome {
-        end: DesignEnd::Complete,
-        records,
-        best,
-        pareto,
-        files: written,
-        summary,
-        resumed_after: 0,
-    })
+    Ok(written)
 }
 
 /// The robot file of record `k` with a header that says which design it is.
@@ -646,6 +664,7 @@ fn summary_json(
             _ => b.quantity.name(),
         }).chain(study.relations.iter().map(|r| r.text.clone())).collect::<Vec<_>>(),
         "task_rows": study.task.sampler.len(),
+        "poses_evaluated": records.iter().map(|r| r.evaluation.poses).sum::<u64>(),
         "seconds": seconds,
         "threads": options.threads.unwrap_or_else(rayon::current_num_threads),
         "hexamap_version": env!("CARGO_PKG_VERSION"),
