@@ -179,6 +179,32 @@ pub fn dynamics_pictures(
     Ok(out)
 }
 
+/// The default pictures of a design run in `folder` (`plot::design`: the convergence, the
+/// Pareto front with several objectives, the variables, the best robot at its task) and
+/// `design-report.html` with them, the best design beside the start and the front. Reads
+/// the run's files only (designs.csv, design-summary.json, pareto.csv, best.toml,
+/// best-task.toml, design-study.toml); `study` gives the report its title and description.
+pub fn design_pictures(
+    folder: &Path,
+    study: &crate::input::design_study::DesignStudy,
+) -> Result<RunPictures, PlotError> {
+    let run = super::design::DesignRun::read(folder)?;
+    let (pictures, notes) = super::design_views::run_pictures(&run)?;
+    let report = super::design_report::write_design_report(
+        &folder.join(super::design::REPORT),
+        &run,
+        &format!("hexamap design: {}", study.name),
+        study.description.as_deref(),
+        &pictures,
+        &notes,
+    )?;
+    Ok(RunPictures {
+        pictures,
+        report: Some(report),
+        notes,
+    })
+}
+
 fn to_edge_unit(name: &str, si: f64) -> f64 {
     if ["x", "y", "z"].contains(&name) {
         crate::units::to_mm(si)
@@ -320,6 +346,17 @@ mod tests {
         assert!(Job::Map.writes("report.html"));
         assert!(Job::Atlas.writes("atlas-report.html"));
         assert!(Job::Dynamics.writes("dynamics-report.html"));
+        use super::super::design;
+        for name in [
+            design::CONVERGENCE_PICTURE,
+            design::PARETO_PICTURE,
+            design::VARIABLES_PICTURE,
+            design::ROBOT_PICTURE,
+        ] {
+            assert!(Job::Design.writes(&format!("{name}.png")), "{name}");
+            assert!(!Job::Map.writes(&format!("{name}.png")), "{name}");
+        }
+        assert!(Job::Design.writes(design::REPORT));
     }
 
     /// Every default picture draws a number column of its map's table (the reduced

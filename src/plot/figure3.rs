@@ -276,7 +276,7 @@ pub const AXIS_COLOURS: [RGBColor; 3] = [
 /// Names of the three semi-axes, as the map's columns.
 pub const AXIS_NAMES: [&str; 3] = ["fe_min", "fe_mid", "fe_max"];
 
-fn part_style(part: Part) -> ShapeStyle {
+pub(super) fn part_style(part: Part) -> ShapeStyle {
     match part {
         Part::Base => RGBColor(90, 90, 90).stroke_width(2),
         Part::MotorAxis => BLACK.stroke_width(3),

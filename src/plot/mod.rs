@@ -31,6 +31,12 @@ pub mod dynamics;
 pub mod figure3;
 pub mod robot;
 
+// Design runs (issue 14): convergence, Pareto front, variables, the best robot, report.
+pub mod design;
+pub mod design_charts;
+pub mod design_report;
+pub mod design_views;
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

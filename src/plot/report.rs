@@ -27,7 +27,7 @@ pub fn escape(text: &str) -> String {
 
 /// A JSON value as a short text: numbers in at most 6 significant digits, arrays joined,
 /// objects as "(key value, ...)" (one a motor, say) so no JSON syntax reaches the page.
-fn value_text(value: &Value) -> String {
+pub(super) fn value_text(value: &Value) -> String {
     match value {
         Value::Number(n) => match (n.as_u64(), n.as_i64(), n.as_f64()) {
             (Some(u), _, _) => u.to_string(),
@@ -73,7 +73,7 @@ fn format_float(f: f64) -> String {
 
 /// The rows of the summary table: scalars as they are; `{min, max}` extremes as
 /// "min … at pose, max … at pose"; long lists (grid axis values) by their ends.
-fn summary_rows(summary: &Value) -> Vec<(String, String)> {
+pub(super) fn summary_rows(summary: &Value) -> Vec<(String, String)> {
     let mut rows = Vec::new();
     let Some(object) = summary.as_object() else {
         return rows;
@@ -117,7 +117,7 @@ fn summary_rows(summary: &Value) -> Vec<(String, String)> {
 }
 
 /// The HTML of one picture: a PNG as a data URI, an SVG inline.
-fn picture_html(picture: &Picture) -> Result<String, PlotError> {
+pub(super) fn picture_html(picture: &Picture) -> Result<String, PlotError> {
     let path = &picture.path;
     let bytes = std::fs::read(path).map_err(|source| PlotError::Io {
         path: path.clone(),
@@ -155,18 +155,9 @@ pub fn write_report(
     summary: &Value,
     pictures: &[Picture],
 ) -> Result<PathBuf, PlotError> {
-    let mut html = String::new();
+    let mut html = page_start(title);
     let title = escape(title);
-    let _ = write!(
-        html,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n\
-         <style>\nbody {{ font-family: sans-serif; margin: 2em auto; max-width: 1000px; color: #222; }}\n\
-         table {{ border-collapse: collapse; font-size: 90%; }}\n\
-         td {{ border-top: 1px solid #ddd; padding: 2px 10px 2px 0; vertical-align: top; }}\n\
-         td:first-child {{ font-family: monospace; white-space: nowrap; }}\n\
-         figure {{ margin: 1.5em 0; }} img, svg {{ max-width: 100%; height: auto; }}\n\
-         figcaption {{ color: #555; }} .file {{ font-family: monospace; }}\n</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
-    );
+    let _ = writeln!(html, "<h1>{title}</h1>");
     if let Some(d) = description {
         let _ = writeln!(html, "<p>{}</p>", escape(d));
     }
@@ -194,6 +185,23 @@ pub fn write_report(
         source,
     })?;
     Ok(path.into())
+}
+
+/// The page up to and including `<body>`: its title and the report's style.
+pub(super) fn page_start(title: &str) -> String {
+    let mut html = String::new();
+    let title = escape(title);
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n\
+         <style>\nbody {{ font-family: sans-serif; margin: 2em auto; max-width: 1000px; color: #222; }}\n\
+         table {{ border-collapse: collapse; font-size: 90%; }}\n\
+         td {{ border-top: 1px solid #ddd; padding: 2px 10px 2px 0; vertical-align: top; }}\n\
+         td:first-child {{ font-family: monospace; white-space: nowrap; }}\n\
+         figure {{ margin: 1.5em 0; }} img, svg {{ max-width: 100%; height: auto; }}\n\
+         figcaption {{ color: #555; }} .file {{ font-family: monospace; }}\n</style>\n</head>\n<body>\n"
+    );
+    html
 }
 
 #[cfg(test)]

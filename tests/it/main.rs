@@ -17,6 +17,7 @@ mod map;
 mod map_errors;
 mod metrics;
 mod plot;
+mod plot_design;
 mod plot_dynamics;
 mod plot_figure3;
 mod reduce;
