@@ -421,3 +421,95 @@ impl DesignRun {
         points
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CSV: &str = "design,generation,a.x_mm,b.y,gci,f_mm,violation,feasible,pareto,why
+1,1,1.0,2.0,0.1,50.0,3.5,0,0,
+2,1,1.5,2.5,0.2,60.0,0.0,1,1,
+3,2,,,,,10.0,0,0,breaks a.x_mm >= 2
+4,2,2.0,3.0,0.3,70.0,0.0,1,1,
+5,3,2.5,3.5,0.25,40.0,0.0,1,0,
+6,3,3.0,4.0,0.5,90.0,1.0,0,0,
+";
+
+    fn folder(tag: &str, summary: &Value) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "hexamap-plot-design-unit-{}-{tag}",
+            std::process::id()
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("designs.csv"), CSV).unwrap();
+        std::fs::write(dir.join("design-summary.json"), summary.to_string()).unwrap();
+        dir
+    }
+
+    #[test]
+    fn units_come_from_the_column_names() {
+        assert_eq!(units_of_column("gci"), "1");
+        assert_eq!(units_of_column("workspace_mm"), "mm");
+        assert_eq!(units_of_column("moving_mass_kg"), "kg");
+        assert_eq!(units_of_column("hexa.l_mm"), "mm");
+        assert_eq!(units_of_column("max(cond_max)"), "1");
+    }
+
+    #[test]
+    fn a_run_reads_as_variables_figures_convergence_and_front() {
+        let summary = serde_json::json!({
+            "study": "unit",
+            "objectives": ["maximise gci", "minimise f_mm"],
+            "start": {"a.x_mm": 1.0, "b.y": 2.0},
+            "best": {"design": 4, "variables": {"a.x_mm": 2.0, "b.y": 3.0}},
+        });
+        let run = DesignRun::read(&folder("read", &summary)).unwrap();
+        assert_eq!(run.variables, ["a.x_mm", "b.y"]);
+        assert_eq!(run.figures, ["gci", "f_mm"]);
+        assert_eq!((run.best, run.start), (Some(4), Some(1)));
+        let third = run.row(3).unwrap();
+        assert!(third.variables[0].is_nan() && !third.feasible);
+        assert_eq!(third.why, "breaks a.x_mm >= 2");
+        assert_eq!(run.row(4).unwrap().cells[4], "0.3");
+        // Generation 1: best feasible 0.2 of 2 designs (1 feasible); 2: 0.3; 3: 0.25 is
+        // no better and the 0.5 is infeasible.
+        assert_eq!(
+            run.convergence(),
+            [
+                (1, Some(0.2), 0.5),
+                (2, Some(0.3), 0.5),
+                (3, Some(0.3), 0.5)
+            ]
+        );
+        assert_eq!(run.front(), [(0.2, 60.0), (0.3, 70.0)]);
+        assert_eq!(run.objectives[1].label(), "f_mm (mm), minimised");
+        assert!(run.objectives[1].better(40.0, 50.0));
+    }
+
+    #[test]
+    fn without_designs_in_the_summary_variables_are_the_dotted_columns() {
+        let summary = serde_json::json!({"objectives": ["minimise f_mm"]});
+        let run = DesignRun::read(&folder("dotted", &summary)).unwrap();
+        assert_eq!(run.variables, ["a.x_mm", "b.y"]);
+        assert_eq!(run.figures, ["gci", "f_mm"]);
+        assert_eq!((run.best, run.start), (None, None));
+        assert_eq!(run.convergence()[2], (3, Some(40.0), 0.5));
+    }
+
+    #[test]
+    fn an_objective_that_is_no_figure_is_named() {
+        let summary = serde_json::json!({"objectives": ["maximise nothing"]});
+        let error = DesignRun::read(&folder("bad", &summary))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("\"maximise nothing\"") && error.contains("gci, f_mm"),
+            "{error}"
+        );
+        let summary = serde_json::json!({});
+        let error = DesignRun::read(&folder("none", &summary))
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("no `objectives`"), "{error}");
+    }
+}

@@ -3,6 +3,7 @@
 //! [`ParetoFigure`] (the first two objectives of every design, the front joined, the
 //! start and the best marked), from a [`DesignRun`].
 
+use super::colour::short_number;
 use super::design::{BEST, DesignRow, DesignRun, FEASIBLE, FRONT, INFEASIBLE, START};
 use super::{DrawError, FONT, Figure, Size};
 use plotters::coord::Shift;
@@ -172,6 +173,8 @@ impl Figure for ParetoFigure<'_> {
             .configure_mesh()
             .x_desc(first.label())
             .y_desc(second.label())
+            .x_label_formatter(&|v| short_number(*v))
+            .y_label_formatter(&|v| short_number(*v))
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .draw()?;
