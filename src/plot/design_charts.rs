@@ -32,6 +32,15 @@ fn padded(values: impl Iterator<Item = f64>, pad: f64) -> Range<f64> {
     lo - margin..hi + margin
 }
 
+/// A generation tick's label: whole numbers only (a short run's ticks fall between).
+fn whole(g: &f64) -> String {
+    if (g - g.round()).abs() < 1e-9 {
+        format!("{g:.0}")
+    } else {
+        String::new()
+    }
+}
+
 /// Convergence: the best first objective so far (feasible designs) against the
 /// generation, and below it the feasible share of each generation.
 #[derive(Debug, Clone)]
@@ -62,14 +71,14 @@ impl Figure for ConvergenceFigure<'_> {
             .configure_mesh()
             .x_desc("generation")
             .y_desc(format!("best {} so far", objective.quantity()))
-            .x_label_formatter(&|g| format!("{g:.0}"))
+            .x_label_formatter(&whole)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
             .draw()?;
         if best.is_empty() {
             top.draw(&Text::new(
                 "no feasible design in any generation",
-                (90, 40),
+                (110, 50),
                 (FONT, 16),
             ))?;
         } else {
@@ -98,7 +107,7 @@ impl Figure for ConvergenceFigure<'_> {
         shares
             .configure_mesh()
             .x_desc("generation")
-            .x_label_formatter(&|g| format!("{g:.0}"))
+            .x_label_formatter(&whole)
             .y_desc("feasible share of the generation")
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))

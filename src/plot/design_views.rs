@@ -280,7 +280,13 @@ fn robot_figure(
     let at = |robot, mode| RobotPoints::at(robot, &pose, mode).map_err(|e| e.to_string());
     let mm = pose.to_mm_deg();
     let mut panels = vec![RobotPanel {
-        caption: format!("best: design {}", run.best.unwrap_or(0)),
+        caption: match run.best.and_then(|d| run.row(d)) {
+            Some(row) if !row.feasible => format!(
+                "best: design {} (infeasible: the closest to the constraints)",
+                row.design
+            ),
+            _ => format!("best: design {}", run.best.unwrap_or(0)),
+        },
         points: at(&best, task.mode),
     }];
     if let Some(study) = study {
@@ -382,21 +388,25 @@ pub fn run_pictures(run: &DesignRun) -> Result<(Vec<Picture>, Vec<String>), Plot
         VARIABLES_PICTURE,
         "The variables in parallel coordinates, each axis from its low to its high bound".into(),
     );
-    let figure = robot_figure(run, study.as_ref(), &name)?;
-    for panel in &figure.panels {
-        if let Err(why) = &panel.points {
-            notes.push(format!("{}: not drawn: {why}", panel.caption));
+    match robot_figure(run, study.as_ref(), &name) {
+        Ok(figure) => {
+            for panel in &figure.panels {
+                if let Err(why) = &panel.points {
+                    notes.push(format!("{}: not drawn: {why}", panel.caption));
+                }
+            }
+            render(
+                &figure,
+                &folder.join(format!("{ROBOT_PICTURE}.png")),
+                ROBOT_SIZE,
+            )?;
+            add(
+                ROBOT_PICTURE,
+                "The best robot (best.toml) at the centre pose of its task, beside the study's robot"
+                    .into(),
+            );
         }
+        Err(e) => notes.push(format!("no picture of the best robot: {e}")),
     }
-    render(
-        &figure,
-        &folder.join(format!("{ROBOT_PICTURE}.png")),
-        ROBOT_SIZE,
-    )?;
-    add(
-        ROBOT_PICTURE,
-        "The best robot (best.toml) at the centre pose of its task, beside the study's robot"
-            .into(),
-    );
     Ok((pictures, notes))
 }

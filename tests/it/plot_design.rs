@@ -70,7 +70,8 @@ fn drawn_run(tag: &str, text: &str) -> (PathBuf, RunPictures) {
         .arg("--quiet")
         .output()
         .unwrap();
-    assert!(out.status.success(), "{out:?}");
+    // Exit code 1 when no design is feasible: the files are written all the same.
+    assert!(out.status.code().is_some_and(|c| c <= 1), "{out:?}");
     let study = DesignStudy::load(&study_path).unwrap();
     let pictures = design_pictures(&folder, &study).unwrap();
     (folder, pictures)
@@ -278,4 +279,17 @@ fn one_objective_draws_no_front() {
     let best: Vec<f64> = run.convergence().iter().filter_map(|c| c.1).collect();
     assert!(!best.is_empty());
     assert!(best.windows(2).all(|w| w[1] >= w[0]), "{best:?}");
+}
+
+#[test]
+fn a_run_without_a_feasible_design_is_drawn_all_the_same() {
+    let text = TINY.replace("at_most = 610", "at_most = 1");
+    let (folder, drawn) = drawn_run("infeasible", &text);
+    assert_eq!(names(&drawn).len(), 4, "{:?}", drawn.notes);
+    let run = DesignRun::read(&folder).unwrap();
+    assert!(run.rows.iter().all(|r| !r.feasible));
+    assert!(run.convergence().iter().all(|c| c.1.is_none()));
+    let html = std::fs::read_to_string(drawn.report.unwrap()).unwrap();
+    let best = run.best.expect("the design closest to the constraints");
+    assert!(html.contains(&format!("<th>best (design {best})</th>")));
 }
