@@ -18,6 +18,7 @@ mod map;
 mod map_errors;
 mod metrics;
 mod plot;
+mod plot_design;
 mod plot_dynamics;
 mod plot_figure3;
 mod reduce;
