@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What a design run costs beyond the poses it evaluates: `hexamap design` on
 # studies/paper-design.toml against `hexamap map` of a reduced study of the same robot
-# and orientations (about 1 M poses, no output), interleaved, 1 and 2 threads.
+# and orientations (about 1 M poses, one small CSV column written), interleaved, 1 and
+# 2 threads.
 # Prints, per thread count, the medians over the rounds of: design evaluations per
 # second, the poses per second inside the design run (design-summary.json's
 # `poses_evaluated` over its wall time), the map's poses per second, and their ratio: 1
@@ -40,7 +41,8 @@ steps = 63
 roll = [-5, 5, 2]
 pitch = [-5, 5, 2]
 [output]
-formats = []
+formats = ["csv"]
+columns = ["cond_max"]   # one small column: the time is the evaluation's
 TOML
 map_poses=$((63 * 63 * 63 * 4))
 printf '%-8s %5s %12s %16s %14s %7s\n' threads round designs/s design_poses/s map_poses/s ratio
@@ -57,7 +59,7 @@ for threads in 1 2; do
 done | tee "$work/rows"
 echo "medians:"
 for threads in 1 2; do
-    awk -v t="$threads" '$1 == t { d[n] = $3; p[n] = $4; m[n] = $5; r[n] = $6; n++ }
+    awk -v t="$threads" 'BEGIN { n = 0 } $1 == t { d[n] = $3; p[n] = $4; m[n] = $5; r[n] = $6; n++ }
         function median(a, n,   i, j, x) { for (i = 0; i < n; i++) for (j = i + 1; j < n; j++) if (a[j] < a[i]) { x = a[i]; a[i] = a[j]; a[j] = x }; return a[int(n / 2)] }
         END { printf "%-8d %5s %12.1f %16.0f %14.0f %7.3f\n", t, "med", median(d, n), median(p, n), median(m, n), median(r, n) }' "$work/rows"
 done

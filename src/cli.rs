@@ -162,6 +162,9 @@ pub struct DesignArgs {
     /// Output formats instead of the study's (`hdf5` adds designs.h5).
     #[arg(long, value_delimiter = ',', value_enum)]
     pub formats: Option<Vec<Format>>,
+    /// Write no pictures and no design-report.html.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 #[derive(Debug, Args)]

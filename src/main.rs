@@ -319,6 +319,10 @@ fn design(args: DesignArgs) -> Result<ExitCode> {
         }
         put!("{}", text::design_headline(&study, &outcome));
     }
+    if !args.no_plots {
+        let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
+        report_pictures(defaults::design_pictures(&folder, &study), args.quiet);
+    }
     let feasible = outcome.best.is_some_and(|b| outcome.records[b].feasible());
     if !feasible {
         note!(

@@ -416,3 +416,83 @@ fn a_candidate_that_cannot_be_built_is_an_infeasible_row_not_an_error() {
         assert_eq!(r["gci"], "");
     }
 }
+
+#[test]
+fn an_explicit_robot_varies_per_chain_keys_under_a_torque_bound() {
+    let dir = temp_dir("explicit");
+    // The paper preset in its explicit form, where chain keys apply, with its masses.
+    let explicit = crate::common::hexamap()
+        .args(["robot", "show", "paper", "--toml"])
+        .output()
+        .unwrap();
+    let robot_text = String::from_utf8(explicit.stdout).unwrap();
+    assert!(robot_text.contains("[mass]"));
+    let robot = write_file(&dir, "explicit-paper.toml", robot_text);
+    let text = format!(
+        r#"version = 1
+kind = "design"
+[robot]
+use = "{}"
+[variables]
+"chain.l_mm" = [250, 350]
+"chain.2.h_mm" = {{ low = 450, high = 550, step = 10 }}
+[task.sampler]
+kind = "path"
+from = [0, 0, -450, 0, 0, 0]
+to = [60, 0, -450, 0, 0, 0]
+points = 4
+[task.dynamics]
+metrics = ["tau_accel_max"]
+accel_mps2 = 5
+[constraints]
+bounds = [{{ of = "max(tau_accel_max_nm)", at_most = 4 }}]
+[[objective]]
+minimise = "max(tau_accel_max_nm)"
+[search]
+population = 8
+evaluations = 24
+"#,
+        robot.display()
+    );
+    let study = write_file(&dir, "explicit.toml", text);
+    let out = dir.join("out");
+    // --estimate writes nothing.
+    let estimate = study_command("design", &study, &out)
+        .arg("--estimate")
+        .output()
+        .unwrap();
+    assert!(
+        estimate.status.success(),
+        "{}",
+        String::from_utf8_lossy(&estimate.stderr)
+    );
+    assert!(String::from_utf8_lossy(&estimate.stdout).contains("estimate: 24 designs"));
+    assert!(!out.exists(), "--estimate wrote {out:?}");
+    study_command("design", &study, &out).assert().success();
+    let best = best_row(&out);
+    let l = number(&best, "chain.l_mm");
+    let h2 = number(&best, "chain.2.h_mm");
+    assert_eq!(h2 % 10.0, 0.0, "on its step: {h2}");
+    // best.toml holds the values: every chain's l, chain 2's own h.
+    let file: toml::Table = std::fs::read_to_string(out.join("best.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let chains = file["chain"].as_array().unwrap();
+    for (j, c) in chains.iter().enumerate() {
+        assert_eq!(c["l_mm"].as_float(), Some(l), "chain {}", j + 1);
+    }
+    assert_eq!(chains[1]["h_mm"].as_float(), Some(h2));
+    assert_ne!(chains[0]["h_mm"].as_float(), Some(h2));
+    // The torque it reports is the task map's.
+    let task = out.join("task");
+    study_command("map", &out.join("best-task.toml"), &task)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    let worst = read_csv(&task.join("map.csv"))
+        .iter()
+        .map(|r| number(r, "tau_accel_max_nm"))
+        .fold(f64::MIN, f64::max);
+    assert_eq!(number(&best, "max(tau_accel_max_nm)"), worst);
+}
