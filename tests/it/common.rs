@@ -275,6 +275,36 @@ pub fn bad_files(
         .collect()
 }
 
+/// Runs `hexamap <command>` on every `.toml` of the bad corpus `dir` (at least `least` of
+/// them): each must exit with 2, name the file, say what its `.expected` says, and write
+/// nothing.
+pub fn bad_studies_fail(command: &str, dir: &std::path::Path, least: usize) {
+    let mut seen = 0;
+    for (path, expected) in bad_files(dir, |name| name.ends_with(".toml")) {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let out = fresh_dir(command, &format!("bad-{name}"));
+        let stderr = study_command(command, &path, &out.join("o"))
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let stderr = String::from_utf8(stderr).unwrap();
+        assert!(
+            stderr.contains(&expected),
+            "{name}: expected '{expected}' in:\n{stderr}"
+        );
+        assert!(stderr.contains(&name), "{name}: the message names the file");
+        assert!(!out.join("o").exists(), "{name}: nothing written");
+        seen += 1;
+    }
+    assert!(
+        seen >= least,
+        "only {seen} bad studies in {}",
+        dir.display()
+    );
+}
+
 /// `hexamap <command> <study> --output <out> --quiet`, to which a test adds arguments.
 pub fn study_command(
     command: &str,

@@ -2,7 +2,7 @@
 //! `hexamap map`, determinism over threads, stop and resume, and bad design studies.
 
 use crate::common::{
-    bad_files, data, file_names, fresh_dir, read_csv, study_command, study_template, write_file,
+    data, file_names, fresh_dir, read_csv, study_command, study_template, write_file,
 };
 use hexamap::input::design_study::DesignStudy;
 use hexamap::run::design::{evaluate, figures};
@@ -367,26 +367,7 @@ fn a_stopped_or_killed_design_run_resumes_to_the_uninterrupted_result() {
 
 #[test]
 fn every_bad_design_study_gives_its_expected_error() {
-    let mut seen = 0;
-    for (path, expected) in bad_files(&data("bad/designs"), |name| name.ends_with(".toml")) {
-        let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let out = temp_dir(&format!("bad-{name}"));
-        let stderr = study_command("design", &path, &out.join("o"))
-            .assert()
-            .code(2)
-            .get_output()
-            .stderr
-            .clone();
-        let stderr = String::from_utf8(stderr).unwrap();
-        assert!(
-            stderr.contains(&expected),
-            "{name}: expected '{expected}' in:\n{stderr}"
-        );
-        assert!(stderr.contains(&name), "{name}: the message names the file");
-        assert!(!out.join("o").exists(), "{name}: nothing written");
-        seen += 1;
-    }
-    assert!(seen >= 15, "only {seen} bad design studies");
+    crate::common::bad_studies_fail("design", &data("bad/designs"), 15);
 }
 
 #[test]

@@ -3,8 +3,8 @@
 //! to overwrite, and the bad-study corpus.
 
 use crate::common::{
-    bad_files, data, file_names, hexamap, python_json, repo, same_datasets, study_command,
-    study_template, study_text, write_file,
+    data, file_names, hexamap, python_json, repo, same_datasets, study_command, study_template,
+    study_text, write_file,
 };
 
 use serde_json::Value;
@@ -230,26 +230,7 @@ fn an_existing_output_is_kept_unless_forced() {
 
 #[test]
 fn every_bad_study_gives_its_expected_error() {
-    let mut seen = 0;
-    for (path, expected) in bad_files(&data("bad/studies"), |name| name.ends_with(".toml")) {
-        let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let out = temp_dir(&format!("bad-{name}"));
-        let stderr = study_command("map", &path, &out.join("o"))
-            .assert()
-            .code(2)
-            .get_output()
-            .stderr
-            .clone();
-        let stderr = String::from_utf8(stderr).unwrap();
-        assert!(
-            stderr.contains(&expected),
-            "{name}: expected '{expected}' in:\n{stderr}"
-        );
-        assert!(stderr.contains(&name), "{name}: the message names the file");
-        assert!(!out.join("o").exists(), "{name}: nothing written");
-        seen += 1;
-    }
-    assert!(seen >= 6, "only {seen} bad studies");
+    crate::common::bad_studies_fail("map", &data("bad/studies"), 6);
 }
 
 #[test]
