@@ -19,8 +19,9 @@ pub use variables::{DesignVariable, Relation, WORKSPACE_Z, value_in, with_values
 
 use crate::input::error::{KeyError, StudyError};
 use crate::input::robot_overrides::overridden_table;
-use crate::input::study::{Study, name_and_output};
+use crate::input::study::{Study, name_and_output, sampler_of};
 use crate::output::format::Format;
+use crate::sampling::Sampler;
 use crate::suggest::closest;
 use sections::{DesignFile, WorkspaceSection};
 use std::path::{Path, PathBuf};
@@ -242,9 +243,16 @@ impl DesignStudy {
     /// a grid of the cube centred on the z axis at the design's height, over the task's
     /// orientations and with its metrics.
     pub fn workspace_text(&self, values: &[f64], side_mm: f64, robot_file: Option<&str>) -> String {
+        let mut study = self.head("workspace", values, robot_file);
+        let sampler = self.workspace_sampler(values, side_mm);
+        study.insert("sampler".into(), Value::Table(sampler));
+        with_sections(study, &self.task_sections, false)
+    }
+
+    /// The `[sampler]` of [`DesignStudy::workspace_text`].
+    fn workspace_sampler(&self, values: &[f64], side_mm: f64) -> Table {
         let workspace = self.workspace.expect("a study with a [workspace]");
         let z = self.workspace_z(values);
-        let mut study = self.head("workspace", values, robot_file);
         let half = side_mm / 2.0;
         let axis = |coordinate: &str, from: f64, to: f64| {
             let mut t = Table::new();
@@ -266,8 +274,15 @@ impl DesignStudy {
                 axis("x", -half, half),
             ]),
         );
-        study.insert("sampler".into(), Value::Table(sampler));
-        with_sections(study, &self.task_sections, false)
+        sampler
+    }
+
+    /// The sampler of the regular workspace of side `side_mm` for `values`: that of
+    /// [`DesignStudy::workspace_text`]'s study, read by the same code; the rest of that
+    /// study is the design's task study.
+    pub fn workspace_grid(&self, values: &[f64], side_mm: f64) -> Result<Sampler, KeyError> {
+        let base = self.path.parent().unwrap_or(Path::new("."));
+        sampler_of(self.workspace_sampler(values, side_mm), base)
     }
 
     /// The height of the regular workspace's centre for `values` (mm).
@@ -282,11 +297,6 @@ impl DesignStudy {
     /// The task study of the design `values`; an error when its robot file is not valid.
     pub fn task_study(&self, values: &[f64]) -> Result<Study, KeyError> {
         Study::from_text(&self.path, self.task_text(values, None))
-    }
-
-    /// The map study of the regular workspace of side `side_mm` for `values`.
-    pub fn workspace_study(&self, values: &[f64], side_mm: f64) -> Result<Study, KeyError> {
-        Study::from_text(&self.path, self.workspace_text(values, side_mm, None))
     }
 
     /// The robot file of the design `values`: the starting robot's file with the

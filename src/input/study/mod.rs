@@ -84,40 +84,55 @@ pub struct Study {
 impl Study {
     /// The grid shape for the summary, when the sampler is a grid.
     pub fn grid_shape(&self) -> Option<GridShape> {
-        let axes = self.sampler.grid_axes()?;
-        let lengths = axes.iter().map(|a| a.values.len()).collect();
-        let positions_only = axes.iter().all(|a| a.coordinate < 3);
-        // The spacing of every axis with more than one point: an axis of one point is a
-        // fixed coordinate, and gives the map no extent (a 1-point z and a 21-point x make
-        // a line, not an area of zero).
-        let position_spacing = positions_only
-            .then(|| {
-                axes.iter()
-                    .filter(|a| a.values.len() > 1)
-                    .map(|a| a.values[1] - a.values[0])
-                    .collect::<Vec<f64>>()
-            })
-            .filter(|spacing| !spacing.is_empty());
-        Some(GridShape {
-            axes: axes
-                .iter()
-                .map(|a| COORDINATES[a.coordinate].to_string())
-                .collect(),
-            lengths,
-            position_spacing,
-            values: axes
-                .iter()
-                .map(|a| {
-                    let unit = if a.coordinate < 3 {
-                        crate::units::written_mm
-                    } else {
-                        crate::units::written_deg
-                    };
-                    a.values.iter().map(|&v| unit(v)).collect()
-                })
-                .collect(),
-        })
+        grid_shape_of(&self.sampler)
     }
+}
+
+/// The sampler of a study's `[sampler]` table, for a study file in `base`: what a study
+/// with that section has (a design's workspace cubes are read this way, without the rest
+/// of their study).
+pub fn sampler_of(section: toml::Table, base: &Path) -> Result<Sampler, KeyError> {
+    let section: sections::SamplerSection = toml::Value::Table(section)
+        .try_into()
+        .map_err(|e: toml::de::Error| KeyError::at("sampler", format!("`sampler`: {e}")))?;
+    sampler::sampler(&section, base)
+}
+
+/// The grid shape for a map's summary, when `sampler` is a grid.
+pub fn grid_shape_of(sampler: &Sampler) -> Option<GridShape> {
+    let axes = sampler.grid_axes()?;
+    let lengths = axes.iter().map(|a| a.values.len()).collect();
+    let positions_only = axes.iter().all(|a| a.coordinate < 3);
+    // The spacing of every axis with more than one point: an axis of one point is a
+    // fixed coordinate, and gives the map no extent (a 1-point z and a 21-point x make
+    // a line, not an area of zero).
+    let position_spacing = positions_only
+        .then(|| {
+            axes.iter()
+                .filter(|a| a.values.len() > 1)
+                .map(|a| a.values[1] - a.values[0])
+                .collect::<Vec<f64>>()
+        })
+        .filter(|spacing| !spacing.is_empty());
+    Some(GridShape {
+        axes: axes
+            .iter()
+            .map(|a| COORDINATES[a.coordinate].to_string())
+            .collect(),
+        lengths,
+        position_spacing,
+        values: axes
+            .iter()
+            .map(|a| {
+                let unit = if a.coordinate < 3 {
+                    crate::units::written_mm
+                } else {
+                    crate::units::written_deg
+                };
+                a.values.iter().map(|&v| unit(v)).collect()
+            })
+            .collect(),
+    })
 }
 
 /// A study's name (its file's stem unless given), output folder (`output/<name>` unless

@@ -4,12 +4,13 @@
 //! study computed from them.
 
 use crate::input::design_study::{Aggregate, DesignStudy, Quantity};
-use crate::input::study::Study;
+use crate::input::study::{Study, grid_shape_of};
 use crate::output::chunk::{Chunk, ChunkSink};
 use crate::output::columns::map_table;
 use crate::robot::Robot;
 use crate::run::summary::Summary;
 use crate::run::sweep::Sweep;
+use crate::sampling::Sampler;
 use crate::units::to_mm;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -84,7 +85,7 @@ pub fn evaluate(study: &DesignStudy, quantities: &[Quantity], values: &[f64]) ->
     let on_task = MapFigures::of(&task, &columns);
     let mut poses = on_task.poses;
     let workspace_side = quantities.contains(&Quantity::WorkspaceMm).then(|| {
-        let (side, cube_poses) = workspace_side(study, values);
+        let (side, cube_poses) = workspace_side(study, &task, values);
         poses += cube_poses;
         side
     });
@@ -165,6 +166,11 @@ const POSES_A_CHUNK: usize = 256;
 impl MapFigures {
     /// Evaluates `study`'s map in memory, reading `columns` of it.
     fn of(study: &Study, columns: &[String]) -> MapFigures {
+        Self::of_sampler(study, &study.sampler, columns)
+    }
+
+    /// [`MapFigures::of`] the study with `sampler` in place of its own.
+    fn of_sampler(study: &Study, sampler: &Sampler, columns: &[String]) -> MapFigures {
         let reduced = study.orientations.is_some();
         let chunk_size = match &study.orientations {
             Some(set) => POSES_A_CHUNK.div_ceil(set.len()).max(1),
@@ -174,7 +180,7 @@ impl MapFigures {
             robot: &study.robot,
             mode: study.mode,
             settings: &study.settings,
-            source: &study.sampler,
+            source: sampler,
             chunk_size,
             orientations: study.orientations.as_ref(),
         };
@@ -190,7 +196,7 @@ impl MapFigures {
                 at.expect("a checked column")
             })
             .collect();
-        let mut summary = Summary::new(study.grid_shape());
+        let mut summary = Summary::new(grid_shape_of(sampler));
         let mut folds = vec![(f64::INFINITY, f64::NEG_INFINITY, 0.0, 0u64); columns.len()];
         let mut row = vec![0.0; table.columns().len()];
         // In row order on one thread: the figures do not depend on the thread count.
@@ -258,16 +264,17 @@ impl MapFigures {
 }
 
 /// The side of the largest cube, centred on the z axis at the design's height, whose
-/// grid meets every pose constraint of the study (mm): the largest side the bisection
+/// grid (with the robot, orientations and metrics of the design's `task` study) meets
+/// every pose constraint of the study (mm): the largest side the bisection
 /// found to meet them, 0 when none did; and the poses evaluated for it. The bisection
 /// assumes that a cube that fails has larger ones failing too.
-pub fn workspace_side(study: &DesignStudy, values: &[f64]) -> (f64, u64) {
+pub fn workspace_side(study: &DesignStudy, task: &Study, values: &[f64]) -> (f64, u64) {
     let workspace = study.workspace.expect("a study with a [workspace]");
     let columns = columns_of(study.bounds.iter().map(|b| &b.quantity));
     let mut poses = 0;
-    let mut meets = |side: f64| match study.workspace_study(values, side) {
+    let mut meets = |side: f64| match study.workspace_grid(values, side) {
         Ok(cube) => {
-            let figures = MapFigures::of(&cube, &columns);
+            let figures = MapFigures::of_sampler(task, &cube, &columns);
             poses += figures.poses;
             figures.meets(study, &columns)
         }

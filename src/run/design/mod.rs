@@ -211,7 +211,7 @@ pub fn output_files(study: &DesignStudy, folder: &Path, hdf5: bool) -> Vec<PathB
         names.push("pareto.csv");
     }
     names.extend(["best.toml", "best-task.toml"]);
-    if study.workspace.is_some() {
+    if figures(study).contains(&Quantity::WorkspaceMm) {
         names.push("best-workspace.toml");
     }
     names.extend(["design-summary.json", "design-study.toml"]);
@@ -560,14 +560,14 @@ fn write_robot_files(
         );
         write(
             "best-task.toml",
-            &(head + &study.task_text(&records[b].values, Some("best.toml"))),
+            &format!(
+                "{head}{}\n",
+                study.task_text(&records[b].values, Some("best.toml"))
+            ),
         )?;
-        if let Some(workspace) = study.workspace {
-            let side = quantities
-                .iter()
-                .position(|q| *q == Quantity::WorkspaceMm)
-                .map(|k| records[b].evaluation.figures[k])
-                .unwrap_or_else(|| workspace_side(study, &records[b].values).0);
+        let side_at = quantities.iter().position(|q| *q == Quantity::WorkspaceMm);
+        if let (Some(workspace), Some(k)) = (study.workspace, side_at) {
+            let side = records[b].evaluation.figures[k];
             let head = format!(
                 "# hexamap design: the regular workspace of {}'s best design (best.toml), a cube\n# of side {side} mm whose every pose meets the study's constraints.\n",
                 study.name
