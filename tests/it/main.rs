@@ -12,6 +12,7 @@ mod dynamics;
 mod dynamics_study;
 mod dynamics_trajectory;
 mod folders;
+mod fuzz;
 mod hdf5;
 mod kinematics;
 mod map;
