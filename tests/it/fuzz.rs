@@ -76,7 +76,7 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
                         .nth(pick(rng, line.chars().count()))
                         .unwrap_or(0);
                     let c = line[at..].chars().next().unwrap();
-                    out[k] = if rng.next_u64() % 2 == 0 {
+                    out[k] = if rng.next_u64().is_multiple_of(2) {
                         format!("{}{}", &line[..at], &line[at + c.len_utf8()..])
                     } else {
                         format!("{}{c}{}", &line[..at], &line[at..])
