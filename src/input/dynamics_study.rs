@@ -467,6 +467,9 @@ impl DynamicsStudy {
                 "`sampler`: this is a map study (it has a [sampler]): run it with `hexamap map <study.toml>`; a dynamics study has `kind = \"dynamics\"` and a [trajectory]",
             ));
         }
+        if let Ok(table) = text.parse::<toml::Table>() {
+            untyped_segment(&table, &text)?;
+        }
         let parsed: DynamicsFile = toml::from_str(&text)
             .map_err(|e| KeyError::whole_file(with_suggestion(&e.to_string())))?;
         if parsed.version != 1 {
@@ -535,4 +538,46 @@ impl DynamicsStudy {
             text,
         })
     }
+}
+
+/// The trajectory types a `type` names.
+const TRAJECTORY_TYPES: &str =
+    "\"point_to_point\", \"circle\", \"sinusoid\", \"hold\", \"csv\" or \"sequence\"";
+
+/// A `[trajectory]` or a `[[trajectory.segment]]` without `type`, named with its line
+/// (serde would point at `[trajectory]` for any of them).
+fn untyped_segment(table: &toml::Table, text: &str) -> Result<(), KeyError> {
+    let Some(trajectory) = table.get("trajectory").and_then(|t| t.as_table()) else {
+        return Ok(());
+    };
+    if !trajectory.contains_key("type") {
+        return Err(KeyError::at(
+            "trajectory.type",
+            format!("`trajectory` has no `type`: give one of {TRAJECTORY_TYPES}"),
+        )
+        .on_line(line_of_header(text, "[trajectory]", 0)));
+    }
+    let segments = trajectory.get("segment").and_then(|s| s.as_array());
+    for (k, segment) in segments.into_iter().flatten().enumerate() {
+        if segment.as_table().is_some_and(|s| !s.contains_key("type")) {
+            let name = format!("trajectory.segment[{}]", k + 1);
+            return Err(KeyError::at(
+                name.clone(),
+                format!(
+                    "`{name}` has no `type`: every segment of a sequence gives its own, one of {TRAJECTORY_TYPES}"
+                ),
+            )
+            .on_line(line_of_header(text, "[[trajectory.segment]]", k)));
+        }
+    }
+    Ok(())
+}
+
+/// The 1-based line of the `nth` (0-based) table header `header` in `text`.
+fn line_of_header(text: &str, header: &str, nth: usize) -> Option<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.split('#').next().unwrap_or_default().trim() == header)
+        .nth(nth)
+        .map(|(i, _)| i + 1)
 }

@@ -570,6 +570,16 @@ fn bad_studies_name_the_field_and_the_fix() {
             "`trajectory.segment[1].from` is missing",
         ),
         (
+            "segment-without-type",
+            study_text("dynamics-bad-jump").replace("type = \"point_to_point\"\n", ""),
+            "`trajectory.segment[2]` has no `type`: every segment of a sequence gives its own",
+        ),
+        (
+            "trajectory-without-type",
+            base.replace("type = \"point_to_point\"\n", ""),
+            "`trajectory` has no `type`: give one of",
+        ),
+        (
             "format",
             format!("{base}[output]\nformats = [\"xlsx\"]\n"),
             "unknown format \"xlsx\"",
