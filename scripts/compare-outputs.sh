@@ -15,8 +15,9 @@
 # What runs (through each binary, with the same absolute paths on both sides, so paths
 # printed or written into the outputs compare equal):
 # - every study of studies/*.toml, as its kind says: `kind = "dynamics"` (or a
-#   [trajectory]) runs `dynamics <study>`, an [atlas] table `atlas`, a [sampler] `map`;
-#   anything else is an error. `--output DIR --force --quiet` and `--threads 2` (map and
+#   [trajectory]) runs `dynamics <study>`, an [atlas] table `atlas`, a [sampler] `map`,
+#   `kind = "design"` nothing (see below where the kinds are read); anything else is an
+#   error. `--output DIR --force --quiet` and `--threads 2` (map and
 #   atlas). A study too long to run whole runs one shard of itself instead (table
 #   `shards` below: the same writers on a few seconds' worth of rows); any other study
 #   stopping after $STUDY_TIMEOUT s is a failure;
@@ -167,6 +168,8 @@ with open(sys.argv[1], "rb") as f:
     study = tomllib.load(f)
 if study.get("kind") == "dynamics" or "trajectory" in study:
     print("dynamics")
+elif study.get("kind") == "design":
+    print("design")
 elif "kind" in study:
     print(f"unknown (kind = {study['kind']!r})")
 elif "atlas" in study:
@@ -416,6 +419,9 @@ for study in "$repo"/studies/*.toml; do
     kinds[$name]=$(study_kind "$study")
     case ${kinds[$name]} in
         map | atlas | dynamics) ;;
+        # Its run times and thread count are in its summary, and builds before 74a5599 have
+        # no `design`: its determinism is tested instead (tests/it/design.rs).
+        design) echo "compare-outputs.sh: $name: a design study, not compared" ;;
         *) echo "compare-outputs.sh: $study: ${kinds[$name]}: cannot tell how to run it" >&2; exit 2 ;;
     esac
 done
