@@ -104,47 +104,78 @@ fn gather<L: Lane>(lanes: &[&Prepared], value: impl Fn(&Prepared) -> f64) -> L {
     L::from_lanes(&values)
 }
 
-/// J and its inverse in lanes, for [`finish_reduced`]. These helpers repeat `finish`'s
-/// operations one for one; `finish` keeps its own copy because routing it through them
-/// made the full path about 4 % slower (codegen). The bitwise tests (reduced against full
-/// per-pose results) hold the two copies together.
+/// J and its inverse in lanes, for [`finish`] and [`finish_reduced`]. J_n =
+/// J·diag(L, L, L, 1, 1, 1) is not kept: each QR takes its own copy of the columns it
+/// reduces, made by [`Inverse::jn`] (keeping a third 6×6 array of lanes and moving it
+/// was measurably slower).
 struct Inverse<L: Lane> {
     det_jx: L,
     /// J⁻ᵀ by columns = the rows of J⁻¹.
     j_inv_t: [[L; 6]; 6],
     /// J = Jq⁻¹·Jx by columns.
     j: [[L; 6]; 6],
-    /// J_n = J·diag(L, L, L, 1, 1, 1) by columns.
-    jn: [[L; 6]; 6],
+    /// The characteristic length L.
+    length: L,
+}
+
+impl<L: Lane> Inverse<L> {
+    /// Column `c` of J_n.
+    #[inline(always)]
+    fn jn(&self, c: usize) -> [L; 6] {
+        let mut column = self.j[c];
+        if c < 3 {
+            for x in &mut column {
+                *x = *x * self.length;
+            }
+        }
+        column
+    }
+
+    /// J_n by columns.
+    #[inline(always)]
+    fn jn_all(&self) -> [[L; 6]; 6] {
+        let mut jn = self.j;
+        for column in &mut jn[..3] {
+            for x in column {
+                *x = *x * self.length;
+            }
+        }
+        jn
+    }
 }
 
 #[inline(always)]
 fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L> {
     let one = L::splat(1.0);
-    let jx: [[L; 6]; 6] =
-        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
-    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
+    let mut jx = [[one; 6]; 6];
+    let mut jq = [one; 6];
+    for r in 0..6 {
+        for c in 0..6 {
+            jx[r][c] = gather(lanes, |p| p.jx[r][c]);
+        }
+        jq[r] = gather(lanes, |p| p.jq[r]);
+    }
     // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
     let lu = Lu6::new(jx);
-    let det_jx = lu.determinant();
-    let jx_inv = lu.inverse();
-    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
-    let inv_jq = jq.map(|q| one / q);
-    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
-    let length = L::splat(settings.length);
-    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
-        if c < 3 {
-            j[c].map(|x| x * length)
-        } else {
-            j[c]
+    // Built in place (no arrays moved into the result).
+    let mut inv = Inverse {
+        det_jx: lu.determinant(),
+        j_inv_t: lu.inverse(),
+        j: [[one; 6]; 6],
+        length: L::splat(settings.length),
+    };
+    for row in &mut inv.j_inv_t {
+        for k in 0..6 {
+            row[k] = row[k] * jq[k];
         }
-    });
-    Inverse {
-        det_jx,
-        j_inv_t,
-        j,
-        jn,
     }
+    let inv_jq = jq.map(|q| one / q);
+    for (c, column) in inv.j.iter_mut().enumerate() {
+        for r in 0..6 {
+            column[r] = jx[r][c] * inv_jq[r];
+        }
+    }
+    inv
 }
 
 /// L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
@@ -153,9 +184,9 @@ fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L
 /// of Aᵀ: the force directions.
 #[inline(always)]
 fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
-    let (jn, j_inv_t) = (&inv.jn, &inv.j_inv_t);
-    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
-    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
+    let j_inv_t = &inv.j_inv_t;
+    let (rt_t, _) = r_transposed::<L, 6, 3, false>([inv.jn(0), inv.jn(1), inv.jn(2)]);
+    let (rt_r, _) = r_transposed::<L, 6, 3, false>([inv.jn(3), inv.jn(4), inv.jn(5)]);
     let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
     let mut three = [rt_t, rt_r, rt_f];
     orthogonalize(&mut three, None);
@@ -178,11 +209,14 @@ fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
     let zero = L::splat(0.0);
     let one = L::splat(1.0);
     let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
-    let mut fcap = [zero; 6];
-    let mut fmax = [zero; 6];
-    let mut vcap = [zero; 6];
-    let mut vmax = [zero; 6];
-    let mut stiff = [zero; 6];
+    // Built in place (no arrays moved into the result).
+    let mut caps = Capabilities {
+        fcap: [zero; 6],
+        vcap: [zero; 6],
+        fmax: [zero; 6],
+        vmax: [zero; 6],
+        stiff: [zero; 6],
+    };
     for i in 0..6 {
         let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
         for k in 0..CHAINS {
@@ -193,31 +227,98 @@ fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
             inf = t.abs().max(inf);
             compliance = t2.mul_add(compliance_of[k], compliance);
         }
-        fcap[i] = one / sum2.sqrt();
-        fmax[i] = one / inf;
-        stiff[i] = one / compliance;
+        caps.fcap[i] = one / sum2.sqrt();
+        caps.fmax[i] = one / inf;
+        caps.stiff[i] = one / compliance;
         let (mut sum2, mut inf) = (zero, zero);
         for k in 0..CHAINS {
             let q = inv.j[i][k];
             sum2 = q.mul_add(q, sum2);
             inf = q.abs().max(inf);
         }
-        vcap[i] = one / sum2.sqrt();
-        vmax[i] = one / inf;
+        caps.vcap[i] = one / sum2.sqrt();
+        caps.vmax[i] = one / inf;
     }
-    Capabilities {
-        fcap,
-        vcap,
-        fmax,
-        vmax,
-        stiff,
-    }
+    caps
 }
 
 /// det of Jx with rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
 #[inline(always)]
 fn det_jx_n(det_jx: f64, prepared: &Prepared, length: f64) -> f64 {
     det_jx / (prepared.rod_lengths * length * length * length)
+}
+
+/// The spectra of the full record, in lanes, sorted ascending: the eigenvalues of
+/// J_nᵀJ_n, (L·J_t)ᵀ(L·J_t) and J_rᵀJ_r, the singular values of J (`fe6`) and the
+/// zero-torque force ellipsoid's semi-axes with their directions.
+struct Spectra<L: Lane> {
+    eig: [L; 6],
+    fe6: [L; 6],
+    eigt: [L; 3],
+    eigr: [L; 3],
+    fe: [L; 3],
+    fe_dir: [[L; 3]; 3],
+}
+
+/// Spectra by one-sided Jacobi on Rᵀ after Householder QR (see linalg::qr): fewer sweeps,
+/// and 3×3 instead of 6×3 problems.
+#[inline(always)]
+fn spectra<L: Lane>(settings: &MetricSettings, inv: &Inverse<L>) -> Spectra<L> {
+    let one = L::splat(1.0);
+    // J_n·P = Q·R with column pivoting; then J·P = J_n·D⁻¹·P = Q·R·D', D' = Pᵀ·D⁻¹·P
+    // diagonal (1/L for the translation columns), so one QR serves J_n and J.
+    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(inv.jn_all());
+    let inv_length = L::splat(1.0 / settings.length);
+    let three_f = L::splat(3.0);
+    let d: [L; 6] = perm.map(|p| L::select(p.less(three_f), inv_length, one));
+    let rt_j: [[L; 6]; 6] = rt_n.map(|col| std::array::from_fn(|i| col[i] * d[i]));
+    let mut six = [rt_n, rt_j];
+    orthogonalize(&mut six, None);
+    let three = three_by_three(inv);
+
+    // Zero-torque ellipsoid: semi-axis 1/σ along the matching right vector, sorted below.
+    let fe = squared_norms(&three[2]).map(|s2| one / s2.sqrt());
+    // Built in place (no arrays moved into the result).
+    let mut s = Spectra {
+        eig: sort_lanes(squared_norms(&six[0]), &SORT6),
+        fe6: sort_lanes(squared_norms(&six[1]).map(L::sqrt), &SORT6),
+        eigt: sort_lanes(squared_norms(&three[0]), &SORT3),
+        eigr: sort_lanes(squared_norms(&three[1]), &SORT3),
+        fe,
+        fe_dir: std::array::from_fn(|k| three[2][k].map(|x| x * fe[k])),
+    };
+    let (fe, fe_dir) = (&mut s.fe, &mut s.fe_dir);
+    for &(a, b) in &SORT3 {
+        let swap = fe[b].less(fe[a]);
+        let (x, y) = (fe[a], fe[b]);
+        fe[a] = L::select(swap, y, x);
+        fe[b] = L::select(swap, x, y);
+        for i in 0..3 {
+            let (x, y) = (fe_dir[a][i], fe_dir[b][i]);
+            fe_dir[a][i] = L::select(swap, y, x);
+            fe_dir[b][i] = L::select(swap, x, y);
+        }
+    }
+    s
+}
+
+/// The singularity label of a pose from its `ti`, `det_jx_n` and `cond`.
+#[inline(always)]
+fn singularity(
+    settings: &MetricSettings,
+    ti: &[f64; CHAINS],
+    det_jx_n: f64,
+    cond: f64,
+) -> Singularity {
+    let th = &settings.thresholds;
+    let serial = ti.iter().any(|t| t.abs() < th.ti);
+    let parallel = det_jx_n.abs() < th.det_jx_n || cond > th.cond || cond.is_nan();
+    match (serial, parallel) {
+        (false, false) => Singularity::None,
+        (true, false) => Singularity::Serial,
+        (false, true) => Singularity::Parallel,
+        (true, true) => Singularity::Both,
+    }
 }
 
 /// Finishes `count` ≤ `L::WIDTH` prepared poses, `lanes[k]` in lane k (`L::WIDTH` of
@@ -232,132 +333,34 @@ fn finish<L: Lane>(
     out: &mut [PoseResult],
     index: &[usize],
 ) {
-    let zero = L::splat(0.0);
     let one = L::splat(1.0);
-    let jx: [[L; 6]; 6] =
-        std::array::from_fn(|r| std::array::from_fn(|c| gather(lanes, |p| p.jx[r][c])));
-    let jq: [L; 6] = std::array::from_fn(|r| gather(lanes, |p| p.jq[r]));
-    // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
-    let lu = Lu6::new(jx);
-    let det_jx = lu.determinant();
-    let jx_inv = lu.inverse();
-    // J⁻ᵀ by columns = the rows of J⁻¹; J = Jq⁻¹·Jx by columns.
-    let j_inv_t: [[L; 6]; 6] = jx_inv.map(|row| std::array::from_fn(|k| row[k] * jq[k]));
-    let inv_jq = jq.map(|q| one / q);
-    let j: [[L; 6]; 6] = std::array::from_fn(|c| std::array::from_fn(|r| jx[r][c] * inv_jq[r]));
-    let length = L::splat(settings.length);
-    let jn: [[L; 6]; 6] = std::array::from_fn(|c| {
-        if c < 3 {
-            j[c].map(|x| x * length)
-        } else {
-            j[c]
-        }
-    });
-
-    // Spectra by one-sided Jacobi on Rᵀ after Householder QR (see linalg::qr): fewer
-    // sweeps, and 3×3 instead of 6×3 problems.
-    // J_n·P = Q·R with column pivoting; then J·P = J_n·D⁻¹·P = Q·R·D', D' = Pᵀ·D⁻¹·P
-    // diagonal (1/L for the translation columns), so one QR serves J_n and J.
-    let (rt_n, perm) = r_transposed::<L, 6, 6, true>(jn);
-    let inv_length = L::splat(1.0 / settings.length);
-    let three_f = L::splat(3.0);
-    let d: [L; 6] = perm.map(|p| L::select(p.less(three_f), inv_length, one));
-    let rt_j: [[L; 6]; 6] = rt_n.map(|col| std::array::from_fn(|i| col[i] * d[i]));
-    let mut six = [rt_n, rt_j];
-    orthogonalize(&mut six, None);
-    // L·J_t, J_r and Aᵀ, A = the force rows of J⁻¹ (M = A·Aᵀ is the top-left block of
-    // (JᵀJ)⁻¹). For Aᵀ = Q·R, Jacobi on Rᵀ ends with columns σ_k·v_k, v_k the right
-    // singular vectors of R, which are those of Aᵀ: the force directions.
-    let (rt_t, _) = r_transposed::<L, 6, 3, false>([jn[0], jn[1], jn[2]]);
-    let (rt_r, _) = r_transposed::<L, 6, 3, false>([jn[3], jn[4], jn[5]]);
-    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
-    let mut three = [rt_t, rt_r, rt_f];
-    orthogonalize(&mut three, None);
-
-    let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
-    let fe6 = sort_lanes(squared_norms(&six[1]).map(L::sqrt), &SORT6);
-    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
-    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
-    // Zero-torque ellipsoid: semi-axis 1/σ along the matching right vector, sorted.
-    let mut fe = squared_norms(&three[2]).map(|s2| one / s2.sqrt());
-    let mut fe_dir: [[L; 3]; 3] = std::array::from_fn(|k| three[2][k].map(|x| x * fe[k]));
-    for &(a, b) in &SORT3 {
-        let swap = fe[b].less(fe[a]);
-        let (x, y) = (fe[a], fe[b]);
-        fe[a] = L::select(swap, y, x);
-        fe[b] = L::select(swap, x, y);
-        for i in 0..3 {
-            let (x, y) = (fe_dir[a][i], fe_dir[b][i]);
-            fe_dir[a][i] = L::select(swap, y, x);
-            fe_dir[b][i] = L::select(swap, x, y);
-        }
-    }
-    // Per-DOF capabilities. Row i of J⁻¹ is J⁻ᵀ e_i, the torques that make a unit wrench
-    // along i; column i of J the joint rates of a unit twist along i.
-    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
-    let mut fcap = [zero; 6];
-    let mut fmax = [zero; 6];
-    let mut vcap = [zero; 6];
-    let mut vmax = [zero; 6];
-    let mut stiff = [zero; 6];
-    for i in 0..6 {
-        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
-        for k in 0..CHAINS {
-            let t = j_inv_t[i][k];
-            let t2 = t * t;
-            sum2 = sum2 + t2;
-            // |t| first: a NaN is skipped, as f64::max would.
-            inf = t.abs().max(inf);
-            compliance = t2.mul_add(compliance_of[k], compliance);
-        }
-        fcap[i] = one / sum2.sqrt();
-        fmax[i] = one / inf;
-        stiff[i] = one / compliance;
-        let (mut sum2, mut inf) = (zero, zero);
-        for k in 0..CHAINS {
-            let q = j[i][k];
-            sum2 = q.mul_add(q, sum2);
-            inf = q.abs().max(inf);
-        }
-        vcap[i] = one / sum2.sqrt();
-        vmax[i] = one / inf;
-    }
-
+    let inv = inverse::<L>(settings, lanes);
+    let s = spectra(settings, &inv);
+    let caps = capabilities(robot, &inv);
     // In lanes too: ve6 = 1/σ reversed, cond = √(eig6/eig1).
-    let ve6: [L; 6] = std::array::from_fn(|k| one / fe6[5 - k]);
-    let cond = (eig[5] / eig[0]).sqrt();
+    let ve6: [L; 6] = std::array::from_fn(|k| one / s.fe6[5 - k]);
+    let cond = (s.eig[5] / s.eig[0]).sqrt();
 
     // Transpose lanes to poses once, then assemble each pose's record.
-    let eig = by_lane(&eig);
-    let eigt = by_lane(&eigt);
-    let eigr = by_lane(&eigr);
-    let fe6 = by_lane(&fe6);
+    let eig = by_lane(&s.eig);
+    let eigt = by_lane(&s.eigt);
+    let eigr = by_lane(&s.eigr);
+    let fe6 = by_lane(&s.fe6);
     let ve6 = by_lane(&ve6);
-    let [cond, det_jx] = by_lane(&[cond, det_jx]);
-    let fcap = by_lane(&fcap);
-    let vcap = by_lane(&vcap);
-    let fmax = by_lane(&fmax);
-    let vmax = by_lane(&vmax);
-    let stiff = by_lane(&stiff);
-    let fe = by_lane(&fe);
-    let fe_dir = fe_dir.map(|d| by_lane(&d));
-    let th = &settings.thresholds;
-    let length = settings.length;
+    let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
+    let fcap = by_lane(&caps.fcap);
+    let vcap = by_lane(&caps.vcap);
+    let fmax = by_lane(&caps.fmax);
+    let vmax = by_lane(&caps.vmax);
+    let stiff = by_lane(&caps.stiff);
+    let fe = by_lane(&s.fe);
+    let fe_dir = s.fe_dir.map(|d| by_lane(&d));
     for (lane, prepared) in lanes.iter().enumerate().take(count) {
         let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
         let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
         let (eig, eigt, eigr) = (pick(&eig), pick3(&eigt), pick3(&eigr));
         let (cond, det_jx) = (cond[lane], det_jx[lane]);
-        // Rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
-        let det_jx_n = det_jx / (prepared.rod_lengths * length * length * length);
-        let serial = prepared.ti.iter().any(|t| t.abs() < th.ti);
-        let parallel = det_jx_n.abs() < th.det_jx_n || cond > th.cond || cond.is_nan();
-        let singularity = match (serial, parallel) {
-            (false, false) => Singularity::None,
-            (true, false) => Singularity::Serial,
-            (false, true) => Singularity::Parallel,
-            (true, true) => Singularity::Both,
-        };
+        let det_jx_n = det_jx_n(det_jx, prepared, settings.length);
         out[index[lane]] = Ok(Metrics {
             theta: prepared.theta,
             det_jx,
@@ -380,7 +383,7 @@ fn finish<L: Lane>(
             fe_dir: fe_dir.map(|d| Vec3::new(d[0][lane], d[1][lane], d[2][lane])),
             fe6: pick(&fe6),
             ve6: pick(&ve6),
-            singularity,
+            singularity: singularity(settings, &prepared.ti, det_jx_n, cond),
             dynamics: DynamicMetrics::NONE,
         });
     }
@@ -402,7 +405,7 @@ fn finish_reduced(
     let inv = inverse::<Batch>(settings, lanes);
     // The spectrum of J_n alone: the Jacobi kernel leaves each matrix as it would be
     // without its neighbours, so dropping J changes no bit of J_n's.
-    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn);
+    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn_all());
     let mut six = [rt_n];
     orthogonalize(&mut six, None);
     let three = three_by_three(&inv);
