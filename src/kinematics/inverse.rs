@@ -150,6 +150,24 @@ pub fn solve_chains_into(
     solution: &mut IkSolution,
 ) -> Result<(), Unreachable> {
     let rotation = rotation_from_rpy(pose.rpy);
+    solve_chains_rotated(robot, pose.position, &rotation, mode, true, solution)
+}
+
+/// [`solve_chains_into`] at a platform rotation already computed (`rotation_from_rpy` of
+/// the pose's angles, for a set of orientations visited at many positions), bitwise the
+/// same; the six atan2 of θ only `with_theta` (an orientation reduction never reads θ, and
+/// [`crate::kinematics::limits::check_limits`] only when the robot limits θ). Without
+/// them `solution.theta` is left as it was.
+#[inline]
+pub fn solve_chains_rotated(
+    robot: &Robot,
+    position: Vec3,
+    rotation: &Matrix3<f64>,
+    mode: WorkingMode,
+    with_theta: bool,
+    solution: &mut IkSolution,
+) -> Result<(), Unreachable> {
+    let rotation = *rotation;
     let sigma = mode.sigma();
     solution.rotation = rotation;
     // Stage by stage over the six chains rather than chain by chain, so that the
@@ -160,7 +178,7 @@ pub fn solve_chains_into(
     let mut k = [0.0; CHAINS];
     for (j, chain) in robot.chains.iter().enumerate() {
         let b = rotation * chain.bp;
-        let pi = pose.position + b;
+        let pi = position + b;
         let d = pi - chain.ps;
         a_coef[j] = d.dot(&chain.r);
         b_coef[j] = d.dot(&chain.er);
@@ -195,7 +213,9 @@ pub fn solve_chains_into(
         sin_theta[j] = (b_coef[j] * k[j] - sigma * a_coef[j] * root) / rho2[j];
     }
     for (j, chain) in robot.chains.iter().enumerate() {
-        solution.theta[j] = sin_theta[j].atan2(cos_theta[j]);
+        if with_theta {
+            solution.theta[j] = sin_theta[j].atan2(cos_theta[j]);
+        }
         let l = (chain.r * cos_theta[j] + chain.er * sin_theta[j]) * chain.l;
         let pa = chain.ps + l;
         solution.pa[j] = pa;

@@ -15,6 +15,7 @@
 //! pose, only when [`MetricSettings::dynamics`] is set; otherwise they stay NaN.
 
 pub mod dynamic;
+mod folded;
 pub mod home;
 mod pose;
 pub mod reduced;

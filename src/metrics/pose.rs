@@ -17,14 +17,14 @@ use wide::f64x4;
 
 /// The scalar part of a pose's evaluation: inverse kinematics and the Jacobians.
 #[derive(Debug, Clone, Copy)]
-struct Prepared {
+pub(super) struct Prepared {
     theta: [f64; CHAINS],
     /// Jx by rows.
     jx: [[f64; 6]; CHAINS],
     jq: [f64; CHAINS],
     /// Π |h_j|.
-    rod_lengths: f64,
-    ti: [f64; CHAINS],
+    pub(super) rod_lengths: f64,
+    pub(super) ti: [f64; CHAINS],
 }
 
 /// `scratch` holds the inverse kinematics (moving it in and out of `Result`s was a tenth
@@ -38,8 +38,13 @@ fn prepare(
 ) -> Result<Prepared, Unreachable> {
     // inverse_kinematics, in place.
     solve_chains_into(robot, pose, mode, scratch)?;
-    check_limits(robot, scratch)?;
-    let ik = &*scratch;
+    prepared(robot, scratch)
+}
+
+/// The limits, the Jacobians and `ti` of a pose whose chains are solved in `ik`.
+#[inline(always)]
+pub(super) fn prepared(robot: &Robot, ik: &IkSolution) -> Result<Prepared, Unreachable> {
+    check_limits(robot, ik)?;
     let (jx, jq) = jacobian_rows(robot, ik);
     let mut rod_lengths = 1.0;
     let mut ti = [0.0; CHAINS];
@@ -59,7 +64,7 @@ fn prepare(
 
 /// Compare-exchange networks: sorting lanes side by side, by compare and select (a NaN
 /// stays a NaN instead of being duplicated, as min/max would do).
-const SORT6: [(usize, usize); 12] = [
+pub(super) const SORT6: [(usize, usize); 12] = [
     (0, 5),
     (1, 3),
     (2, 4),
@@ -73,11 +78,14 @@ const SORT6: [(usize, usize); 12] = [
     (1, 2),
     (3, 4),
 ];
-const SORT3: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 1)];
+pub(super) const SORT3: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 1)];
 
 /// Sorts ascending, lane by lane.
 #[inline(always)]
-fn sort_lanes<L: Lane, const N: usize>(mut values: [L; N], network: &[(usize, usize)]) -> [L; N] {
+pub(super) fn sort_lanes<L: Lane, const N: usize>(
+    mut values: [L; N],
+    network: &[(usize, usize)],
+) -> [L; N] {
     for &(a, b) in network {
         let swap = values[b].less(values[a]);
         let (x, y) = (values[a], values[b]);
@@ -87,12 +95,12 @@ fn sort_lanes<L: Lane, const N: usize>(mut values: [L; N], network: &[(usize, us
     values
 }
 
-fn all_in(band: &Band, values: &[f64]) -> bool {
+pub(super) fn all_in(band: &Band, values: &[f64]) -> bool {
     values.iter().all(|v| band.contains(*v))
 }
 
 /// Widest lane type used: `Twice<f64x4>`.
-const MAX_WIDTH: usize = 8;
+pub(super) const MAX_WIDTH: usize = 8;
 
 /// One value per lane, from `lanes[k]` in lane k.
 #[inline(always)]
@@ -108,12 +116,12 @@ fn gather<L: Lane>(lanes: &[&Prepared], value: impl Fn(&Prepared) -> f64) -> L {
 /// J·diag(L, L, L, 1, 1, 1) is not kept: each QR takes its own copy of the columns it
 /// reduces, made by [`Inverse::jn`] (keeping a third 6×6 array of lanes and moving it
 /// was measurably slower).
-struct Inverse<L: Lane> {
-    det_jx: L,
+pub(super) struct Inverse<L: Lane> {
+    pub(super) det_jx: L,
     /// J⁻ᵀ by columns = the rows of J⁻¹.
-    j_inv_t: [[L; 6]; 6],
+    pub(super) j_inv_t: [[L; 6]; 6],
     /// J = Jq⁻¹·Jx by columns.
-    j: [[L; 6]; 6],
+    pub(super) j: [[L; 6]; 6],
     /// The characteristic length L.
     length: L,
 }
@@ -133,7 +141,7 @@ impl<L: Lane> Inverse<L> {
 
     /// J_n by columns.
     #[inline(always)]
-    fn jn_all(&self) -> [[L; 6]; 6] {
+    pub(super) fn jn_all(&self) -> [[L; 6]; 6] {
         let mut jn = self.j;
         for column in &mut jn[..3] {
             for x in column {
@@ -145,7 +153,7 @@ impl<L: Lane> Inverse<L> {
 }
 
 #[inline(always)]
-fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L> {
+pub(super) fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L> {
     let one = L::splat(1.0);
     let mut jx = [[one; 6]; 6];
     let mut jq = [one; 6];
@@ -183,7 +191,7 @@ fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -> Inverse<L
 /// on Rᵀ ends with columns σ_k·v_k, v_k the right singular vectors of R, which are those
 /// of Aᵀ: the force directions.
 #[inline(always)]
-fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
+pub(super) fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
     let j_inv_t = &inv.j_inv_t;
     let (rt_t, _) = r_transposed::<L, 6, 3, false>([inv.jn(0), inv.jn(1), inv.jn(2)]);
     let (rt_r, _) = r_transposed::<L, 6, 3, false>([inv.jn(3), inv.jn(4), inv.jn(5)]);
@@ -191,6 +199,34 @@ fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
     let mut three = [rt_t, rt_r, rt_f];
     orthogonalize(&mut three, None);
     three
+}
+
+/// The denominators of DOF `i`'s capabilities: Σ t², max |t| and Σ t²/k_k over row i of
+/// J⁻¹ (`fcap` = 1/√, `fmax` = 1/·, `stiff` = 1/·), then Σ q² and max |q| over column i
+/// of J (`vcap` = 1/√, `vmax` = 1/·).
+#[inline(always)]
+pub(super) fn capability_sums<L: Lane>(
+    inv: &Inverse<L>,
+    compliance_of: &[L; CHAINS],
+    i: usize,
+) -> [L; 5] {
+    let zero = L::splat(0.0);
+    let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
+    for k in 0..CHAINS {
+        let t = inv.j_inv_t[i][k];
+        let t2 = t * t;
+        sum2 = sum2 + t2;
+        // |t| first: a NaN is skipped, as f64::max would.
+        inf = t.abs().max(inf);
+        compliance = t2.mul_add(compliance_of[k], compliance);
+    }
+    let (mut v_sum2, mut v_inf) = (zero, zero);
+    for k in 0..CHAINS {
+        let q = inv.j[i][k];
+        v_sum2 = q.mul_add(q, v_sum2);
+        v_inf = q.abs().max(v_inf);
+    }
+    [sum2, inf, compliance, v_sum2, v_inf]
 }
 
 /// The per-DOF capabilities in lanes (as in `finish`).
@@ -218,33 +254,19 @@ fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
         stiff: [zero; 6],
     };
     for i in 0..6 {
-        let (mut sum2, mut inf, mut compliance) = (zero, zero, zero);
-        for k in 0..CHAINS {
-            let t = inv.j_inv_t[i][k];
-            let t2 = t * t;
-            sum2 = sum2 + t2;
-            // |t| first: a NaN is skipped, as f64::max would.
-            inf = t.abs().max(inf);
-            compliance = t2.mul_add(compliance_of[k], compliance);
-        }
+        let [sum2, inf, compliance, v_sum2, v_inf] = capability_sums(inv, &compliance_of, i);
         caps.fcap[i] = one / sum2.sqrt();
         caps.fmax[i] = one / inf;
         caps.stiff[i] = one / compliance;
-        let (mut sum2, mut inf) = (zero, zero);
-        for k in 0..CHAINS {
-            let q = inv.j[i][k];
-            sum2 = q.mul_add(q, sum2);
-            inf = q.abs().max(inf);
-        }
-        caps.vcap[i] = one / sum2.sqrt();
-        caps.vmax[i] = one / inf;
+        caps.vcap[i] = one / v_sum2.sqrt();
+        caps.vmax[i] = one / v_inf;
     }
     caps
 }
 
 /// det of Jx with rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
 #[inline(always)]
-fn det_jx_n(det_jx: f64, prepared: &Prepared, length: f64) -> f64 {
+pub(super) fn det_jx_n(det_jx: f64, prepared: &Prepared, length: f64) -> f64 {
     det_jx / (prepared.rod_lengths * length * length * length)
 }
 
@@ -450,7 +472,7 @@ fn finish_reduced(
 
 /// `values[k]`, lane by lane: `out[k][lane]`.
 #[inline(always)]
-fn by_lane<L: Lane, const N: usize>(values: &[L; N]) -> [[f64; MAX_WIDTH]; N] {
+pub(super) fn by_lane<L: Lane, const N: usize>(values: &[L; N]) -> [[f64; MAX_WIDTH]; N] {
     let mut out = [[0.0; MAX_WIDTH]; N];
     for (o, v) in out.iter_mut().zip(values) {
         v.write_lanes(o);
@@ -460,8 +482,8 @@ fn by_lane<L: Lane, const N: usize>(values: &[L; N]) -> [[f64; MAX_WIDTH]; N] {
 
 /// The lanes of the batched path: eight poses, as two AVX2 registers operated on
 /// together (latency hiding, see [`Twice`]).
-type Batch = Twice<f64x4>;
-const BATCH: usize = 8;
+pub(super) type Batch = Twice<f64x4>;
+pub(super) const BATCH: usize = 8;
 
 /// Every metric of one pose, or why it is unreachable.
 pub fn evaluate(
@@ -577,7 +599,7 @@ pub fn evaluate_batch_reduced(
     poses_seen
 }
 
-fn ik_scratch() -> IkSolution {
+pub(super) fn ik_scratch() -> IkSolution {
     let zero = Vec3::zeros();
     IkSolution {
         theta: [0.0; CHAINS],

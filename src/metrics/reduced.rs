@@ -40,10 +40,13 @@
 //! or thread count.
 
 use crate::kinematics::Pose;
+use crate::kinematics::pose::rotation_from_rpy;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicsEvaluator};
+use crate::metrics::folded::{self, Minima, PoseScalars};
 use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
 use crate::robot::{Robot, Vec3, WorkingMode};
 use crate::sampling::{AxisRange, Grid, SamplingError, Spacing};
+use nalgebra::Matrix3;
 
 /// The largest number of orientations in a set (each position is evaluated at every one).
 pub const MAX_ORIENTATIONS: usize = 1_000_000;
@@ -77,6 +80,8 @@ pub enum OrientationSetError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct OrientationSet {
     rpy: Vec<[f64; 3]>,
+    /// R = Rz(yaw)·Ry(pitch)·Rx(roll) of each, computed once for every position.
+    rotations: Vec<Matrix3<f64>>,
 }
 
 impl OrientationSet {
@@ -117,7 +122,15 @@ impl OrientationSet {
                 }
             }
         }
-        Ok(OrientationSet { rpy })
+        Ok(OrientationSet::new(rpy))
+    }
+
+    fn new(rpy: Vec<[f64; 3]>) -> Self {
+        let rotations = rpy
+            .iter()
+            .map(|a| rotation_from_rpy(Vec3::new(a[0], a[1], a[2])))
+            .collect();
+        OrientationSet { rpy, rotations }
     }
 
     /// An explicit list of (roll, pitch, yaw) in rad, kept in the order given (duplicates
@@ -142,7 +155,7 @@ impl OrientationSet {
                 }
             }
         }
-        Ok(OrientationSet { rpy })
+        Ok(OrientationSet::new(rpy))
     }
 
     /// The number of orientations (at least 1).
@@ -306,6 +319,35 @@ impl Fold {
         }
     }
 
+    /// Adds the next reachable orientation's scalars ([`folded`]); its per-DOF values
+    /// come at the end, by [`Fold::take_minima`].
+    #[inline(always)]
+    fn add_scalars(&mut self, m: &PoseScalars) {
+        self.reachable += 1;
+        self.band += m.in_band as usize;
+        self.band_t += m.in_band_t as usize;
+        self.band_r += m.in_band_r as usize;
+        self.cond_min = min_nan(self.cond_min, m.cond);
+        self.cond_max = max_nan(self.cond_max, m.cond);
+        self.cond_sum += m.cond;
+        self.det_min = min_nan(self.det_min, m.det_jx_n.abs());
+        for t in &m.ti {
+            self.ti_min = min_nan(self.ti_min, t.abs());
+        }
+    }
+
+    /// The per-DOF minima and `fe_min` of every orientation at once ([`folded`]).
+    fn take_minima(&mut self, m: &Minima) {
+        for i in 0..6 {
+            self.fcap[i] = min_nan(self.fcap[i], m.fcap[i]);
+            self.vcap[i] = min_nan(self.vcap[i], m.vcap[i]);
+            self.fmax[i] = min_nan(self.fmax[i], m.fmax[i]);
+            self.vmax[i] = min_nan(self.vmax[i], m.vmax[i]);
+            self.stiff[i] = min_nan(self.stiff[i], m.stiff[i]);
+        }
+        self.fe_min = min_nan(self.fe_min, m.fe_min);
+    }
+
     /// Adds the dynamic metrics of the next reachable orientation.
     #[inline]
     fn add_dynamics(&mut self, d: &DynamicMetrics) {
@@ -379,9 +421,18 @@ pub fn reduce_position(
     settings: &MetricSettings,
 ) -> Reduced {
     let mut fold = Fold::new();
-    let n = metrics::evaluate_batch_reduced(robot, set.poses_at(position), mode, settings, |m| {
-        fold.add(m)
-    });
+    let n = if folded::applies(robot) {
+        let (minima, n) =
+            folded::fold_position(robot, position, &set.rotations, mode, settings, |m| {
+                fold.add_scalars(m)
+            });
+        fold.take_minima(&minima);
+        n
+    } else {
+        metrics::evaluate_batch_reduced(robot, set.poses_at(position), mode, settings, |m| {
+            fold.add(m)
+        })
+    };
     // The dynamics after the tuned batch, and only when asked for: the reachable
     // orientations again, in set order.
     if let Some(dynamics) = settings.dynamics {

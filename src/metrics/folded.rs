@@ -1,0 +1,288 @@
+//! An orientation reduction folded in lanes: the fast path of
+//! [`crate::metrics::reduced::reduce_position`].
+//!
+//! It gives bitwise what folding [`crate::metrics::ReductionMetrics`] pose by pose gives,
+//! with less work per pose:
+//! - θ (six atan2) is not computed unless the robot limits it, and each orientation's
+//!   rotation comes from the set (computed once, not once a position);
+//! - the per-DOF minima are not reciprocals taken pose by pose: min over poses of
+//!   1/√s (or 1/s) is 1/√(max s), since correctly rounded √ and division are monotone;
+//!   so each lane keeps the running maximum of the denominators (a NaN kept as NaN, as
+//!   the fold's min does) and the reciprocals are taken once a position. The same holds
+//!   for `fe_min`: the zero-torque semi-axes are 1/σ, and the compare-exchanges that put
+//!   the smallest first are the ones that put the largest σ² first.
+//!
+//! Lanes past a batch's count repeat a pose: a maximum does not change by a repeat.
+
+use super::pose::{
+    BATCH, Batch, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, by_lane, capability_sums, det_jx_n,
+    ik_scratch, inverse, prepared, sort_lanes, three_by_three,
+};
+use crate::kinematics::inverse::solve_chains_rotated;
+use crate::linalg::Lane;
+use crate::linalg::jacobi::{orthogonalize, squared_norms};
+use crate::linalg::qr::r_transposed;
+use crate::metrics::MetricSettings;
+use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
+use nalgebra::Matrix3;
+
+/// The part of a reachable pose's reduction metrics folded pose by pose, in set order
+/// (each bitwise the [`crate::metrics::ReductionMetrics`] field of the same name).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PoseScalars {
+    pub cond: f64,
+    pub in_band: bool,
+    pub in_band_t: bool,
+    pub in_band_r: bool,
+    pub det_jx_n: f64,
+    pub ti: [f64; CHAINS],
+}
+
+/// The minima over a position's reachable orientations of the per-DOF capabilities and of
+/// `fe_min` (+∞ when none is reachable).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Minima {
+    pub fcap: [f64; 6],
+    pub vcap: [f64; 6],
+    pub fmax: [f64; 6],
+    pub vmax: [f64; 6],
+    pub stiff: [f64; 6],
+    pub fe_min: f64,
+}
+
+/// Whether the fold in lanes gives the pose-by-pose fold's bits for this robot: `stiff`
+/// = 1/Σ t²/k is monotone in its denominator only when every k is positive.
+pub(crate) fn applies(robot: &Robot) -> bool {
+    robot.actuator_stiffness.iter().all(|k| *k > 0.0)
+}
+
+/// Running maxima, lane by lane, of the denominators whose reciprocals are the minima.
+struct Denominators {
+    fcap: [Batch; 6],
+    fmax: [Batch; 6],
+    stiff: [Batch; 6],
+    vcap: [Batch; 6],
+    vmax: [Batch; 6],
+    fe: Batch,
+}
+
+/// The larger of two values, lane by lane, NaN if either is.
+#[inline(always)]
+fn max_nan(acc: Batch, v: Batch) -> Batch {
+    let larger = Batch::select(acc.less(v), v, acc);
+    Batch::select(v.equal(v), larger, v)
+}
+
+/// The largest lane, NaN if any is.
+fn lanes_max(v: Batch) -> f64 {
+    let mut values = [0.0; MAX_WIDTH];
+    v.write_lanes(&mut values);
+    values[1..BATCH].iter().fold(values[0], |acc, &x| {
+        if acc.is_nan() || x.is_nan() {
+            f64::NAN
+        } else if x > acc {
+            x
+        } else {
+            acc
+        }
+    })
+}
+
+impl Denominators {
+    fn new() -> Self {
+        let zero = Batch::splat(0.0);
+        Denominators {
+            fcap: [zero; 6],
+            fmax: [zero; 6],
+            stiff: [zero; 6],
+            vcap: [zero; 6],
+            vmax: [zero; 6],
+            fe: zero,
+        }
+    }
+
+    /// The reciprocals, as the per-pose metrics take them (1/0 = +∞ for no pose).
+    fn minima(&self) -> Minima {
+        let root = |v: &[Batch; 6]| v.map(|s| 1.0 / lanes_max(s).sqrt());
+        let plain = |v: &[Batch; 6]| v.map(|s| 1.0 / lanes_max(s));
+        Minima {
+            fcap: root(&self.fcap),
+            vcap: root(&self.vcap),
+            fmax: plain(&self.fmax),
+            vmax: plain(&self.vmax),
+            stiff: plain(&self.stiff),
+            fe_min: 1.0 / lanes_max(self.fe).sqrt(),
+        }
+    }
+}
+
+/// Sorts descending, lane by lane, by the compare-exchanges of [`sort_lanes`].
+#[inline(always)]
+fn sort_lanes_descending<const N: usize>(
+    mut values: [Batch; N],
+    network: &[(usize, usize)],
+) -> [Batch; N] {
+    for &(a, b) in network {
+        let swap = values[a].less(values[b]);
+        let (x, y) = (values[a], values[b]);
+        values[a] = Batch::select(swap, y, x);
+        values[b] = Batch::select(swap, x, y);
+    }
+    values
+}
+
+/// One batch: the spectra as `finish_reduced` computes them, the scalars to `each` in lane
+/// order, the denominators into `den`.
+#[inline(always)]
+fn finish_folded(
+    robot: &Robot,
+    settings: &MetricSettings,
+    lanes: &[&Prepared],
+    count: usize,
+    den: &mut Denominators,
+    each: &mut impl FnMut(&PoseScalars),
+) {
+    let inv = inverse::<Batch>(settings, lanes);
+    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn_all());
+    let mut six = [rt_n];
+    orthogonalize(&mut six, None);
+    let three = three_by_three(&inv);
+
+    let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
+    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
+    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
+    let sigma2 = sort_lanes_descending(squared_norms(&three[2]), &SORT3);
+    den.fe = max_nan(den.fe, sigma2[0]);
+    let compliance_of = robot.actuator_stiffness.map(|k| Batch::splat(1.0 / k));
+    for i in 0..6 {
+        let [sum2, inf, compliance, v_sum2, v_inf] = capability_sums(&inv, &compliance_of, i);
+        den.fcap[i] = max_nan(den.fcap[i], sum2);
+        den.fmax[i] = max_nan(den.fmax[i], inf);
+        den.stiff[i] = max_nan(den.stiff[i], compliance);
+        den.vcap[i] = max_nan(den.vcap[i], v_sum2);
+        den.vmax[i] = max_nan(den.vmax[i], v_inf);
+    }
+    let cond = (eig[5] / eig[0]).sqrt();
+
+    let eig = by_lane(&eig);
+    let eigt = by_lane(&eigt);
+    let eigr = by_lane(&eigr);
+    let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
+    let band = &settings.band;
+    for (lane, prepared) in lanes.iter().enumerate().take(count) {
+        let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
+        let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
+        each(&PoseScalars {
+            cond: cond[lane],
+            in_band: all_in(band, &pick(&eig)),
+            in_band_t: all_in(band, &pick3(&eigt)),
+            in_band_r: all_in(band, &pick3(&eigr)),
+            det_jx_n: det_jx_n(det_jx[lane], prepared, settings.length),
+            ti: prepared.ti,
+        });
+    }
+}
+
+/// Evaluates `position` (m) at every rotation of `rotations` (a set's, in set order):
+/// calls `each` with the scalars of every reachable pose in order and returns the minima
+/// and the number of poses. Only where [`applies`] holds.
+pub(crate) fn fold_position(
+    robot: &Robot,
+    position: Vec3,
+    rotations: &[Matrix3<f64>],
+    mode: WorkingMode,
+    settings: &MetricSettings,
+    mut each: impl FnMut(&PoseScalars),
+) -> (Minima, usize) {
+    let with_theta = robot.limits.theta.iter().any(Option::is_some);
+    let mut scratch = ik_scratch();
+    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut count = 0;
+    let mut den = Denominators::new();
+    let mut flush = |slots: &[Option<Prepared>; BATCH], count: usize, den: &mut Denominators| {
+        if count == 0 {
+            return;
+        }
+        let lanes: [&Prepared; BATCH] =
+            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        finish_folded(robot, settings, &lanes, count, den, &mut each);
+    };
+    for rotation in rotations {
+        let solved =
+            solve_chains_rotated(robot, position, rotation, mode, with_theta, &mut scratch);
+        if solved.is_ok()
+            && let Ok(p) = prepared(robot, &scratch)
+        {
+            slots[count] = Some(p);
+            count += 1;
+            if count == BATCH {
+                flush(&slots, count, &mut den);
+                count = 0;
+            }
+        }
+    }
+    flush(&slots, count, &mut den);
+    (den.minima(), rotations.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::Pose;
+    use crate::metrics::reduced::{OrientationSet, reduce, reduce_position};
+    use crate::metrics::{PoseResult, evaluate};
+    use crate::robot::presets::preset;
+
+    /// Returns how many positions were partly reachable.
+    fn same_as_pose_by_pose(robot: &Robot, set: &OrientationSet, positions: &[Vec3]) -> usize {
+        let settings = MetricSettings::for_robot(robot);
+        let mut partly = 0;
+        for &position in positions {
+            let results: Vec<PoseResult> = set
+                .poses_at(position)
+                .map(|pose: Pose| evaluate(robot, &pose, robot.mode, &settings))
+                .collect();
+            let want = reduce(&results);
+            let got = reduce_position(robot, position, set, robot.mode, &settings);
+            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{position:?}");
+            partly += (got.reachable_fraction > 0.0 && got.reachable_fraction < 1.0) as usize;
+        }
+        partly
+    }
+
+    fn positions() -> Vec<Vec3> {
+        let mut positions = Vec::new();
+        for z in [-0.5, -0.45, -0.4] {
+            for x in [-0.05, 0.0, 0.03, 0.06] {
+                positions.push(Vec3::new(x, 0.05, z));
+            }
+        }
+        positions
+    }
+
+    /// A robot that limits θ (so θ is computed and checked) and one with a zero actuator
+    /// stiffness (the pose-by-pose fold): both still bitwise the per-pose results.
+    #[test]
+    fn theta_limits_and_a_zero_stiffness_fold_as_pose_by_pose() {
+        let d = 12f64.to_radians();
+        let set = OrientationSet::grid((-d, d, 3), (-d, d, 3), (-d, d, 3)).unwrap();
+        let mut limited = preset("paper").unwrap();
+        let home = evaluate(
+            &limited,
+            &Pose::from_mm_deg([0.0, 0.0, -450.0, 0.0, 0.0, 0.0]),
+            limited.mode,
+            &MetricSettings::for_robot(&limited),
+        )
+        .unwrap();
+        // A narrow range about the home angles: some orientations fail on θ.
+        for j in 0..CHAINS {
+            limited.limits.theta[j] = Some((home.theta[j] - 0.25, home.theta[j] + 0.25));
+        }
+        assert!(applies(&limited));
+        assert!(same_as_pose_by_pose(&limited, &set, &positions()) > 2);
+        let mut soft = preset("paper").unwrap();
+        soft.actuator_stiffness[2] = 0.0;
+        assert!(!applies(&soft));
+        same_as_pose_by_pose(&soft, &set, &positions());
+    }
+}
