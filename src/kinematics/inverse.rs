@@ -158,7 +158,7 @@ pub fn solve_chains_into(
 /// same; the six atan2 of θ only `with_theta` (an orientation reduction never reads θ, and
 /// [`crate::kinematics::limits::check_limits`] only when the robot limits θ). Without
 /// them `solution.theta` is left as it was.
-#[inline]
+#[inline(always)]
 pub fn solve_chains_rotated(
     robot: &Robot,
     position: Vec3,

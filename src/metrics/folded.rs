@@ -16,7 +16,7 @@
 
 use super::pose::{
     BATCH, Batch, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, by_lane, capability_sums, det_jx_n,
-    ik_scratch, inverse, prepared, sort_lanes, three_by_three,
+    ik_scratch, inverse, prepared_into, sort_lanes, three_by_three,
 };
 use crate::kinematics::inverse::solve_chains_rotated;
 use crate::linalg::Lane;
@@ -196,24 +196,20 @@ pub(crate) fn fold_position(
 ) -> (Minima, usize) {
     let with_theta = robot.limits.theta.iter().any(Option::is_some);
     let mut scratch = ik_scratch();
-    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut slots = [Prepared::ZERO; BATCH];
     let mut count = 0;
     let mut den = Denominators::new();
-    let mut flush = |slots: &[Option<Prepared>; BATCH], count: usize, den: &mut Denominators| {
+    let mut flush = |slots: &[Prepared; BATCH], count: usize, den: &mut Denominators| {
         if count == 0 {
             return;
         }
-        let lanes: [&Prepared; BATCH] =
-            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
         finish_folded(robot, settings, &lanes, count, den, &mut each);
     };
     for rotation in rotations {
         let solved =
             solve_chains_rotated(robot, position, rotation, mode, with_theta, &mut scratch);
-        if solved.is_ok()
-            && let Ok(p) = prepared(robot, &scratch)
-        {
-            slots[count] = Some(p);
+        if solved.is_ok() && prepared_into(robot, &scratch, &mut slots[count]).is_ok() {
             count += 1;
             if count == BATCH {
                 flush(&slots, count, &mut den);

@@ -27,6 +27,16 @@ pub(super) struct Prepared {
     pub(super) ti: [f64; CHAINS],
 }
 
+impl Prepared {
+    pub(super) const ZERO: Prepared = Prepared {
+        theta: [0.0; CHAINS],
+        jx: [[0.0; 6]; CHAINS],
+        jq: [0.0; CHAINS],
+        rod_lengths: 0.0,
+        ti: [0.0; CHAINS],
+    };
+}
+
 /// `scratch` holds the inverse kinematics (moving it in and out of `Result`s was a tenth
 /// of the time).
 #[inline(always)]
@@ -36,30 +46,45 @@ fn prepare(
     mode: WorkingMode,
     scratch: &mut IkSolution,
 ) -> Result<Prepared, Unreachable> {
-    // inverse_kinematics, in place.
-    solve_chains_into(robot, pose, mode, scratch)?;
-    prepared(robot, scratch)
+    let mut out = Prepared::ZERO;
+    prepare_into(robot, pose, mode, scratch, &mut out)?;
+    Ok(out)
 }
 
-/// The limits, the Jacobians and `ti` of a pose whose chains are solved in `ik`.
+/// [`prepare`] into `out` (a batch's slot: moving 440 bytes a pose cost 2–4 % of a
+/// sweep); on error `out` is left partly written.
 #[inline(always)]
-pub(super) fn prepared(robot: &Robot, ik: &IkSolution) -> Result<Prepared, Unreachable> {
+fn prepare_into(
+    robot: &Robot,
+    pose: &Pose,
+    mode: WorkingMode,
+    scratch: &mut IkSolution,
+    out: &mut Prepared,
+) -> Result<(), Unreachable> {
+    // inverse_kinematics, in place.
+    solve_chains_into(robot, pose, mode, scratch)?;
+    prepared_into(robot, scratch, out)
+}
+
+/// The limits, the Jacobians and `ti` of a pose whose chains are solved in `ik`, into
+/// `out`; on error `out` is left as it was.
+#[inline(always)]
+pub(super) fn prepared_into(
+    robot: &Robot,
+    ik: &IkSolution,
+    out: &mut Prepared,
+) -> Result<(), Unreachable> {
     check_limits(robot, ik)?;
-    let (jx, jq) = jacobian_rows(robot, ik);
+    (out.jx, out.jq) = jacobian_rows(robot, ik);
+    out.theta = ik.theta;
     let mut rod_lengths = 1.0;
-    let mut ti = [0.0; CHAINS];
     for k in 0..CHAINS {
         let h_len = ik.h[k].norm();
         rod_lengths *= h_len;
-        ti[k] = jq[k] / (ik.l[k].norm() * h_len);
+        out.ti[k] = out.jq[k] / (ik.l[k].norm() * h_len);
     }
-    Ok(Prepared {
-        theta: ik.theta,
-        jx,
-        jq,
-        rod_lengths,
-        ti,
-    })
+    out.rod_lengths = rod_lengths;
+    Ok(())
 }
 
 /// Compare-exchange networks: sorting lanes side by side, by compare and select (a NaN
@@ -524,26 +549,24 @@ pub fn evaluate_batch(
         chain: 0,
         excess: f64::NAN,
     });
-    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut slots = [Prepared::ZERO; BATCH];
     let mut index = [0usize; BATCH];
     let mut count = 0;
-    let flush = |slots: &[Option<Prepared>; BATCH],
+    let flush = |slots: &[Prepared; BATCH],
                  index: &[usize; BATCH],
                  count: usize,
                  results: &mut Vec<PoseResult>| {
         if count == 0 {
             return;
         }
-        let lanes: [&Prepared; BATCH] =
-            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
         finish::<Batch>(robot, settings, &lanes, count, results, index);
     };
     let mut scratch = ik_scratch();
     for (i, pose) in poses.iter().enumerate() {
-        match prepare(robot, pose, mode, &mut scratch) {
-            Ok(prepared) => {
+        match prepare_into(robot, pose, mode, &mut scratch, &mut slots[count]) {
+            Ok(()) => {
                 results.push(stand_in);
-                slots[count] = Some(prepared);
                 index[count] = i;
                 count += 1;
                 if count == BATCH {
@@ -573,21 +596,19 @@ pub fn evaluate_batch_reduced(
     mut each: impl FnMut(&ReductionMetrics),
 ) -> usize {
     let mut scratch = ik_scratch();
-    let mut slots: [Option<Prepared>; BATCH] = [None; BATCH];
+    let mut slots = [Prepared::ZERO; BATCH];
     let mut count = 0;
     let mut poses_seen = 0;
-    let mut flush = |slots: &[Option<Prepared>; BATCH], count: usize| {
+    let mut flush = |slots: &[Prepared; BATCH], count: usize| {
         if count == 0 {
             return;
         }
-        let lanes: [&Prepared; BATCH] =
-            std::array::from_fn(|k| slots[k.min(count - 1)].as_ref().unwrap());
+        let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
         finish_reduced(robot, settings, &lanes, count, &mut each);
     };
     for pose in poses {
         poses_seen += 1;
-        if let Ok(prepared) = prepare(robot, &pose, mode, &mut scratch) {
-            slots[count] = Some(prepared);
+        if prepare_into(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
             count += 1;
             if count == BATCH {
                 flush(&slots, count);
