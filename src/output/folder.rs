@@ -138,6 +138,7 @@ impl Job {
                         | "best.toml"
                         | "best-task.toml"
                         | "best-workspace.toml"
+                        | "best-workspace-poses.csv"
                         | "design-summary.json"
                         | "design-study.toml"
                         | "design-report.html"

@@ -477,3 +477,48 @@ evaluations = 24
         .fold(f64::MIN, f64::max);
     assert_eq!(number(&best, "max(tau_accel_max_nm)"), worst);
 }
+
+#[test]
+fn a_cylindrical_workspace_is_mapped_at_positions_that_all_meet_the_constraints() {
+    let dir = temp_dir("cylinder");
+    let text = std::fs::read_to_string(front_study(&dir, 8, 24, 9))
+        .unwrap()
+        .replace("[workspace]", "[workspace]\nshape = \"cylinder\"");
+    let study = write_file(&dir, "cylinder.toml", text);
+    let out = dir.join("out");
+    study_command("design", &study, &out)
+        .args(["--no-plots", "--formats", "csv"])
+        .assert()
+        .success();
+    let best = best_row(&out);
+    let side = number(&best, "workspace_mm");
+    assert!(side > 0.0, "{best:?}");
+    let cylinder = out.join("cylinder");
+    study_command("map", &out.join("best-workspace.toml"), &cylinder)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    let rows = read_csv(&cylinder.join("map.csv"));
+    // 3 levels of a centre and rings of 6 and 12.
+    assert_eq!(rows.len(), 3 * 19);
+    let radius = rows
+        .iter()
+        .map(|r| number(r, "x_mm").hypot(number(r, "y_mm")))
+        .fold(0.0, f64::max);
+    assert!(
+        (2.0 * radius - side).abs() < 1e-9 * side,
+        "radius {radius}, side {side}"
+    );
+    let zs: Vec<f64> = rows.iter().map(|r| number(r, "z_mm")).collect();
+    let height =
+        zs.iter().cloned().fold(f64::MIN, f64::max) - zs.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(
+        (height - side).abs() < 1e-9 * side,
+        "height {height}, side {side}"
+    );
+    for r in &rows {
+        assert_eq!(number(r, "reachable_fraction"), 1.0);
+        assert_eq!(number(r, "in_band_t_fraction"), 1.0);
+        assert!(number(r, "cond_max") <= 60.0);
+    }
+}

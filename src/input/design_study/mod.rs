@@ -21,7 +21,7 @@ use crate::input::error::{KeyError, StudyError};
 use crate::input::robot_overrides::overridden_table;
 use crate::input::study::{Study, name_and_output, sampler_of};
 use crate::output::format::Format;
-use crate::sampling::Sampler;
+use crate::sampling::{PoseList, Sampler};
 use crate::suggest::closest;
 use sections::{DesignFile, WorkspaceSection};
 use std::path::{Path, PathBuf};
@@ -55,16 +55,30 @@ impl SearchMethod {
     }
 }
 
-/// The regular workspace (`[workspace]`): the largest cube centred on the z axis inside
-/// which every pose (over the task's orientations) meets the constraints.
+/// The shape of a regular workspace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// A cube of the given side, a grid of `points` along each edge.
+    Cube,
+    /// An upright cylinder as high as its diameter: `points` levels, each a centre and
+    /// rings at `points - 1` radii, ring k of 6k points.
+    Cylinder,
+}
+
+/// The file of a cylindrical workspace's positions, beside its map study.
+pub const CYLINDER_POSES: &str = "best-workspace-poses.csv";
+
+/// The regular workspace (`[workspace]`): the largest cube or cylinder centred on the z
+/// axis inside which every pose (over the task's orientations) meets the constraints.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Workspace {
+    pub shape: Shape,
     /// The centre's height (mm); `None` when the search chooses it (the variable
     /// [`WORKSPACE_Z`]).
     pub z_mm: Option<f64>,
     /// The largest side tried (mm).
     pub max_mm: f64,
-    /// Grid points along each edge.
+    /// Grid points along each edge (a cube), levels and rings (a cylinder).
     pub points: usize,
     /// The side is known within this when the bisection stops (mm).
     pub tolerance_mm: f64,
@@ -249,10 +263,17 @@ impl DesignStudy {
         with_sections(study, &self.task_sections, false)
     }
 
-    /// The `[sampler]` of [`DesignStudy::workspace_text`].
+    /// The `[sampler]` of [`DesignStudy::workspace_text`]: a grid of the cube, or the list
+    /// of [`CYLINDER_POSES`].
     fn workspace_sampler(&self, values: &[f64], side_mm: f64) -> Table {
         let workspace = self.workspace.expect("a study with a [workspace]");
         let z = self.workspace_z(values);
+        if workspace.shape == Shape::Cylinder {
+            let mut sampler = Table::new();
+            sampler.insert("kind".into(), Value::String("list".into()));
+            sampler.insert("file".into(), Value::String(CYLINDER_POSES.into()));
+            return sampler;
+        }
         let half = side_mm / 2.0;
         let axis = |coordinate: &str, from: f64, to: f64| {
             let mut t = Table::new();
@@ -281,8 +302,36 @@ impl DesignStudy {
     /// [`DesignStudy::workspace_text`]'s study, read by the same code; the rest of that
     /// study is the design's task study.
     pub fn workspace_grid(&self, values: &[f64], side_mm: f64) -> Result<Sampler, KeyError> {
+        let workspace = self.workspace.expect("a study with a [workspace]");
+        if workspace.shape == Shape::Cylinder {
+            // The same reader as the list sampler's, on the text of CYLINDER_POSES.
+            let text = self.cylinder_poses(values, side_mm);
+            return PoseList::parse_csv(CYLINDER_POSES, text.as_bytes())
+                .map(Sampler::List)
+                .map_err(|e| KeyError::at("workspace", format!("`workspace`: {e}")));
+        }
         let base = self.path.parent().unwrap_or(Path::new("."));
         sampler_of(self.workspace_sampler(values, side_mm), base)
+    }
+
+    /// The positions of the cylinder of diameter and height `side_mm` for `values`, as the
+    /// text of [`CYLINDER_POSES`] (x_mm, y_mm, z_mm and zero angles).
+    pub fn cylinder_poses(&self, values: &[f64], side_mm: f64) -> String {
+        let workspace = self.workspace.expect("a study with a [workspace]");
+        let (z, n) = (self.workspace_z(values), workspace.points);
+        let mut text = String::from("x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg\n");
+        for level in 0..n {
+            let zk = z - side_mm / 2.0 + side_mm * level as f64 / (n - 1) as f64;
+            text.push_str(&format!("0,0,{zk},0,0,0\n"));
+            for ring in 1..n {
+                let r = side_mm / 2.0 * ring as f64 / (n - 1) as f64;
+                for k in 0..6 * ring {
+                    let phi = std::f64::consts::TAU * k as f64 / (6 * ring) as f64;
+                    text.push_str(&format!("{},{},{zk},0,0,0\n", r * phi.cos(), r * phi.sin()));
+                }
+            }
+        }
+        text
     }
 
     /// The height of the regular workspace's centre for `values` (mm).
@@ -475,17 +524,18 @@ fn z_range(z: &Value) -> Option<(f64, f64)> {
 
 fn workspace(section: &WorkspaceSection) -> Result<Workspace, KeyError> {
     let fail = |key: &str, message: String| KeyError::at(format!("workspace.{key}"), message);
-    match section.shape.as_deref() {
-        None | Some("cube") => {}
+    let shape = match section.shape.as_deref() {
+        None | Some("cube") => Shape::Cube,
+        Some("cylinder") => Shape::Cylinder,
         Some(other) => {
             return Err(fail(
                 "shape",
                 format!(
-                    "`workspace.shape` = \"{other}\": this hexamap finds regular workspaces of shape \"cube\" (a cube centred on the z axis)"
+                    "`workspace.shape` = \"{other}\": use \"cube\" or \"cylinder\" (centred on the z axis, as high as it is wide)"
                 ),
             ));
         }
-    }
+    };
     let Some((low, high)) =
         z_range(&section.z_mm).filter(|(l, h)| l.is_finite() && h.is_finite() && l <= h)
     else {
@@ -523,6 +573,7 @@ fn workspace(section: &WorkspaceSection) -> Result<Workspace, KeyError> {
         ));
     }
     Ok(Workspace {
+        shape,
         z_mm: (low == high).then_some(low),
         max_mm,
         points: points as usize,

@@ -13,7 +13,7 @@ mod tables;
 pub use evaluate::{Evaluation, evaluate, figures, footprint_mm, moving_mass_kg, workspace_side};
 pub use tables::{Designs, Record, csv_text, design_json, table};
 
-use crate::input::design_study::{DesignStudy, Quantity, SearchMethod};
+use crate::input::design_study::{CYLINDER_POSES, DesignStudy, Quantity, SearchMethod, Shape};
 use crate::optimise::{Method, OptimiseError, Score, Search, Variable, better, non_dominated};
 use crate::output::folder::{FolderError, Job, OutputFolder};
 use crate::output::format::Format;
@@ -213,6 +213,9 @@ pub fn output_files(study: &DesignStudy, folder: &Path, hdf5: bool) -> Vec<PathB
     names.extend(["best.toml", "best-task.toml"]);
     if figures(study).contains(&Quantity::WorkspaceMm) {
         names.push("best-workspace.toml");
+        if study.workspace.is_some_and(|w| w.shape == Shape::Cylinder) {
+            names.push(CYLINDER_POSES);
+        }
     }
     names.extend(["design-summary.json", "design-study.toml"]);
     names.iter().map(|n| folder.join(n)).collect()
@@ -569,14 +572,24 @@ fn write_robot_files(
         if let (Some(workspace), Some(k)) = (study.workspace, side_at) {
             let side = records[b].evaluation.figures[k];
             let head = format!(
-                "# hexamap design: the regular workspace of {}'s best design (best.toml), a cube\n# of side {side} mm whose every pose meets the study's constraints.\n",
-                study.name
+                "# hexamap design: the regular workspace of {}'s best design (best.toml), {} whose\n# every pose meets the study's constraints.\n",
+                study.name,
+                match workspace.shape {
+                    Shape::Cube => format!("a cube of side {side} mm"),
+                    Shape::Cylinder => format!("a cylinder {side} mm wide and high"),
+                }
             );
             let side = if side > 0.0 {
                 side
             } else {
                 workspace.tolerance_mm
             };
+            if workspace.shape == Shape::Cylinder {
+                write(
+                    CYLINDER_POSES,
+                    &study.cylinder_poses(&records[b].values, side),
+                )?;
+            }
             write(
                 "best-workspace.toml",
                 &format!(
