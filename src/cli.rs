@@ -601,6 +601,7 @@ impl AtlasArgs {
             threads: self.threads,
             formats: self.formats.clone(),
             force: self.force,
+            stop: None,
         }
     }
 }

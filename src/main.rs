@@ -249,14 +249,27 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Exit code 3 when stopped (Ctrl-C, SIGTERM): nothing is written.
 fn atlas(args: AtlasArgs) -> Result<ExitCode> {
+    use std::sync::atomic::{AtomicBool, Ordering};
     let study = Study::load(&args.study)?;
     let started = std::time::Instant::now();
     let mut progress = Progress::new(study.sampler.len(), "nodes", args.quiet);
-    let (atlas, summary, files) =
-        hexamap::run::atlas::run_study(&study, &args.options(), &mut |done| progress.set(done))
-            .with_context(|| format!("atlas of '{}'", args.study.display()))?;
+    static STOP: AtomicBool = AtomicBool::new(false);
+    ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C / SIGTERM handler")?;
+    let options = hexamap::run::atlas::AtlasOptions {
+        stop: Some(&STOP),
+        ..args.options()
+    };
+    let outcome = hexamap::run::atlas::run_study(&study, &options, &mut |done| progress.set(done));
     progress.finish();
+    if let Err(stopped @ hexamap::run::atlas::AtlasError::Stopped { .. }) = &outcome {
+        note!("{stopped}");
+        return Ok(ExitCode::from(3));
+    }
+    let (atlas, summary, files) =
+        outcome.with_context(|| format!("atlas of '{}'", args.study.display()))?;
     for warning in text::atlas_warnings(&summary) {
         note!("warning: {warning}");
     }

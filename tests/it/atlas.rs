@@ -725,3 +725,51 @@ fn an_atlas_too_large_for_memory_is_refused_up_front() {
         assert!(!out.exists(), "{tag}: nothing written");
     }
 }
+
+#[test]
+fn ctrl_c_stops_an_atlas_between_slabs_and_leaves_nothing_behind() {
+    let dir = crate::common::fresh_dir("atlas", "stopped");
+    // 8 M nodes: far longer than the test waits, in slabs of a tenth of a second.
+    let study = crate::common::write_file(
+        &dir,
+        "big.toml",
+        "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -600\nto = -300\nsteps = 200\n[[sampler.axis]]\ncoordinate = \"y\"\nfrom = -200\nto = 200\nsteps = 200\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -200\nto = 200\nsteps = 200\n",
+    );
+    let out = dir.join("out");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"))
+        .args(["atlas", study.to_str().unwrap(), "--quiet", "--output"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Once the run has started writing (an observed state, not a time).
+    let partial = out.join(".atlas-band.csv.partial");
+    while !partial.exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the atlas ended early");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "Ctrl-C did not stop the atlas"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("stopped after") && stderr.contains("nothing was written"),
+        "{stderr}"
+    );
+    let left = crate::common::file_names(&out);
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

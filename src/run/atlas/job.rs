@@ -119,6 +119,11 @@ pub enum AtlasError {
     Folder(FolderError),
     #[error("writing '{path}': {cause}")]
     Write { path: PathBuf, cause: String },
+    /// Stopped on request (Ctrl-C, SIGTERM) between two slabs: nothing is written.
+    #[error(
+        "stopped after {nodes} of {total} nodes: an atlas keeps no checkpoint, so nothing was written; run it again to make it"
+    )]
+    Stopped { nodes: u64, total: u64 },
 }
 
 impl From<FolderError> for AtlasError {

@@ -262,7 +262,8 @@ impl AtlasJob<'_> {
         &self,
         mut band_sink: impl FnMut(&[BandNode]) -> std::io::Result<()>,
         progress: &mut (dyn FnMut(u64) + Send),
-    ) -> Result<Atlas, std::io::Error> {
+        stop: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Atlas, AtlasError> {
         let (axes, shape) = self.layout();
         let d = shape.len();
         let total = self.sampler.len();
@@ -287,6 +288,12 @@ impl AtlasJob<'_> {
         };
         let mut previous: Option<Vec<u8>> = None;
         for s in 0..=slabs {
+            if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                return Err(AtlasError::Stopped {
+                    nodes: s.saturating_sub(1) * slab_len,
+                    total,
+                });
+            }
             let clock = std::time::Instant::now();
             let current = (s < slabs).then(|| {
                 let (bits, reachable, band) = self.slab(s * slab_len..(s + 1) * slab_len);
@@ -301,7 +308,10 @@ impl AtlasJob<'_> {
             });
             atlas.seconds_nodes += clock.elapsed().as_secs_f64();
             if let Some((_, band)) = &current {
-                band_sink(band)?;
+                band_sink(band).map_err(|e| AtlasError::Write {
+                    path: PathBuf::from("atlas-band.csv"),
+                    cause: e.to_string(),
+                })?;
             }
             let clock = std::time::Instant::now();
             let Some(prev) = &previous else {
@@ -386,6 +396,8 @@ pub struct AtlasOptions {
     pub threads: Option<usize>,
     pub formats: Option<Vec<crate::output::format::Format>>,
     pub force: bool,
+    /// Checked between slabs: when set, the run stops and writes nothing.
+    pub stop: Option<&'static std::sync::atomic::AtomicBool>,
 }
 
 /// The files an atlas of `study` writes into `folder`.
@@ -528,14 +540,27 @@ fn evaluate_and_write_band(
     band_file
         .write_all(BAND_HEADER.as_bytes())
         .map_err(write_error(&band_path))?;
-    let atlas = pool
-        .install(|| {
-            job.run(
-                |nodes| band_file.write_all(band_rows(nodes).as_bytes()),
-                progress,
-            )
-        })
-        .map_err(write_error(&band_path))?;
+    let atlas = pool.install(|| {
+        job.run(
+            |nodes| band_file.write_all(band_rows(nodes).as_bytes()),
+            progress,
+            options.stop,
+        )
+    });
+    let atlas = match atlas {
+        Ok(atlas) => atlas,
+        Err(e) => {
+            drop(band_file);
+            let _ = std::fs::remove_file(&band_partial);
+            return Err(match e {
+                AtlasError::Write { cause, .. } => AtlasError::Write {
+                    path: band_path,
+                    cause,
+                },
+                other => other,
+            });
+        }
+    };
     band_file
         .into_inner()
         .map_err(|e| write_error(&band_path)(e.into_error()))?
