@@ -295,28 +295,26 @@ impl Fold {
         }
     }
 
-    /// Adds the next reachable orientation.
+    /// Adds the next reachable orientation: its scalars and its per-DOF values, as the
+    /// folded path adds them (each field folds on its own, so the order is free).
     #[inline(always)]
     fn add(&mut self, m: &ReductionMetrics) {
-        self.reachable += 1;
-        self.band += m.in_band as usize;
-        self.band_t += m.in_band_t as usize;
-        self.band_r += m.in_band_r as usize;
-        self.cond_min = min_nan(self.cond_min, m.cond);
-        self.cond_max = max_nan(self.cond_max, m.cond);
-        self.cond_sum += m.cond;
-        for i in 0..6 {
-            self.fcap[i] = min_nan(self.fcap[i], m.fcap[i]);
-            self.vcap[i] = min_nan(self.vcap[i], m.vcap[i]);
-            self.fmax[i] = min_nan(self.fmax[i], m.fmax[i]);
-            self.vmax[i] = min_nan(self.vmax[i], m.vmax[i]);
-            self.stiff[i] = min_nan(self.stiff[i], m.stiff[i]);
-        }
-        self.fe_min = min_nan(self.fe_min, m.fe_min);
-        self.det_min = min_nan(self.det_min, m.det_jx_n.abs());
-        for t in &m.ti {
-            self.ti_min = min_nan(self.ti_min, t.abs());
-        }
+        self.add_scalars(&PoseScalars {
+            cond: m.cond,
+            in_band: m.in_band,
+            in_band_t: m.in_band_t,
+            in_band_r: m.in_band_r,
+            det_jx_n: m.det_jx_n,
+            ti: m.ti,
+        });
+        self.take_minima(&Minima {
+            fcap: m.fcap,
+            vcap: m.vcap,
+            fmax: m.fmax,
+            vmax: m.vmax,
+            stiff: m.stiff,
+            fe_min: m.fe_min,
+        });
     }
 
     /// Adds the next reachable orientation's scalars ([`folded`]); its per-DOF values

@@ -404,7 +404,7 @@ impl DesignStudy {
                 start.push(0.5 * (v.low + v.high));
                 continue;
             }
-            if let Some(found) = present_value(&start_table, &v.name)
+            if let Some(found) = variables::value_at(&start_table, &v.name)
                 && !matches!(found, Value::Integer(_) | Value::Float(_))
             {
                 return Err(KeyError::at(
@@ -467,32 +467,6 @@ fn with_sections(mut head: Table, sections: &Table, sampler: bool) -> String {
         head.insert(k.clone(), v.clone());
     }
     toml::to_string(&head).expect("a TOML table writes")
-}
-
-/// The value at dotted `name` of a robot-file table, whatever its type.
-fn present_value<'a>(table: &'a Table, name: &str) -> Option<&'a Value> {
-    let (head, last) = name.rsplit_once('.').unwrap_or(("", name));
-    if head.is_empty() {
-        return table.get(last);
-    }
-    let mut inner = table;
-    let parts: Vec<&str> = head.split('.').collect();
-    let mut k = 0;
-    while k < parts.len() {
-        match inner.get(parts[k])? {
-            Value::Table(t) => {
-                inner = t;
-                k += 1;
-            }
-            Value::Array(chains) => {
-                let n: usize = parts.get(k + 1)?.parse().ok()?;
-                inner = chains.get(n.checked_sub(1)?)?.as_table()?;
-                k += 2;
-            }
-            _ => return None,
-        }
-    }
-    inner.get(last)
 }
 
 /// A task section's error as the design study names it: `task.sampler.axis[1].steps`.

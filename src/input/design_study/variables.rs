@@ -149,26 +149,36 @@ pub fn with_values(base: &Table, variables: &[DesignVariable], values: &[f64]) -
     set
 }
 
-/// The value at dotted `name` in a robot-file table (`chain.3.l_mm` is chain 3's), if a
+/// The number at dotted `name` in a robot-file table (`chain.3.l_mm` is chain 3's), if a
 /// number is there.
 pub fn value_in(table: &Table, name: &str) -> Option<f64> {
-    let parts: Vec<&str> = name.split('.').collect();
-    let mut value: Option<&Value> = None;
-    let mut table = Some(table);
+    value_at(table, name).and_then(number)
+}
+
+/// The value at dotted `name` in a robot-file table, whatever its type.
+pub(super) fn value_at<'a>(table: &'a Table, name: &str) -> Option<&'a Value> {
+    let (head, last) = name.rsplit_once('.').unwrap_or(("", name));
+    if head.is_empty() {
+        return table.get(last);
+    }
+    let mut inner = table;
+    let parts: Vec<&str> = head.split('.').collect();
     let mut k = 0;
     while k < parts.len() {
-        let here = table?.get(parts[k])?;
-        if let (Value::Array(chains), Some(n)) = (here, parts.get(k + 1)) {
-            let n: usize = n.parse().ok()?;
-            value = chains.get(n.checked_sub(1)?);
-            k += 2;
-        } else {
-            value = Some(here);
-            k += 1;
+        match inner.get(parts[k])? {
+            Value::Table(t) => {
+                inner = t;
+                k += 1;
+            }
+            Value::Array(chains) => {
+                let n: usize = parts.get(k + 1)?.parse().ok()?;
+                inner = chains.get(n.checked_sub(1)?)?.as_table()?;
+                k += 2;
+            }
+            _ => return None,
         }
-        table = value.and_then(Value::as_table);
     }
-    value.and_then(number)
+    inner.get(last)
 }
 
 /// A linear relation between variables, Σ coefficient·variable + constant ≥ 0.

@@ -260,7 +260,7 @@ impl AtlasJob<'_> {
     /// slab at a time; `progress` the number of nodes whose edges are refined.
     pub fn run(
         &self,
-        mut band_sink: impl FnMut(&[BandNode]) -> std::io::Result<()>,
+        mut band_sink: impl FnMut(&[BandNode]) -> Result<(), AtlasError>,
         progress: &mut (dyn FnMut(u64) + Send),
         stop: Option<&std::sync::atomic::AtomicBool>,
     ) -> Result<Atlas, AtlasError> {
@@ -308,10 +308,7 @@ impl AtlasJob<'_> {
             });
             atlas.seconds_nodes += clock.elapsed().as_secs_f64();
             if let Some((_, band)) = &current {
-                band_sink(band).map_err(|e| AtlasError::Write {
-                    path: PathBuf::from("atlas-band.csv"),
-                    cause: e.to_string(),
-                })?;
+                band_sink(band)?;
             }
             let clock = std::time::Instant::now();
             let Some(prev) = &previous else {
@@ -542,7 +539,11 @@ fn evaluate_and_write_band(
         .map_err(write_error(&band_path))?;
     let atlas = pool.install(|| {
         job.run(
-            |nodes| band_file.write_all(band_rows(nodes).as_bytes()),
+            |nodes| {
+                band_file
+                    .write_all(band_rows(nodes).as_bytes())
+                    .map_err(write_error(&band_path))
+            },
             progress,
             options.stop,
         )
@@ -552,13 +553,7 @@ fn evaluate_and_write_band(
         Err(e) => {
             drop(band_file);
             let _ = std::fs::remove_file(&band_partial);
-            return Err(match e {
-                AtlasError::Write { cause, .. } => AtlasError::Write {
-                    path: band_path,
-                    cause,
-                },
-                other => other,
-            });
+            return Err(e);
         }
     };
     band_file

@@ -479,7 +479,7 @@ fn write_outputs(
     };
     let designs_table = table(study, quantities);
     let count = records.len();
-    let all = Designs {
+    let mut all = Designs {
         records,
         rows: (0..count).collect(),
         pareto: on_front,
@@ -510,15 +510,11 @@ fn write_outputs(
             cause: e.to_string(),
         })?;
     }
-    let records = all.records;
     if study.objectives.len() > 1 {
-        let front = Designs {
-            records: records.clone(),
-            rows: pareto.clone(),
-            pareto: all.pareto.clone(),
-        };
-        write("pareto.csv", &csv_text(&designs_table, &front))?;
+        all.rows = pareto.clone();
+        write("pareto.csv", &csv_text(&designs_table, &all))?;
     }
+    let records = all.records;
     let mut written: Vec<PathBuf> = files.to_vec();
     written.extend(write_robot_files(
         study, quantities, &records, best, &pareto, folder, &write,
