@@ -109,7 +109,7 @@ impl Tmpfs {
     /// Mounts a tmpfs with `options` (`size=1m`, `ro,size=64m`, ...). Without root, or
     /// when `mount` fails, prints why the test is skipped and returns None.
     pub fn mount(tag: &str, options: &str) -> Option<Tmpfs> {
-        let path = std::env::temp_dir().join(format!("hexamap-tmpfs-{}-{tag}", std::process::id()));
+        let path = test_root().join(format!("tmpfs-{tag}"));
         if std::fs::create_dir_all(&path).is_err() {
             eprintln!("skipped: needs root to mount tmpfs (cannot create {path:?})");
             return None;
@@ -180,14 +180,50 @@ pub fn hexamap() -> assert_cmd::Command {
     assert_cmd::Command::cargo_bin("hexamap").unwrap()
 }
 
-/// A fresh, empty folder `hexamap-<suite>-<pid>-<tag>` in the system's temporary folder.
+/// The folder of this test process's files, `hexamap-tests-<pid>` in the system's
+/// temporary folder. The first call removes the folders of test processes that are no
+/// longer running (a failed run's files stay until the next run, to be looked at), and
+/// this process's own folder goes when it exits, unless `HEXAMAP_KEEP_TEST_FILES` is set:
+/// the memory test alone writes 1.6 GB, which piled up run after run.
+pub fn test_root() -> std::path::PathBuf {
+    static ROOT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    ROOT.get_or_init(|| {
+        let temp = std::env::temp_dir();
+        let prefix = "hexamap-tests-";
+        for entry in std::fs::read_dir(&temp).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let dead = name
+                .strip_prefix(prefix)
+                .and_then(|pid| pid.parse::<u32>().ok())
+                .is_some_and(|pid| !std::path::Path::new(&format!("/proc/{pid}")).exists());
+            if dead {
+                let _ = std::fs::remove_dir_all(entry.path());
+            }
+        }
+        let root = temp.join(format!("{prefix}{}", std::process::id()));
+        std::fs::create_dir_all(&root).unwrap();
+        extern "C" fn remove_root() {
+            if std::env::var_os("HEXAMAP_KEEP_TEST_FILES").is_none() {
+                let root =
+                    std::env::temp_dir().join(format!("hexamap-tests-{}", std::process::id()));
+                let _ = std::fs::remove_dir_all(root);
+            }
+        }
+        // SAFETY: registers a function without arguments to run at the process's exit.
+        unsafe { libc::atexit(remove_root) };
+        root
+    })
+    .clone()
+}
+
+/// A fresh, empty folder `<suite>-<tag>` in [`test_root`].
 ///
 /// The tests of every module run in parallel in one process: a folder is handed out once
 /// per process, so two tests that would write the same folder fail here instead of
 /// racing each other.
 pub fn fresh_dir(suite: &str, tag: &str) -> std::path::PathBuf {
     static GIVEN: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
-    let dir = std::env::temp_dir().join(format!("hexamap-{suite}-{}-{tag}", std::process::id()));
+    let dir = test_root().join(format!("{suite}-{tag}"));
     {
         let mut given = GIVEN.lock().unwrap_or_else(|e| e.into_inner());
         assert!(
