@@ -138,19 +138,24 @@ fn located(
     }
     KeyError::at(
         path,
-        format!("{place}: {}", in_words(&with_suggestion(message))),
+        format!("{place}: {}", in_words(&with_suggestion(message), key)),
     )
     .on_line(line)
 }
 
-/// serde's names of integer types in words: what the key takes.
-fn in_words(message: &str) -> String {
+/// serde's names of integer types in words: what `key` takes (a count of points or
+/// steps is at least 1).
+fn in_words(message: &str, key: Option<&str>) -> String {
+    let unsigned = match key {
+        Some("count" | "points" | "steps") => ", expected a whole number, 1 or more",
+        _ => ", expected a whole number, 0 or more",
+    };
     message
         .replace(
             " as i128, expected i64",
             " (too large), expected a whole number",
         )
-        .replace(", expected u64", ", expected a whole number, 0 or more")
+        .replace(", expected u64", unsigned)
         .replace(", expected i64", ", expected a whole number")
 }
 
