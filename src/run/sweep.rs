@@ -72,26 +72,37 @@ impl Sweep<'_> {
 
     /// Evaluates chunk `c`.
     pub fn chunk(&self, c: u64) -> Chunk {
+        self.chunk_unless(c, &AtomicBool::new(false))
+            .expect("never cancelled")
+    }
+
+    /// Evaluates chunk `c`, giving up (None) when `cancelled` is set between two of its
+    /// positions: a dense reduced chunk takes tens of seconds, longer than a cluster's
+    /// grace between SIGTERM and SIGKILL.
+    pub fn chunk_unless(&self, c: u64, cancelled: &AtomicBool) -> Option<Chunk> {
         let first = c * self.chunk_size as u64;
         let end = (first + self.chunk_size as u64).min(self.source.len());
         let poses: Vec<Pose> = (first..end).map(|i| self.source.pose(i)).collect();
         let mut results = Vec::new();
-        let mut reduced = Vec::new();
+        let mut reduced = Vec::with_capacity(poses.len());
         match self.orientations {
             None => evaluate_batch(self.robot, &poses, self.mode, self.settings, &mut results),
             Some(set) => {
-                reduced = poses
-                    .iter()
-                    .map(|p| reduce_position(self.robot, p.position, set, self.mode, self.settings))
-                    .collect();
+                for p in &poses {
+                    if cancelled.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let r = reduce_position(self.robot, p.position, set, self.mode, self.settings);
+                    reduced.push(r);
+                }
             }
         }
-        Chunk {
+        Some(Chunk {
             first,
             poses,
             results,
             reduced,
-        }
+        })
     }
 
     /// Chunks in flight at once on `pool`: enough to keep every worker busy while the
@@ -103,12 +114,16 @@ impl Sweep<'_> {
     /// Evaluates chunks `range` on `pool` (each worker also running `encoders` on its
     /// chunk) and hands them to `deliver` in index order on the calling thread, while
     /// the workers go on with the next chunks: writing overlaps evaluation. Returns the
-    /// index of the first chunk not delivered (`range.end` unless `deliver` stopped).
+    /// index of the first chunk not delivered (`range.end` unless `deliver` stopped or
+    /// `stop` was set). `stop` is also looked at while waiting for a chunk: the chunks
+    /// in flight then give up between two positions, and the stream ends within one
+    /// position's evaluation.
     pub fn stream<E>(
         &self,
         pool: &rayon::ThreadPool,
         range: std::ops::Range<u64>,
         encoders: &[Option<Box<dyn ChunkEncoder>>],
+        stop: &AtomicBool,
         mut deliver: impl FnMut(Chunk, Vec<Vec<u8>>) -> Result<Flow, E>,
     ) -> Result<u64, E> {
         // None: skipped, the stream having stopped before the chunk was started.
@@ -135,22 +150,44 @@ impl Sweep<'_> {
                             return;
                         }
                         let done = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            let chunk = self.chunk(k);
+                            let chunk = self.chunk_unless(k, cancelled)?;
                             let encoded = encoders
                                 .iter()
                                 .map(|e| e.as_ref().map_or_else(Vec::new, |e| e.encode(&chunk)))
                                 .collect();
-                            (chunk, encoded)
+                            Some((chunk, encoded))
                         }));
+                        // Given up (None) only once cancelled, so once stopped.
+                        let done = match done {
+                            Ok(None) => None,
+                            Ok(Some(done)) => Some(Ok(done)),
+                            Err(panic) => Some(Err(panic)),
+                        };
                         // The receiver outlives the scope, so this cannot fail.
-                        let _ = sender.send((k, Some(done)));
+                        let _ = sender.send((k, done));
                     });
                     issued += 1;
                 }
                 if next == issued && (stopped || issued == range.end) {
                     break;
                 }
-                let (k, done) = receiver.recv().expect("a worker holds a sender");
+                let wait = std::time::Duration::from_millis(50);
+                let (k, done) = match receiver.recv_timeout(wait) {
+                    Ok(received) => received,
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                        if !stopped && stop.load(Ordering::Relaxed) {
+                            stopped = true;
+                            cancelled.store(true, Ordering::Relaxed);
+                            delivered = next;
+                            next += ready.len() as u64;
+                            ready.clear();
+                        }
+                        continue;
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        unreachable!("a worker holds a sender")
+                    }
+                };
                 if stopped {
                     // Drain what is in flight without delivering it.
                     next += 1;
@@ -196,17 +233,23 @@ impl Sweep<'_> {
         let count = self.chunk_count();
         let encoders: Vec<_> = sinks.iter().map(|s| s.encoder()).collect();
         let len = self.source.len();
-        let next = self.stream(pool, from_chunk..count, &encoders, |chunk, encoded| {
-            for (sink, bytes) in sinks.iter_mut().zip(encoded) {
-                sink.write(&chunk, bytes)?;
-            }
-            progress((chunk.first + chunk.poses.len() as u64).min(len));
-            Ok::<_, std::io::Error>(if stop.load(Ordering::Relaxed) {
-                Flow::Stop
-            } else {
-                Flow::Continue
-            })
-        })?;
+        let next = self.stream(
+            pool,
+            from_chunk..count,
+            &encoders,
+            stop,
+            |chunk, encoded| {
+                for (sink, bytes) in sinks.iter_mut().zip(encoded) {
+                    sink.write(&chunk, bytes)?;
+                }
+                progress((chunk.first + chunk.poses.len() as u64).min(len));
+                Ok::<_, std::io::Error>(if stop.load(Ordering::Relaxed) {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                })
+            },
+        )?;
         Ok(if next < count {
             SweepEnd::Stopped {
                 next: next * self.chunk_size as u64,

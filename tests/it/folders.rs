@@ -285,3 +285,34 @@ fn sigterm_during_the_hdf5_join_stops_the_run_and_resume_finishes_it() {
     same_files(&out, &reference);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn sigterm_stops_a_dense_reduced_chunk_between_two_positions() {
+    // One chunk of 64 positions of 125,000 orientations each: stopped when it opens its
+    // CSV, the run used to finish the chunk, so the whole map, before it looked at the
+    // request (a cluster's grace is 30 s; dense chunks take longer); it now gives up the
+    // chunk within a position and keeps what it had written.
+    let dir = temp_dir("dense-stop");
+    let study = write_file(&dir, "dense.toml", study_text("dense-reduced"));
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let partial = out.join(".map.csv.partial");
+    let traced = std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null", "-P"])
+        .arg(&partial)
+        .args(["-e", "trace=open,openat,creat"])
+        .args(["-e", "inject=open,openat,creat:signal=TERM:when=1"])
+        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
+        .arg("map")
+        .arg(&study)
+        .arg("--output")
+        .arg(&out)
+        .args(["--quiet", "--no-plots", "--threads", "1"])
+        .output()
+        .expect("strace runs (scripts/setup.sh installs it)");
+    let stderr = String::from_utf8_lossy(&traced.stderr);
+    assert_eq!(traced.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("stopped after 0 of 64 rows"), "{stderr}");
+    assert!(!out.join("map.csv").exists(), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

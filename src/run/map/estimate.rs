@@ -56,7 +56,7 @@ const ESTIMATE_MORE: u64 = 16;
 /// Where sample `k` of `count` falls in `0..blocks`: every block when there are no more
 /// than `count`, else the golden-ratio sequence, which spreads the samples evenly without
 /// locking onto a grid's rows or planes the way a fixed stride can.
-fn sample_block(k: u64, count: u64, blocks: u64) -> u64 {
+pub(crate) fn sample_block(k: u64, count: u64, blocks: u64) -> u64 {
     if blocks <= count {
         return k;
     }
@@ -229,7 +229,9 @@ pub(super) fn check_space(folder: &Path, needed: u64, replaced: u64) -> Result<(
 /// A byte count as people read it: "498.3 MB", "110 kB" (rounded up below 1 MB).
 pub fn size(bytes: u64) -> String {
     let b = bytes as f64;
-    if b >= 1e9 {
+    if b >= 1e12 {
+        format!("{:.1} TB", b / 1e12)
+    } else if b >= 1e9 {
         format!("{:.1} GB", b / 1e9)
     } else if b >= 1e6 {
         format!("{:.1} MB", b / 1e6)
@@ -308,6 +310,7 @@ mod tests {
         assert_eq!(size(1), "1 kB");
         assert_eq!(size(498_300_000), "498.3 MB");
         assert_eq!(size(1_200_000_000), "1.2 GB");
+        assert_eq!(size(11_242_500_000_000), "11.2 TB");
         assert_eq!(duration(0.4), "0.4 s");
         assert_eq!(duration(125.0), "2 min 5 s");
         assert_eq!(duration(8.5 * 3600.0), "8.5 h");

@@ -25,6 +25,7 @@ mod shard;
 pub use crate::output::folder::LOCK;
 pub use crate::run::map::checkpoint::CHECKPOINT;
 pub use crate::run::map::error::MapError;
+pub(crate) use crate::run::map::estimate::sample_block;
 pub use crate::run::map::estimate::{Estimate, duration, fits, free_space, size};
 pub use crate::run::map::job::{
     CHECKPOINT_SECONDS, HDF5_CHECKPOINT_SECONDS, MapJob, MapOutcome, RunOptions,
@@ -209,10 +210,12 @@ impl MapJob<'_> {
         let first_chunk = outputs.first_chunk;
         let encoders = outputs.encoders();
         let mut last_checkpoint = std::time::Instant::now();
+        let mut checkpointed = first_chunk;
         let next = self.sweep(self.chunk_size).stream(
             pool,
             first_chunk..chunks.end,
             &encoders,
+            stop,
             |chunk, encoded| {
                 let k = chunk.first / self.chunk_size as u64;
                 outputs.write(&chunk, encoded)?;
@@ -221,11 +224,16 @@ impl MapJob<'_> {
                 let due = last_checkpoint.elapsed().as_secs_f64() >= self.checkpoint_seconds;
                 if (stopping || due) && k + 1 < chunks.end {
                     outputs.checkpoint(k + 1)?;
+                    checkpointed = k + 1;
                     last_checkpoint = std::time::Instant::now();
                 }
                 Ok::<_, MapError>(if stopping { Flow::Stop } else { Flow::Continue })
             },
         )?;
+        // Stopped while waiting for a chunk: what was written before it is kept.
+        if next < chunks.end && next > checkpointed {
+            outputs.checkpoint(next)?;
+        }
         if next < chunks.end {
             return Ok(MapOutcome {
                 end: SweepEnd::Stopped {
