@@ -189,6 +189,10 @@ pub struct AtlasArgs {
     /// Write no picture and no atlas-report.html.
     #[arg(long)]
     pub no_plots: bool,
+    /// Print the nodes, edges, expected crossings, file sizes, time and free disk space,
+    /// and write nothing.
+    #[arg(long, conflicts_with = "force")]
+    pub estimate: bool,
 }
 
 #[derive(Debug, Args)]

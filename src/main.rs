@@ -251,25 +251,39 @@ fn merge(args: MergeArgs) -> Result<ExitCode> {
 
 /// Exit code 3 when stopped (Ctrl-C, SIGTERM): nothing is written.
 fn atlas(args: AtlasArgs) -> Result<ExitCode> {
+    use hexamap::run::atlas as run;
     use std::sync::atomic::{AtomicBool, Ordering};
     let study = Study::load(&args.study)?;
+    let context = || format!("atlas of '{}'", args.study.display());
+    let options = args.options();
+    let estimate = run::estimate_study(&study, &options).with_context(context)?;
+    if args.estimate {
+        put!("{}\n", text::atlas_banner(&study, &options));
+        put!("{}\n", text::atlas_estimate(&estimate));
+        put!("{}\n", text::atlas_memory(&estimate));
+        put!("{}\n", text::atlas_disk(&study, &options, &estimate));
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !args.quiet {
+        note!("{}", text::atlas_banner(&study, &options));
+        note!("{}", text::atlas_estimate(&estimate));
+    }
     let started = std::time::Instant::now();
     let mut progress = Progress::new(study.sampler.len(), "nodes", args.quiet);
     static STOP: AtomicBool = AtomicBool::new(false);
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
         .context("installing the Ctrl-C / SIGTERM handler")?;
-    let options = hexamap::run::atlas::AtlasOptions {
+    let options = run::AtlasOptions {
         stop: Some(&STOP),
-        ..args.options()
+        ..options
     };
-    let outcome = hexamap::run::atlas::run_study(&study, &options, &mut |done| progress.set(done));
+    let outcome = run::run_study(&study, &options, &estimate, &mut |done| progress.set(done));
     progress.finish();
-    if let Err(stopped @ hexamap::run::atlas::AtlasError::Stopped { .. }) = &outcome {
+    if let Err(stopped @ run::AtlasError::Stopped { .. }) = &outcome {
         note!("{stopped}");
         return Ok(ExitCode::from(3));
     }
-    let (atlas, summary, files) =
-        outcome.with_context(|| format!("atlas of '{}'", args.study.display()))?;
+    let (atlas, summary, files) = outcome.with_context(context)?;
     for warning in text::atlas_warnings(&summary) {
         note!("warning: {warning}");
     }
@@ -286,7 +300,7 @@ fn atlas(args: AtlasArgs) -> Result<ExitCode> {
         put!("{}", text::atlas_headline(&summary));
     }
     if !args.no_plots {
-        let folder = args.output.clone().unwrap_or_else(|| study.folder.clone());
+        let folder = options.folder_of(&study);
         report_pictures(defaults::atlas_pictures(&folder, &study), args.quiet);
     }
     Ok(ExitCode::SUCCESS)

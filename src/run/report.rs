@@ -6,6 +6,7 @@ use crate::input::design_study::DesignStudy;
 use crate::input::study::Study;
 use crate::plot::defaults::RunPictures;
 use crate::plot::figure3::Figure3Data;
+use crate::run::atlas::{AtlasEstimate, AtlasOptions};
 use crate::run::design::{DesignEstimate, DesignOutcome, DesignProgress};
 use crate::run::map::{Estimate, MapJob, Shard, duration, fits, free_space, size};
 use serde_json::Value;
@@ -159,6 +160,83 @@ pub fn map_headline(summary: &Value) -> String {
     let mut text = key_lines(summary, &KEYS, 28);
     text.push_str("(every per-DOF extreme and where it occurs: summary.json)\n");
     text
+}
+
+/// "atlas NAME: 1000000 nodes (grid 100 x 100 x 100), robot paper (elbow-out), 2 threads
+/// -> FOLDER".
+pub fn atlas_banner(study: &Study, options: &AtlasOptions) -> String {
+    let shape = match &study.sampler {
+        crate::sampling::Sampler::Grid(g) => format!(
+            "grid {}",
+            g.shape()
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(" x ")
+        ),
+        other => format!("{} sampler", other.kind()),
+    };
+    let threads = options
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    format!(
+        "atlas {}: {} nodes ({shape}), robot {} ({}), {threads} thread{} -> {}",
+        study.name,
+        study.sampler.len(),
+        study.robot.name,
+        study.mode.name(),
+        if threads == 1 { "" } else { "s" },
+        options.folder_of(study).display()
+    )
+}
+
+/// "estimated: 2970000 edges, about 1200 crossings and 310 near-singular nodes, 1.1 MB
+/// of files, 3.2 s"; "exactly" where every node was sampled.
+pub fn atlas_estimate(estimate: &AtlasEstimate) -> String {
+    let about = if estimate.exact { "exactly" } else { "about" };
+    format!(
+        "estimated: {} edges, {about} {} crossings and {} near-singular nodes, {} of files, {}",
+        estimate.edges,
+        estimate.crossings,
+        estimate.band_nodes,
+        size(estimate.space_needed()),
+        duration(estimate.seconds),
+    )
+}
+
+/// "memory: needs about 30 MB at its peak; may use 11.2 GB (half the available)".
+pub fn atlas_memory(estimate: &AtlasEstimate) -> String {
+    let limit = crate::run::atlas::memory_limit();
+    let verdict = if estimate.memory > limit {
+        ": it does not fit"
+    } else {
+        ""
+    };
+    format!(
+        "memory: needs about {} at its peak (node values and crossings); may use {} (half the available){verdict}",
+        size(estimate.memory),
+        size(limit)
+    )
+}
+
+/// "disk: needs about 1.1 MB; 40.2 GB free in output".
+pub fn atlas_disk(study: &Study, options: &AtlasOptions, estimate: &AtlasEstimate) -> String {
+    let needed = size(estimate.space_needed());
+    match free_space(&options.folder_of(study)) {
+        Ok((probe, free)) => {
+            let verdict = if fits(estimate.space_needed(), free) {
+                ""
+            } else {
+                ": it does not fit"
+            };
+            format!(
+                "disk: needs about {needed}; {} free in {}{verdict}",
+                size(free),
+                probe.display()
+            )
+        }
+        Err(e) => format!("disk: needs about {needed}; free space unknown ({e})"),
+    }
 }
 
 /// The headline figures of an atlas's summary, one `key value` line each.

@@ -736,15 +736,18 @@ fn ctrl_c_stops_an_atlas_between_slabs_and_leaves_nothing_behind() {
         "version = 1\n[robot]\nuse = \"paper\"\n[sampler]\nkind = \"grid\"\nfixed = [0, 0, -450, 0, 0, 0]\n[[sampler.axis]]\ncoordinate = \"z\"\nfrom = -600\nto = -300\nsteps = 200\n[[sampler.axis]]\ncoordinate = \"y\"\nfrom = -200\nto = 200\nsteps = 200\n[[sampler.axis]]\ncoordinate = \"x\"\nfrom = -200\nto = 200\nsteps = 200\n",
     );
     let out = dir.join("out");
+    let log = dir.join("stderr.txt");
     let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"))
-        .args(["atlas", study.to_str().unwrap(), "--quiet", "--output"])
+        .args(["atlas", study.to_str().unwrap(), "--output"])
         .arg(&out)
-        .stderr(std::process::Stdio::piped())
+        .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
         .unwrap();
-    // Once the run has started writing (an observed state, not a time).
+    // Once the run has said what it will take and started writing (observed states,
+    // not a time): the banner and estimate come before the first node.
     let partial = out.join(".atlas-band.csv.partial");
-    while !partial.exists() {
+    let said = |part: &str| std::fs::read_to_string(&log).unwrap().contains(part);
+    while !partial.exists() || !said("estimated: ") {
         assert!(child.try_wait().unwrap().is_none(), "the atlas ended early");
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
@@ -763,13 +766,155 @@ fn ctrl_c_stops_an_atlas_between_slabs_and_leaves_nothing_behind() {
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    let stderr = std::fs::read_to_string(&log).unwrap();
     assert_eq!(status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("8000000 nodes (grid 200 x 200 x 200)"),
+        "{stderr}"
+    );
     assert!(
         stderr.contains("stopped after") && stderr.contains("nothing was written"),
         "{stderr}"
     );
     let left = crate::common::file_names(&out);
     assert!(left.is_empty(), "left behind: {left:?}");
+}
+
+/// The `(crossings, near-singular nodes, edges, exact)` an `atlas --estimate` printed.
+fn estimated(stdout: &str) -> (u64, u64, u64, bool) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("estimated: "))
+        .unwrap_or_else(|| panic!("no estimate in {stdout}"));
+    let words: Vec<&str> = line.split([' ', ',']).filter(|w| !w.is_empty()).collect();
+    let after = |word: &str| -> u64 {
+        let at = words.iter().position(|w| *w == word).unwrap();
+        words[at - 1].parse().unwrap()
+    };
+    let exact = line.contains("exactly");
+    (
+        after("crossings"),
+        after("near-singular"),
+        after("edges"),
+        exact,
+    )
+}
+
+fn summary_u64(summary: &Value, key: &str) -> u64 {
+    summary[key]
+        .as_u64()
+        .unwrap_or_else(|| panic!("{key} in {summary}"))
+}
+
+#[test]
+fn an_atlas_estimate_is_exact_on_a_grid_it_samples_whole_and_writes_nothing() {
+    let dir = temp_dir("estimate-small");
+    let study = repo("tests/data/studies/atlas-estimate-small.toml");
+    let out = dir.join("out");
+    let printed = hexamap()
+        .args(["atlas", study.to_str().unwrap(), "--estimate", "--output"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&printed.get_output().stdout).into_owned();
+    assert!(!out.exists(), "--estimate wrote {out:?}");
+    for part in [
+        "2304 nodes (grid 16 x 12 x 12)",
+        "memory: needs about",
+        "disk: needs about",
+    ] {
+        assert!(stdout.contains(part), "`{part}` in {stdout}");
+    }
+    let (crossings, band, edges, exact) = estimated(&stdout);
+    assert!(exact, "{stdout}");
+    let (rows, summary) = atlas(&study, &out, &[]);
+    assert_eq!(crossings, rows.len() as u64, "{stdout}");
+    assert_eq!(crossings, summary_u64(&summary, "crossings"));
+    assert_eq!(edges, summary_u64(&summary, "edges_examined"));
+    assert_eq!(
+        band,
+        summary["near_singular"]["nodes_any"].as_u64().unwrap()
+    );
+    assert!(
+        crossings > 100,
+        "the study crosses singularities and the boundary"
+    );
+}
+
+#[test]
+fn an_atlas_estimate_of_the_shipped_study_is_within_a_third_of_its_run() {
+    let dir = temp_dir("estimate-shipped");
+    let study = repo("studies/paper-atlas.toml");
+    let out = dir.join("out");
+    let printed = hexamap()
+        .args(["atlas", study.to_str().unwrap(), "--estimate", "--output"])
+        .arg(&out)
+        .assert()
+        .success();
+    let stdout = String::from_utf8_lossy(&printed.get_output().stdout).into_owned();
+    let (crossings, _, edges, exact) = estimated(&stdout);
+    assert!(!exact, "a sample of the grid: {stdout}");
+    let (rows, summary) = atlas(&study, &out, &["--no-plots"]);
+    assert_eq!(edges, summary_u64(&summary, "edges_examined"));
+    let found = rows.len() as f64;
+    assert!(
+        (crossings as f64 - found).abs() <= found / 3.0,
+        "estimated {crossings} crossings, found {found}"
+    );
+    // The files' size, within a third of what was written.
+    let written: u64 = [
+        "atlas.csv",
+        "atlas-band.csv",
+        "atlas-summary.json",
+        "atlas.h5",
+    ]
+    .iter()
+    .map(|f| std::fs::metadata(out.join(f)).unwrap().len())
+    .sum();
+    let said = stdout
+        .split(", ")
+        .find(|part| part.ends_with("of files"))
+        .and_then(|part| part.split(' ').next())
+        .and_then(|mb| mb.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("a size in MB in {stdout}"))
+        * 1e6;
+    assert!(
+        (said - written as f64).abs() <= written as f64 / 3.0,
+        "estimated {said} bytes, wrote {written}"
+    );
+}
+
+#[test]
+fn an_atlas_that_cannot_fit_is_estimated_in_a_moment_and_refused_before_it_starts() {
+    let dir = temp_dir("estimate-huge");
+    let study = repo("tests/data/studies/atlas-estimate-huge.toml");
+    let out = dir.join("out");
+    let estimate = [
+        "atlas".as_ref(),
+        study.as_os_str(),
+        "--estimate".as_ref(),
+        "--output".as_ref(),
+        out.as_os_str(),
+    ];
+    let ended = crate::common::run_with_deadline(&dir, &estimate, 120);
+    assert_eq!(ended.status.code(), Some(0), "{}", ended.stderr);
+    assert!(
+        ended.stdout.contains("28797376413001 nodes"),
+        "{}",
+        ended.stdout
+    );
+    assert!(ended.stdout.contains("it does not fit"), "{}", ended.stdout);
+    let run = [
+        "atlas".as_ref(),
+        study.as_os_str(),
+        "--no-plots".as_ref(),
+        "--output".as_ref(),
+        out.as_os_str(),
+    ];
+    let ended = crate::common::run_with_deadline(&dir, &run, 120);
+    assert_eq!(ended.status.code(), Some(2), "{}", ended.stderr);
+    for part in ["`sampler`", "more than the", "half the memory available"] {
+        assert!(ended.stderr.contains(part), "`{part}` in {}", ended.stderr);
+    }
+    assert!(!out.exists(), "nothing written");
 }

@@ -114,6 +114,29 @@ pub enum AtlasError {
         limit: u64,
         fix: String,
     },
+    /// More crossings expected than the memory can hold until they are written.
+    #[error(
+        "`sampler`: the atlas is expected to find about {crossings} crossings, which with its node values take about {}, more than the {} it may use (half the memory available): use a coarser grid, or split the study into several along its first axis",
+        crate::run::map::size(*needed),
+        crate::run::map::size(*limit)
+    )]
+    CrossingMemory {
+        crossings: u64,
+        needed: u64,
+        limit: u64,
+    },
+    /// Files that would not fit on the disk.
+    #[error(
+        "the atlas needs about {} of files but '{}' has {} free: free some space, write elsewhere with --output, or use fewer nodes",
+        crate::run::map::size(*needed),
+        folder.display(),
+        crate::run::map::size(*available)
+    )]
+    DiskFull {
+        folder: PathBuf,
+        needed: u64,
+        available: u64,
+    },
     /// An existing output.
     #[error(transparent)]
     Folder(FolderError),

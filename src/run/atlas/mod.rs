@@ -18,10 +18,12 @@
 //! when it no longer shrinks in floating point (a tolerance finer than the floats can
 //! resolve along that edge: 1e-15 mm, an edge of 1e10 mm, coordinates near 1e308).
 
+mod estimate;
 mod job;
 mod refine;
 mod tables;
 
+pub use estimate::AtlasEstimate;
 pub use job::{Atlas, AtlasError, AtlasJob, BandCounts, BandNode, Crossing, CrossingType};
 use job::{DET_POSITIVE, REACHABLE, Task, node_bits, ti_min_abs};
 use refine::{along, bisect, excess, illinois, parameter_tolerance, probe, reachability, vanishes};
@@ -224,23 +226,7 @@ impl AtlasJob<'_> {
                     .iter()
                     .zip(&poses)
                     .enumerate()
-                    .filter_map(|(k, (r, pose))| {
-                        let m = r.as_ref().ok()?;
-                        let ti = ti_min_abs(&m.ti);
-                        let flags = [
-                            m.det_jx_n.abs() < th.det_jx_n,
-                            ti < th.ti,
-                            m.cond > th.cond || m.cond.is_nan(),
-                        ];
-                        flags.iter().any(|f| *f).then_some(BandNode {
-                            node: start + k as u64,
-                            pose: *pose,
-                            det_jx_n: m.det_jx_n,
-                            ti_min_abs: ti,
-                            cond: m.cond,
-                            flags,
-                        })
-                    })
+                    .filter_map(|(k, (r, pose))| band_node(start + k as u64, pose, r, &th))
                     .collect();
                 (bits, reachable, band)
             })
@@ -267,10 +253,7 @@ impl AtlasJob<'_> {
         let (axes, shape) = self.layout();
         let d = shape.len();
         let total = self.sampler.len();
-        let mut strides = vec![1u64; d];
-        for k in (0..d.saturating_sub(1)).rev() {
-            strides[k] = strides[k + 1] * shape[k + 1] as u64;
-        }
+        let strides = estimate::strides(&shape);
         // Slabs along the first axis when there are two or more; a line is one slab.
         let slab_len = if d >= 2 { strides[0] } else { total };
         let slabs = total / slab_len;
@@ -288,15 +271,10 @@ impl AtlasJob<'_> {
         };
         let mut previous: Option<Vec<u8>> = None;
         for s in 0..=slabs {
-            if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
-                return Err(AtlasError::Stopped {
-                    nodes: s.saturating_sub(1) * slab_len,
-                    total,
-                });
-            }
             let clock = std::time::Instant::now();
-            let current = (s < slabs).then(|| {
-                let (bits, reachable, band) = self.slab(s * slab_len..(s + 1) * slab_len);
+            let current = if s < slabs {
+                let range = s * slab_len..(s + 1) * slab_len;
+                let (bits, reachable, band) = self.slab_in_steps(range, progress, stop)?;
                 atlas.reachable += reachable;
                 for n in &band {
                     atlas.band.det += u64::from(n.flags[0]);
@@ -304,8 +282,10 @@ impl AtlasJob<'_> {
                     atlas.band.cond += u64::from(n.flags[2]);
                     atlas.band.any += 1;
                 }
-                (bits, band)
-            });
+                Some((bits, band))
+            } else {
+                None
+            };
             atlas.seconds_nodes += clock.elapsed().as_secs_f64();
             if let Some((_, band)) = &current {
                 band_sink(band)?;
@@ -322,26 +302,9 @@ impl AtlasJob<'_> {
                 let node = base + k as u64;
                 let mut consider = |axis: usize, neighbour: u64, other: u8| {
                     atlas.edges += 1;
-                    let (ra, rb) = (bits & REACHABLE != 0, other & REACHABLE != 0);
-                    if ra && rb {
-                        if (bits ^ other) & DET_POSITIVE != 0 {
-                            tasks.push((node, axis, neighbour, Task::Det));
-                        }
-                        for j in 0..CHAINS {
-                            if (bits ^ other) & (1 << j) != 0 {
-                                tasks.push((node, axis, neighbour, Task::Ti(j)));
-                            }
-                        }
-                    } else if ra != rb {
-                        tasks.push((
-                            node,
-                            axis,
-                            neighbour,
-                            Task::Boundary {
-                                reachable_at_node: ra,
-                            },
-                        ));
-                    }
+                    edge_tasks(bits, other, |task| {
+                        tasks.push((node, axis, neighbour, task))
+                    });
                 };
                 if d >= 2
                     && let Some((cur, _)) = &current
@@ -362,19 +325,96 @@ impl AtlasJob<'_> {
                 .collect();
             atlas.crossings.extend(refined);
             atlas.seconds_refining += clock.elapsed().as_secs_f64();
-            progress(s * slab_len);
             previous = current.map(|c| c.0);
         }
+        progress(total);
         Ok(atlas)
+    }
+
+    /// [`Self::slab`] of `range` in steps of a few pieces a thread, telling `progress`
+    /// the nodes evaluated after each and stopping between two when `stop` is set: a
+    /// slab of millions of nodes would keep both waiting for minutes.
+    fn slab_in_steps(
+        &self,
+        range: std::ops::Range<u64>,
+        progress: &mut (dyn FnMut(u64) + Send),
+        stop: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<(Vec<u8>, u64, Vec<BandNode>), AtlasError> {
+        let step = SLAB_PIECE * 4 * rayon::current_num_threads() as u64;
+        let mut bits = Vec::with_capacity((range.end - range.start) as usize);
+        let (mut reachable, mut band) = (0, Vec::new());
+        let mut start = range.start;
+        while start < range.end {
+            if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                return Err(AtlasError::Stopped {
+                    nodes: start,
+                    total: self.sampler.len(),
+                });
+            }
+            let end = (start + step).min(range.end);
+            let (b, r, n) = self.slab(start..end);
+            bits.extend(b);
+            reachable += r;
+            band.extend(n);
+            progress(end);
+            start = end;
+        }
+        Ok((bits, reachable, band))
     }
 }
 
 /// Nodes evaluated as one task of a slab.
 const SLAB_PIECE: u64 = 2048;
 
+/// The refinements an edge between nodes of `bits` and `other` needs, in the files'
+/// order: det_jx, then ti_j by chain, when both ends are reachable; the boundary when
+/// one is.
+fn edge_tasks(bits: u8, other: u8, mut task: impl FnMut(Task)) {
+    let (ra, rb) = (bits & REACHABLE != 0, other & REACHABLE != 0);
+    if ra && rb {
+        if (bits ^ other) & DET_POSITIVE != 0 {
+            task(Task::Det);
+        }
+        for j in 0..CHAINS {
+            if (bits ^ other) & (1 << j) != 0 {
+                task(Task::Ti(j));
+            }
+        }
+    } else if ra != rb {
+        task(Task::Boundary {
+            reachable_at_node: ra,
+        });
+    }
+}
+
+/// Node `node` at `pose` as a row of the band, when it is near a singularity by one of
+/// the study's thresholds.
+fn band_node(
+    node: u64,
+    pose: &Pose,
+    result: &crate::metrics::PoseResult,
+    th: &crate::metrics::Thresholds,
+) -> Option<BandNode> {
+    let m = result.as_ref().ok()?;
+    let ti = ti_min_abs(&m.ti);
+    let flags = [
+        m.det_jx_n.abs() < th.det_jx_n,
+        ti < th.ti,
+        m.cond > th.cond || m.cond.is_nan(),
+    ];
+    flags.iter().any(|f| *f).then_some(BandNode {
+        node,
+        pose: *pose,
+        det_jx_n: m.det_jx_n,
+        ti_min_abs: ti,
+        cond: m.cond,
+        flags,
+    })
+}
+
 /// The memory an atlas may hold: half of what `/proc/meminfo` says is available (the
 /// rest for its crossings, the band and other programs), or 4 GB where it cannot be read.
-fn memory_limit() -> u64 {
+pub fn memory_limit() -> u64 {
     let available = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|text| {
@@ -410,14 +450,8 @@ pub fn outputs(folder: &Path, hdf5: bool) -> Vec<PathBuf> {
     files
 }
 
-/// Runs the atlas of `study` and writes its files (under temporary names, renamed when
-/// complete), telling `progress` the nodes done. Returns the atlas, its summary and the
-/// files written.
-pub fn run_study(
-    study: &crate::input::study::Study,
-    options: &AtlasOptions,
-    progress: &mut (dyn FnMut(u64) + Send),
-) -> Result<(Atlas, Value, Vec<PathBuf>), AtlasError> {
+/// The job of `study`, once it is known to be an atlas that fits in memory.
+fn checked_job(study: &crate::input::study::Study) -> Result<AtlasJob<'_>, AtlasError> {
     if !matches!(study.sampler, Sampler::Grid(_) | Sampler::Path(_)) {
         return Err(AtlasError::Sampler {
             kind: study.sampler.kind(),
@@ -428,14 +462,62 @@ pub fn run_study(
     }
     let job = atlas_job(study);
     job.check_memory(memory_limit())?;
-    let folder = options
-        .folder
-        .clone()
-        .unwrap_or_else(|| study.folder.clone());
-    let formats = options.formats.as_ref().unwrap_or(&study.formats);
-    let hdf5 = formats.contains(&crate::output::format::Format::Hdf5);
+    Ok(job)
+}
+
+impl AtlasOptions {
+    /// The folder the atlas of `study` writes.
+    pub fn folder_of(&self, study: &crate::input::study::Study) -> PathBuf {
+        self.folder.clone().unwrap_or_else(|| study.folder.clone())
+    }
+
+    /// Whether it writes atlas.h5.
+    fn hdf5(&self, study: &crate::input::study::Study) -> bool {
+        let formats = self.formats.as_ref().unwrap_or(&study.formats);
+        formats.contains(&crate::output::format::Format::Hdf5)
+    }
+
+    /// The worker threads: as asked, or one per core.
+    fn thread_count(&self) -> usize {
+        self.threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    }
+}
+
+/// What the atlas of `study` is expected to take (well under a second of sampling),
+/// once `study` is known to be an atlas that fits in memory. Writes nothing.
+pub fn estimate_study(
+    study: &crate::input::study::Study,
+    options: &AtlasOptions,
+) -> Result<AtlasEstimate, AtlasError> {
+    let job = checked_job(study)?;
+    Ok(job.estimate(options.thread_count(), options.hdf5(study)))
+}
+
+/// Runs the atlas of `study` and writes its files (under temporary names, renamed when
+/// complete), telling `progress` the nodes done. Refuses, before it writes anything, a
+/// run whose `estimate`d files would not fit on the disk. Returns the atlas, its summary
+/// and the files written.
+pub fn run_study(
+    study: &crate::input::study::Study,
+    options: &AtlasOptions,
+    estimate: &AtlasEstimate,
+    progress: &mut (dyn FnMut(u64) + Send),
+) -> Result<(Atlas, Value, Vec<PathBuf>), AtlasError> {
+    let job = checked_job(study)?;
+    let folder = options.folder_of(study);
+    let hdf5 = options.hdf5(study);
     let files = outputs(&folder, hdf5);
     OutputFolder::refuse_existing(&files, options.force)?;
+    let limit = memory_limit();
+    if estimate.memory > limit {
+        return Err(AtlasError::CrossingMemory {
+            crossings: estimate.crossings,
+            needed: estimate.memory,
+            limit,
+        });
+    }
+    check_space(&folder, estimate, &files)?;
     // The folder's lock, as a map run takes it: a second run into it is refused.
     let mut out = OutputFolder::new(&folder);
     out.lock()?;
@@ -486,6 +568,34 @@ fn write_atlas(
     Ok((atlas, summary, files.to_vec()))
 }
 
+/// Refuses an atlas into `folder` whose files, as `estimate`d, would not fit in the free
+/// space there and what its earlier `files` (replaced when forced) hold.
+fn check_space(
+    folder: &Path,
+    estimate: &AtlasEstimate,
+    files: &[PathBuf],
+) -> Result<(), AtlasError> {
+    let (probe, available) =
+        crate::run::map::free_space(folder).map_err(|e| AtlasError::Write {
+            path: folder.to_path_buf(),
+            cause: e.to_string(),
+        })?;
+    let replaced: u64 = files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    let needed = estimate.space_needed();
+    if crate::run::map::fits(needed, available.saturating_add(replaced)) {
+        return Ok(());
+    }
+    Err(AtlasError::DiskFull {
+        folder: probe,
+        needed,
+        available,
+    })
+}
+
 /// The error of writing `path`.
 fn write_error(path: &Path) -> impl FnOnce(std::io::Error) -> AtlasError {
     let path = path.to_path_buf();
@@ -519,9 +629,7 @@ fn evaluate_and_write_band(
     options: &AtlasOptions,
     progress: &mut (dyn FnMut(u64) + Send),
 ) -> Result<Atlas, AtlasError> {
-    let threads = options
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = options.thread_count();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
