@@ -187,7 +187,9 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         .orientations
         .as_ref()
         .map_or(1, |set| set.len() as u64);
-    let mut progress = Progress::new(total, "rows", args.quiet).with_poses_per_unit(per_row);
+    let mut progress = Progress::new(total, "rows", args.quiet)
+        .with_poses_per_unit(per_row)
+        .with_work(&estimate.work);
     static STOP: AtomicBool = AtomicBool::new(false);
     ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed))
         .context("installing the Ctrl-C / SIGTERM handler")?;

@@ -20,6 +20,9 @@ pub struct Progress {
     poses_per_unit: u64,
     /// What the run says of itself besides the count (a design run's best so far).
     message: String,
+    /// The share of the work done at the end of each equal part of the units, when
+    /// units differ in cost (a map's estimate); the ETA weighs what is left by it.
+    work: Option<Vec<f64>>,
 }
 
 impl Progress {
@@ -29,7 +32,7 @@ impl Progress {
         let bar = if !quiet && terminal {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
             let template =
-                format!("{{bar:40}} {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{eta}} {{msg}}");
+                format!("{{bar:40}} {{pos}}/{{len}} {unit}, {{per_sec}}, ETA {{prefix}} {{msg}}");
             bar.set_style(ProgressStyle::with_template(&template).expect("a valid template"));
             bar
         } else {
@@ -44,7 +47,40 @@ impl Progress {
             start: None,
             poses_per_unit: 1,
             message: String::new(),
+            work: None,
         }
+    }
+
+    /// Units differ in cost: `work[p]` is the share of the work done at the end of part
+    /// `p` of `work.len()` equal parts of the units (the last is 1).
+    pub fn with_work(mut self, work: &[f64]) -> Progress {
+        self.work = (!work.is_empty()).then(|| work.to_vec());
+        self
+    }
+
+    /// The share of the work done once `done` units are.
+    fn work_at(&self, done: u64) -> f64 {
+        let share = if self.total == 0 {
+            1.0
+        } else {
+            done.min(self.total) as f64 / self.total as f64
+        };
+        let Some(work) = &self.work else {
+            return share;
+        };
+        let at = share * work.len() as f64;
+        let part = (at.floor() as usize).min(work.len() - 1);
+        let before = if part == 0 { 0.0 } else { work[part - 1] };
+        before + (work[part] - before) * (at - part as f64)
+    }
+
+    /// Seconds left: the time so far, scaled by the work left over the work this run
+    /// has done (a resumed run counts only its own).
+    fn seconds_left(&self, done: u64) -> Option<f64> {
+        let (first, at) = self.start?;
+        let (then, now) = (self.work_at(first), self.work_at(done));
+        let seconds = at.elapsed().as_secs_f64();
+        (now > then && seconds > 0.0).then(|| seconds * (1.0 - now) / (now - then))
     }
 
     /// Each unit stands for `poses` poses (a reduced row's orientations): plain lines then
@@ -68,8 +104,9 @@ impl Progress {
                 if self.poses_per_unit > 1 {
                     text += &format!(" ({:.0} poses/s)", rate * self.poses_per_unit as f64);
                 }
-                if done < self.total {
-                    let left = (self.total - done) as f64 / rate;
+                if done < self.total
+                    && let Some(left) = self.seconds_left(done)
+                {
                     text += &format!(", ETA {}", hexamap::run::map::duration(left));
                 }
             }
@@ -92,6 +129,11 @@ impl Progress {
         if self.start.is_none() {
             self.start = Some((done, Instant::now()));
         }
+        if !self.bar.is_hidden() {
+            let left = self.seconds_left(done);
+            self.bar
+                .set_prefix(left.map_or_else(|| "?".into(), hexamap::run::map::duration));
+        }
         if self.plain && (self.last_line.elapsed() >= LINE_EVERY || done == self.total) {
             // A closed stderr (a log pipe gone) must not stop the run.
             let _ = writeln!(std::io::stderr(), "{}", self.line(done));
@@ -102,5 +144,25 @@ impl Progress {
     /// Clears the bar (plain lines stay).
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_work_done_follows_the_profile_between_its_parts() {
+        // 100 units in 4 parts; the first half costs a tenth of the work.
+        let progress = Progress::new(100, "rows", true).with_work(&[0.05, 0.1, 0.55, 1.0]);
+        assert_eq!(progress.work_at(0), 0.0);
+        assert!((progress.work_at(25) - 0.05).abs() < 1e-15);
+        assert!((progress.work_at(50) - 0.1).abs() < 1e-15);
+        assert!((progress.work_at(62) - (0.1 + 0.45 * 0.48)).abs() < 1e-12);
+        assert_eq!(progress.work_at(100), 1.0);
+        assert_eq!(progress.work_at(150), 1.0);
+        // Without a profile, the units are the work.
+        let even = Progress::new(100, "rows", true);
+        assert!((even.work_at(62) - 0.62).abs() < 1e-15);
     }
 }

@@ -20,7 +20,69 @@ pub struct Estimate {
     pub hdf5_bytes: u64,
     /// Wall-clock seconds on the job's threads.
     pub seconds: f64,
+    /// The share of the run's work done at the end of each of [`WORK_PARTS`] equal parts
+    /// of its rows (the last is 1): rows differ in cost (an unreachable pose costs a
+    /// fraction of a reachable one), so a progress ETA that assumed them equal said 43 min
+    /// of a 4.5 h run whose first rows were out of reach.
+    pub work: [f64; WORK_PARTS],
 }
+
+/// Parts of the rows the estimate's work profile has.
+pub const WORK_PARTS: usize = 64;
+
+/// Every part of the rows as costly as another.
+fn even_work() -> [f64; WORK_PARTS] {
+    std::array::from_fn(|i| (i + 1) as f64 / WORK_PARTS as f64)
+}
+
+/// The work profile of rows whose sampled blocks took `seconds[p]` in all over
+/// `sampled[p]` rows in part `p`, in `blocks[p]` blocks. Neighbouring parts are pooled
+/// until each pool holds [`BLOCKS_A_POOL`] sampled blocks (one or two blocks are at the
+/// mercy of which rows they fell on), and a pool costs its mean row throughout.
+fn work_profile(
+    seconds: &[f64; WORK_PARTS],
+    sampled: &[u64; WORK_PARTS],
+    blocks: &[u64; WORK_PARTS],
+) -> [f64; WORK_PARTS] {
+    let total_rows: u64 = sampled.iter().sum();
+    let total_seconds: f64 = seconds.iter().sum();
+    if total_rows == 0 || total_seconds <= 0.0 {
+        return even_work();
+    }
+    let mut cost = [total_seconds / total_rows as f64; WORK_PARTS];
+    let mut from = 0;
+    while from < WORK_PARTS {
+        let mut to = from;
+        let mut pooled = 0;
+        while to < WORK_PARTS && pooled < BLOCKS_A_POOL {
+            pooled += blocks[to];
+            to += 1;
+        }
+        // Too few samples left for a pool of their own: they join the one before.
+        let rest: u64 = blocks[to..].iter().sum();
+        if rest < BLOCKS_A_POOL {
+            to = WORK_PARTS;
+        }
+        let (s, r) = (from..to).fold((0.0, 0), |(s, r), p| (s + seconds[p], r + sampled[p]));
+        if r > 0 {
+            cost[from..to].fill(s / r as f64);
+        }
+        from = to;
+    }
+    let whole: f64 = cost.iter().sum();
+    let mut done = 0.0;
+    std::array::from_fn(|p| {
+        done += cost[p];
+        if p + 1 == WORK_PARTS {
+            1.0
+        } else {
+            done / whole
+        }
+    })
+}
+
+/// Sampled blocks a pool of the work profile holds at least.
+const BLOCKS_A_POOL: u64 = 4;
 
 impl Estimate {
     /// Disk space a run needs at its peak, with `fraction_left` of its rows still to
@@ -104,6 +166,7 @@ pub(super) fn estimate(job: &Sampled) -> Estimate {
             bytes: header,
             hdf5_bytes: metadata,
             seconds: 0.0,
+            work: even_work(),
         };
     }
     let sweep = Sweep {
@@ -128,9 +191,17 @@ pub(super) fn estimate(job: &Sampled) -> Estimate {
         reduced: Vec::new(),
     };
     let most = (count * ESTIMATE_MORE).min(blocks);
+    let (mut part_seconds, mut part_rows) = ([0.0; WORK_PARTS], [0u64; WORK_PARTS]);
+    let mut part_blocks = [0u64; WORK_PARTS];
     let mut k = 0;
     while k < count || (k < most && started.elapsed().as_secs_f64() < ESTIMATE_SECONDS) {
+        let clock = std::time::Instant::now();
         let chunk = sweep.chunk(block_at(k));
+        let row = chunk.first.saturating_sub(range.start);
+        let part = ((row as u128 * WORK_PARTS as u128 / rows as u128) as usize).min(WORK_PARTS - 1);
+        part_seconds[part] += clock.elapsed().as_secs_f64();
+        part_rows[part] += chunk.poses.len() as u64;
+        part_blocks[part] += 1;
         sample.poses.extend(chunk.poses);
         sample.results.extend(chunk.results);
         sample.reduced.extend(chunk.reduced);
@@ -154,6 +225,7 @@ pub(super) fn estimate(job: &Sampled) -> Estimate {
         bytes: bytes * rows / sampled + header,
         hdf5_bytes: hdf5_bytes * rows / sampled + metadata,
         seconds: per_row * rows as f64 / job.threads.max(1) as f64,
+        work: work_profile(&part_seconds, &part_rows, &part_blocks),
     }
 }
 
@@ -273,12 +345,47 @@ mod tests {
     }
 
     #[test]
+    fn the_work_profile_weighs_each_part_of_the_rows_by_its_cost() {
+        // The first half of the rows ten times cheaper than the second, four blocks a
+        // part; part 5 unsampled, pooled with part 6.
+        let mut seconds = [0.0; WORK_PARTS];
+        let mut rows = [0u64; WORK_PARTS];
+        let mut blocks = [0u64; WORK_PARTS];
+        for p in 0..WORK_PARTS {
+            if p != 5 {
+                (rows[p], blocks[p]) = (32, 4);
+                seconds[p] = if p < WORK_PARTS / 2 { 0.1 } else { 1.0 };
+            }
+        }
+        let work = work_profile(&seconds, &rows, &blocks);
+        assert_eq!(work[WORK_PARTS - 1], 1.0);
+        assert!(work.windows(2).all(|w| w[0] < w[1]), "{work:?}");
+        // Half the rows, a share 1/11 of the work.
+        let half = 32.0 * 0.1 / (32.0 * 0.1 + 32.0 * 1.0);
+        assert!(
+            (work[WORK_PARTS / 2 - 1] - half).abs() < 1e-12,
+            "{}",
+            work[31]
+        );
+        // One block a part: pooled by four, so the profile is flat within each pool.
+        let mut uneven = seconds;
+        uneven[..4].copy_from_slice(&[0.1, 0.2, 0.3, 0.4]);
+        let work = work_profile(&uneven, &rows, &[1; WORK_PARTS]);
+        let step = |p: usize| work[p] - if p == 0 { 0.0 } else { work[p - 1] };
+        assert!((step(0) - step(3)).abs() < 1e-15 && (step(3) - step(4)).abs() > 0.0);
+        // Nothing sampled: every part the same.
+        let even = work_profile(&[0.0; WORK_PARTS], &[0; WORK_PARTS], &[0; WORK_PARTS]);
+        assert!((even[WORK_PARTS / 2 - 1] - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
     fn the_peak_counts_the_hdf5_map_twice_for_the_join() {
         let estimate = Estimate {
             rows: 10,
             bytes: 100,
             hdf5_bytes: 50,
             seconds: 1.0,
+            work: even_work(),
         };
         assert_eq!(estimate.space_needed(1.0), 200);
         assert_eq!(estimate.space_needed(0.5), 100);

@@ -26,7 +26,7 @@ pub use crate::output::folder::LOCK;
 pub use crate::run::map::checkpoint::CHECKPOINT;
 pub use crate::run::map::error::MapError;
 pub(crate) use crate::run::map::estimate::sample_block;
-pub use crate::run::map::estimate::{Estimate, duration, fits, free_space, size};
+pub use crate::run::map::estimate::{Estimate, WORK_PARTS, duration, fits, free_space, size};
 pub use crate::run::map::job::{
     CHECKPOINT_SECONDS, HDF5_CHECKPOINT_SECONDS, MapJob, MapOutcome, RunOptions,
 };
