@@ -319,11 +319,22 @@ impl AtlasJob<'_> {
                     }
                 }
             }
-            let refined: Vec<Crossing> = tasks
-                .par_iter()
-                .map(|&(node, axis, neighbour, task)| self.refine(node, axis, neighbour, task))
-                .collect();
-            atlas.crossings.extend(refined);
+            // In steps, with the stop request looked at between two: a slab crossed by a
+            // surface along its length can hold millions of edges to refine.
+            let step = REFINE_STEP * rayon::current_num_threads();
+            for part in tasks.chunks(step) {
+                if stop.is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                    return Err(AtlasError::Stopped {
+                        nodes: (s * slab_len).min(total),
+                        total,
+                    });
+                }
+                let refined: Vec<Crossing> = part
+                    .par_iter()
+                    .map(|&(node, axis, neighbour, task)| self.refine(node, axis, neighbour, task))
+                    .collect();
+                atlas.crossings.extend(refined);
+            }
             atlas.seconds_refining += clock.elapsed().as_secs_f64();
             previous = current.map(|c| c.0);
         }
@@ -365,6 +376,10 @@ impl AtlasJob<'_> {
 
 /// Nodes evaluated as one task of a slab.
 const SLAB_PIECE: u64 = 2048;
+
+/// Edges refined a thread between two looks at the stop request (tens of microseconds
+/// each).
+const REFINE_STEP: usize = 4096;
 
 /// The refinements an edge between nodes of `bits` and `other` needs, in the files'
 /// order: det_jx, then ti_j by chain, when both ends are reachable; the boundary when
