@@ -211,11 +211,17 @@ pub struct PlotArgs {
     /// Linear colour scale (the default except for cond).
     #[arg(long)]
     pub linear: bool,
+    /// The colour range LO,HI in the metric's units, e.g. `0,50` (LO > 0 on a log scale);
+    /// cells beyond it take the end colours. Default: the slice's whole range, or its 1st
+    /// to 99th percentile when a few cells far beyond them would squash the rest.
+    #[arg(long, value_name = "LO,HI", value_parser = hexamap::plot::heatmap::parse_range, allow_hyphen_values = true)]
+    pub range: Option<(f64, f64)>,
     /// Overlay the refined singularity points of an atlas (atlas.csv, atlas.h5 or its
     /// folder) that lie on the slice.
     #[arg(long)]
     pub atlas: Option<std::path::PathBuf>,
-    /// The picture (.png or .svg; default: <metric>-<x>-<y>.png beside the map).
+    /// The picture (.png or .svg; default: plot-<metric>-<x>-<y>-at-<fixed axes>.png beside
+    /// the map, e.g. plot-cond-x-z-at-y0mm.png).
     #[arg(long)]
     pub output: Option<std::path::PathBuf>,
     /// Image size in pixels, WIDTHxHEIGHT.
@@ -621,6 +627,7 @@ impl PlotArgs {
                 (_, true) => Some(false),
                 _ => None,
             },
+            range: self.range,
             atlas: self.atlas,
             output: self.output,
             size: self.size,

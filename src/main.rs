@@ -433,6 +433,7 @@ fn plot(args: PlotArgs) -> Result<ExitCode> {
     if options.atlas.is_some() {
         note!("{} atlas points on the slice", outcome.points);
     }
+    note!("{}", outcome.range);
     note!("wrote {}", outcome.output.display());
     Ok(ExitCode::SUCCESS)
 }

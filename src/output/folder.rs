@@ -45,14 +45,21 @@ const PICTURE_AXES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 
 /// The metrics of a map's default pictures, `<metric>-<axis>-<axis>.png`
 /// (`plot::defaults` draws them; a test there checks it draws no other).
-pub const MAP_PICTURE_METRICS: [&str; 7] = [
+pub const MAP_PICTURE_METRICS: [&str; 14] = [
     "cond",
     "det_jx_n",
     "fe_min",
     "in_band",
     "in_band_t",
     "in_band_r",
+    "tau_hold_max_nm",
+    "tau_accel_max_nm",
+    "reachable_fraction",
     "in_band_fraction",
+    "in_band_t_fraction",
+    "in_band_r_fraction",
+    "tau_hold_max_max_nm",
+    "tau_accel_max_max_nm",
 ];
 
 /// The map's checkpoint, its HDF5 segments (`<prefix><first chunk>`) and a shard's record.

@@ -41,6 +41,14 @@ impl ColourMap {
     }
 }
 
+/// The share of cells at each end that the robust default range may leave out
+/// ([`ColourScale::robust`]): the 1st and the 99th percentile.
+pub const ROBUST_SHARE: f64 = 0.01;
+
+/// How far the cells beyond a percentile must reach (times the span between the two
+/// percentiles) before the robust range leaves them out at that end.
+pub const OUTLIER_STRETCH: f64 = 0.25;
+
 /// Values to colours: a colour map over [low, high], linear or in log10.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ColourScale {
@@ -62,9 +70,53 @@ impl ColourScale {
             None => Some((v, v)),
             Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
         })?;
+        Some(ColourScale::widened(map, low, high, log))
+    }
+
+    /// A scale over the bulk of `values` (finite ones; positive ones only when `log`,
+    /// compared in log10): their whole range, except at an end where the cells beyond
+    /// the [`ROBUST_SHARE`] (or 1 − [`ROBUST_SHARE`]) quantile reach more than
+    /// [`OUTLIER_STRETCH`] times the span between the two quantiles past it (two
+    /// near-singular cells at 4000 N·m among torques of 50): there the range stops at
+    /// the quantile, and the cells beyond it take the end colour
+    /// ([`ColourScale::clipped`] counts them).
+    pub fn robust(map: ColourMap, values: &[f64], log: bool) -> Option<ColourScale> {
+        let mut usable: Vec<f64> = values
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite() && (!log || *v > 0.0))
+            .collect();
+        if usable.is_empty() {
+            return None;
+        }
+        // log10 keeps the order: the quantiles are the values' own.
+        usable.sort_by(f64::total_cmp);
+        let n = usable.len();
+        let last = (n - 1) as f64;
+        let low_q = usable[(ROBUST_SHARE * last).round() as usize];
+        let high_q = usable[((1.0 - ROBUST_SHARE) * last).round() as usize];
+        let (min, max) = (usable[0], usable[n - 1]);
+        let span = |a: f64, b: f64| if log { b.log10() - a.log10() } else { b - a };
+        let core = span(low_q, high_q);
+        // Each end on its own: only the end the outliers are at is cut.
+        let low = if span(min, low_q) > OUTLIER_STRETCH * core {
+            low_q
+        } else {
+            min
+        };
+        let high = if span(high_q, max) > OUTLIER_STRETCH * core {
+            high_q
+        } else {
+            max
+        };
+        Some(ColourScale::widened(map, low, high, log))
+    }
+
+    /// A scale over [low, high] as [`ColourScale::fitting`] widens it: symmetric about 0
+    /// for the diverging map on a linear scale, a unit (or a decade) wide when low = high.
+    fn widened(map: ColourMap, low: f64, high: f64, log: bool) -> ColourScale {
         let (mut low, mut high) = (low, high);
         if map == ColourMap::Diverging && !log {
-            // Zero stays white: a symmetric range.
             let m = low.abs().max(high.abs());
             (low, high) = (-m, m);
         }
@@ -75,12 +127,21 @@ impl ColourScale {
                 (low, high) = (low - 0.5, high + 0.5);
             }
         }
-        Some(ColourScale {
+        ColourScale {
             map,
             low,
             high,
             log,
-        })
+        }
+    }
+
+    /// How many of the finite `values` lie below and above the scale's range (drawn in
+    /// its end colours).
+    pub fn clipped(&self, values: &[f64]) -> (usize, usize) {
+        let finite = values.iter().filter(|v| v.is_finite());
+        let below = finite.clone().filter(|v| **v < self.low).count();
+        let above = finite.filter(|v| **v > self.high).count();
+        (below, above)
     }
 
     /// Where `value` falls on the bar, 0 at `low` and 1 at `high` (not clamped).
@@ -219,6 +280,31 @@ mod tests {
         let d = ColourScale::fitting(ColourMap::Diverging, &[-0.2, 0.5], false).unwrap();
         assert_eq!((d.low, d.high), (-0.5, 0.5));
         assert_eq!(d.colour(0.0), Some(RGBColor(247, 247, 247)));
+    }
+
+    #[test]
+    fn the_robust_range_leaves_out_two_outliers_and_keeps_a_smooth_field_whole() {
+        // 200 torques from 10 to 50 N·m and two near-singular cells at 4000.
+        let mut values: Vec<f64> = (0..200).map(|k| 10.0 + 40.0 * k as f64 / 199.0).collect();
+        values.extend([4000.0, 4100.0, f64::NAN]);
+        let s = ColourScale::robust(ColourMap::Viridis, &values, false).unwrap();
+        // 202 values: the 99th percentile is the 200th, 50; the low end has no outlier
+        // and is kept whole.
+        assert_eq!((s.low, s.high), (10.0, 50.0));
+        assert_eq!(s.clipped(&values), (0, 2));
+        // On a log scale too.
+        let s = ColourScale::robust(ColourMap::Viridis, &values, true).unwrap();
+        assert!(s.high < 60.0, "{s:?}");
+        // Without outliers the whole range is kept: nothing clipped.
+        let smooth = &values[..200];
+        let s = ColourScale::robust(ColourMap::Viridis, smooth, false).unwrap();
+        assert_eq!((s.low, s.high), (10.0, 50.0));
+        assert_eq!(s.clipped(smooth), (0, 0));
+        // Diverging stays symmetric.
+        let signed: Vec<f64> = values.iter().map(|v| v - 30.0).collect();
+        let s = ColourScale::robust(ColourMap::Diverging, &signed, false).unwrap();
+        assert_eq!(s.low, -s.high);
+        assert!(s.high < 30.0, "{s:?}");
     }
 
     #[test]

@@ -1,13 +1,15 @@
 //! The pictures every run leaves in its output folder (unless `--no-plots`), and its
 //! `report.html`.
 //!
-//! - a map of a grid study with two or more axes: heatmaps of `cond` (log), `det_jx_n`,
-//!   `fe_min` and `in_band` on the slice with the most reachable cells (nearest 0 among
-//!   those within 2 % of the most; the metrics the study wrote; a reduced map:
-//!   `in_band_fraction` on the middle slice);
+//! - a map of a grid study with two or more axes: heatmaps of a dynamic map's torques,
+//!   then `cond` (log), `det_jx_n`, `fe_min` and the in-band flags on the slice with the
+//!   most reachable cells (nearest 0 among those within 2 % of the most; the metrics the
+//!   study wrote; a reduced map: `reachable_fraction` and the in-band fractions on the
+//!   middle slice); a slice with one value everywhere gets a note instead of a picture;
 //! - an atlas of a grid study: `det_jx_n` on the slice with the most refined crossings,
 //!   evaluated there from the study, with the crossings on it marked by type;
-//! - a path study: [`path_pictures`], where the paper's Fig. 3 pictures go.
+//! - a path study: [`path_pictures`], where the paper's Fig. 3 pictures go; its report,
+//!   and an atlas report of a path study, say where along the path det_jx changes sign.
 
 use super::Picture;
 use super::data::{AtlasPoint, Axis, COORDINATES, GridMap, read_atlas};
@@ -40,13 +42,91 @@ pub const MAP_METRICS: [&str; 6] = [
     "in_band_r",
 ];
 
+/// The torque metrics of a dynamic map, drawn first when the map has them: a study that
+/// asks for them is about them.
+pub const DYNAMIC_METRICS: [&str; 2] = ["tau_hold_max_nm", "tau_accel_max_nm"];
+
+/// The metrics drawn for a reduced map, in order: where the orientation set is reached at
+/// all (the dexterous workspace), then in band (whole and per subspace), and the worst
+/// torques when the study asked for them.
+pub const REDUCED_METRICS: [&str; 4] = [
+    "reachable_fraction",
+    "in_band_fraction",
+    "in_band_t_fraction",
+    "in_band_r_fraction",
+];
+
+/// The worst torques of a reduced dynamic map, drawn first when it has them.
+pub const REDUCED_DYNAMIC_METRICS: [&str; 2] = ["tau_hold_max_max_nm", "tau_accel_max_max_nm"];
+
 /// Maps with more cells than this get no default pictures (each picture reads whole
 /// columns: 400 MB of f64 at this size); `hexamap plot` still draws them.
 pub const MAX_DEFAULT_CELLS: usize = 50_000_000;
 
+/// The metrics whose pictures a grid map gets, in order, with a note naming the usual
+/// ones the study did not write: a dynamic map's torques first, then [`MAP_METRICS`]
+/// (a reduced map: [`REDUCED_DYNAMIC_METRICS`], then [`REDUCED_METRICS`]), those the map
+/// has.
+pub fn picture_metrics(map: &GridMap) -> (Vec<&'static str>, Option<String>) {
+    let (dynamic, usual): (&[&'static str], &[&'static str]) = if map.reduced {
+        (&REDUCED_DYNAMIC_METRICS, &REDUCED_METRICS)
+    } else {
+        (&DYNAMIC_METRICS, &MAP_METRICS)
+    };
+    let has = |m: &&str| map.columns.iter().any(|c| c == m);
+    let mut metrics: Vec<&'static str> = dynamic.iter().copied().filter(has).collect();
+    metrics.extend(usual.iter().copied().filter(has));
+    let missing: Vec<&str> = usual.iter().copied().filter(|m| !has(m)).collect();
+    let note = (!missing.is_empty()).then(|| {
+        format!(
+            "no picture of {}: the study did not write {}",
+            missing.join(", "),
+            if missing.len() == 1 { "it" } else { "them" }
+        )
+    });
+    (metrics, note)
+}
+
+/// Why a slice is not worth a picture: it has no value, or one value everywhere (a flag
+/// that is 0 on every reachable cell says so in a sentence better than in one colour).
+pub fn constant_slice(slice: &Slice) -> Option<String> {
+    let mut finite = slice.values.iter().copied().filter(|v| v.is_finite());
+    let where_ = if slice.fixed.is_empty() {
+        String::new()
+    } else {
+        let at: Vec<String> = slice
+            .fixed
+            .iter()
+            .map(|(n, v)| {
+                let unit = if ["x", "y", "z"].contains(&n.as_str()) {
+                    "mm"
+                } else {
+                    "deg"
+                };
+                format!("{n} = {} {unit}", super::colour::coordinate_text(*v))
+            })
+            .collect();
+        format!(" at {}", at.join(", "))
+    };
+    let Some(first) = finite.next() else {
+        return Some(format!(
+            "no picture of {}: no reachable cell on the slice{where_}",
+            slice.metric
+        ));
+    };
+    finite.all(|v| v == first).then(|| {
+        format!(
+            "no picture of {}: it is {} at every reachable cell of the slice{where_}",
+            slice.metric,
+            super::colour::short_number(first)
+        )
+    })
+}
+
 /// Default pictures and report of a finished `hexamap map` run written into `folder`.
 pub fn map_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotError> {
     let mut out = RunPictures::default();
+    let mut findings = Vec::new();
     match &study.sampler {
         Sampler::Grid(grid) if grid.axes().len() >= 2 => {
             let map = GridMap::open(folder)?;
@@ -56,10 +136,10 @@ pub fn map_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotErr
                     map.cells()
                 ));
                 Vec::new()
-            } else if map.reduced {
-                vec!["in_band_fraction"]
             } else {
-                MAP_METRICS.to_vec()
+                let (metrics, note) = picture_metrics(&map);
+                out.notes.extend(note);
+                metrics
             };
             let at = if map.reduced {
                 middle_values(&map.axes)
@@ -67,53 +147,63 @@ pub fn map_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotErr
                 Vec::new()
             };
             for metric in metrics {
-                if !map.columns.iter().any(|c| c == metric) {
-                    out.notes.push(format!(
-                        "no picture of {metric}: the study did not write it"
-                    ));
-                    continue;
-                }
                 let request = SliceRequest {
                     metric: metric.to_string(),
                     axes: None,
                     at: at.clone(),
                 };
                 let slice = Slice::cut(&map, &request)?;
+                if let Some(note) = constant_slice(&slice) {
+                    out.notes.push(note);
+                    continue;
+                }
                 let path = folder.join(format!("{metric}-{}-{}.png", slice.x.name, slice.y.name));
                 let heatmap = Heatmap::new(slice, log_by_default(metric), &[])?;
                 render(&heatmap, &path, Size::default())?;
-                out.pictures.push(Picture {
-                    path,
-                    caption: heatmap.title.clone(),
-                });
+                let mut caption = heatmap.title.clone();
+                if heatmap.clipped != (0, 0) {
+                    caption = format!("{caption}; {}", heatmap.range_text());
+                }
+                out.pictures.push(Picture { path, caption });
             }
         }
-        Sampler::Path(_) => out.pictures.extend(path_pictures(folder, study)?),
+        Sampler::Path(_) => {
+            let (pictures, lines) = path_pictures(folder, study)?;
+            out.pictures.extend(pictures);
+            findings.extend(lines);
+        }
         _ => out.notes.push(format!(
             "no default pictures for a {} sampler (a grid or a path study has them)",
             study.sampler.kind()
         )),
     }
     let summary = read_json(&folder.join("summary.json"))?;
+    findings.extend(out.notes.iter().cloned());
     out.report = Some(super::report::write_report(
         &folder.join("report.html"),
         &format!("hexamap map: {}", study.name),
         study.description.as_deref(),
         &summary,
         &out.pictures,
+        &findings,
     )?);
     Ok(out)
 }
 
 /// The pictures of a path study (the paper's Fig. 3: the robot with its force ellipsoids
-/// and the semi-axes along the path), drawn by `plot::figure3`.
-pub fn path_pictures(folder: &Path, study: &Study) -> Result<Vec<Picture>, PlotError> {
+/// and the semi-axes along the path), drawn by `plot::figure3`, and the report's lines
+/// saying where along the path det_jx changes sign.
+pub fn path_pictures(
+    folder: &Path,
+    study: &Study,
+) -> Result<(Vec<Picture>, Vec<String>), PlotError> {
     super::figure3::path_pictures(folder, study)
 }
 
 /// Default pictures and report of a finished `hexamap atlas` run written into `folder`.
 pub fn atlas_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotError> {
     let mut out = RunPictures::default();
+    let mut findings = Vec::new();
     let points = read_atlas(&folder.join("atlas.csv"))?;
     match &study.sampler {
         Sampler::Grid(grid) if grid.axes().len() >= 2 => {
@@ -143,17 +233,25 @@ pub fn atlas_pictures(folder: &Path, study: &Study) -> Result<RunPictures, PlotE
                 ),
             });
         }
-        _ => out
-            .notes
-            .push("no atlas picture for a path study yet".into()),
+        Sampler::Path(path) => {
+            findings.extend(path_crossings(path, &points));
+            out.notes
+                .push("no atlas picture for a path study (its report lists the crossings)".into());
+        }
+        _ => out.notes.push(format!(
+            "no atlas picture for a {} sampler",
+            study.sampler.kind()
+        )),
     }
     let summary = read_json(&folder.join("atlas-summary.json"))?;
+    findings.extend(out.notes.iter().cloned());
     out.report = Some(super::report::write_report(
         &folder.join("atlas-report.html"),
         &format!("hexamap atlas: {}", study.name),
         study.description.as_deref(),
         &summary,
         &out.pictures,
+        &findings,
     )?);
     Ok(out)
 }
@@ -175,6 +273,7 @@ pub fn dynamics_pictures(
         study.description.as_deref(),
         &summary,
         &out.pictures,
+        &[],
     )?);
     Ok(out)
 }
@@ -203,6 +302,57 @@ pub fn design_pictures(
         report: Some(report),
         notes,
     })
+}
+
+/// Where along `path` the atlas's refined crossings lie, one sentence each: the type,
+/// the path coordinate s (mm from the start position; a path that only turns is measured
+/// in % of its length) and the pose.
+pub fn path_crossings(path: &crate::sampling::Path, points: &[AtlasPoint]) -> Vec<String> {
+    let start = path.start().to_mm_deg();
+    let end = path.end().to_mm_deg();
+    let length_mm = crate::units::to_mm(path.length());
+    points
+        .iter()
+        .map(|p| {
+            let s = if length_mm > 0.0 {
+                let along: f64 = (0..3)
+                    .map(|k| (p.pose[k] - start[k]) * (end[k] - start[k]))
+                    .sum();
+                format!("s = {} mm", short(along / length_mm))
+            } else {
+                let span: f64 = (0..6).map(|k| (end[k] - start[k]).powi(2)).sum();
+                let along: f64 = (0..6)
+                    .map(|k| (p.pose[k] - start[k]) * (end[k] - start[k]))
+                    .sum();
+                format!(
+                    "{} % of the path",
+                    short(100.0 * along / span.max(f64::MIN_POSITIVE))
+                )
+            };
+            let pose: Vec<String> = p.pose.iter().map(|v| short(*v)).collect();
+            format!(
+                "{} at {s} along the path (pose {} mm, deg)",
+                crossing_words(p.kind),
+                pose.join(", ")
+            )
+        })
+        .collect()
+}
+
+/// A number with at most 3 decimals, rounding noise printed as 0.
+fn short(v: f64) -> String {
+    let text = format!("{:.3}", if v.abs() < 5e-4 { 0.0 } else { v });
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+fn crossing_words(kind: super::data::PointType) -> &'static str {
+    use super::data::PointType;
+    match kind {
+        PointType::Parallel => "det_jx changes sign (type II singularity)",
+        PointType::Serial => "det_jq changes sign (type I singularity)",
+        PointType::Both => "det_jx and det_jq change sign (type III singularity)",
+        PointType::Boundary => "the workspace boundary",
+    }
 }
 
 fn to_edge_unit(name: &str, si: f64) -> f64 {
@@ -324,7 +474,12 @@ mod tests {
     #[test]
     fn every_default_picture_is_known_as_its_jobs_file() {
         use crate::output::folder::{Job, MAP_PICTURE_METRICS};
-        for metric in MAP_METRICS.iter().chain(&["in_band_fraction"]) {
+        let every = MAP_METRICS
+            .iter()
+            .chain(&DYNAMIC_METRICS)
+            .chain(&REDUCED_METRICS)
+            .chain(&REDUCED_DYNAMIC_METRICS);
+        for metric in every {
             assert!(MAP_PICTURE_METRICS.contains(metric), "{metric}");
             assert!(Job::Map.writes(&format!("{metric}-x-z.png")), "{metric}");
         }
@@ -368,9 +523,13 @@ mod tests {
             assert_eq!(column.role, Role::Metric, "{name}");
             assert!(matches!(column.kind, Kind::Float | Kind::Flag), "{name}");
         }
-        let reduced = reduced_table()
-            .column("in_band_fraction")
-            .expect("a column");
-        assert_eq!(reduced.kind, Kind::Float);
+        for name in DYNAMIC_METRICS {
+            let column = pose_table().column(name).expect("a per-pose map column");
+            assert_eq!(column.role, Role::Dynamic, "{name}");
+        }
+        for name in REDUCED_METRICS.iter().chain(&REDUCED_DYNAMIC_METRICS) {
+            let column = reduced_table().column(name).expect("a reduced map column");
+            assert_eq!(column.kind, Kind::Float, "{name}");
+        }
     }
 }

@@ -165,8 +165,11 @@ impl ParetoFigure<'_> {
     pub fn pixel(&self, size: Size, x: f64, y: f64) -> Result<(i32, i32), DrawError> {
         super::register_font();
         let mut buffer = vec![0u8; size.width as usize * size.height as usize * 3];
-        let area =
-            BitMapBackend::with_buffer(&mut buffer, (size.width, size.height)).into_drawing_area();
+        let area = super::glyphs::Glyphs::new(BitMapBackend::with_buffer(
+            &mut buffer,
+            (size.width, size.height),
+        ))
+        .into_drawing_area();
         let body = area.titled(&self.title, (FONT, 20))?;
         let chart = self.chart(&body)?;
         Ok(chart.backend_coord(&(x, y)))

@@ -365,17 +365,21 @@ impl RobotFigure<'_> {
         area: &DrawingArea<DB, Shift>,
         snapshot: &Snapshot,
         bounds: [f64; 4],
+        text_size: u32,
     ) -> Result<(), DrawError> {
         let e = &snapshot.ellipsoid;
-        let caption = format!(
-            "s = {} {}: fe_min {:.3}, fe_mid {:.3}, fe_max {:.3}",
+        // Two lines: the place on the path, then the semi-axes.
+        let place = format!(
+            "s = {} {}",
             fmt_number((snapshot.s_mm * 10.0).round() / 10.0),
             if self.data.s_is_percent { "%" } else { "mm" },
-            e.semi_axes[0],
-            e.semi_axes[1],
-            e.semi_axes[2]
         );
-        let area = area.titled(&caption, (FONT, 15))?;
+        let axes = format!(
+            "fe_min {:.3}, fe_mid {:.3}, fe_max {:.3}",
+            e.semi_axes[0], e.semi_axes[1], e.semi_axes[2]
+        );
+        let area = area.titled(&place, (FONT, text_size))?;
+        let area = area.titled(&axes, (FONT, text_size))?;
         let frame = Frame::fit(bounds, area.dim_in_pixel(), 12.0);
         let view = &self.view;
         let px = |p: Vec3| frame.px(view.project(p));
@@ -451,21 +455,35 @@ impl RobotFigure<'_> {
 
 impl Figure for RobotFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
-        let area = area.titled(&self.data.title, (FONT, 20))?;
-        let (width, height) = area.dim_in_pixel();
-        let (body, legend) = area.split_vertically(height.saturating_sub(30));
-        let legend_text = format!(
-            "{}. Semi-axes: fe_min red, fe_mid green, fe_max blue (N per N·m). Arms blue, rods orange, platform green, base grey; world axes 100 mm.",
-            self.data.scale_text()
-        );
-        legend.draw(&Text::new(legend_text, (10, 6), (FONT, 14)))?;
+        // The report shows pictures at most 1000 px wide: text grows with a wider
+        // picture so that it still reads at 14 px or more there.
+        let (width, _) = area.dim_in_pixel();
+        let k = (width as f64 / 1000.0).max(1.0);
+        let size = |px: f64| (px * k).round() as u32;
+        let area = area.titled(&self.data.title, (FONT, size(20.0)))?;
+        let (_, height) = area.dim_in_pixel();
+        let line = size(18.0);
+        let (body, legend) = area.split_vertically(height.saturating_sub(2 * line + 12));
+        let legend_lines = [
+            format!(
+                "{}. Semi-axes: fe_min red, fe_mid green, fe_max blue (N per N·m).",
+                self.data.scale_text()
+            ),
+            "Arms blue, rods orange, platform green, base grey; world axes 100 mm.".to_string(),
+        ];
+        for (i, text) in legend_lines.iter().enumerate() {
+            legend.draw(&Text::new(
+                text.as_str(),
+                (10, 4 + (line as i32) * i as i32),
+                (FONT, size(14.0)),
+            ))?;
+        }
         let n = self.data.snapshots.len().max(1);
         let panels = body.split_evenly((1, n));
         let bounds = self.bounds();
         for (panel, snapshot) in panels.iter().zip(&self.data.snapshots) {
-            self.draw_panel(panel, snapshot, bounds)?;
+            self.draw_panel(panel, snapshot, bounds, size(14.0))?;
         }
-        let _ = width;
         Ok(())
     }
 }
@@ -522,6 +540,8 @@ impl Figure for SemiAxesFigure<'_> {
                 (FONT, 20),
             )
             .margin(12)
+            // Room for the last x tick's label, centred on the right edge.
+            .margin_right(32)
             .x_label_area_size(30)
             .y_label_area_size(70)
             .build_cartesian_2d(s0..s1, 0.0..hi)?;
@@ -572,6 +592,7 @@ impl Figure for SemiAxesFigure<'_> {
         let (lo, hi) = value_range(det.iter(), true);
         let mut chart = ChartBuilder::on(&bottom)
             .margin(12)
+            .margin_right(32)
             .x_label_area_size(45)
             .y_label_area_size(70)
             .build_cartesian_2d(s0..s1, lo..hi)?;
@@ -638,8 +659,12 @@ pub const SEMI_AXES_SIZE: Size = Size {
 };
 
 /// The default Fig. 3 pictures of a path study's finished run, into its output `folder`
-/// (PNG, captioned for the run's report): the hook `plot::defaults::path_pictures` calls.
-pub fn path_pictures(folder: &Path, study: &Study) -> Result<Vec<Picture>, PlotError> {
+/// (PNG, captioned for the run's report), and the report's lines saying where det_jx
+/// changes sign along the path: the hook `plot::defaults::path_pictures` calls.
+pub fn path_pictures(
+    folder: &Path,
+    study: &Study,
+) -> Result<(Vec<Picture>, Vec<String>), PlotError> {
     // Errors name the study as the run stored it.
     let data = Figure3Data::from_study(study, &folder.join("study.toml"), None)?;
     let files = write_figures(
@@ -662,11 +687,30 @@ pub fn path_pictures(folder: &Path, study: &Study) -> Result<Vec<Picture>, PlotE
         ),
         "fe_min, fe_mid and fe_max along the path, det_jx_n below (the paper's Fig. 3)".into(),
     ];
-    Ok(files
+    let unit = if data.s_is_percent {
+        "% of the path"
+    } else {
+        "mm"
+    };
+    let mut lines: Vec<String> = data
+        .parallel_singularities()
+        .iter()
+        .map(|s| {
+            format!(
+                "det_jx changes sign (type II singularity) at s = {} {unit} along the path (between two of its poses, by linear interpolation of det_jx_n)",
+                fmt_number((s * 1000.0).round() / 1000.0)
+            )
+        })
+        .collect();
+    if lines.is_empty() {
+        lines.push("det_jx keeps its sign along the whole path (no type II singularity crossed between reachable poses)".into());
+    }
+    let pictures = files
         .into_iter()
         .zip(captions)
         .map(|(path, caption)| Picture { path, caption })
-        .collect())
+        .collect();
+    Ok((pictures, lines))
 }
 
 #[cfg(test)]

@@ -25,6 +25,16 @@ pub fn is_unit_interval(metric: &str) -> bool {
     metric == "reachable" || metric.starts_with("in_band") || metric.ends_with("_fraction")
 }
 
+/// Whether a metric is a 0/1 flag (a map column of kind flag: `reachable`, `in_band`,
+/// `in_band_t`, `in_band_r`): drawn in two colours with a two-row legend, not a bar.
+pub fn is_flag(metric: &str) -> bool {
+    use crate::output::columns::{Kind, pose_table, reduced_table};
+    pose_table()
+        .column(metric)
+        .or_else(|| reduced_table().column(metric))
+        .is_some_and(|c| c.kind == Kind::Flag)
+}
+
 /// Whether the colour scale of a metric defaults to log10 (`cond` spans decades).
 pub fn log_by_default(metric: &str) -> bool {
     metric == "cond"
@@ -48,10 +58,151 @@ pub struct Heatmap {
     /// Atlas points on the slice, as (horizontal, vertical) data coordinates.
     pub points: Vec<(f64, f64, PointType)>,
     pub title: String,
+    /// How the colour range was chosen, for the legend and the caption.
+    pub range: RangeChoice,
+    /// Cells of the slice below and above the colour range (drawn in its end colours).
+    pub clipped: (usize, usize),
+}
+
+/// How a heatmap's colour range was chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RangeChoice {
+    /// [0, 1]: a flag or a fraction.
+    UnitInterval,
+    /// The finite values' whole range.
+    Data,
+    /// The 1st to 99th percentile: cells beyond them would squash the rest
+    /// ([`ColourScale::robust`]).
+    Percentiles,
+    /// `--range LO,HI`.
+    Given,
+}
+
+impl Heatmap {
+    /// What the colour range is, in a few words, with the clipped cells if any
+    /// ("1st–99th percentile; 2 cells above it in the end colour").
+    pub fn range_text(&self) -> String {
+        let source = match self.range {
+            RangeChoice::UnitInterval => "flags and fractions are drawn on 0 to 1",
+            RangeChoice::Data => "the whole range of the slice",
+            RangeChoice::Percentiles => "the 1st–99th percentile of the slice",
+            RangeChoice::Given => "as given by --range",
+        };
+        let mut text = format!(
+            "colour range {} … {}: {source}",
+            short_number(self.scale.low),
+            short_number(self.scale.high)
+        );
+        let (below, above) = self.clipped;
+        let cells = |n: usize| {
+            if n == 1 {
+                "1 cell".to_string()
+            } else {
+                format!("{n} cells")
+            }
+        };
+        match (below, above) {
+            (0, 0) => {}
+            (b, 0) => text.push_str(&format!("; {} below it drawn in the end colour", cells(b))),
+            (0, a) => text.push_str(&format!("; {} above it drawn in the end colour", cells(a))),
+            (b, a) => text.push_str(&format!(
+                "; {} below and {a} above it drawn in the end colours",
+                cells(b)
+            )),
+        }
+        text
+    }
+}
+
+/// Refuses a colour range that cannot be drawn: not finite, `low` not below `high`, not
+/// positive on a log scale, or given for a 0/1 flag (drawn in two colours).
+pub fn check_range((low, high): (f64, f64), log: bool, metric: &str) -> Result<(), PlotError> {
+    if !low.is_finite() || !high.is_finite() {
+        return Err(option(
+            "--range",
+            format!("{low},{high}: give two finite numbers LO,HI, e.g. 0,50"),
+        ));
+    }
+    if low >= high {
+        return Err(option(
+            "--range",
+            format!(
+                "{},{}: LO must be below HI, e.g. {},{}",
+                short_number(low),
+                short_number(high),
+                short_number(low.min(high)),
+                short_number(low.max(high).max(low.min(high) + 1.0))
+            ),
+        ));
+    }
+    if log && low <= 0.0 {
+        return Err(option(
+            "--range",
+            format!(
+                "{},{}: a log colour scale needs LO > 0 (the scale of `{metric}` is log{}); give a positive LO or add --linear",
+                short_number(low),
+                short_number(high),
+                if log_by_default(metric) {
+                    " by default"
+                } else {
+                    " with --log"
+                }
+            ),
+        ));
+    }
+    if is_flag(metric) {
+        return Err(option(
+            "--range",
+            format!("`{metric}` is a 0/1 flag, drawn in two colours: drop --range"),
+        ));
+    }
+    Ok(())
+}
+
+/// Parses `--range LO,HI` (two finite numbers, LO below HI); the log-scale check needs the
+/// metric and is [`check_range`]'s.
+pub fn parse_range(text: &str) -> Result<(f64, f64), String> {
+    let (a, b) = text
+        .split_once(',')
+        .ok_or_else(|| format!("'{text}' is not LO,HI, e.g. 0,50"))?;
+    let number = |s: &str| -> Result<f64, String> {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("'{s}' in '{text}' is not a finite number"))
+    };
+    let (low, high) = (number(a)?, number(b)?);
+    if low >= high {
+        return Err(format!("'{text}': LO must be below HI"));
+    }
+    Ok((low, high))
 }
 
 /// Width of the right-hand column (colour bar and legend), pixels.
 const SIDE_WIDTH: u32 = 200;
+
+/// Margin around the chart, pixels.
+const MARGIN: u32 = 12;
+/// Height of the x tick labels and axis name below the cells, pixels.
+const X_LABEL_AREA: u32 = 48;
+/// Width of the y tick labels and axis name left of the cells, pixels.
+const Y_LABEL_AREA: u32 = 70;
+
+/// The size in pixels of the box the cells fill, inside `room` (the plot area less its
+/// margins and labels) for data spans `spans` (horizontal, vertical): the whole room, or
+/// when both axes have the same unit (two lengths in mm, two angles in degrees) the
+/// largest box with as many pixels per unit across as up, so the workspace keeps its
+/// shape.
+pub fn cell_box(room: (u32, u32), spans: (f64, f64), equal: bool) -> (u32, u32) {
+    let (sx, sy) = (spans.0.abs(), spans.1.abs());
+    if !(equal && sx > 0.0 && sy > 0.0) {
+        return room;
+    }
+    let per_unit = (room.0 as f64 / sx).min(room.1 as f64 / sy);
+    let side = |span: f64, max: u32| ((span * per_unit).round() as u32).clamp(1, max.max(1));
+    (side(sx, room.0), side(sy, room.1))
+}
 
 /// The plot area and the side column.
 type Areas<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
@@ -70,6 +221,8 @@ pub struct Contour {
 #[derive(Debug, Clone, Copy)]
 enum Swatch {
     Mask,
+    /// Text only (a note under the previous row).
+    Blank,
     Line(RGBColor),
     Marker(PointType),
 }
@@ -100,6 +253,7 @@ fn legend_row<DB: DrawingBackend>(
             ))?;
         }
         Swatch::Marker(kind) => draw_marker(legend, (x, cy), kind, 4)?,
+        Swatch::Blank => {}
     }
     legend.draw(&Text::new(
         caption.to_string(),
@@ -113,8 +267,20 @@ type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoor
 
 impl Heatmap {
     /// The heatmap of `slice`, with a log colour scale if `log` (then every value must be
-    /// positive), and `atlas` points overlaid where they lie on the slice.
+    /// positive), the robust default colour range ([`ColourScale::robust`]; [0, 1] for
+    /// flags and fractions), and `atlas` points overlaid where they lie on the slice.
     pub fn new(slice: Slice, log: bool, atlas: &[AtlasPoint]) -> Result<Heatmap, PlotError> {
+        Heatmap::with_range(slice, log, None, atlas)
+    }
+
+    /// [`Heatmap::new`] with the colour range `range` (low, high) when given; it is
+    /// checked by [`check_range`].
+    pub fn with_range(
+        slice: Slice,
+        log: bool,
+        range: Option<(f64, f64)>,
+        atlas: &[AtlasPoint],
+    ) -> Result<Heatmap, PlotError> {
         if log && let Some(bad) = slice.values.iter().find(|v| v.is_finite() && **v <= 0.0) {
             return Err(option(
                 "--log",
@@ -125,17 +291,37 @@ impl Heatmap {
                 ),
             ));
         }
+        if let Some(range) = range {
+            check_range(range, log, &slice.metric)?;
+        }
         let unit = ColourScale {
             map: colour_map_for(&slice.metric),
             low: 0.0,
             high: 1.0,
             log: false,
         };
-        let scale = if is_unit_interval(&slice.metric) && !log {
-            unit
-        } else {
-            ColourScale::fitting(unit.map, &slice.values, log).unwrap_or(unit)
+        let (scale, choice) = match range {
+            Some((low, high)) => (
+                ColourScale {
+                    low,
+                    high,
+                    log,
+                    ..unit
+                },
+                RangeChoice::Given,
+            ),
+            None if is_unit_interval(&slice.metric) && !log => (unit, RangeChoice::UnitInterval),
+            None => {
+                let whole = ColourScale::fitting(unit.map, &slice.values, log);
+                let robust = ColourScale::robust(unit.map, &slice.values, log);
+                match (robust, whole) {
+                    (Some(r), Some(w)) if r != w => (r, RangeChoice::Percentiles),
+                    (Some(r), _) => (r, RangeChoice::Data),
+                    _ => (unit, RangeChoice::UnitInterval),
+                }
+            }
         };
+        let clipped = scale.clipped(&slice.values);
         let shown = [
             coordinate_index(&slice.x.name).unwrap_or(0),
             coordinate_index(&slice.y.name).unwrap_or(1),
@@ -176,6 +362,8 @@ impl Heatmap {
             scale,
             points,
             title,
+            range: choice,
+            clipped,
         })
     }
 
@@ -189,17 +377,32 @@ impl Heatmap {
         Ok(body.split_horizontally(width.saturating_sub(SIDE_WIDTH)))
     }
 
-    /// The chart of the cells on the plot area, data coordinates in mm or degrees.
+    /// The chart of the cells on the plot area, data coordinates in mm or degrees, with
+    /// equal pixels per unit on both axes when they share a unit ([`cell_box`]; the box
+    /// centred in the room).
     fn chart<'a, DB: DrawingBackend>(
         &self,
         plot: &'a DrawingArea<DB, Shift>,
     ) -> Result<Chart<'a, DB>, DrawError> {
         let (xe, ye) = (self.slice.x.edges(), self.slice.y.edges());
+        let (x0, x1) = (xe[0], xe[xe.len() - 1]);
+        let (y0, y1) = (ye[0], ye[ye.len() - 1]);
+        let (width, height) = plot.dim_in_pixel();
+        let room = (
+            width.saturating_sub(2 * MARGIN + Y_LABEL_AREA),
+            height.saturating_sub(2 * MARGIN + X_LABEL_AREA),
+        );
+        let equal = self.slice.x.unit() == self.slice.y.unit();
+        let (w, h) = cell_box(room, (x1 - x0, y1 - y0), equal);
+        let (spare_x, spare_y) = (room.0 - w, room.1 - h);
         let chart = ChartBuilder::on(plot)
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])?;
+            .margin_left(MARGIN + spare_x / 2)
+            .margin_right(MARGIN + spare_x - spare_x / 2)
+            .margin_top(MARGIN + spare_y / 2)
+            .margin_bottom(MARGIN + spare_y - spare_y / 2)
+            .x_label_area_size(X_LABEL_AREA)
+            .y_label_area_size(Y_LABEL_AREA)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
         Ok(chart)
     }
 
@@ -208,8 +411,11 @@ impl Heatmap {
     pub fn pixel(&self, size: Size, x: f64, y: f64) -> Result<(i32, i32), DrawError> {
         super::register_font();
         let mut buffer = vec![0u8; size.width as usize * size.height as usize * 3];
-        let area =
-            BitMapBackend::with_buffer(&mut buffer, (size.width, size.height)).into_drawing_area();
+        let area = super::glyphs::Glyphs::new(BitMapBackend::with_buffer(
+            &mut buffer,
+            (size.width, size.height),
+        ))
+        .into_drawing_area();
         let (plot, _) = self.layout(&area)?;
         let chart = self.chart(&plot)?;
         Ok(chart.backend_coord(&(x, y)))
@@ -344,12 +550,61 @@ impl Figure for Heatmap {
         };
         let scale_note = if self.scale.log { ", log10" } else { "" };
         let bar_area = bar.margin(0, 0, 50, 0);
-        draw_colour_bar(
-            &bar_area,
-            &self.scale,
-            &format!("{}{units}{scale_note}", s.metric),
-        )?;
+        if is_flag(&s.metric) {
+            // Two values, two colours: a swatch each, no continuous bar.
+            bar_area.draw(&Text::new(
+                format!("{} (0/1 flag)", s.metric),
+                (0, 14),
+                (FONT, 14).into_font(),
+            ))?;
+            for (k, value) in [1.0, 0.0].into_iter().enumerate() {
+                let colour = self.scale.colour(value).unwrap_or(MASK);
+                let y = 44 + 28 * k as i32;
+                bar_area.draw(&Rectangle::new([(0, y), (22, y + 20)], colour.filled()))?;
+                bar_area.draw(&Rectangle::new(
+                    [(0, y), (22, y + 20)],
+                    BLACK.stroke_width(1),
+                ))?;
+                bar_area.draw(&Text::new(
+                    format!(
+                        "{} ({})",
+                        value as u8,
+                        if value > 0.5 { "yes" } else { "no" }
+                    ),
+                    (32, y + 3),
+                    (FONT, 14).into_font(),
+                ))?;
+            }
+        } else {
+            draw_colour_bar(
+                &bar_area,
+                &self.scale,
+                &format!("{}{units}{scale_note}", s.metric),
+            )?;
+        }
         let mut rows = vec![(Swatch::Mask, "unreachable".to_string())];
+        let (below, above) = self.clipped;
+        if below + above > 0 {
+            let source = match self.range {
+                RangeChoice::Percentiles => "1st-99th percentile",
+                _ => "given range",
+            };
+            rows.push((Swatch::Blank, format!("colours: {source}")));
+            let cells = |n: usize| {
+                if n == 1 {
+                    "1 cell".to_string()
+                } else {
+                    format!("{n} cells")
+                }
+            };
+            let beyond = match (below, above) {
+                (b, 0) => format!("{} below it", cells(b)),
+                (0, a) => format!("{} above it", cells(a)),
+                (b, a) => format!("{} below, {a} above it", cells(b)),
+            };
+            rows.push((Swatch::Blank, beyond));
+            rows.push((Swatch::Blank, "drawn in the end colours".to_string()));
+        }
         for c in contours.iter().filter(|c| !c.segments.is_empty()) {
             rows.push((Swatch::Line(c.colour), c.label.clone()));
         }
@@ -378,9 +633,11 @@ pub struct PlotOptions {
     pub request: SliceRequest,
     /// Log colour scale; None: the metric's default ([`log_by_default`]).
     pub log: Option<bool>,
+    /// The colour range (low, high); None: the robust default ([`ColourScale::robust`]).
+    pub range: Option<(f64, f64)>,
     /// An atlas (atlas.csv, atlas.h5 or its folder) whose points are overlaid.
     pub atlas: Option<PathBuf>,
-    /// The picture; default `<metric>-<x>-<y>.png` beside the map.
+    /// The picture; default [`slice_file_name`] beside the map.
     pub output: Option<PathBuf>,
     pub size: Size,
 }
@@ -392,9 +649,30 @@ pub struct PlotOutcome {
     pub notes: Vec<String>,
     /// Atlas points drawn (those on the slice).
     pub points: usize,
+    /// The colour range and the cells beyond it ([`Heatmap::range_text`]).
+    pub range: String,
 }
 
-/// `hexamap plot`: cuts the slice, draws it and writes the picture.
+/// The default name of a `hexamap plot` picture: `plot-` (so it never takes the name of
+/// a run's own picture), the metric, the shown axes, and the fixed grid axes with their
+/// values and units: `plot-cond-x-z-at-y0mm.png`, `plot-fe_min-x-y-at-z-450mm-roll10deg.png`.
+pub fn slice_file_name(slice: &Slice) -> String {
+    let mut name = format!("plot-{}-{}-{}", slice.metric, slice.x.name, slice.y.name);
+    for (k, (axis, value)) in slice.fixed.iter().enumerate() {
+        let unit = if ["x", "y", "z"].contains(&axis.as_str()) {
+            "mm"
+        } else {
+            "deg"
+        };
+        name.push_str(if k == 0 { "-at-" } else { "-" });
+        name.push_str(&format!("{axis}{}{unit}", coordinate_text(*value)));
+    }
+    name.push_str(".png");
+    name
+}
+
+/// `hexamap plot`: cuts the slice, draws it and writes the picture (saying so in a note
+/// when it replaces a file).
 pub fn plot_map(options: &PlotOptions) -> Result<PlotOutcome, PlotError> {
     let map = GridMap::open(&options.map)?;
     let slice = Slice::cut(&map, &options.request)?;
@@ -407,21 +685,22 @@ pub fn plot_map(options: &PlotOptions) -> Result<PlotOutcome, PlotError> {
         map.path
             .parent()
             .unwrap_or(std::path::Path::new("."))
-            .join(format!(
-                "{}-{}-{}.png",
-                slice.metric, slice.x.name, slice.y.name
-            ))
+            .join(slice_file_name(&slice))
     });
     let mut notes = slice.notes.clone();
-    let heatmap = Heatmap::new(slice, log, &atlas)?;
+    let heatmap = Heatmap::with_range(slice, log, options.range, &atlas)?;
     if options.atlas.is_some() && heatmap.points.is_empty() {
         notes.push("no atlas point lies on this slice".into());
+    }
+    if output.exists() {
+        notes.push(format!("replacing the existing {}", output.display()));
     }
     super::render(&heatmap, &output, options.size)?;
     Ok(PlotOutcome {
         output,
         notes,
         points: heatmap.points.len(),
+        range: heatmap.range_text(),
     })
 }
 
@@ -489,5 +768,252 @@ mod tests {
         let h = Heatmap::new(slice("cond", vec![1.0; 6]), false, &[on, off]).unwrap();
         assert_eq!(h.points, vec![(3.0, 1.0, PointType::Parallel)]);
         assert_eq!(h.title, "cond at y = 0 mm");
+    }
+
+    /// A slice over `x` and `z` (mm) with `values`.
+    fn slice_over(x: Vec<f64>, z: Vec<f64>, values: Vec<f64>, metric: &str) -> Slice {
+        Slice {
+            metric: metric.into(),
+            units: "N·m".into(),
+            x: Axis {
+                name: "x".into(),
+                values: x,
+            },
+            y: Axis {
+                name: "z".into(),
+                values: z,
+            },
+            values,
+            fixed: vec![("y".into(), 0.0)],
+            notes: Vec::new(),
+            band: (1.0 / 9.0, 9.0),
+        }
+    }
+
+    fn steps(from: f64, to: f64, step: f64) -> Vec<f64> {
+        let n = ((to - from) / step).round() as usize;
+        (0..=n).map(|k| from + step * k as f64).collect()
+    }
+
+    #[test]
+    fn the_cell_box_has_as_many_pixels_per_unit_across_as_up() {
+        for (room, spans) in [
+            ((606, 598), (1420.0, 1920.0)),
+            ((606, 598), (820.0, 820.0)),
+            ((1200, 300), (100.0, 2000.0)),
+            ((300, 1200), (5000.0, 40.0)),
+            ((777, 333), (1.5, 1.0)),
+        ] {
+            let (w, h) = cell_box(room, spans, true);
+            assert!(w <= room.0 && h <= room.1, "{room:?} {spans:?}: {w}x{h}");
+            // One side fills the room.
+            assert!(w == room.0 || h == room.1, "{room:?} {spans:?}: {w}x{h}");
+            // Equal scales within a pixel over the whole span.
+            let per_unit = w as f64 / spans.0;
+            assert!(
+                (h as f64 - per_unit * spans.1).abs() <= 1.0,
+                "{room:?} {spans:?}: {w}x{h}"
+            );
+        }
+        // Axes of different units keep the whole room.
+        assert_eq!(cell_box((606, 598), (1420.0, 60.0), false), (606, 598));
+    }
+
+    /// The drawn picture: 100 mm across is as many pixels as 100 mm up, within a pixel,
+    /// for the paper's x-z slice (1.4 times higher than wide) and a wide one, at several
+    /// picture sizes.
+    #[test]
+    fn heatmaps_draw_millimetres_alike_on_both_axes() {
+        for (x, z) in [
+            (steps(-700.0, 700.0, 20.0), steps(-1000.0, 900.0, 20.0)),
+            (steps(-400.0, 400.0, 10.0), steps(-500.0, -400.0, 10.0)),
+        ] {
+            let values = vec![1.0; x.len() * z.len()];
+            let (x0, z0) = (x[0], z[0]);
+            let (x1, z1) = (x[x.len() - 1], z[z.len() - 1]);
+            let h = Heatmap::new(slice_over(x, z, values, "cond"), false, &[]).unwrap();
+            for size in [
+                Size::default(),
+                Size {
+                    width: 1600,
+                    height: 500,
+                },
+                Size {
+                    width: 500,
+                    height: 1400,
+                },
+            ] {
+                let a = h.pixel(size, x0, z0).unwrap();
+                let b = h.pixel(size, x1, z0).unwrap();
+                let c = h.pixel(size, x0, z1).unwrap();
+                // The height the width's scale gives, within a pixel of the drawn one.
+                let across = (b.0 - a.0) as f64 / (x1 - x0);
+                let up = (a.1 - c.1) as f64;
+                assert!(
+                    (across * (z1 - z0) - up).abs() <= 1.5,
+                    "{size:?}: {across} px/mm across, {up} px for {} mm up",
+                    z1 - z0
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_default_range_leaves_two_outliers_out_and_says_so() {
+        // Torques of 5 to 50 N·m on 20 × 10 cells and two near-singular cells at 4000.
+        let (x, z) = (steps(0.0, 190.0, 10.0), steps(0.0, 90.0, 10.0));
+        let mut values: Vec<f64> = (0..200).map(|k| 5.0 + 45.0 * k as f64 / 199.0).collect();
+        values[17] = 4000.0;
+        values[123] = 4100.0;
+        let h = Heatmap::new(
+            slice_over(x.clone(), z.clone(), values.clone(), "tau_hold_max_nm"),
+            false,
+            &[],
+        )
+        .unwrap();
+        assert_eq!(h.range, RangeChoice::Percentiles);
+        assert!(h.scale.high <= 50.0 && h.scale.low == 5.0, "{:?}", h.scale);
+        assert_eq!(h.clipped, (0, 2));
+        let text = h.range_text();
+        assert!(
+            text.contains("1st–99th percentile") && text.contains("2 cells above"),
+            "{text}"
+        );
+        // Distinct colours inside the range: the field is not one colour.
+        let colours: std::collections::BTreeSet<_> = values
+            .iter()
+            .filter(|v| **v < 100.0)
+            .map(|v| {
+                let c = h.scale.colour(*v).unwrap();
+                (c.0, c.1, c.2)
+            })
+            .collect();
+        assert!(colours.len() > 100, "{} colours", colours.len());
+        // --log too.
+        let h = Heatmap::new(
+            slice_over(x.clone(), z.clone(), values.clone(), "tau_hold_max_nm"),
+            true,
+            &[],
+        )
+        .unwrap();
+        assert!(h.scale.high <= 50.0, "{:?}", h.scale);
+        // --range is honoured as given, the cells beyond it counted.
+        let h = Heatmap::with_range(
+            slice_over(x, z, values, "tau_hold_max_nm"),
+            false,
+            Some((10.0, 40.0)),
+            &[],
+        )
+        .unwrap();
+        assert_eq!(
+            (h.scale.low, h.scale.high, h.range),
+            (10.0, 40.0, RangeChoice::Given)
+        );
+        let below = (0..200)
+            .filter(|&k| k != 17 && k != 123 && 5.0 + 45.0 * k as f64 / 199.0 < 10.0)
+            .count();
+        let above = (0..200)
+            .filter(|&k| k != 17 && k != 123 && 5.0 + 45.0 * k as f64 / 199.0 > 40.0)
+            .count()
+            + 2;
+        assert_eq!(h.clipped, (below, above));
+    }
+
+    #[test]
+    fn bad_ranges_are_refused_naming_the_option() {
+        for (text, wanted) in [
+            ("5,1", "LO must be below HI"),
+            ("1,1", "LO must be below HI"),
+            ("a,2", "not a finite number"),
+            ("1,inf", "not a finite number"),
+            ("NaN,2", "not a finite number"),
+            ("12", "not LO,HI"),
+        ] {
+            let error = parse_range(text).unwrap_err();
+            assert!(error.contains(wanted), "{text}: {error}");
+        }
+        assert_eq!(parse_range("-1.5,2e3"), Ok((-1.5, 2000.0)));
+        let error = check_range((0.0, 10.0), true, "cond")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("--range:") && error.contains("LO > 0"),
+            "{error}"
+        );
+        let error = check_range((0.0, 1.0), false, "in_band")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("--range:") && error.contains("flag"),
+            "{error}"
+        );
+        let error = check_range((3.0, 1.0), false, "cond")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("--range:") && error.contains("below"),
+            "{error}"
+        );
+        assert!(check_range((1.0, 10.0), true, "cond").is_ok());
+        assert!(check_range((0.0, 0.5), false, "in_band_fraction").is_ok());
+    }
+
+    #[test]
+    fn flags_are_named_by_the_column_table() {
+        for flag in ["reachable", "in_band", "in_band_t", "in_band_r"] {
+            assert!(is_flag(flag), "{flag}");
+        }
+        for number in [
+            "in_band_fraction",
+            "reachable_fraction",
+            "cond",
+            "tau_hold_max_nm",
+        ] {
+            assert!(!is_flag(number), "{number}");
+        }
+    }
+
+    /// A flag's side column shows two swatches, not a continuous bar: two saturated
+    /// colours there, where a metric's bar has a hundred.
+    #[test]
+    fn flags_get_two_swatches_and_numbers_a_bar() {
+        let size = Size::default();
+        let side_colours = |metric: &str, values: Vec<f64>| {
+            let h = Heatmap::new(slice("x", values), false, &[]).unwrap();
+            let h = Heatmap {
+                slice: Slice {
+                    metric: metric.into(),
+                    ..h.slice
+                },
+                ..h
+            };
+            let rgb = crate::plot::render_rgb(&h, size).unwrap();
+            let mut colours = std::collections::BTreeSet::new();
+            for y in 40..(size.height as usize * 6 / 10) {
+                for x in (size.width as usize - SIDE_WIDTH as usize)..size.width as usize {
+                    let i = 3 * (y * size.width as usize + x);
+                    let (r, g, b) = (rgb[i], rgb[i + 1], rgb[i + 2]);
+                    if r.max(g).max(b) - r.min(g).min(b) > 40 {
+                        colours.insert((r, g, b));
+                    }
+                }
+            }
+            colours.len()
+        };
+        assert_eq!(
+            side_colours("in_band", vec![0.0, 1.0, 1.0, 0.0, 1.0, f64::NAN]),
+            2
+        );
+        assert!(side_colours("cond", vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]) > 100);
+    }
+
+    #[test]
+    fn plot_pictures_are_named_by_column_and_slice() {
+        let mut s = slice("cond", vec![1.0; 6]);
+        assert_eq!(slice_file_name(&s), "plot-cond-x-z-at-y0mm.png");
+        s.fixed = vec![("y".into(), -40.0), ("roll".into(), 10.0)];
+        assert_eq!(slice_file_name(&s), "plot-cond-x-z-at-y-40mm-roll10deg.png");
+        s.fixed.clear();
+        assert_eq!(slice_file_name(&s), "plot-cond-x-z.png");
     }
 }

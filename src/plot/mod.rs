@@ -6,7 +6,8 @@
 //!    [`DrawError`] (any plotters drawing error converts into it with `?`);
 //! 2. text uses the family [`FONT`] (`("sans-serif", 16).into_font()` or simply
 //!    `("sans-serif", 16)`): [`render`] registers the embedded DejaVu Sans under that name
-//!    once, so no system font is needed;
+//!    once, so no system font is needed, and draws bitmap text through [`glyphs::Glyphs`]
+//!    (plotters' own glyph placement spaces letters unevenly);
 //! 3. [`render`]`(&figure, path, size)` writes PNG or SVG from the file extension
 //!    ([`Format::from_path`]); errors name the file ([`PlotError`]).
 //!
@@ -22,6 +23,7 @@
 pub mod colour;
 pub mod data;
 pub mod defaults;
+pub mod glyphs;
 pub mod heatmap;
 pub mod report;
 pub mod slice;
@@ -47,7 +49,7 @@ use std::sync::OnceLock;
 pub const FONT: &str = "sans-serif";
 
 /// DejaVu Sans (Bitstream Vera licence, `assets/fonts/DejaVuSans-LICENSE.txt`).
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+pub(crate) static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// The colour of cells with no value (unreachable poses): a neutral grey that neither
 /// colour map uses.
@@ -198,7 +200,7 @@ pub fn render(figure: &impl Figure, path: &Path, size: Size) -> Result<(), PlotE
     let dims = (size.width, size.height);
     match format {
         Format::Png => {
-            let area = BitMapBackend::new(path, dims).into_drawing_area();
+            let area = glyphs::Glyphs::new(BitMapBackend::new(path, dims)).into_drawing_area();
             area.fill(&WHITE).map_err(|e| draw_error(e.to_string()))?;
             figure.draw(&area).map_err(|e| draw_error(e.0))?;
             area.present().map_err(|e| draw_error(e.to_string()))?;
@@ -219,8 +221,11 @@ pub fn render_rgb(figure: &impl Figure, size: Size) -> Result<Vec<u8>, DrawError
     register_font();
     let mut buffer = vec![0u8; size.width as usize * size.height as usize * 3];
     {
-        let area =
-            BitMapBackend::with_buffer(&mut buffer, (size.width, size.height)).into_drawing_area();
+        let area = glyphs::Glyphs::new(BitMapBackend::with_buffer(
+            &mut buffer,
+            (size.width, size.height),
+        ))
+        .into_drawing_area();
         area.fill(&WHITE)?;
         figure.draw(&area)?;
         area.present()?;

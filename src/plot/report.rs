@@ -71,14 +71,148 @@ fn format_float(f: f64) -> String {
     }
 }
 
-/// The rows of the summary table: scalars as they are; `{min, max}` extremes as
-/// "min … at pose, max … at pose"; long lists (grid axis values) by their ends.
+/// The keys a reader looks for first, in the order they read: how much was evaluated and
+/// reached, how much is in band, the size of the workspace, then the run's other counts.
+const LEADING_KEYS: [&str; 27] = [
+    "reduced",
+    "poses",
+    "positions",
+    "nodes",
+    "reachable",
+    "reachable_nodes",
+    "positions_fully_reachable",
+    "in_band",
+    "in_band_t",
+    "in_band_r",
+    "workspace_length_m",
+    "workspace_area_m2",
+    "workspace_volume_m3",
+    "dexterous_workspace_length_m",
+    "dexterous_workspace_area_m2",
+    "dexterous_workspace_volume_m3",
+    "global_conditioning_index",
+    "det_jx_sign_change_edges",
+    "edges_examined",
+    "crossings",
+    "per_type",
+    "not_converged",
+    "near_singular",
+    "study",
+    "robot",
+    "working_mode",
+    "sampler",
+];
+
+/// Whether a summary value is a metric's extremes (`{min: {...}, max: {...}}`).
+fn is_extremes(value: &Value) -> bool {
+    value
+        .as_object()
+        .is_some_and(|o| o.contains_key("min") && o.contains_key("max"))
+}
+
+/// The summary's keys in reading order: [`LEADING_KEYS`] first, then the other single
+/// values, then lists and groups, then the metrics' extremes in the order of the map's
+/// columns (docs/model.md#map-columns), any others after them.
+fn reading_order(object: &serde_json::Map<String, Value>) -> Vec<&str> {
+    use crate::output::columns::{pose_table, reduced_table};
+    let column_rank = |key: &str| {
+        pose_table()
+            .columns()
+            .iter()
+            .chain(reduced_table().columns())
+            .position(|c| c.name == key || c.extremes.as_deref() == Some(key))
+            .unwrap_or(usize::MAX)
+    };
+    let rank = |key: &str, value: &Value| -> (usize, usize) {
+        if let Some(k) = LEADING_KEYS.iter().position(|l| *l == key) {
+            (0, k)
+        } else if is_extremes(value) {
+            (3, column_rank(key))
+        } else if value.is_object() || value.is_array() {
+            (2, 0)
+        } else {
+            (1, 0)
+        }
+    };
+    let mut keys: Vec<(&str, (usize, usize))> = object
+        .iter()
+        .map(|(k, v)| (k.as_str(), rank(k, v)))
+        .collect();
+    // Stable: keys of one rank keep the summary's (alphabetical) order.
+    keys.sort_by_key(|&(_, r)| r);
+    keys.into_iter().map(|(k, _)| k).collect()
+}
+
+/// The units of a summary value: a metric's from the column table, a count's (of poses;
+/// of positions in a `reduced` map's summary), or what the key's suffix says (`_m2` m²,
+/// `_nm` N·m, …); empty when it has none.
+pub(super) fn summary_units(key: &str, value: &Value, reduced: bool) -> String {
+    use crate::output::columns::{pose_table, reduced_table};
+    let column = pose_table()
+        .columns()
+        .iter()
+        .chain(reduced_table().columns())
+        .find(|c| c.extremes.as_deref() == Some(key) || c.name == key);
+    let counts = [
+        "poses",
+        "reachable",
+        "in_band",
+        "in_band_t",
+        "in_band_r",
+        "det_jx_sign_change_edges",
+        "edges_examined",
+        "crossings",
+        "not_converged",
+    ];
+    if ["positions", "positions_fully_reachable"].contains(&key) {
+        return "positions".into();
+    }
+    if ["nodes", "reachable_nodes"].contains(&key) {
+        return "nodes".into();
+    }
+    if counts.contains(&key) && value.is_u64() {
+        return if key == "poses" || key.starts_with("in_band") || key == "reachable" {
+            if reduced { "positions" } else { "poses" }.into()
+        } else if key.contains("edges") {
+            "grid edges".into()
+        } else {
+            "count".into()
+        };
+    }
+    if let Some(c) = column.filter(|_| is_extremes(value))
+        && c.units != "text"
+    {
+        return c.units.to_string();
+    }
+    let suffixes = [
+        ("_m3", "m³"),
+        ("_m2", "m²"),
+        ("_m", "m"),
+        ("_mm", "mm"),
+        ("_deg", "deg"),
+        ("_nm", "N·m"),
+        ("_n", "N"),
+        ("_s", "s"),
+    ];
+    if let Some((_, unit)) = suffixes.iter().find(|(s, _)| key.ends_with(s)) {
+        return unit.to_string();
+    }
+    if key == "global_conditioning_index" {
+        return "1".into();
+    }
+    String::new()
+}
+
+/// The rows of the summary table, in reading order ([`reading_order`]): scalars as they
+/// are; `{min, max}` extremes as "min … at pose, max … at pose"; long lists (grid axis
+/// values) by their ends.
 pub(super) fn summary_rows(summary: &Value) -> Vec<(String, String)> {
     let mut rows = Vec::new();
     let Some(object) = summary.as_object() else {
         return rows;
     };
-    for (key, value) in object {
+    for key in reading_order(object) {
+        let value = &object[key];
         let text = match value {
             Value::Object(inner) if inner.contains_key("min") && inner.contains_key("max") => {
                 let end = |e: &Value| {
@@ -111,7 +245,7 @@ pub(super) fn summary_rows(summary: &Value) -> Vec<(String, String)> {
             ),
             _ => value_text(value),
         };
-        rows.push((key.clone(), text));
+        rows.push((key.to_string(), text));
     }
     rows
 }
@@ -146,14 +280,16 @@ pub(super) fn picture_html(picture: &Picture) -> Result<String, PlotError> {
     ))
 }
 
-/// Writes the report at `path`: `title`, the study's description, the summary table and
-/// every picture. Returns `path`.
+/// Writes the report at `path`: `title`, the study's description, `findings` (one
+/// sentence each: where det_jx changes sign along a path, why a picture was not drawn),
+/// every picture and the summary table with units. Returns `path`.
 pub fn write_report(
     path: &Path,
     title: &str,
     description: Option<&str>,
     summary: &Value,
     pictures: &[Picture],
+    findings: &[String],
 ) -> Result<PathBuf, PlotError> {
     let mut html = page_start(title);
     let title = escape(title);
@@ -167,16 +303,32 @@ pub fn write_report(
         env!("CARGO_PKG_VERSION"),
         pictures.len()
     );
+    if !findings.is_empty() {
+        html.push_str("<ul class=\"findings\">\n");
+        for line in findings {
+            let _ = writeln!(html, "<li>{}</li>", escape(line));
+        }
+        html.push_str("</ul>\n");
+    }
     for picture in pictures {
         html.push_str(&picture_html(picture)?);
     }
-    html.push_str("<h2>Summary</h2>\n<table>\n");
+    html.push_str(
+        "<h2>Summary</h2>\n<table>\n<tr><th>quantity</th><th>value</th><th>units</th></tr>\n",
+    );
+    let object = summary.as_object();
+    let reduced = summary["reduced"] == Value::Bool(true);
     for (key, text) in summary_rows(summary) {
+        let units = object
+            .and_then(|o| o.get(&key))
+            .map(|v| summary_units(&key, v, reduced))
+            .unwrap_or_default();
         let _ = writeln!(
             html,
-            "<tr><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
             escape(&key),
-            escape(&text)
+            escape(&text),
+            escape(&units)
         );
     }
     html.push_str("</table>\n</body>\n</html>\n");
@@ -196,7 +348,7 @@ pub(super) fn page_start(title: &str) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n\
          <style>\nbody {{ font-family: sans-serif; margin: 2em auto; max-width: 1000px; color: #222; }}\n\
          table {{ border-collapse: collapse; font-size: 90%; }}\n\
-         td {{ border-top: 1px solid #ddd; padding: 2px 10px 2px 0; vertical-align: top; }}\n\
+         td, th {{ border-top: 1px solid #ddd; padding: 2px 10px 2px 0; vertical-align: top; text-align: left; }}\n\
          td:first-child {{ font-family: monospace; white-space: nowrap; }}\n\
          figure {{ margin: 1.5em 0; }} img, svg {{ max-width: 100%; height: auto; }}\n\
          figcaption {{ color: #555; }} .file {{ font-family: monospace; }}\n</style>\n</head>\n<body>\n"

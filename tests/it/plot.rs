@@ -104,12 +104,24 @@ fn pixel(rgb: &[u8], width: u32, (x, y): (i32, i32)) -> RGBColor {
 fn map_runs_write_default_pictures_and_a_self_contained_report() {
     let dir = crate::common::fresh_dir("plot", "defaults");
     let out = run(&dir, "map", r#"["csv", "hdf5"]"#, &[]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    // Every default metric is drawn, or the report says why not (one value everywhere:
+    // `in_band` of the paper preset is 0 on the whole slice).
+    let mut drawn = 0;
     for metric in hexamap::plot::defaults::MAP_METRICS {
         let path = out.join(format!("{metric}-x-z.png"));
-        let (w, h, _) = decode_png(&path);
-        assert_eq!((w, h), (900, 700), "{}", path.display());
+        if path.exists() {
+            let (w, h, _) = decode_png(&path);
+            assert_eq!((w, h), (900, 700), "{}", path.display());
+            drawn += 1;
+        } else {
+            assert!(
+                html.contains(&format!("no picture of {metric}: it is ")),
+                "{metric}: neither a picture nor a note"
+            );
+        }
     }
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(drawn >= 4, "{drawn} pictures");
     assert!(
         !html.to_ascii_lowercase().contains("http"),
         "an external URL"
@@ -131,12 +143,44 @@ fn map_runs_write_default_pictures_and_a_self_contained_report() {
         assert_eq!(decode_png(&png_path).0, 900);
         images += 1;
     }
-    assert_eq!(images, hexamap::plot::defaults::MAP_METRICS.len());
-    // The summary figures are in it.
+    assert_eq!(images, drawn);
+    // The summary figures are in it, with their units, in reading order: poses,
+    // reachable and in band first, the metrics' extremes last.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let reachable = summary["reachable"].as_u64().unwrap();
-    assert!(html.contains(&format!("<td>reachable</td><td>{reachable}</td>")));
+    assert!(html.contains(&format!(
+        "<td>reachable</td><td>{reachable}</td><td>poses</td>"
+    )));
+    let place = |key: &str| {
+        html.find(&format!("<tr><td>{key}</td>"))
+            .unwrap_or_else(|| panic!("no row {key}"))
+    };
+    let order = [
+        "poses",
+        "reachable",
+        "in_band",
+        "in_band_t",
+        "in_band_r",
+        "workspace_area_m2",
+        "global_conditioning_index",
+        "grid_axes",
+        "fcap_x",
+        "vcap_x",
+        "fmax_x",
+    ];
+    for pair in order.windows(2) {
+        assert!(
+            place(pair[0]) < place(pair[1]),
+            "{} after {}",
+            pair[0],
+            pair[1]
+        );
+    }
+    assert!(html.contains("<td>m²</td>"));
+    let row = &html[place("fcap_x")..];
+    let row = &row[..row.find("</tr>").unwrap()];
+    assert!(row.ends_with("<td>N per N·m</td>"), "{row}");
 
     // --no-plots: no picture, no report.
     let bare = dir.join("bare");
@@ -424,12 +468,18 @@ fn three_axis_maps_slice_at_the_best_or_the_asked_value() {
     crate::common::study_command("map", &reduced, &out)
         .assert()
         .success();
-    let (w, h, _) = decode_png(&out.join("in_band_fraction-x-z.png"));
+    // The dexterous workspace first: where the orientation set is reached.
+    let (w, h, _) = decode_png(&out.join("reachable_fraction-x-z.png"));
     assert_eq!((w, h), (900, 700));
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(
-        html.contains("in_band_fraction at y = 0 mm"),
+        html.contains("reachable_fraction at y = 0 mm"),
         "the middle slice"
+    );
+    assert!(
+        out.join("in_band_fraction-x-z.png").exists()
+            || html.contains("no picture of in_band_fraction: it is 0 at every reachable cell"),
+        "in_band_fraction: neither a picture nor a note"
     );
 }
 
@@ -491,4 +541,292 @@ fn merged_shards_get_the_pictures_and_path_maps_are_refused_by_plot() {
     assert!(path_out.join("report.html").exists());
     let stderr = stderr_of(&["plot", path_out.to_str().unwrap()], false);
     assert!(stderr.contains("not a grid study"), "{stderr}");
+}
+
+/// `study` (a file of studies/) with every grid axis at most 12 steps and every
+/// orientation range at 3 values, written into `dir`.
+fn coarse_copy(dir: &Path, study: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(crate::common::repo(&format!("studies/{study}"))).unwrap();
+    let mut table: toml::Table = text.parse().unwrap();
+    let number = |v: &toml::Value| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap();
+    if let Some(axes) = table["sampler"]
+        .get_mut("axis")
+        .and_then(|a| a.as_array_mut())
+    {
+        for axis in axes {
+            let axis = axis.as_table_mut().unwrap();
+            let (from, to, step) = (
+                number(&axis["from"]),
+                number(&axis["to"]),
+                number(&axis["step"]),
+            );
+            let n = ((to - from) / step).round() as i64;
+            let k = (1..=n).find(|k| n % k == 0 && n / k <= 12).unwrap();
+            axis.insert("step".into(), toml::Value::Float(step * k as f64));
+        }
+    }
+    if let Some(orientations) = table.get_mut("orientations").and_then(|o| o.as_table_mut()) {
+        for (_, range) in orientations.iter_mut() {
+            let range = range.as_array_mut().unwrap();
+            range[2] = toml::Value::Integer(3);
+        }
+    }
+    let path = dir.join(study);
+    std::fs::write(&path, toml::to_string(&table).unwrap()).unwrap();
+    path
+}
+
+/// Runs `hexamap map` on a coarse copy of shipped `study`: the output folder, its report
+/// and the file names in it.
+fn run_shipped(dir: &Path, study: &str) -> (std::path::PathBuf, String, Vec<String>) {
+    let file = coarse_copy(dir, study);
+    let out = dir.join(study.trim_end_matches(".toml"));
+    crate::common::study_command("map", &file, &out)
+        .args(["--force", "--threads", "2"])
+        .assert()
+        .success();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let names = crate::common::file_names(&out);
+    (out, html, names)
+}
+
+/// Each shipped map study draws what it is for: a slice its conditioning and bands, a
+/// dynamic map its torques, a dexterous (reduced) map where the orientation set is
+/// reached, a path the paper's Fig. 3; a metric the study did not write, or that has one
+/// value on the whole slice, is named in a note instead of drawn in one colour.
+#[test]
+fn shipped_studies_draw_the_pictures_that_show_their_point() {
+    use hexamap::plot::defaults::{
+        DYNAMIC_METRICS, MAP_METRICS, REDUCED_DYNAMIC_METRICS, REDUCED_METRICS,
+    };
+    let dir = crate::common::fresh_dir("plot", "shipped");
+    let explained = |html: &str, names: &[String], metric: &str, axes: &str| {
+        names.contains(&format!("{metric}-{axes}.png"))
+            || html.contains(&format!("no picture of {metric}: it is "))
+            || (html.contains("no picture of ")
+                && html.contains(metric)
+                && html.contains("the study did not write"))
+    };
+    // A grid slice: conditioning, sign of det_jx, force capability, the bands.
+    let (_, html, names) = run_shipped(&dir, "paper-slice.toml");
+    for metric in ["cond", "det_jx_n", "fe_min"] {
+        assert!(
+            names.contains(&format!("{metric}-x-z.png")),
+            "paper-slice: {metric} in {names:?}"
+        );
+    }
+    for metric in MAP_METRICS {
+        assert!(
+            explained(&html, &names, metric, "x-z"),
+            "paper-slice: {metric}"
+        );
+    }
+    assert!(!names.iter().any(|n| n.starts_with("tau_")), "{names:?}");
+
+    // A dynamic map: its torques first.
+    let (_, html, names) = run_shipped(&dir, "paper-dynamic-map.toml");
+    for metric in DYNAMIC_METRICS {
+        assert!(
+            names.contains(&format!("{metric}-x-y.png")),
+            "paper-dynamic-map: {metric} in {names:?}"
+        );
+    }
+    let first = html.find("<figure>").unwrap();
+    assert!(
+        html[first..].starts_with("<figure><img alt=\"tau_hold_max_nm"),
+        "torques first"
+    );
+    for metric in MAP_METRICS {
+        assert!(
+            explained(&html, &names, metric, "x-y"),
+            "paper-dynamic-map: {metric}"
+        );
+    }
+
+    // Reduced maps: the dexterous workspace, then the bands; `in_band_fraction` is 0
+    // everywhere for the preset, and said so.
+    for study in ["paper-dexterous.toml", "overnight-6d.toml"] {
+        let (_, html, names) = run_shipped(&dir, study);
+        assert!(
+            names.contains(&"reachable_fraction-x-z.png".to_string()),
+            "{study}: {names:?}"
+        );
+        for metric in REDUCED_METRICS {
+            assert!(explained(&html, &names, metric, "x-z"), "{study}: {metric}");
+        }
+        for metric in REDUCED_DYNAMIC_METRICS {
+            assert!(
+                !names.contains(&format!("{metric}-x-z.png")),
+                "{study}: {metric}"
+            );
+        }
+        assert!(
+            !names.iter().any(|n| n.starts_with("in_band_fraction-"))
+                || !html.contains("no picture of in_band_fraction")
+        );
+    }
+
+    // A path: Fig. 3, and where det_jx changes sign.
+    let (_, html, names) = run_shipped(&dir, "paper-fig3.toml");
+    for name in ["fig3-robot.png", "fig3-semi-axes.png"] {
+        assert!(names.contains(&name.to_string()), "paper-fig3: {names:?}");
+    }
+    assert!(!names.iter().any(|n| n.starts_with("cond-")), "{names:?}");
+    assert!(html.contains("det_jx changes sign (type II singularity) at s = 193.5"));
+}
+
+/// An atlas of a path study says where along the path it crossed det_jx = 0, in mm
+/// from the start, from its refined crossings.
+#[test]
+fn a_path_atlas_report_says_where_det_jx_changes_sign() {
+    let dir = crate::common::fresh_dir("plot", "path-atlas");
+    let out = dir.join("out");
+    crate::common::study_command(
+        "atlas",
+        &crate::common::repo("studies/paper-fig3.toml"),
+        &out,
+    )
+    .arg("--force")
+    .assert()
+    .success();
+    let points = hexamap::plot::data::read_atlas(&out.join("atlas.csv")).unwrap();
+    assert_eq!(points.len(), 1, "the Fig. 3 path crosses det_jx = 0 once");
+    // The path runs along x from x = 0: s is the crossing's x, in mm.
+    let s = points[0].pose[0];
+    assert!((193.0..194.0).contains(&s), "{s}");
+    let html = std::fs::read_to_string(out.join("atlas-report.html")).unwrap();
+    let wanted = format!(
+        "det_jx changes sign (type II singularity) at s = {} mm along the path",
+        format!("{s:.3}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+    );
+    assert!(html.contains(&wanted), "no '{wanted}' in the report");
+}
+
+/// `plot` without `--output` names its picture by column and slice, beside the map, and
+/// leaves the run's own picture alone; replacing a file is said.
+#[test]
+fn plot_names_its_picture_by_slice_and_says_when_it_replaces_one() {
+    let dir = crate::common::fresh_dir("plot", "names");
+    let out = run(&dir, "map", r#"["hdf5"]"#, &[]);
+    let own = out.join("cond-x-z.png");
+    let before = std::fs::read(&own).unwrap();
+    let map = out.to_str().unwrap();
+    let stderr = stderr_of(&["plot", map, "--metric", "cond"], true);
+    let named = out.join("plot-cond-x-z.png");
+    assert!(
+        stderr.contains(&format!("wrote {}", named.display())),
+        "{stderr}"
+    );
+    assert!(stderr.contains("colour range "), "{stderr}");
+    assert!(!stderr.contains("replacing"), "{stderr}");
+    assert_eq!(
+        std::fs::read(&own).unwrap(),
+        before,
+        "the run's picture changed"
+    );
+    let stderr = stderr_of(&["plot", map, "--metric", "cond"], true);
+    assert!(
+        stderr.contains(&format!("replacing the existing {}", named.display())),
+        "{stderr}"
+    );
+    // Asked for by name, the run's own picture is replaced, and said so.
+    let stderr = stderr_of(
+        &[
+            "plot",
+            map,
+            "--metric",
+            "cond",
+            "--output",
+            own.to_str().unwrap(),
+        ],
+        true,
+    );
+    assert!(
+        stderr.contains(&format!("replacing the existing {}", own.display())),
+        "{stderr}"
+    );
+    // A 3-axis map's picture names the fixed axis and its value.
+    let box_study = dir.join("box.toml");
+    std::fs::write(
+        &box_study,
+        study_template("small-box", &[("orientations", "")]),
+    )
+    .unwrap();
+    let boxed = dir.join("box");
+    crate::common::study_command("map", &box_study, &boxed)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    let stderr = stderr_of(
+        &[
+            "plot",
+            boxed.to_str().unwrap(),
+            "--metric",
+            "fe_min",
+            "--at",
+            "y=0",
+        ],
+        true,
+    );
+    assert!(stderr.contains("plot-fe_min-x-z-at-y0mm.png"), "{stderr}");
+}
+
+/// `--range` is honoured, and a range that cannot be drawn is refused naming the option.
+#[test]
+fn the_colour_range_is_honoured_or_refused_by_name() {
+    let dir = crate::common::fresh_dir("plot", "range");
+    let out = run(&dir, "map", r#"["hdf5"]"#, &["--no-plots"]);
+    let map = out.to_str().unwrap();
+    let picture = dir.join("fe.png");
+    let base = [
+        "plot",
+        map,
+        "--metric",
+        "fe_min",
+        "--output",
+        picture.to_str().unwrap(),
+    ];
+    let stderr = stderr_of(&[&base[..], &["--range", "0.1,0.5"]].concat(), true);
+    assert!(
+        stderr.contains("colour range 0.1 … 0.5: as given by --range"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("above it drawn in the end colour"),
+        "{stderr}"
+    );
+    for (range, extra, wanted) in [
+        ("0.5,0.1", None, "LO must be below HI"),
+        ("a,1", None, "not a finite number"),
+        ("1", None, "not LO,HI"),
+        ("0,10", Some("--log"), "LO > 0"),
+    ] {
+        let mut args = base.to_vec();
+        args.extend(["--range", range]);
+        args.extend(extra);
+        let stderr = stderr_of(&args, false);
+        assert!(
+            stderr.contains("--range") && stderr.contains(wanted),
+            "{range}: {stderr}"
+        );
+    }
+    // cond is on a log scale by default; a flag is drawn in two colours.
+    let stderr = stderr_of(
+        &["plot", map, "--metric", "cond", "--range", "0,100"],
+        false,
+    );
+    assert!(
+        stderr.contains("--range") && stderr.contains("LO > 0") && stderr.contains("--linear"),
+        "{stderr}"
+    );
+    let stderr = stderr_of(
+        &["plot", map, "--metric", "in_band_t", "--range", "0,1"],
+        false,
+    );
+    assert!(
+        stderr.contains("--range") && stderr.contains("flag"),
+        "{stderr}"
+    );
 }

@@ -307,6 +307,11 @@ fn the_fig3_study_run_leaves_both_pictures_and_reports_them() {
         "no Fig. 3 caption"
     );
     assert!(report.matches("data:image/png;base64,").count() >= 2);
+    // It says where det_jx changes sign along the path (fe_min falls to 0 there).
+    assert!(
+        report.contains("det_jx changes sign (type II singularity) at s = 193.5"),
+        "no sign change in the report"
+    );
     // The map's own fe_min column is what the semi-axes picture draws.
     let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
     let mut lines = csv.lines();
@@ -378,4 +383,61 @@ fn plot_fig3_draws_the_chosen_points() {
         stderr.contains("paper-slice.toml") && stderr.contains("path study"),
         "{stderr}"
     );
+}
+
+/// The rows of `rgb` (`width` wide) from `rows` holding ink (a dark pixel), grouped into
+/// runs of consecutive rows: the text lines there, as (first row, height).
+fn ink_lines(rgb: &[u8], width: u32, rows: std::ops::Range<u32>) -> Vec<(u32, u32)> {
+    let dark = |x: u32, y: u32| {
+        let i = 3 * (y * width + x) as usize;
+        rgb[i..i + 3].iter().all(|&c| c < 110)
+    };
+    let mut lines: Vec<(u32, u32)> = Vec::new();
+    for y in rows {
+        if (0..width).any(|x| dark(x, y)) {
+            match lines.last_mut() {
+                Some((first, height)) if *first + *height == y => *height += 1,
+                _ => lines.push((y, 1)),
+            }
+        }
+    }
+    lines
+}
+
+/// The last x tick label of the semi-axes picture is drawn whole: no ink in the picture's
+/// last columns (it was cut at the right edge), and the robot picture's legend is two
+/// lines of text tall enough to read at the report's 1000 px width (14 px type, whose
+/// ink is about 11 px from the top of a capital to the foot of a `p`; the legend was
+/// 14 px type in the 1500 px picture, shown as 9 px type, 7 px of ink).
+#[test]
+fn the_last_tick_is_whole_and_the_robot_legend_reads_in_the_report() {
+    use hexamap::plot::figure3::{ROBOT_SIZE, RobotFigure, SEMI_AXES_SIZE, SemiAxesFigure};
+    let data = fig3_data();
+    let size = SEMI_AXES_SIZE;
+    let rgb = hexamap::plot::render_rgb(&SemiAxesFigure { data: &data }, size).unwrap();
+    let inked = |x: u32| {
+        (0..size.height).any(|y| {
+            let i = 3 * (y * size.width + x) as usize;
+            rgb[i..i + 3].iter().all(|&c| c < 110)
+        })
+    };
+    for x in size.width - 8..size.width {
+        assert!(
+            !inked(x),
+            "ink in column {x}: a label cut at the right edge"
+        );
+    }
+    let size = ROBOT_SIZE;
+    let figure = RobotFigure {
+        data: &data,
+        view: hexamap::plot::robot::View::default(),
+    };
+    let rgb = hexamap::plot::render_rgb(&figure, size).unwrap();
+    let lines = ink_lines(&rgb, size.width, size.height - 70..size.height);
+    assert_eq!(lines.len(), 2, "legend lines {lines:?}");
+    // Shown at 1000 px of 1500, a line's ink must stay 10 px tall or more.
+    let shown = |height: u32| height as f64 * 1000.0 / size.width as f64;
+    for (_, height) in lines {
+        assert!(shown(height) >= 10.0, "a legend line {height} px tall");
+    }
 }
