@@ -44,6 +44,8 @@ pub enum CellFormat {
     Flag,
     Count,
     Text,
+    /// Coordinate `k` (0..6) of a pose column: the decimal that reads back to the pose.
+    Pose(usize),
 }
 
 /// The written columns of a CSV file: for each, its index in the table and its format.
@@ -58,11 +60,11 @@ pub fn all_columns<R: ?Sized>(table: &Table<R>) -> CsvColumns {
         Kind::Count => CellFormat::Count,
         Kind::Text { .. } => CellFormat::Text,
     };
-    table
-        .columns()
-        .iter()
-        .map(|c| format(c.kind))
-        .enumerate()
+    (0..table.columns().len())
+        .map(|j| match table.pose_of(j) {
+            Some((_, k)) => (j, CellFormat::Pose(k)),
+            None => (j, format(table.columns()[j].kind)),
+        })
         .collect()
 }
 
@@ -99,6 +101,10 @@ pub fn push_rows<R: ?Sized>(
     columns: &CsvColumns,
 ) {
     let mut numbers = vec![0.0; table.columns().len()];
+    let poses: Vec<Option<&crate::output::columns::PoseOf<R>>> = columns
+        .iter()
+        .map(|&(j, _)| table.pose_of(j).map(|(pose, _)| pose))
+        .collect();
     for i in 0..count {
         table.fill(rows, i, &mut numbers);
         for (c, &(j, format)) in columns.iter().enumerate() {
@@ -121,6 +127,11 @@ pub fn push_rows<R: ?Sized>(
                     out.extend_from_slice((v as u64).to_string().as_bytes())
                 }
                 CellFormat::Text => push_text(out, &table.text(rows, i, j)),
+                CellFormat::Pose(k) => {
+                    let pose = poses[c].expect("a pose column");
+                    let si = pose(rows, i).coordinates()[k];
+                    crate::units::push_edge_text(out, si, k < 3);
+                }
                 _ => {}
             }
         }
@@ -402,11 +413,17 @@ mod tests {
     /// the reference walk.
     fn reference_row(out: &mut Vec<u8>, layout: &Layout, chunk: &Chunk, i: usize) {
         let single = layout.precision == Precision::F32;
+        let pose = chunk.poses[i].coordinates();
         layout_cells(layout, chunk, i, |c, value| {
             if c > 0 {
                 out.push(b',');
             }
+            let exact = if layout.reduced { 3 } else { 6 };
             match value {
+                // The pose cells read back to the pose (see crate::units::edge_text).
+                Some(Value::Number(_)) if c < exact => {
+                    crate::units::push_edge_text(out, pose[c], c < 3)
+                }
                 None => {}
                 Some(Value::Number(v)) if single && c >= if layout.reduced { 3 } else { 6 } => {
                     let v = v as f32;

@@ -16,7 +16,12 @@
 //!
 //! Types: numbers are f64 (f32 for metrics when the layout says so; pose coordinates
 //! always f64), NaN where a metric does not exist (unreachable poses); flags
-//! (`reachable`, `in_band*`) are u8 0/1, with 0 for unreachable poses; `status` and
+//! (`reachable`, `in_band*`) are u8 0/1, with 255 ([`FLAG_MISSING`]) where the value does
+//! not exist (`in_band*` of an unreachable pose: the cell map.csv leaves empty); counts
+//! are u64 with [`COUNT_MISSING`] there. Those datasets carry the sentinel as their
+//! fill value and as a `_FillValue` attribute of their own type, so that netCDF readers
+//! (xarray, `engine="h5netcdf"`) turn it into NaN by themselves; h5py gives it as is
+//! (`numpy.ma.masked_equal(f["in_band"][()], 255)`). `status` and
 //! `singularity` are fixed-length, null-padded ASCII strings of [`TEXT_WIDTH`] bytes
 //! (empty for unreachable poses). Each dataset has a `units` attribute ([`units_of`]).
 
@@ -26,7 +31,7 @@ pub use encoder::{Hdf5Encoder, chunk_rows};
 
 use super::{Layout, Precision};
 use crate::output::chunk::{Chunk, ChunkEncoder, ChunkSink};
-use crate::output::columns::{Kind, Table};
+use crate::output::columns::{COUNT_MISSING, FLAG_MISSING, Kind, Table, count_cell, flag_cell};
 use encoder::{BUFFERS, ENCODED_ERROR, ENCODED_OK, Store};
 use hdf5::types::{FixedAscii, VarLenUnicode};
 use hdf5::{Dataset, File, Location};
@@ -136,8 +141,8 @@ pub(crate) fn set_attribute(
 
 /// Writes a whole table of `count` rows to a new file at `path` (an atlas, a dynamics
 /// run): one contiguous dataset per column, in table order, with its `units` attribute
-/// (floats f64 with NaN where a value does not exist, flags u8 and counts u64 with 0
-/// there, text null-padded ASCII of the column's width, empty when it does not fit),
+/// (floats f64 with NaN where a value does not exist, flags u8 and counts u64 with
+/// [`FLAG_MISSING`] and [`COUNT_MISSING`] there, also their `_FillValue`, text null-padded ASCII of the column's width, empty when it does not fit),
 /// then `attributes` on the file.
 pub fn write_table<R: ?Sized>(
     path: &Path,
@@ -163,14 +168,16 @@ pub fn write_table<R: ?Sized>(
                 builder().with_data(v.as_slice()).create(name)?
             }
             Kind::Flag => {
-                let v: Vec<u8> = values().map(|v| u8::from(v == 1.0)).collect();
-                builder().with_data(v.as_slice()).create(name)?
+                let v: Vec<u8> = values().map(flag_cell).collect();
+                let dataset = builder().with_data(v.as_slice()).create(name)?;
+                fill_value_attribute(&dataset, FLAG_MISSING)?;
+                dataset
             }
             Kind::Count => {
-                let v: Vec<u64> = values()
-                    .map(|v| if v.is_nan() { 0 } else { v as u64 })
-                    .collect();
-                builder().with_data(v.as_slice()).create(name)?
+                let v: Vec<u64> = values().map(count_cell).collect();
+                let dataset = builder().with_data(v.as_slice()).create(name)?;
+                fill_value_attribute(&dataset, COUNT_MISSING)?;
+                dataset
             }
             Kind::Text { width: 24 } => text_dataset::<24>(&file, name, texts())?,
             Kind::Text { width: 32 } => text_dataset::<32>(&file, name, texts())?,
@@ -191,6 +198,15 @@ pub fn write_table<R: ?Sized>(
         set_attribute(&file, name, value)?;
     }
     file.close()
+}
+
+/// The `_FillValue` attribute of a flag or count dataset: its sentinel, in the dataset's
+/// own type (netCDF-4 and xarray require that).
+fn fill_value_attribute<T: hdf5::H5Type>(dataset: &Dataset, value: T) -> hdf5::Result<()> {
+    dataset
+        .new_attr::<T>()
+        .create("_FillValue")?
+        .write_scalar(&value)
 }
 
 /// A dataset of `N`-byte ASCII texts (empty where a text does not fit).
@@ -275,8 +291,8 @@ impl Hdf5Map {
             let builder = match kind {
                 Store::Number => builder.empty::<f64>().fill_value(f64::NAN),
                 Store::Single => builder.empty::<f32>().fill_value(f32::NAN),
-                Store::Flag => builder.empty::<u8>().fill_value(0u8),
-                Store::Count => builder.empty::<u64>().fill_value(0u64),
+                Store::Flag => builder.empty::<u8>().fill_value(FLAG_MISSING),
+                Store::Count => builder.empty::<u64>().fill_value(COUNT_MISSING),
                 Store::Text => builder.empty::<FixedAscii<TEXT_WIDTH>>(),
             };
             let mut builder = if rows == 0 {
@@ -297,6 +313,12 @@ impl Hdf5Map {
                 &AttributeValue::Text(layout.column(c).units.to_string()),
             )
             .map_err(hdf5_error(path, format!("units of {name}")))?;
+            match kind {
+                Store::Flag => fill_value_attribute(&dataset, FLAG_MISSING),
+                Store::Count => fill_value_attribute(&dataset, COUNT_MISSING),
+                _ => Ok(()),
+            }
+            .map_err(hdf5_error(path, format!("_FillValue of {name}")))?;
             datasets.push(dataset);
         }
         let precision = match layout.precision {

@@ -357,15 +357,31 @@ fn read_summary(path: &Path) -> Result<Option<serde_json::Value>, PlotError> {
 }
 
 fn read_numbers(ds: &hdf5::Dataset) -> hdf5::Result<Vec<f64>> {
+    use crate::output::columns::{COUNT_MISSING, FLAG_MISSING};
     use hdf5::types::{IntSize, TypeDescriptor};
     Ok(match ds.dtype()?.to_descriptor()? {
-        TypeDescriptor::Unsigned(IntSize::U1) => {
-            ds.read_raw::<u8>()?.into_iter().map(f64::from).collect()
-        }
+        // The writers' "does not exist" sentinels read as NaN, as an empty CSV cell does.
+        TypeDescriptor::Unsigned(IntSize::U1) => ds
+            .read_raw::<u8>()?
+            .into_iter()
+            .map(|v| {
+                if v == FLAG_MISSING {
+                    f64::NAN
+                } else {
+                    f64::from(v)
+                }
+            })
+            .collect(),
         TypeDescriptor::Unsigned(_) => ds
             .read_raw::<u64>()?
             .into_iter()
-            .map(|v| v as f64)
+            .map(|v| {
+                if v == COUNT_MISSING {
+                    f64::NAN
+                } else {
+                    v as f64
+                }
+            })
             .collect(),
         TypeDescriptor::Float(_) => ds.read_raw::<f64>()?,
         other => return Err(format!("{other} is not a number type").into()),

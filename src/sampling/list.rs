@@ -12,6 +12,22 @@ use super::{SamplingError, check_finite, check_index};
 use crate::kinematics::pose::Pose;
 use std::fmt::Write as _;
 
+/// One cell of [`PoseList::to_csv_string`]: an SI coordinate in mm or degrees, as the
+/// shortest decimal that reads back to it (`250`, `12.5`; see [`crate::units::edge_text`]).
+fn list_cell(si: f64, millimetres: bool) -> String {
+    let short = if millimetres {
+        crate::units::written_mm(si)
+    } else {
+        crate::units::written_deg(si)
+    };
+    let text = format!("{short}");
+    if crate::units::read_edge(&text, millimetres) == Some(si) {
+        text
+    } else {
+        crate::units::edge_text(si, millimetres)
+    }
+}
+
 /// The six required columns, in the order of [`Pose::to_mm_deg`].
 pub const LIST_COLUMNS: [&str; 6] = ["x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"];
 
@@ -235,9 +251,11 @@ impl PoseList {
                         value: text.to_string(),
                     });
                 }
-                values[k] = value;
+                // The exact reader of the map's pose cells (a long decimal reaches a
+                // value no f64 in mm or degrees converts to).
+                values[k] = crate::units::read_edge(text, k < 3).unwrap_or(f64::NAN);
             }
-            poses.push(Pose::from_mm_deg(values));
+            poses.push(Pose::from_coordinates(values));
         }
         if poses.is_empty() {
             return Err(PoseListError::NoPoses {
@@ -249,14 +267,16 @@ impl PoseList {
     }
 
     /// The poses as CSV text in mm and degrees, with the header of [`LIST_COLUMNS`];
-    /// values are printed in the shortest form that parses back to the same f64.
+    /// values are printed in the shortest form that [`PoseList::parse_csv`] reads back
+    /// to the same pose.
     pub fn to_csv_string(&self) -> String {
         let mut out = String::with_capacity(HEADER.len() + 1 + 64 * self.poses.len());
         out.push_str(HEADER);
         out.push('\n');
         for pose in &self.poses {
-            let v = pose.to_mm_deg();
-            let _ = writeln!(out, "{},{},{},{},{},{}", v[0], v[1], v[2], v[3], v[4], v[5]);
+            let v = pose.coordinates();
+            let cells: Vec<String> = (0..6).map(|k| list_cell(v[k], k < 3)).collect();
+            let _ = writeln!(out, "{}", cells.join(","));
         }
         out
     }

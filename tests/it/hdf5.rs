@@ -129,7 +129,13 @@ with h5py.File(sys.argv[2], "r") as h5:
             if ds.dtype.kind == "f":
                 ok = (not math.isfinite(value)) if cell == "" else float(cell) == float(value)
             elif ds.dtype.kind == "u":
-                ok = int(value) == (int(cell) if cell != "" else 0)
+                # A cell that does not exist is empty in CSV and the sentinel in HDF5,
+                # which the dataset names as its _FillValue.
+                missing = ds.attrs["_FillValue"]
+                if ds.attrs["_FillValue"].dtype != ds.dtype or int(missing) != 255:
+                    problems.append(f"{name}: _FillValue {missing!r}")
+                    break
+                ok = int(value) == (int(cell) if cell != "" else int(missing))
             else:
                 ok = value.decode("ascii") == cell
             if not ok:
@@ -138,6 +144,9 @@ with h5py.File(sys.argv[2], "r") as h5:
     reach = h5["reachable"][()]
     info["reachable"] = int(reach.sum())
     info["unreachable_metrics_nan"] = bool(np.all(np.isnan(h5["cond"][()][reach == 0])))
+    info["unreachable_flags_missing"] = all(
+        bool(np.all(h5[n][()][reach == 0] == 255)) and bool(np.all(h5[n][()][reach == 1] <= 1))
+        for n in ["in_band", "in_band_t", "in_band_r"])
     info["statuses"] = sorted({s.decode() for s in h5["status"][()]})
     info["singularity_str"] = h5["singularity"].asstr()[0]
 print(json.dumps({"rows": len(rows), "header": header, "problems": problems[:20], **info}))
@@ -159,6 +168,7 @@ fn hdf5_maps_equal_the_csv_in_h5py_with_the_standard_filters_and_attributes() {
         let reachable = v["reachable"].as_u64().unwrap();
         assert!(reachable > 0 && reachable < poses, "{file}: {reachable}");
         assert_eq!(v["unreachable_metrics_nan"], true);
+        assert_eq!(v["unreachable_flags_missing"], true);
         assert!(
             v["statuses"].as_array().unwrap().len() > 1,
             "{}",

@@ -263,6 +263,37 @@ fn list_random_and_sobol_studies_run_and_keep_their_poses_in_order() {
     }
 }
 
+/// The pose cells of a map's CSV read back by the list sampler give the very poses the
+/// map evaluated, to the bit: the map of that list is the same file, byte for byte.
+/// Random angles and positions meet the values that no f64 in degrees or mm converts
+/// to, written with more digits.
+#[test]
+fn a_maps_pose_cells_read_by_the_list_sampler_are_its_poses_to_the_bit() {
+    let dir = temp_dir("pose-cells");
+    let random = study_text("sampler-random").replace("count = 100", "count = 3000");
+    let study = write_file(&dir, "random.toml", &random);
+    let first = dir.join("random");
+    study_command("map", &study, &first).assert().success();
+    let csv = std::fs::read_to_string(first.join("map.csv")).unwrap();
+    std::fs::write(dir.join("poses.csv"), &csv).unwrap();
+    let list = write_file(&dir, "list.toml", study_text("sampler-list"));
+    let again = dir.join("list");
+    study_command("map", &list, &again).assert().success();
+    let reread = std::fs::read_to_string(again.join("map.csv")).unwrap();
+    assert!(
+        reread == csv,
+        "the list's map differs from the map it was read from"
+    );
+    // Some pose cells needed more than 17 significant digits.
+    let long = csv
+        .lines()
+        .skip(1)
+        .flat_map(|line| line.split(',').take(6))
+        .filter(|cell| cell.bytes().filter(u8::is_ascii_digit).count() > 17)
+        .count();
+    assert!(long > 100, "{long} long cells");
+}
+
 fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
     let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
     command.args([
@@ -528,6 +559,7 @@ folder = sys.argv[1]
 rows = list(csv.DictReader(open(folder + "/map.csv", newline="")))
 f = h5py.File(folder + "/map.h5", "r")
 bad = []
+empty_cells = {}
 for name in rows[0].keys():
     data = f[name][()]
     if len(data) != len(rows):
@@ -540,7 +572,13 @@ for name in rows[0].keys():
         if isinstance(value, bytes):
             ok = value.decode() == cell
         elif cell == "":
-            ok = math.isnan(value) if data.dtype.kind == "f" else value == 0
+            # Does not exist: NaN, or the flag's sentinel named by its _FillValue.
+            if data.dtype.kind == "f":
+                ok = math.isnan(value)
+            else:
+                missing = f[name].attrs["_FillValue"]
+                ok = missing.dtype == data.dtype and value == missing == 255
+            empty_cells[name] = empty_cells.get(name, 0) + 1
         else:
             ok = float(value) == float(cell)
         if not ok:
@@ -548,6 +586,8 @@ for name in rows[0].keys():
             break
 print(json.dumps({
     "bad": bad[:5],
+    "empty_cells": empty_cells,
+    "unreachable": sum(r["reachable"] == "0" for r in rows),
     "datasets": len(f.keys()),
     "study": f.attrs["study_toml"] if isinstance(f.attrs["study_toml"], str) else f.attrs["study_toml"].decode(),
     "grid_shape": [int(v) for v in f.attrs["grid_shape"]],
@@ -573,6 +613,13 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     study_command("map", &study, &out).assert().success();
     let v = python_json(CSV_EQUALS_HDF5, &[&out]);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    // Every cell of every unreachable row was compared: the flags that do not exist
+    // are empty in CSV and 255 in HDF5.
+    let unreachable = v["unreachable"].as_u64().unwrap();
+    assert!(unreachable > 100, "{unreachable}");
+    for flag in ["in_band", "in_band_t", "in_band_r", "cond"] {
+        assert_eq!(v["empty_cells"][flag], unreachable, "{flag}");
+    }
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::output::columns().len()
@@ -801,6 +848,13 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
     );
     let v = python_json(CSV_EQUALS_HDF5, &[&out]);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    // Every cell of every unreachable row was compared: the flags that do not exist
+    // are empty in CSV and 255 in HDF5.
+    let unreachable = v["unreachable"].as_u64().unwrap();
+    assert!(unreachable > 100, "{unreachable}");
+    for flag in ["in_band", "in_band_t", "in_band_r", "cond"] {
+        assert_eq!(v["empty_cells"][flag], unreachable, "{flag}");
+    }
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::output::reduced_map_columns().len()

@@ -2,7 +2,7 @@
 //! docs/model.md#map-columns, the dynamic ones) and a reduced row (the position and the
 //! reductions over the orientation set).
 
-use super::{Json, Kind, Role, Spec, Table, named, numbered, pose_columns};
+use super::{Json, Kind, Role, Spec, Table, named, numbered};
 use crate::kinematics::Pose;
 use crate::metrics::dynamic::DynamicMetrics;
 use crate::metrics::reduced::Reduced;
@@ -246,9 +246,7 @@ fn directions(m: &Metrics) -> [f64; 9] {
 /// metric of docs/model.md#map-columns (the last one `singularity`), then the dynamic metrics.
 fn build_pose_table() -> Table<Chunk> {
     let mut t: Table<Chunk> = Table::default();
-    t.numbers(Kind::Float, Role::Key, pose_columns(6), |c, i, out| {
-        out.copy_from_slice(&c.poses[i].to_mm_deg())
-    });
+    t.poses(Role::Key, 6, |c, i| c.poses[i]);
     t.json(6, Json::In("pose_mm_deg"));
     t.numbers(
         Kind::Flag,
@@ -320,9 +318,7 @@ fn reduced(
 /// units of what it reduces (counts and fractions `"1"`).
 fn build_reduced_table() -> Table<Chunk> {
     let mut t: Table<Chunk> = Table::default();
-    t.numbers(Kind::Float, Role::Key, pose_columns(3), |c, i, out| {
-        out.copy_from_slice(&c.poses[i].to_mm_deg()[..3])
-    });
+    t.poses(Role::Key, 3, |c, i| c.poses[i]);
     let m = Role::Metric;
     reduced(&mut t, m, named(&["orientations"], "1"), |r, o| {
         o[0] = r.orientations as f64

@@ -23,12 +23,37 @@ pub enum Kind {
     /// A number: the shortest round-trip decimal in CSV, f64 (or f32) in HDF5, a JSON
     /// number; empty (CSV) or NaN (HDF5) where it does not exist.
     Float,
-    /// 0 or 1: `0`/`1` in CSV, u8 in HDF5 (0 where it does not exist), a JSON integer.
+    /// 0 or 1: `0`/`1` in CSV (empty where it does not exist), u8 in HDF5 (255,
+    /// [`FLAG_MISSING`], where it does not exist, named by the dataset's `_FillValue`),
+    /// a JSON integer.
     Flag,
-    /// A whole number: decimal digits in CSV, u64 in HDF5 (0 where it does not exist).
+    /// A whole number: decimal digits in CSV (empty where it does not exist), u64 in HDF5
+    /// ([`COUNT_MISSING`] where it does not exist, named by `_FillValue`).
     Count,
     /// Text, as is in CSV; null-padded ASCII of `width` bytes in HDF5.
     Text { width: usize },
+}
+
+/// The HDF5 cell of a flag that does not exist (an unreachable pose's `in_band`): not 0
+/// or 1, and the dataset's `_FillValue`, so that netCDF readers (xarray) mask it.
+pub const FLAG_MISSING: u8 = u8::MAX;
+
+/// The HDF5 cell of a count that does not exist (the atlas's `chain` of a boundary
+/// crossing), likewise the dataset's `_FillValue`.
+pub const COUNT_MISSING: u64 = u64::MAX;
+
+/// A flag cell (0, 1, or NaN where it does not exist) as HDF5 stores it.
+pub fn flag_cell(v: f64) -> u8 {
+    if v.is_nan() {
+        FLAG_MISSING
+    } else {
+        u8::from(v == 1.0)
+    }
+}
+
+/// A count cell (NaN where it does not exist) as HDF5 stores it.
+pub fn count_cell(v: f64) -> u64 {
+    if v.is_nan() { COUNT_MISSING } else { v as u64 }
 }
 
 /// What a map does with a column.
@@ -82,9 +107,16 @@ type Spec = (String, &'static str, Kind, bool, Json);
 type FillNumbers<R> = Arc<dyn Fn(&R, usize, &mut [f64]) + Send + Sync>;
 type FillText<R> = Box<TextOf<R>>;
 
+/// The pose of row `i` of a set of rows `R`.
+pub type PoseOf<R> = dyn Fn(&R, usize) -> crate::kinematics::Pose + Send + Sync;
+
 enum Cells<R: ?Sized> {
     /// Writes the group's cells (NaN where a value does not exist).
     Numbers(FillNumbers<R>),
+    /// The first coordinates of a pose, in mm and degrees: their cells are the f64 of
+    /// [`crate::kinematics::Pose::to_mm_deg`], and the CSV writer writes the text that
+    /// reads back to the pose exactly ([`crate::units::edge_text`]).
+    Poses(Arc<PoseOf<R>>),
     /// The text of a one-column group.
     Text(FillText<R>),
 }
@@ -153,6 +185,33 @@ impl<R: ?Sized> Table<R> {
         fill: impl Fn(&R, usize, &mut [f64]) + Send + Sync + 'static,
     ) -> &mut Self {
         self.group(kind, role, columns, Cells::Numbers(Arc::new(fill)))
+    }
+
+    /// Appends the first `n` pose columns (`x_mm` …, see [`pose_columns`]) of the pose
+    /// `pose` gives for row `i`.
+    pub fn poses(
+        &mut self,
+        role: Role,
+        n: usize,
+        pose: impl Fn(&R, usize) -> crate::kinematics::Pose + Send + Sync + 'static,
+    ) -> &mut Self {
+        self.group(
+            Kind::Float,
+            role,
+            pose_columns(n),
+            Cells::Poses(Arc::new(pose)),
+        )
+    }
+
+    /// For a pose column `c`, how the pose of a row is found and which coordinate
+    /// (0..6: x, y, z, roll, pitch, yaw) the column holds.
+    pub fn pose_of(&self, c: usize) -> Option<(&PoseOf<R>, usize)> {
+        self.groups.iter().find_map(|g| match &g.cells {
+            Cells::Poses(pose) if (g.start..g.start + g.len).contains(&c) => {
+                Some((pose.as_ref(), c - g.start))
+            }
+            _ => None,
+        })
     }
 
     /// Appends one text column.
@@ -262,6 +321,10 @@ impl<R: ?Sized> Table<R> {
             let cells = &mut out[g.start..g.start + g.len];
             match &g.cells {
                 Cells::Numbers(fill) => fill(rows, i, cells),
+                Cells::Poses(pose) => {
+                    let values = pose(rows, i).to_mm_deg();
+                    cells.copy_from_slice(&values[..cells.len()]);
+                }
                 Cells::Text(_) => cells.fill(f64::NAN),
             }
         }

@@ -4,7 +4,7 @@
 use super::TEXT_WIDTH;
 use crate::output::Layout;
 use crate::output::chunk::{BufferPool, Chunk, ChunkEncoder};
-use crate::output::columns::{Kind, Table};
+use crate::output::columns::{COUNT_MISSING, FLAG_MISSING, Kind, Table, count_cell, flag_cell};
 use flate2::{Compress, Compression, FlushCompress, Status};
 use std::cell::RefCell;
 
@@ -143,8 +143,8 @@ impl Hdf5Encoder {
         }
         raw.clear();
         raw.resize(total, 0);
-        // The fill value of the number columns in the padding rows: the rows' own cells
-        // are all written.
+        // The fill value of the number, flag and count columns in the padding rows: the
+        // rows' own cells are all written.
         let written = self.layout.rows(chunk);
         for (c, kind) in self.kinds.iter().enumerate() {
             let cells = &mut raw[offsets[c] + written * kind.size()..offsets[c] + kind.size() * n];
@@ -155,7 +155,11 @@ impl Hdf5Encoder {
                 Store::Single => cells
                     .chunks_exact_mut(4)
                     .for_each(|cell| cell.copy_from_slice(&f32::NAN.to_ne_bytes())),
-                _ => {}
+                Store::Flag => cells.fill(FLAG_MISSING),
+                Store::Count => cells
+                    .chunks_exact_mut(8)
+                    .for_each(|cell| cell.copy_from_slice(&COUNT_MISSING.to_ne_bytes())),
+                Store::Text => {}
             }
         }
         self.fill_rows(chunk, raw, &offsets).map(|()| offsets)
@@ -198,13 +202,12 @@ impl Hdf5Encoder {
                     }
                     Store::Flag => {
                         for (cell, v) in raw[at..].iter_mut().zip(cells(j)) {
-                            *cell = u8::from(v == 1.0);
+                            *cell = flag_cell(v);
                         }
                     }
                     Store::Count => {
                         for (cell, v) in raw[at..].chunks_exact_mut(8).zip(cells(j)) {
-                            let count = if v.is_nan() { 0 } else { v as u64 };
-                            cell.copy_from_slice(&count.to_ne_bytes());
+                            cell.copy_from_slice(&count_cell(v).to_ne_bytes());
                         }
                     }
                     Store::Text => {

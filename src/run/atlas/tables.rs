@@ -13,7 +13,7 @@ use std::path::Path;
 
 /// The columns of `atlas.csv` and `atlas.h5`: one row a crossing.
 pub fn table() -> Table<Atlas> {
-    use crate::output::columns::{named, numbered, pose_columns};
+    use crate::output::columns::{named, numbered};
     let mut t: Table<Atlas> = Table::default();
     let (float, count, key) = (Kind::Float, Kind::Count, Role::Key);
     let text = |t: &mut Table<Atlas>, name: &str, value: fn(&Atlas, usize) -> &str| {
@@ -21,9 +21,7 @@ pub fn table() -> Table<Atlas> {
             Cow::Borrowed(value(a, i))
         });
     };
-    t.numbers(float, key, pose_columns(6), |a, i, o| {
-        o.copy_from_slice(&a.crossings[i].pose.to_mm_deg())
-    });
+    t.poses(key, 6, |a, i| a.crossings[i].pose);
     text(&mut t, "type", |a, i| a.crossings[i].kind.name());
     t.numbers(count, key, named(&["chain"], "1"), |a, i, o| {
         let c = &a.crossings[i];
@@ -102,15 +100,13 @@ pub fn csv_text(atlas: &Atlas) -> String {
 
 /// The columns of `atlas-band.csv`: one row a near-singular node.
 pub fn band_table() -> Table<[BandNode]> {
-    use crate::output::columns::{named, pose_columns};
+    use crate::output::columns::named;
     let mut t: Table<[BandNode]> = Table::default();
     let key = Role::Key;
     t.numbers(Kind::Count, key, named(&["node"], "1"), |n, i, o| {
         o[0] = n[i].node as f64
     });
-    t.numbers(Kind::Float, key, pose_columns(6), |n, i, o| {
-        o.copy_from_slice(&n[i].pose.to_mm_deg())
-    });
+    t.poses(key, 6, |n, i| n[i].pose);
     let values = named(&["det_jx_n", "ti_min_abs", "cond"], "1");
     t.numbers(Kind::Float, key, values, |n, i, o| {
         o.copy_from_slice(&[n[i].det_jx_n, n[i].ti_min_abs, n[i].cond])
