@@ -102,7 +102,13 @@ pub fn for_each_cell(pose: &Pose, result: &PoseResult, mut cell: impl FnMut(Opti
             cell(Some(Value::Flag(false)));
             let status = why.status();
             cell(Some(Value::Text(&status)));
-            for _ in 0..crate::output::metric_column_count() + DYNAMIC_COLUMN_COUNT {
+            for _ in 0..crate::output::metric_column_count() - 1 {
+                cell(None);
+            }
+            cell(Some(Value::Text(
+                crate::output::columns::UNREACHABLE_SINGULARITY,
+            )));
+            for _ in 0..DYNAMIC_COLUMN_COUNT {
                 cell(None);
             }
         }

@@ -294,6 +294,75 @@ fn a_maps_pose_cells_read_by_the_list_sampler_are_its_poses_to_the_bit() {
     assert!(long > 100, "{long} long cells");
 }
 
+/// Reads a map's CSV and a dynamics CSV with pandas, warnings as errors, and gives
+/// every column's dtype, with the first unreachable block and the flags' empties.
+const READ_PANDAS: &str = r#"
+import json, sys, warnings
+warnings.simplefilter("error")
+import pandas as pd
+out = {}
+for path in sys.argv[1:]:
+    df = pd.read_csv(path)
+    info = {"dtypes": {c: ("float" if df[c].dtype.kind == "f" else "int" if df[c].dtype.kind in "iu" else "text" if pd.api.types.is_string_dtype(df[c]) else str(df[c].dtype)) for c in df.columns}}
+    if "reachable" in df:
+        r = df["reachable"]
+        info["leading_unreachable"] = int((r.cumsum() == 0).sum())
+        info["reachable"] = int(r.sum())
+        info["flags_empty_where_unreachable"] = bool((df["in_band"].isna() == (r == 0)).all())
+        info["singularity_values"] = sorted(df["singularity"].unique().tolist())
+    out[path] = info
+print(json.dumps(out))
+"#;
+
+/// pandas reads every column of a map and of a dynamics run without a warning, with the
+/// type it holds, even when the first block of rows is all unreachable (a block of all
+/// empty text cells used to read as floats: "mixed types").
+#[test]
+fn pandas_reads_every_column_with_its_type_and_no_warning() {
+    let dir = temp_dir("pandas");
+    let text = study_text("small-grid")
+        .replace(
+            "from = -900\nto = 100\nsteps = 21",
+            "from = -1300\nto = -400\nsteps = 10",
+        )
+        .replace("steps = 25", "steps = 41");
+    assert!(text.contains("steps = 10"));
+    let study = write_file(&dir, "grid.toml", &text);
+    let out = dir.join("map");
+    study_command("map", &study, &out).assert().success();
+    let dynamics = dir.join("dynamics");
+    study_command("dynamics", &repo("studies/paper-dynamics.toml"), &dynamics)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    let (map, dyn_csv) = (out.join("map.csv"), dynamics.join("dynamics.csv"));
+    let v = python_json(READ_PANDAS, &[&map, &dyn_csv]);
+    let m = &v[map.to_str().unwrap()];
+    // pandas reads 2^20 / columns rows at a time (8192 here): the first block is all
+    // unreachable.
+    assert!(m["leading_unreachable"].as_u64().unwrap() >= 8192, "{m}");
+    assert!(m["reachable"].as_u64().unwrap() > 1000, "{m}");
+    assert_eq!(m["flags_empty_where_unreachable"], true);
+    let labels = m["singularity_values"].as_array().unwrap();
+    assert!(
+        labels.contains(&"none".into()) && labels.contains(&"unreachable".into()),
+        "{m}"
+    );
+    for column in hexamap::output::columns() {
+        let expected = match column.as_str() {
+            "status" | "singularity" => "text",
+            "reachable" => "int",
+            _ => "float",
+        };
+        assert_eq!(m["dtypes"][&column], expected, "{column}");
+    }
+    let d = &v[dyn_csv.to_str().unwrap()]["dtypes"];
+    for (column, dtype) in d.as_object().unwrap() {
+        let expected = if column == "status" { "text" } else { "float" };
+        assert_eq!(dtype, expected, "dynamics.csv {column}");
+    }
+}
+
 fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
     let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
     command.args([

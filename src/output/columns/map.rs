@@ -30,6 +30,9 @@ fn per_dof(
         .collect()
 }
 
+/// The `singularity` of an unreachable pose (docs/model.md#missing-values).
+pub const UNREACHABLE_SINGULARITY: &str = "unreachable";
+
 /// Bytes of the map's text cells in HDF5 (`status`, `singularity`).
 pub const MAP_TEXT_WIDTH: usize = 24;
 
@@ -283,7 +286,9 @@ fn build_pose_table() -> Table<Chunk> {
         Role::Metric,
         |c, i| match &c.results[i] {
             Ok(m) => Cow::Borrowed(m.singularity.name()),
-            Err(_) => Cow::Borrowed(""),
+            // Text in every row, so that no block of rows is all empty (pandas reads
+            // such a block as floats and warns of mixed types).
+            Err(_) => Cow::Borrowed(UNREACHABLE_SINGULARITY),
         },
     );
     t.mixed(

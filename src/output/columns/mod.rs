@@ -12,7 +12,10 @@
 
 mod map;
 
-pub use map::{MAP_TEXT_WIDTH, map_table, one_row, pose_table, reduced_table, units_of};
+pub use map::{
+    MAP_TEXT_WIDTH, UNREACHABLE_SINGULARITY, map_table, one_row, pose_table, reduced_table,
+    units_of,
+};
 
 use std::borrow::Cow;
 use std::sync::Arc;
