@@ -48,6 +48,24 @@ pub enum CellFormat {
     Pose(usize),
 }
 
+/// The field separator and decimal mark of a CSV file: `,` and `.` by default (what
+/// every CSV parser reads); `;` or a tab with `,` for a spreadsheet in a decimal-comma
+/// locale (`[output.csv] delimiter`, `decimal`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CsvStyle {
+    pub delimiter: u8,
+    pub decimal: u8,
+}
+
+impl Default for CsvStyle {
+    fn default() -> Self {
+        CsvStyle {
+            delimiter: b',',
+            decimal: b'.',
+        }
+    }
+}
+
 /// The written columns of a CSV file: for each, its index in the table and its format.
 pub type CsvColumns = Vec<(usize, CellFormat)>;
 
@@ -100,6 +118,18 @@ pub fn push_rows<R: ?Sized>(
     count: usize,
     columns: &CsvColumns,
 ) {
+    push_styled_rows(out, table, rows, count, columns, CsvStyle::default())
+}
+
+/// [`push_rows`] with a field separator and decimal mark.
+pub fn push_styled_rows<R: ?Sized>(
+    out: &mut Vec<u8>,
+    table: &Table<R>,
+    rows: &R,
+    count: usize,
+    columns: &CsvColumns,
+    style: CsvStyle,
+) {
     let mut numbers = vec![0.0; table.columns().len()];
     let poses: Vec<Option<&crate::output::columns::PoseOf<R>>> = columns
         .iter()
@@ -109,8 +139,9 @@ pub fn push_rows<R: ?Sized>(
         table.fill(rows, i, &mut numbers);
         for (c, &(j, format)) in columns.iter().enumerate() {
             if c > 0 {
-                out.push(b',');
+                out.push(style.delimiter);
             }
+            let start = out.len();
             let v = numbers[j];
             match format {
                 CellFormat::Float if v.is_finite() => push_float(out, v),
@@ -126,7 +157,10 @@ pub fn push_rows<R: ?Sized>(
                 CellFormat::Count if !v.is_nan() => {
                     out.extend_from_slice((v as u64).to_string().as_bytes())
                 }
-                CellFormat::Text => push_text(out, &table.text(rows, i, j)),
+                CellFormat::Text => {
+                    push_text(out, &table.text(rows, i, j), style.delimiter);
+                    continue;
+                }
                 CellFormat::Pose(k) => {
                     let pose = poses[c].expect("a pose column");
                     let si = pose(rows, i).coordinates()[k];
@@ -134,15 +168,23 @@ pub fn push_rows<R: ?Sized>(
                 }
                 _ => {}
             }
+            if style.decimal != b'.' {
+                for b in &mut out[start..] {
+                    if *b == b'.' {
+                        *b = style.decimal;
+                    }
+                }
+            }
         }
         out.push(b'\n');
     }
 }
 
 /// A text cell as RFC 4180 has it: as is, or quoted (with its quotes doubled) when it
-/// holds a comma, a quote or a line break, so that a spreadsheet reads one cell.
-fn push_text(out: &mut Vec<u8>, text: &str) {
-    if text.contains([',', '"', '\n', '\r']) {
+/// holds a comma, the field separator, a quote or a line break, so that a spreadsheet
+/// reads one cell.
+fn push_text(out: &mut Vec<u8>, text: &str, delimiter: u8) {
+    if text.contains([',', '"', '\n', '\r', char::from(delimiter)]) {
         out.push(b'"');
         out.extend_from_slice(text.replace('"', "\"\"").as_bytes());
         out.push(b'"');
@@ -176,7 +218,15 @@ pub fn encode_rows(layout: &Layout, chunk: &Chunk) -> Vec<u8> {
 pub fn encode_rows_into(layout: &Layout, chunk: &Chunk, bytes: &mut Vec<u8>) {
     bytes.reserve(layout.rows(chunk) * (12 * layout.names.len() + 8));
     let columns = layout_columns(layout);
-    push_rows(bytes, layout.table(), chunk, layout.rows(chunk), &columns);
+    let rows = layout.rows(chunk);
+    push_styled_rows(
+        bytes,
+        layout.table(),
+        chunk,
+        rows,
+        &columns,
+        layout.csv_style,
+    );
 }
 
 /// Where a CSV map stands: the part being written (1-based; 1 when not split), the data
@@ -245,7 +295,8 @@ impl CsvMap {
     }
 
     fn header(&mut self) -> std::io::Result<()> {
-        writeln!(self.out, "{}", self.layout.names.join(","))
+        let delimiter = char::from(self.layout.csv_style.delimiter).to_string();
+        writeln!(self.out, "{}", self.layout.names.join(&delimiter))
     }
 
     /// The path (final name) of the part being written.

@@ -115,6 +115,8 @@ pub struct Layout {
     pub names: Vec<String>,
     /// For every written column, its index in the table.
     canonical: Vec<usize>,
+    /// The field separator and decimal mark of the CSV map.
+    pub csv_style: csv::CsvStyle,
 }
 
 impl Layout {
@@ -151,7 +153,14 @@ impl Layout {
             precision,
             names,
             canonical,
+            csv_style: csv::CsvStyle::default(),
         }
+    }
+
+    /// The same layout, its CSV written with `style`.
+    pub fn with_csv_style(mut self, style: csv::CsvStyle) -> Layout {
+        self.csv_style = style;
+        self
     }
 
     /// Every column a map of this kind may write, in canonical order.

@@ -256,8 +256,7 @@ impl GridMap {
         } else {
             vec![path.clone()]
         };
-        let mut reader = csv::Reader::from_path(&parts[0])
-            .map_err(|e| input(&parts[0], format!("cannot read as CSV: {e}")))?;
+        let (mut reader, _) = map_csv_reader(&parts[0])?;
         let columns = reader
             .headers()
             .map_err(|e| input(&parts[0], format!("header: {e}")))?
@@ -388,9 +387,30 @@ fn read_numbers(ds: &hdf5::Dataset) -> hdf5::Result<Vec<f64>> {
     })
 }
 
-fn read_csv_column(path: &Path, name: &str, out: &mut Vec<f64>) -> Result<(), PlotError> {
-    let mut reader = csv::Reader::from_path(path)
+/// A reader of a map's CSV, whatever its `[output.csv]` field separator (`,`, `;` or a
+/// tab, told by the header line), and whether its decimal mark is a comma (the
+/// separator is not).
+fn map_csv_reader(path: &Path) -> Result<(csv::Reader<std::fs::File>, bool), PlotError> {
+    use std::io::BufRead;
+    let file =
+        std::fs::File::open(path).map_err(|e| input(path, format!("cannot read as CSV: {e}")))?;
+    let mut header = String::new();
+    std::io::BufReader::new(&file)
+        .read_line(&mut header)
         .map_err(|e| input(path, format!("cannot read as CSV: {e}")))?;
+    let delimiter = [b',', b';', b'\t']
+        .into_iter()
+        .find(|d| header.as_bytes().contains(d))
+        .unwrap_or(b',');
+    let reader = csv::ReaderBuilder::new()
+        .delimiter(delimiter)
+        .from_path(path)
+        .map_err(|e| input(path, format!("cannot read as CSV: {e}")))?;
+    Ok((reader, delimiter != b','))
+}
+
+fn read_csv_column(path: &Path, name: &str, out: &mut Vec<f64>) -> Result<(), PlotError> {
+    let (mut reader, decimal_comma) = map_csv_reader(path)?;
     let k = reader
         .headers()
         .map_err(|e| input(path, format!("header: {e}")))?
@@ -400,6 +420,11 @@ fn read_csv_column(path: &Path, name: &str, out: &mut Vec<f64>) -> Result<(), Pl
     for (line, record) in reader.records().enumerate() {
         let record = record.map_err(|e| input(path, format!("line {}: {e}", line + 2)))?;
         let cell = record.get(k).unwrap_or("");
+        let cell = if decimal_comma {
+            std::borrow::Cow::Owned(cell.replace(',', "."))
+        } else {
+            std::borrow::Cow::Borrowed(cell)
+        };
         let value = if cell.is_empty() {
             f64::NAN
         } else {

@@ -363,6 +363,109 @@ fn pandas_reads_every_column_with_its_type_and_no_warning() {
     }
 }
 
+/// Reads two CSV maps, the second with field separator argv[3] and decimal mark
+/// argv[4], as a spreadsheet in a decimal-comma locale would (the mark replaced by a
+/// point), and compares every cell's text, numbers to the bit.
+const SAME_CELLS: &str = r#"
+import csv, json, sys
+a = list(csv.reader(open(sys.argv[1], newline="")))
+b = list(csv.reader(open(sys.argv[2], newline=""), delimiter=sys.argv[3]))
+bad = []
+for i, (ra, rb) in enumerate(zip(a, b)):
+    if len(ra) != len(rb):
+        bad.append((i, "length"))
+        continue
+    for x, y in zip(ra, rb):
+        y = y.replace(sys.argv[4], ".")
+        try:
+            same = float(x).hex() == float(y).hex()
+        except ValueError:
+            same = x == y
+        if not same:
+            bad.append((i, x, y))
+print(json.dumps({"rows": [len(a), len(b)], "bad": bad[:5]}))
+"#;
+
+/// `[output.csv] delimiter = ";"` and `decimal = ","` write the numbers a
+/// decimal-comma spreadsheet reads, bit for bit those of the default map.csv; the run's
+/// pictures read that file; the bad pairs are refused naming the file and the key.
+#[test]
+fn a_decimal_comma_csv_holds_the_same_numbers() {
+    let dir = temp_dir("decimal-comma");
+    let base = study_text("small-grid");
+    let plain = write_file(&dir, "plain.toml", &base);
+    study_command("map", &plain, &dir.join("plain"))
+        .assert()
+        .success();
+    for (tag, delimiter, shown) in [("semicolon", ";", ";"), ("tab", "\\t", "\t")] {
+        let text = format!(
+            "{base}\n[output]\nformats = [\"csv\"]\n[output.csv]\ndelimiter = \"{delimiter}\"\ndecimal = \",\"\n"
+        );
+        let study = write_file(&dir, &format!("{tag}.toml"), &text);
+        let out = dir.join(tag);
+        // With its pictures: the plots read the file back.
+        hexamap()
+            .args([
+                "map",
+                study.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .assert()
+            .success();
+        let csv = std::fs::read_to_string(out.join("map.csv")).unwrap();
+        assert!(csv.starts_with(&format!("x_mm{shown}y_mm")), "{tag}");
+        assert!(csv.contains(&format!("{shown}-600,0{shown}")), "{tag}");
+        assert!(
+            file_names(&out).iter().any(|n| n.ends_with(".png")),
+            "{tag}: no picture"
+        );
+        let v = python_json(
+            SAME_CELLS,
+            &[
+                dir.join("plain/map.csv").to_str().unwrap(),
+                out.join("map.csv").to_str().unwrap(),
+                shown,
+                ",",
+            ],
+        );
+        assert_eq!(v["bad"], serde_json::json!([]), "{tag}: {v}");
+        assert_eq!(v["rows"][0], v["rows"][1]);
+        assert_eq!(v["rows"][0], 13126);
+    }
+    for (csv, key, says) in [
+        (
+            "decimal = \",\"",
+            "output.csv.decimal",
+            "needs another field separator",
+        ),
+        (
+            "delimiter = \"|\"",
+            "output.csv.delimiter",
+            "use \",\" (the default)",
+        ),
+        (
+            "decimal = \"'\"",
+            "output.csv.decimal",
+            "use \".\" (the default) or \",\"",
+        ),
+    ] {
+        let text = format!("{base}\n[output.csv]\n{csv}\n");
+        let study = write_file(&dir, "bad.toml", &text);
+        let err = study_command("map", &study, &dir.join("bad"))
+            .assert()
+            .failure()
+            .get_output()
+            .stderr
+            .clone();
+        let err = String::from_utf8(err).unwrap();
+        assert!(
+            err.contains("bad.toml") && err.contains(key) && err.contains(says),
+            "{err}"
+        );
+    }
+}
+
 fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
     let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
     command.args([

@@ -70,6 +70,8 @@ pub struct Study {
     /// Data rows of each part of a split `map.csv` (`map-001.csv`, ...), at most
     /// [`MAX_CSV_PART_ROWS`]; `None` writes one `map.csv`.
     pub csv_part_rows: Option<u64>,
+    /// The field separator and decimal mark of `map.csv` (`[output.csv]`).
+    pub csv_style: crate::output::csv::CsvStyle,
     /// The file's text, stored with the outputs.
     pub text: String,
     /// Refinement tolerances of `hexamap atlas` (`[atlas]`).
@@ -251,6 +253,7 @@ impl Study {
             columns: output.columns,
             precision: output.precision,
             csv_part_rows: output.csv_part_rows,
+            csv_style: output.csv_style,
             orientations,
             name,
             description: parsed.description,

@@ -13,6 +13,7 @@ pub(super) struct OutputOptions {
     pub(super) columns: Option<Vec<String>>,
     pub(super) precision: Precision,
     pub(super) csv_part_rows: Option<u64>,
+    pub(super) csv_style: crate::output::csv::CsvStyle,
 }
 
 /// The `[output]` section checked, for a map that writes `formats` (one row a position
@@ -47,6 +48,10 @@ pub(super) fn options(
             ));
         }
     };
+    let csv_style = match &section.csv {
+        None => crate::output::csv::CsvStyle::default(),
+        Some(csv) => csv_style(csv)?,
+    };
     let csv_part_rows = match &section.csv {
         None => None,
         Some(csv) => {
@@ -67,7 +72,43 @@ pub(super) fn options(
         columns,
         precision,
         csv_part_rows,
+        csv_style,
     })
+}
+
+/// The field separator and decimal mark of `map.csv` (`output.csv.delimiter`,
+/// `output.csv.decimal`).
+fn csv_style(section: &CsvSection) -> Result<crate::output::csv::CsvStyle, KeyError> {
+    let delimiter = match section.delimiter.as_deref() {
+        None | Some(",") => b',',
+        Some(";") => b';',
+        Some("\t") => b'\t',
+        Some(other) => {
+            return Err(KeyError::at(
+                "output.csv.delimiter",
+                format!(
+                    "`output.csv.delimiter` = {other:?}: use \",\" (the default), \";\" or \"\\t\" (a tab)"
+                ),
+            ));
+        }
+    };
+    let decimal = match section.decimal.as_deref() {
+        None | Some(".") => b'.',
+        Some(",") => b',',
+        Some(other) => {
+            return Err(KeyError::at(
+                "output.csv.decimal",
+                format!("`output.csv.decimal` = {other:?}: use \".\" (the default) or \",\""),
+            ));
+        }
+    };
+    if decimal == b',' && delimiter == b',' {
+        return Err(KeyError::at(
+            "output.csv.decimal",
+            "`output.csv.decimal` = \",\" needs another field separator: add `delimiter = \";\"` (or \"\\t\") to [output.csv]".to_string(),
+        ));
+    }
+    Ok(crate::output::csv::CsvStyle { delimiter, decimal })
 }
 
 /// The metric columns of `list` in the canonical order, checked: every name a column of

@@ -185,4 +185,6 @@ pub(super) struct OutputSection {
 pub(super) struct CsvSection {
     pub(super) split: Option<bool>,
     pub(super) part_rows: Option<i64>,
+    pub(super) delimiter: Option<String>,
+    pub(super) decimal: Option<String>,
 }

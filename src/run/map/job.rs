@@ -52,7 +52,8 @@ impl<'a> MapJob<'a> {
                 study.columns.as_deref(),
                 &study.dynamic_columns,
                 study.precision,
-            ),
+            )
+            .with_csv_style(study.csv_style),
             csv: formats.contains(&Format::Csv),
             csv_part_rows: study.csv_part_rows,
             hdf5: formats.contains(&Format::Hdf5).then_some(Hdf5Options {
