@@ -466,6 +466,60 @@ fn a_decimal_comma_csv_holds_the_same_numbers() {
     }
 }
 
+/// The map's, the atlas's and the dynamics run's summaries carry the same provenance:
+/// the study's name, the robot's, the working mode and hexamap's version.
+#[test]
+fn every_summary_carries_the_same_provenance() {
+    let dir = temp_dir("provenance");
+    let atlas = study_template(
+        "atlas-path",
+        &[
+            ("from", "[0,0,-350,0,0,0]"),
+            ("to", "[300,0,-350,0,0,0]"),
+            ("points", "11"),
+            ("tolerance", "1e-3"),
+        ],
+    );
+    let runs = [
+        (
+            "map",
+            "small-grid",
+            study_text("small-grid"),
+            "summary.json",
+        ),
+        ("atlas", "atlas-path", atlas, "atlas-summary.json"),
+    ];
+    let mut summaries = Vec::new();
+    for (command, name, text, file) in runs {
+        let study = write_file(&dir, &format!("{name}.toml"), text);
+        let out = dir.join(name);
+        study_command(command, &study, &out)
+            .arg("--no-plots")
+            .assert()
+            .success();
+        summaries.push((name.to_string(), out.join(file)));
+    }
+    let out = dir.join("dynamics");
+    study_command("dynamics", &repo("studies/paper-dynamics.toml"), &out)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    summaries.push((
+        "paper-dynamics".to_string(),
+        out.join("dynamics-summary.json"),
+    ));
+    for (study, path) in summaries {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(v["hexamap_version"], env!("CARGO_PKG_VERSION"), "{path:?}");
+        assert_eq!(v["robot"], "paper", "{path:?}");
+        assert_eq!(v["working_mode"], "elbow-out", "{path:?}");
+        assert!(v["study"].is_string(), "{path:?}");
+        if study != "paper-dynamics" {
+            assert_eq!(v["study"], study, "{path:?}");
+        }
+    }
+}
+
 fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
     let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
     command.args([

@@ -60,6 +60,7 @@ impl<'a> MapJob<'a> {
                 deflate_level: study.deflate_level,
             }),
             study_text: study.text.clone(),
+            study_name: study.name.clone(),
             inputs_digest: match &study.sampler {
                 crate::sampling::Sampler::List(_) => poses_digest(&study.sampler),
                 _ => String::new(),
@@ -104,6 +105,8 @@ pub struct MapJob<'a> {
     pub hdf5: Option<Hdf5Options>,
     /// The study file's text, kept beside the outputs for reproducibility.
     pub study_text: String,
+    /// The study's name (`name`, or the file's stem), for the summary's provenance.
+    pub study_name: String,
     /// A digest of what the run reads besides the study text: a list sampler's poses, so
     /// that an edited list file is noticed on resume and merge as an edited study is.
     pub inputs_digest: String,
@@ -354,6 +357,7 @@ impl MapJob<'_> {
             csv_part_rows: self.csv_part_rows,
             hdf5: self.hdf5,
             study_text: self.study_text.clone(),
+            study_name: self.study_name.clone(),
             inputs_digest: self.inputs_digest.clone(),
             threads: self.threads,
             chunk_size: self.chunk_size,

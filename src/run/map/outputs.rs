@@ -387,16 +387,33 @@ impl MapJob<'_> {
     }
 
     /// Writes `summary.json` and the study's text (`study.toml`) beside the map.
+    /// The provenance keys of `summary.json`, those of `atlas-summary.json` and
+    /// `dynamics-summary.json` too: `study` (its name), `robot` (the robot's name),
+    /// `working_mode`, `hexamap_version`. Content only (no time, no path), so that a
+    /// merged or resumed map's summary is the unsharded run's, byte for byte.
+    fn provenance(&self) -> serde_json::Map<String, serde_json::Value> {
+        let mut keys = serde_json::Map::new();
+        keys.insert("study".into(), self.study_name.clone().into());
+        keys.insert("robot".into(), self.robot.name.clone().into());
+        keys.insert("working_mode".into(), self.mode.name().into());
+        keys.insert("hexamap_version".into(), env!("CARGO_PKG_VERSION").into());
+        keys
+    }
+
     pub(super) fn write_summary_and_study(
         &self,
         folder: &Path,
         summary: &serde_json::Value,
     ) -> Result<Vec<PathBuf>, MapError> {
         let mut files = Vec::new();
+        let mut summary = summary.clone();
+        if let Some(object) = summary.as_object_mut() {
+            object.extend(self.provenance());
+        }
         for (name, text) in [
             (
                 "summary.json",
-                serde_json::to_string_pretty(summary).expect("JSON") + "\n",
+                serde_json::to_string_pretty(&summary).expect("JSON") + "\n",
             ),
             ("study.toml", self.study_text.clone()),
         ] {
