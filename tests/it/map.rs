@@ -263,6 +263,263 @@ fn list_random_and_sobol_studies_run_and_keep_their_poses_in_order() {
     }
 }
 
+/// The pose cells of a map's CSV read back by the list sampler give the very poses the
+/// map evaluated, to the bit: the map of that list is the same file, byte for byte.
+/// Random angles and positions meet the values that no f64 in degrees or mm converts
+/// to, written with more digits.
+#[test]
+fn a_maps_pose_cells_read_by_the_list_sampler_are_its_poses_to_the_bit() {
+    let dir = temp_dir("pose-cells");
+    let random = study_text("sampler-random").replace("count = 100", "count = 3000");
+    let study = write_file(&dir, "random.toml", &random);
+    let first = dir.join("random");
+    study_command("map", &study, &first).assert().success();
+    let csv = std::fs::read_to_string(first.join("map.csv")).unwrap();
+    std::fs::write(dir.join("poses.csv"), &csv).unwrap();
+    let list = write_file(&dir, "list.toml", study_text("sampler-list"));
+    let again = dir.join("list");
+    study_command("map", &list, &again).assert().success();
+    let reread = std::fs::read_to_string(again.join("map.csv")).unwrap();
+    assert!(
+        reread == csv,
+        "the list's map differs from the map it was read from"
+    );
+    // Some pose cells needed more than 17 significant digits.
+    let long = csv
+        .lines()
+        .skip(1)
+        .flat_map(|line| line.split(',').take(6))
+        .filter(|cell| cell.bytes().filter(u8::is_ascii_digit).count() > 17)
+        .count();
+    assert!(long > 100, "{long} long cells");
+}
+
+/// Reads a map's CSV and a dynamics CSV with pandas, warnings as errors, and gives
+/// every column's dtype, with the first unreachable block and the flags' empties.
+const READ_PANDAS: &str = r#"
+import json, sys, warnings
+warnings.simplefilter("error")
+import pandas as pd
+out = {}
+for path in sys.argv[1:]:
+    df = pd.read_csv(path)
+    info = {"dtypes": {c: ("float" if df[c].dtype.kind == "f" else "int" if df[c].dtype.kind in "iu" else "text" if pd.api.types.is_string_dtype(df[c]) else str(df[c].dtype)) for c in df.columns}}
+    if "reachable" in df:
+        r = df["reachable"]
+        info["leading_unreachable"] = int((r.cumsum() == 0).sum())
+        info["reachable"] = int(r.sum())
+        info["flags_empty_where_unreachable"] = bool((df["in_band"].isna() == (r == 0)).all())
+        info["singularity_values"] = sorted(df["singularity"].unique().tolist())
+    out[path] = info
+print(json.dumps(out))
+"#;
+
+/// pandas reads every column of a map and of a dynamics run without a warning, with the
+/// type it holds, even when the first block of rows is all unreachable (a block of all
+/// empty text cells used to read as floats: "mixed types").
+#[test]
+fn pandas_reads_every_column_with_its_type_and_no_warning() {
+    let dir = temp_dir("pandas");
+    let text = study_text("small-grid")
+        .replace(
+            "from = -900\nto = 100\nsteps = 21",
+            "from = -1300\nto = -400\nsteps = 10",
+        )
+        .replace("steps = 25", "steps = 41");
+    assert!(text.contains("steps = 10"));
+    let study = write_file(&dir, "grid.toml", &text);
+    let out = dir.join("map");
+    study_command("map", &study, &out).assert().success();
+    let dynamics = dir.join("dynamics");
+    study_command("dynamics", &repo("studies/paper-dynamics.toml"), &dynamics)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    let (map, dyn_csv) = (out.join("map.csv"), dynamics.join("dynamics.csv"));
+    let v = python_json(READ_PANDAS, &[&map, &dyn_csv]);
+    let m = &v[map.to_str().unwrap()];
+    // pandas reads 2^20 / columns rows at a time (8192 here): the first block is all
+    // unreachable.
+    assert!(m["leading_unreachable"].as_u64().unwrap() >= 8192, "{m}");
+    assert!(m["reachable"].as_u64().unwrap() > 1000, "{m}");
+    assert_eq!(m["flags_empty_where_unreachable"], true);
+    let labels = m["singularity_values"].as_array().unwrap();
+    assert!(
+        labels.contains(&"none".into()) && labels.contains(&"unreachable".into()),
+        "{m}"
+    );
+    for column in hexamap::output::columns() {
+        let expected = match column.as_str() {
+            "status" | "singularity" => "text",
+            "reachable" => "int",
+            _ => "float",
+        };
+        assert_eq!(m["dtypes"][&column], expected, "{column}");
+    }
+    let d = &v[dyn_csv.to_str().unwrap()]["dtypes"];
+    for (column, dtype) in d.as_object().unwrap() {
+        let expected = if column == "status" { "text" } else { "float" };
+        assert_eq!(dtype, expected, "dynamics.csv {column}");
+    }
+}
+
+/// Reads two CSV maps, the second with field separator argv[3] and decimal mark
+/// argv[4], as a spreadsheet in a decimal-comma locale would (the mark replaced by a
+/// point), and compares every cell's text, numbers to the bit.
+const SAME_CELLS: &str = r#"
+import csv, json, sys
+a = list(csv.reader(open(sys.argv[1], newline="")))
+b = list(csv.reader(open(sys.argv[2], newline=""), delimiter=sys.argv[3]))
+bad = []
+for i, (ra, rb) in enumerate(zip(a, b)):
+    if len(ra) != len(rb):
+        bad.append((i, "length"))
+        continue
+    for x, y in zip(ra, rb):
+        y = y.replace(sys.argv[4], ".")
+        try:
+            same = float(x).hex() == float(y).hex()
+        except ValueError:
+            same = x == y
+        if not same:
+            bad.append((i, x, y))
+print(json.dumps({"rows": [len(a), len(b)], "bad": bad[:5]}))
+"#;
+
+/// `[output.csv] delimiter = ";"` and `decimal = ","` write the numbers a
+/// decimal-comma spreadsheet reads, bit for bit those of the default map.csv; the run's
+/// pictures read that file; the bad pairs are refused naming the file and the key.
+#[test]
+fn a_decimal_comma_csv_holds_the_same_numbers() {
+    let dir = temp_dir("decimal-comma");
+    let base = study_text("small-grid");
+    let plain = write_file(&dir, "plain.toml", &base);
+    study_command("map", &plain, &dir.join("plain"))
+        .assert()
+        .success();
+    for (tag, delimiter, shown) in [("semicolon", ";", ";"), ("tab", "\\t", "\t")] {
+        let text = format!(
+            "{base}\n[output]\nformats = [\"csv\"]\n[output.csv]\ndelimiter = \"{delimiter}\"\ndecimal = \",\"\n"
+        );
+        let study = write_file(&dir, &format!("{tag}.toml"), &text);
+        let out = dir.join(tag);
+        // With its pictures: the plots read the file back.
+        hexamap()
+            .args([
+                "map",
+                study.to_str().unwrap(),
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .assert()
+            .success();
+        let csv = std::fs::read_to_string(out.join("map.csv")).unwrap();
+        assert!(csv.starts_with(&format!("x_mm{shown}y_mm")), "{tag}");
+        assert!(csv.contains(&format!("{shown}-600,0{shown}")), "{tag}");
+        assert!(
+            file_names(&out).iter().any(|n| n.ends_with(".png")),
+            "{tag}: no picture"
+        );
+        let v = python_json(
+            SAME_CELLS,
+            &[
+                dir.join("plain/map.csv").to_str().unwrap(),
+                out.join("map.csv").to_str().unwrap(),
+                shown,
+                ",",
+            ],
+        );
+        assert_eq!(v["bad"], serde_json::json!([]), "{tag}: {v}");
+        assert_eq!(v["rows"][0], v["rows"][1]);
+        assert_eq!(v["rows"][0], 13126);
+    }
+    for (csv, key, says) in [
+        (
+            "decimal = \",\"",
+            "output.csv.decimal",
+            "needs another field separator",
+        ),
+        (
+            "delimiter = \"|\"",
+            "output.csv.delimiter",
+            "use \",\" (the default)",
+        ),
+        (
+            "decimal = \"'\"",
+            "output.csv.decimal",
+            "use \".\" (the default) or \",\"",
+        ),
+    ] {
+        let text = format!("{base}\n[output.csv]\n{csv}\n");
+        let study = write_file(&dir, "bad.toml", &text);
+        let err = study_command("map", &study, &dir.join("bad"))
+            .assert()
+            .failure()
+            .get_output()
+            .stderr
+            .clone();
+        let err = String::from_utf8(err).unwrap();
+        assert!(
+            err.contains("bad.toml") && err.contains(key) && err.contains(says),
+            "{err}"
+        );
+    }
+}
+
+/// The map's, the atlas's and the dynamics run's summaries carry the same provenance:
+/// the study's name, the robot's, the working mode and hexamap's version.
+#[test]
+fn every_summary_carries_the_same_provenance() {
+    let dir = temp_dir("provenance");
+    let atlas = study_template(
+        "atlas-path",
+        &[
+            ("from", "[0,0,-350,0,0,0]"),
+            ("to", "[300,0,-350,0,0,0]"),
+            ("points", "11"),
+            ("tolerance", "1e-3"),
+        ],
+    );
+    let runs = [
+        (
+            "map",
+            "small-grid",
+            study_text("small-grid"),
+            "summary.json",
+        ),
+        ("atlas", "atlas-path", atlas, "atlas-summary.json"),
+    ];
+    let mut summaries = Vec::new();
+    for (command, name, text, file) in runs {
+        let study = write_file(&dir, &format!("{name}.toml"), text);
+        let out = dir.join(name);
+        study_command(command, &study, &out)
+            .arg("--no-plots")
+            .assert()
+            .success();
+        summaries.push((name.to_string(), out.join(file)));
+    }
+    let out = dir.join("dynamics");
+    study_command("dynamics", &repo("studies/paper-dynamics.toml"), &out)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    summaries.push((
+        "paper-dynamics".to_string(),
+        out.join("dynamics-summary.json"),
+    ));
+    for (study, path) in summaries {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(v["hexamap_version"], env!("CARGO_PKG_VERSION"), "{path:?}");
+        assert_eq!(v["robot"], "paper", "{path:?}");
+        assert_eq!(v["working_mode"], "elbow-out", "{path:?}");
+        assert!(v["study"].is_string(), "{path:?}");
+        if study != "paper-dynamics" {
+            assert_eq!(v["study"], study, "{path:?}");
+        }
+    }
+}
+
 fn start_long_run(study: &Path, out: &Path, resume: bool) -> std::process::Child {
     let mut command = std::process::Command::new(assert_cmd::cargo::cargo_bin("hexamap"));
     command.args([
@@ -528,6 +785,7 @@ folder = sys.argv[1]
 rows = list(csv.DictReader(open(folder + "/map.csv", newline="")))
 f = h5py.File(folder + "/map.h5", "r")
 bad = []
+empty_cells = {}
 for name in rows[0].keys():
     data = f[name][()]
     if len(data) != len(rows):
@@ -540,7 +798,13 @@ for name in rows[0].keys():
         if isinstance(value, bytes):
             ok = value.decode() == cell
         elif cell == "":
-            ok = math.isnan(value) if data.dtype.kind == "f" else value == 0
+            # Does not exist: NaN, or the flag's sentinel named by its _FillValue.
+            if data.dtype.kind == "f":
+                ok = math.isnan(value)
+            else:
+                missing = f[name].attrs["_FillValue"]
+                ok = missing.dtype == data.dtype and value == missing == 255
+            empty_cells[name] = empty_cells.get(name, 0) + 1
         else:
             ok = float(value) == float(cell)
         if not ok:
@@ -548,6 +812,8 @@ for name in rows[0].keys():
             break
 print(json.dumps({
     "bad": bad[:5],
+    "empty_cells": empty_cells,
+    "unreachable": sum(r["reachable"] == "0" for r in rows),
     "datasets": len(f.keys()),
     "study": f.attrs["study_toml"] if isinstance(f.attrs["study_toml"], str) else f.attrs["study_toml"].decode(),
     "grid_shape": [int(v) for v in f.attrs["grid_shape"]],
@@ -573,6 +839,13 @@ fn hdf5_maps_hold_the_csv_values_and_the_study_read_by_h5py_and_h5dump() {
     study_command("map", &study, &out).assert().success();
     let v = python_json(CSV_EQUALS_HDF5, &[&out]);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    // Every cell of every unreachable row was compared: the flags that do not exist
+    // are empty in CSV and 255 in HDF5.
+    let unreachable = v["unreachable"].as_u64().unwrap();
+    assert!(unreachable > 100, "{unreachable}");
+    for flag in ["in_band", "in_band_t", "in_band_r", "cond"] {
+        assert_eq!(v["empty_cells"][flag], unreachable, "{flag}");
+    }
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::output::columns().len()
@@ -801,6 +1074,13 @@ fn reduced_maps_write_hdf5_equal_to_their_csv() {
     );
     let v = python_json(CSV_EQUALS_HDF5, &[&out]);
     assert_eq!(v["bad"], serde_json::json!([]), "{v}");
+    // Every cell of every unreachable row was compared: the flags that do not exist
+    // are empty in CSV and 255 in HDF5.
+    let unreachable = v["unreachable"].as_u64().unwrap();
+    assert!(unreachable > 100, "{unreachable}");
+    for flag in ["in_band", "in_band_t", "in_band_r", "cond"] {
+        assert_eq!(v["empty_cells"][flag], unreachable, "{flag}");
+    }
     assert_eq!(
         v["datasets"].as_u64().unwrap() as usize,
         hexamap::output::reduced_map_columns().len()

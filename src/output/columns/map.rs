@@ -2,7 +2,7 @@
 //! docs/model.md#map-columns, the dynamic ones) and a reduced row (the position and the
 //! reductions over the orientation set).
 
-use super::{Json, Kind, Role, Spec, Table, named, numbered, pose_columns};
+use super::{Json, Kind, Role, Spec, Table, named, numbered};
 use crate::kinematics::Pose;
 use crate::metrics::dynamic::DynamicMetrics;
 use crate::metrics::reduced::Reduced;
@@ -29,6 +29,9 @@ fn per_dof(
         })
         .collect()
 }
+
+/// The `singularity` of an unreachable pose (docs/model.md#missing-values).
+pub const UNREACHABLE_SINGULARITY: &str = "unreachable";
 
 /// Bytes of the map's text cells in HDF5 (`status`, `singularity`).
 pub const MAP_TEXT_WIDTH: usize = 24;
@@ -246,9 +249,7 @@ fn directions(m: &Metrics) -> [f64; 9] {
 /// metric of docs/model.md#map-columns (the last one `singularity`), then the dynamic metrics.
 fn build_pose_table() -> Table<Chunk> {
     let mut t: Table<Chunk> = Table::default();
-    t.numbers(Kind::Float, Role::Key, pose_columns(6), |c, i, out| {
-        out.copy_from_slice(&c.poses[i].to_mm_deg())
-    });
+    t.poses(Role::Key, 6, |c, i| c.poses[i]);
     t.json(6, Json::In("pose_mm_deg"));
     t.numbers(
         Kind::Flag,
@@ -285,7 +286,9 @@ fn build_pose_table() -> Table<Chunk> {
         Role::Metric,
         |c, i| match &c.results[i] {
             Ok(m) => Cow::Borrowed(m.singularity.name()),
-            Err(_) => Cow::Borrowed(""),
+            // Text in every row, so that no block of rows is all empty (pandas reads
+            // such a block as floats and warns of mixed types).
+            Err(_) => Cow::Borrowed(UNREACHABLE_SINGULARITY),
         },
     );
     t.mixed(
@@ -320,9 +323,7 @@ fn reduced(
 /// units of what it reduces (counts and fractions `"1"`).
 fn build_reduced_table() -> Table<Chunk> {
     let mut t: Table<Chunk> = Table::default();
-    t.numbers(Kind::Float, Role::Key, pose_columns(3), |c, i, out| {
-        out.copy_from_slice(&c.poses[i].to_mm_deg()[..3])
-    });
+    t.poses(Role::Key, 3, |c, i| c.poses[i]);
     let m = Role::Metric;
     reduced(&mut t, m, named(&["orientations"], "1"), |r, o| {
         o[0] = r.orientations as f64
