@@ -5,7 +5,7 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use hexamap::input::values;
-use hexamap::kinematics::{ForwardOptions, Pose};
+use hexamap::kinematics::{ForwardOptions, Pose, Start};
 use hexamap::metrics::{Band, MetricSettings, Thresholds};
 use hexamap::output::format::Format;
 use hexamap::robot::mass::MassModel;
@@ -424,8 +424,12 @@ pub struct FkArgs {
     /// The six actuator angles θ1..θ6 (degrees).
     #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
     pub theta: [f64; 6],
-    /// Starting pose x,y,z,roll,pitch,yaw (mm, degrees); default: the robot's home pose
-    /// (on the z axis, mid-way through the reachable heights).
+    /// Starting pose x,y,z,roll,pitch,yaw (mm, degrees), for plain Newton from it.
+    /// Default: the robot's home pose (on the z axis, zero orientation, at the
+    /// best-conditioned height of the longest reachable stretch of the axis), from which
+    /// the solution is followed along the actuator angles so that it stays in the home
+    /// pose's assembly mode. Either way a warning says when the answer lies across a type
+    /// II singularity (det_jx = 0) from the starting pose.
     #[arg(long, value_parser = parse_six, allow_hyphen_values = true)]
     pub guess: Option<[f64; 6]>,
     /// Largest rod-length error accepted (mm).
@@ -642,13 +646,18 @@ impl PlotDynamicsArgs {
 }
 
 impl FkArgs {
-    /// The starting pose: `--guess`, else the robot's home pose in `mode`.
-    pub fn guess(&self, robot: &Robot, mode: WorkingMode) -> anyhow::Result<Pose> {
-        match self.guess {
-            Some(values) => Ok(Pose::from_mm_deg(values)),
+    /// The starting pose and its actuator angles in `mode`: `--guess` (angles only when
+    /// it is reachable, else zeros; plain Newton does not use them), else the robot's home pose.
+    pub fn start(&self, robot: &Robot, mode: WorkingMode) -> anyhow::Result<Start> {
+        let pose = match self.guess {
+            Some(values) => Pose::from_mm_deg(values),
             None => hexamap::output::report::home_pose(robot, mode)
-                .context("finding a starting pose; give one with --guess"),
-        }
+                .context("finding a starting pose; give one with --guess")?,
+        };
+        let theta = hexamap::kinematics::solve_chains(robot, &pose, mode)
+            .map(|ik| ik.theta)
+            .unwrap_or_default();
+        Ok(Start { pose, theta })
     }
 
     pub fn options(&self) -> ForwardOptions {

@@ -148,17 +148,31 @@ fn pose(args: PoseArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Exit code 1 when Newton's iteration does not converge.
+/// Exit code 1 when Newton's iteration does not converge. Without --guess it starts from
+/// the home pose and follows its assembly mode; a warning says when the answer lies
+/// across a type II singularity from the guess.
 fn fk(args: FkArgs) -> Result<ExitCode> {
+    use hexamap::kinematics::{TypeIiSide, forward_kinematics_from};
     let (robot, mode) = load_robot(&args.robot)?;
-    let guess = args.guess(&robot, mode)?;
+    let start = args.start(&robot, mode)?;
     let theta = args.theta.map(hexamap::units::deg);
-    let result = forward_kinematics(&robot, &theta, &guess, &args.options());
+    let result = if args.guess.is_some() {
+        forward_kinematics(&robot, &theta, &start.pose, &args.options())
+    } else {
+        forward_kinematics_from(&robot, &theta, &[start], &args.options())
+    };
+    let side = result
+        .as_ref()
+        .ok()
+        .map(|s| TypeIiSide::of(&robot, mode, &start.pose, &theta, s));
     print_report(
         args.json,
-        || report::fk_json(&result),
+        || report::fk_json(&result, side.as_ref()),
         || report::fk_text(&result),
     )?;
+    if let Some(message) = side.as_ref().and_then(TypeIiSide::message) {
+        note!("{message}");
+    }
     Ok(success_if(result.is_ok()))
 }
 

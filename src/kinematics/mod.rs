@@ -6,7 +6,10 @@ pub mod jacobian;
 pub mod limits;
 pub mod pose;
 
-pub use forward::{ForwardError, ForwardOptions, ForwardSolution, forward_kinematics};
+pub use forward::{
+    ForwardError, ForwardOptions, ForwardSolution, Start, TypeIiSide, forward_kinematics,
+    forward_kinematics_from,
+};
 pub use inverse::{IkSolution, Unreachable, solve_chains};
 pub use pose::Pose;
 

@@ -223,10 +223,11 @@ impl PoseReport<'_> {
 pub fn fk_text(result: &Result<ForwardSolution, ForwardError>) -> String {
     match result {
         Ok(s) => format!(
-            "pose  {}\nresidual {:.3e} mm (largest rod-length error), {} iterations\n",
+            "pose  {}\nresidual {:.3e} mm (largest rod-length error), {} iterations, det_jx {:+.3e} m^9\n",
             pose_line(&s.pose),
             to_mm(s.residual),
-            s.iterations
+            s.iterations,
+            s.det_jx
         ),
         Err(e) => {
             let last = match e {
@@ -239,14 +240,23 @@ pub fn fk_text(result: &Result<ForwardSolution, ForwardError>) -> String {
     }
 }
 
-/// Forward kinematics as JSON: `pose_mm_deg`, `residual_mm`, `iterations`, or `error`.
-pub fn fk_json(result: &Result<ForwardSolution, ForwardError>) -> Value {
+/// Forward kinematics as JSON: `pose_mm_deg`, `residual_mm`, `iterations`, `det_jx`,
+/// and, seen from the guess, `guess_det_jx`, `across_type_ii` (the signs differ) and
+/// `path_crosses_type_ii_at` (fraction of the straight path, or null); or `error`.
+pub fn fk_json(
+    result: &Result<ForwardSolution, ForwardError>,
+    side: Option<&crate::kinematics::TypeIiSide>,
+) -> Value {
     match result {
         Ok(s) => json!({
             "converged": true,
             "pose_mm_deg": s.pose.to_mm_deg(),
             "residual_mm": to_mm(s.residual),
             "iterations": s.iterations,
+            "det_jx": s.det_jx,
+            "guess_det_jx": side.map(|d| d.guess_det_jx),
+            "across_type_ii": side.map(|d| d.across()),
+            "path_crosses_type_ii_at": side.and_then(|d| d.crossing),
         }),
         Err(e) => json!({ "converged": false, "error": e.to_string() }),
     }

@@ -309,3 +309,54 @@ fn robot_new_prints_a_commented_file_that_loads_as_the_paper_robot() {
     let help = stdout(&["robot", "--help"]);
     assert!(help.contains("docs/model.md"), "{help}");
 }
+
+/// The actuator angles of `pose` (mm, degrees) as `fk --theta` takes them.
+fn theta_of(pose: &str) -> String {
+    let v = json_of(&["pose", "--pose", pose, "--json"]);
+    let theta: Vec<String> = numbers(&v["theta_deg"])
+        .iter()
+        .map(|t| t.to_string())
+        .collect();
+    theta.join(",")
+}
+
+#[test]
+fn fk_from_home_warns_exactly_when_the_answer_is_across_det_jx_zero() {
+    // (100, 0, −350 mm) lies on the home pose's side of det_jx = 0, (250, 0, −350 mm) and a
+    // 20° roll at −300 mm on the other (docs/model.md#forward-kinematics).
+    for (pose, across) in [
+        ("100,0,-350,0,0,0", false),
+        ("250,0,-350,0,0,0", true),
+        ("0,0,-300,20,0,0", true),
+    ] {
+        let theta = theta_of(pose);
+        let out = hexamap().args(["fk", "--theta", &theta]).assert().success();
+        let stderr = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+        assert_eq!(
+            stderr.contains("warning: the answer lies across a type II singularity"),
+            across,
+            "{pose}: {stderr}"
+        );
+        let fk = json_of(&["fk", "--theta", &theta, "--json"]);
+        assert_eq!(fk["across_type_ii"], across, "{fk}");
+        let (det, guess) = (
+            fk["det_jx"].as_f64().unwrap(),
+            fk["guess_det_jx"].as_f64().unwrap(),
+        );
+        assert_eq!(det.signum() != guess.signum(), across);
+        if !across {
+            let want = numbers(&serde_json::json!(
+                pose.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            ));
+            for (g, w) in numbers(&fk["pose_mm_deg"]).iter().zip(want) {
+                assert!((g - w).abs() < 1e-6, "{fk}");
+            }
+        }
+    }
+    let help = hexamap().args(["fk", "--help"]).assert().success();
+    let help = String::from_utf8_lossy(&help.get_output().stdout).to_string();
+    assert!(help.contains("best-conditioned height"), "{help}");
+    assert!(!help.contains("mid-way"), "{help}");
+}

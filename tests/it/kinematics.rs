@@ -383,3 +383,91 @@ fn cone_limits_measure_the_angle_to_the_mounting_axis() {
     assert!(inverse_kinematics(&robot, &home, WorkingMode::ElbowOut).is_ok());
     let _ = random_pose;
 }
+
+/// A wider `paper`: the base joints on a 400 mm circle, the platform's on 150 mm.
+fn wider() -> Robot {
+    let mut geometry = hexamap::robot::presets::paper_geometry();
+    geometry.rb = 0.4;
+    geometry.rp = 0.15;
+    let mut robot = paper();
+    robot.name = "wider".into();
+    robot.chains = geometry.chains();
+    robot
+}
+
+#[test]
+fn fk_from_home_returns_the_pose_of_the_home_assembly_mode_and_warns_exactly_when_across() {
+    use hexamap::kinematics::{Start, TypeIiSide, forward_kinematics_from};
+    // The paper robot in the box of `reachable_poses` (about a quarter of it across
+    // det_jx = 0 from home), the wider one in a box about its home pose.
+    for (robot, seed, about_home) in [(paper(), 8, false), (wider(), 13, true)] {
+        let mode = robot.mode;
+        let home = hexamap::metrics::home::home_pose(&robot, mode).unwrap();
+        let start = Start {
+            pose: home,
+            theta: solve_chains(&robot, &home, mode).unwrap().theta,
+        };
+        let det_at = |pose: &Pose| {
+            let ik = solve_chains(&robot, pose, mode).unwrap();
+            jacobians(&robot, &ik).jx.determinant()
+        };
+        let home_side = det_at(&home).signum();
+        let mut rng = Rng::new(seed);
+        let z = 1e3 * home.position.z;
+        let mut poses = if about_home {
+            Vec::new()
+        } else {
+            reachable_poses(&robot, mode, 200, seed)
+        };
+        while poses.len() < 200 {
+            let pose = random_pose(&mut rng, 150.0, (z - 125.0, z + 125.0), 20.0);
+            if solve_chains(&robot, &pose, mode).is_ok() {
+                poses.push(pose);
+            }
+        }
+        let (mut same_side, mut returned, mut warned, mut failed) = (0, 0, 0, 0);
+        let mut plain_across = 0;
+        for pose in &poses {
+            let theta = solve_chains(&robot, pose, mode).unwrap().theta;
+            let options = ForwardOptions::default();
+            let plain = forward_kinematics(&robot, &theta, &home, &options);
+            plain_across += plain.is_ok_and(|p| p.det_jx.signum() != home_side) as usize;
+            let Ok(fk) = forward_kinematics_from(&robot, &theta, &[start], &options) else {
+                failed += 1;
+                continue;
+            };
+            // Every answer closes the rods at θ.
+            let back = solve_chains(&robot, &fk.pose, mode).map(|ik| ik.theta);
+            let side = TypeIiSide::of(&robot, mode, &home, &theta, &fk);
+            assert_eq!(side.guess_det_jx.signum(), home_side);
+            let message = side.message().unwrap_or_default();
+            let warning = message.starts_with("warning:");
+            assert_eq!(warning, fk.det_jx.signum() != home_side, "{message}");
+            assert_eq!(warning, message.contains("across a type II singularity"));
+            warned += warning as usize;
+            if det_at(pose).signum() == home_side {
+                same_side += 1;
+                let off = (fk.pose.position - pose.position).norm();
+                if off < 1e-9 {
+                    returned += 1;
+                    let back = back.unwrap();
+                    assert!(back.iter().zip(&theta).all(|(a, b)| (a - b).abs() < 1e-9));
+                    assert!(message.is_empty(), "{message}");
+                }
+            }
+        }
+        eprintln!(
+            "{}: {same_side} of 200 poses on the home side of det_jx = 0, {returned} of them came back; \
+             {warned} answers across, each warned; {failed} did not converge; \
+             plain Newton from home went across for {plain_across}",
+            robot.name
+        );
+        assert!(same_side >= 100, "{same_side}");
+        assert!(
+            returned * 100 >= same_side * 97,
+            "{returned} of {same_side}"
+        );
+        assert!(failed * 20 <= poses.len(), "{failed} failed");
+        assert!(warned <= plain_across, "{warned} > {plain_across}");
+    }
+}
