@@ -194,7 +194,10 @@ fn map(args: MapArgs) -> Result<ExitCode> {
         note!("{}", text::banner(&study, &job, args.shard));
         note!("{}", text::estimate(&job, &estimate));
     }
-    if let Some(warning) = job.spreadsheet_warning() {
+    for warning in [job.shard_warning(), job.spreadsheet_warning()]
+        .into_iter()
+        .flatten()
+    {
         note!("warning: {warning}");
     }
     let per_row = study

@@ -28,7 +28,10 @@ pub struct IkSolution {
 /// Why a pose cannot be taken. Chains are numbered 1..6.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Unreachable {
-    /// |K| > ρ: the rod cannot reach the arm's circle (`excess` = |K| − ρ, m).
+    /// |K| > ρ: the sphere of radius h about Pi (where the rod's far end can be) does not
+    /// meet the circle of the arm tip; `excess` is the distance between the two (m): the
+    /// nearest point of the circle is that much outside the sphere, or its farthest point
+    /// that much inside it.
     NoSolution { chain: usize, excess: f64 },
     /// θ outside the chain's allowed range (rad).
     ActuatorLimit {
@@ -78,7 +81,7 @@ impl fmt::Display for Unreachable {
         match *self {
             Unreachable::NoSolution { chain, excess } => write!(
                 f,
-                "chain {chain} cannot reach: the rod misses the arm's circle by {:.6} mm",
+                "chain {chain} cannot reach: the rod's sphere about Pi misses the arm's circle by {:.6} mm",
                 to_mm(excess)
             ),
             Unreachable::ActuatorLimit {
@@ -194,14 +197,16 @@ pub fn solve_chains_rotated(
     let gap: [f64; CHAINS] = std::array::from_fn(|j| rho2[j] - k[j] * k[j]);
     for j in 0..CHAINS {
         if gap[j].is_nan() || gap[j] < 0.0 {
-            let rho = rho2[j].sqrt();
+            let chain = &robot.chains[j];
+            let excess = sphere_circle_distance(
+                rho2[j].sqrt(),
+                (solution.pi[j] - chain.ps).dot(&chain.e),
+                chain.l,
+                chain.h,
+            );
             return Err(Unreachable::NoSolution {
                 chain: j + 1,
-                excess: if rho.is_nan() {
-                    f64::INFINITY
-                } else {
-                    k[j].abs() - rho
-                },
+                excess,
             });
         }
     }
@@ -223,6 +228,19 @@ pub fn solve_chains_rotated(
         solution.h[j] = solution.pi[j] - pa;
     }
     Ok(())
+}
+
+/// The distance between the sphere of radius `h` about Pi and the arm tip's circle of
+/// radius `l` about Ps, with Pi at `radial` from the circle's axis and `axial` along it:
+/// Pi is sqrt((radial ∓ l)² + axial²) from the circle's nearest and farthest points.
+/// Infinite when the pose is not finite.
+fn sphere_circle_distance(radial: f64, axial: f64, l: f64, h: f64) -> f64 {
+    if !(radial.is_finite() && axial.is_finite()) {
+        return f64::INFINITY;
+    }
+    let nearest = (radial - l).hypot(axial);
+    let farthest = (radial + l).hypot(axial);
+    f64::max(nearest - h, h - farthest).max(0.0)
 }
 
 #[cfg(test)]
@@ -253,12 +271,7 @@ mod tests {
             let rho2 = a_coef * a_coef + b_coef * b_coef;
             let gap = rho2 - k * k;
             if gap.is_nan() || gap < 0.0 {
-                let rho = rho2.sqrt();
-                let excess = if rho.is_nan() {
-                    f64::INFINITY
-                } else {
-                    k.abs() - rho
-                };
+                let excess = sphere_circle_distance(rho2.sqrt(), d.dot(&chain.e), chain.l, chain.h);
                 return Err(Unreachable::NoSolution {
                     chain: j + 1,
                     excess,

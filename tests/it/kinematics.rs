@@ -471,3 +471,52 @@ fn fk_from_home_returns_the_pose_of_the_home_assembly_mode_and_warns_exactly_whe
         assert!(warned <= plain_across, "{warned} > {plain_across}");
     }
 }
+
+#[test]
+fn an_unreachable_chain_reports_the_gap_between_the_rods_sphere_and_the_arms_circle() {
+    // Independently: the arm tip's circle sampled finely, the gap is the smallest
+    // | |Pa(θ) − Pi| − h | over it (zero would mean the rod reaches).
+    let robot = paper();
+    let mut rng = Rng::new(31);
+    let (mut short, mut long) = (0, 0);
+    for _ in 0..4000 {
+        let pose = random_pose(&mut rng, 900.0, (-1400.0, 600.0), 60.0);
+        let Err(Unreachable::NoSolution { chain, excess }) =
+            solve_chains(&robot, &pose, WorkingMode::ElbowOut)
+        else {
+            continue;
+        };
+        let c = &robot.chains[chain - 1];
+        let pi = pose.position + rotation_from_rpy(pose.rpy) * c.bp;
+        let samples = 20_000;
+        let (mut nearest, mut farthest) = (f64::INFINITY, 0.0f64);
+        for k in 0..samples {
+            let theta = 2.0 * PI * k as f64 / samples as f64;
+            let d = (c.ps + c.arm_direction(theta) * c.l - pi).norm();
+            nearest = nearest.min(d);
+            farthest = farthest.max(d);
+        }
+        let gap = if nearest > c.h {
+            short += 1;
+            nearest - c.h
+        } else {
+            long += 1;
+            c.h - farthest
+        };
+        // The sampled circle's points lie within l·(π/samples)²/2 of its true extremes.
+        assert!(
+            (gap - excess).abs() < 1e-6,
+            "chain {chain}: reported {excess} m, sampled {gap} m"
+        );
+        let text = Unreachable::NoSolution { chain, excess }.to_string();
+        assert!(
+            text.contains(&format!(
+                "misses the arm's circle by {:.6} mm",
+                excess * 1e3
+            )),
+            "{text}"
+        );
+    }
+    eprintln!("{short} rods too short, {long} too long");
+    assert!(short > 50 && long > 5, "{short} short, {long} long");
+}

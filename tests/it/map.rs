@@ -770,7 +770,7 @@ fn shards_merge_into_exactly_the_unsharded_map() {
     assert_eq!(merge.status.code(), Some(2));
     let message = String::from_utf8_lossy(&merge.stderr);
     assert!(
-        message.contains("shard 2 of 3") && message.contains("--shard 2/3"),
+        message.contains("shard 2 of 3 is missing") && message.contains("--shard 2/3"),
         "{message}"
     );
     // A bad --shard is a clear error.
@@ -985,7 +985,7 @@ fn a_study_with_nothing_reachable_names_the_chain_and_limit_that_fail_most() {
     for part in [
         "fails most often: `no_ik_chain",
         "of 201 poses sampled",
-        "cannot reach: the rod misses the arm's circle by",
+        "cannot reach: the rod's sphere about Pi misses the arm's circle by",
     ] {
         assert!(warning.contains(part), "`{part}` in {warning}");
     }
@@ -1533,6 +1533,82 @@ fn a_one_point_axis_gives_the_map_no_extent() {
     assert_eq!(
         summary["grid_axis_values"]["z_mm"],
         serde_json::json!([-450.0])
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Merge's messages: every missing shard named at once, the `--formats` of csv-only
+/// shards, a folder that does not exist; and `map` warns when shards outnumber chunks.
+#[test]
+fn merge_names_every_missing_shard_and_the_formats_the_shards_had() {
+    let dir = temp_dir("merge-messages");
+    let study = write_file(
+        &dir,
+        "small.toml",
+        with_formats(&study_text("small-grid"), r#"["csv", "hdf5"]"#),
+    );
+    let out = dir.join("out");
+    let stderr = |o: &std::process::Output| String::from_utf8_lossy(&o.stderr).to_string();
+    let merge = |extra: &[&str]| {
+        let mut cmd = study_command("merge", &study, &out);
+        cmd.args(extra).arg("--no-plots").output().unwrap()
+    };
+    // 13 125 poses are 4 chunks of 4096: 6 shards leave 2 empty.
+    for index in [1, 3] {
+        let run = run_map(
+            &study,
+            &out,
+            &["--shard", &format!("{index}/6"), "--formats", "csv"],
+        );
+        assert!(run.status.success(), "{}", stderr(&run));
+        assert!(
+            stderr(&run).contains(
+                "warning: 6 shards for 4 chunks of 4096 rows: 2 of the shards hold no rows"
+            ) && stderr(&run).contains("--shard i/4 is the most"),
+            "{}",
+            stderr(&run)
+        );
+    }
+    let missing = merge(&[]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(
+        stderr(&missing).contains("shards 2, 4-6 of 6 are missing or unfinished"),
+        "{}",
+        stderr(&missing)
+    );
+    for index in [2, 4, 5, 6] {
+        let run = run_map(
+            &study,
+            &out,
+            &["--shard", &format!("{index}/6"), "--formats", "csv"],
+        );
+        assert!(run.status.success(), "{}", stderr(&run));
+    }
+    // The shards wrote CSV only, the study asks for CSV and HDF5.
+    let formats = merge(&[]);
+    assert_eq!(formats.status.code(), Some(2));
+    let message = stderr(&formats);
+    assert!(
+        message.contains("the shards were written with `--formats csv`")
+            && message.contains("hexamap merge <study> --formats csv")
+            && !message.contains("--force"),
+        "{message}"
+    );
+    let merged = merge(&["--formats", "csv"]);
+    assert!(merged.status.success(), "{}", stderr(&merged));
+    assert!(out.join("map.csv").is_file() && !out.join("map.h5").exists());
+    // A folder that does not exist is said so, not "cannot write".
+    let nowhere = hexamap()
+        .args(["merge", study.to_str().unwrap(), "--output"])
+        .arg(dir.join("nowhere"))
+        .output()
+        .unwrap();
+    assert_eq!(nowhere.status.code(), Some(2));
+    assert!(
+        stderr(&nowhere).contains("the folder does not exist")
+            && !stderr(&nowhere).contains("cannot write"),
+        "{}",
+        stderr(&nowhere)
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -58,6 +58,9 @@ impl<'a> MapJob<'a> {
             hdf5: formats.contains(&Format::Hdf5).then_some(Hdf5Options {
                 deflate_level: study.deflate_level,
             }),
+            hdf5_of_study: Hdf5Options {
+                deflate_level: study.deflate_level,
+            },
             study_text: study.text.clone(),
             inputs_digest: match &study.sampler {
                 crate::sampling::Sampler::List(_) => poses_digest(&study.sampler),
@@ -101,6 +104,9 @@ pub struct MapJob<'a> {
     pub csv_part_rows: Option<u64>,
     /// HDF5 output (`map.h5`) with these options, or none.
     pub hdf5: Option<Hdf5Options>,
+    /// How the study stores HDF5, whether or not this run writes it (to recognise the
+    /// shards of a run with other `--formats`).
+    pub(super) hdf5_of_study: Hdf5Options,
     /// The study file's text, kept beside the outputs for reproducibility.
     pub study_text: String,
     /// A digest of what the run reads besides the study text: a list sampler's poses, so
@@ -240,6 +246,11 @@ impl MapJob<'_> {
 
     /// What the run reads, digested part by part (to say which part changed).
     fn digests(&self) -> Digests {
+        self.digests_with(self.csv, self.hdf5)
+    }
+
+    /// [`MapJob::digests`] of this job had it written other formats (`csv`, `hdf5`).
+    pub(super) fn digests_with(&self, csv: bool, hdf5: Option<Hdf5Options>) -> Digests {
         Digests {
             study: digest(&[&self.study_text]),
             pose_list: self.inputs_digest.clone(),
@@ -250,7 +261,7 @@ impl MapJob<'_> {
             settings: digest(&[
                 &format!("{:?}", self.settings),
                 &self.layout.digest_text(),
-                &format!("{:?} {:?} {:?}", self.csv, self.csv_part_rows, self.hdf5),
+                &format!("{:?} {:?} {:?}", csv, self.csv_part_rows, hdf5),
                 &self.chunk_size.to_string(),
             ]),
         }
@@ -264,6 +275,23 @@ impl MapJob<'_> {
             chunk_size: self.chunk_size,
             chunks: self.chunk_range(),
         }
+    }
+
+    /// A warning, before the run, when the study is split into more shards than it has
+    /// chunks: some shards are then empty.
+    pub fn shard_warning(&self) -> Option<String> {
+        let shard = self.shard?;
+        let chunks = self.source.len().div_ceil(self.chunk_size as u64);
+        (shard.count > chunks).then(|| {
+            let empty = shard.count - chunks.max(1).min(shard.count);
+            format!(
+                "{} shards for {chunks} chunks of {} rows: {empty} of the shards hold no rows{}; --shard i/{} is the most shards that helps",
+                shard.count,
+                self.chunk_size,
+                if self.chunk_range().is_empty() { " (this one among them)" } else { "" },
+                chunks.max(1)
+            )
+        })
     }
 
     /// A warning, before the run, for a CSV longer than a spreadsheet shows.
@@ -352,6 +380,7 @@ impl MapJob<'_> {
             csv: self.csv,
             csv_part_rows: self.csv_part_rows,
             hdf5: self.hdf5,
+            hdf5_of_study: self.hdf5_of_study,
             study_text: self.study_text.clone(),
             inputs_digest: self.inputs_digest.clone(),
             threads: self.threads,

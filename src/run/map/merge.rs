@@ -108,28 +108,49 @@ impl MapJob<'_> {
         let count = shard_count(folder)?;
         let now = self.identity();
         let digest = now.digests.combined();
+        let chunks = self.source.len().div_ceil(self.chunk_size as u64);
+        let record_path = |index| {
+            let shard = Shard { index, count };
+            folder.join(shard.folder_name()).join(SHARD_RECORD)
+        };
+        let missing: Vec<u64> = (1..=count)
+            .filter(|&index| !record_path(index).is_file())
+            .collect();
+        if !missing.is_empty() {
+            let (noun, verb) = if missing.len() == 1 {
+                ("shard", "is")
+            } else {
+                ("shards", "are")
+            };
+            let first = missing[0];
+            return Err(fail(format!(
+                "{noun} {} of {count} {verb} missing or unfinished (no {SHARD_RECORD} in their shard-i-of-{count} folder): run or resume each with `hexamap map <study> --shard i/{count}`, e.g. --shard {first}/{count}",
+                index_ranges(&missing)
+            )));
+        }
         let mut records = Vec::new();
         for index in 1..=count {
             let shard = Shard { index, count };
-            let path = folder.join(shard.folder_name()).join(SHARD_RECORD);
-            let text = std::fs::read_to_string(&path).map_err(|_| {
-                fail(format!(
-                    "shard {index} of {count} is missing or unfinished (no {}): run or resume `hexamap map <study> --shard {index}/{count}`",
-                    path.display()
-                ))
-            })?;
+            let path = record_path(index);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| fail(format!("{} cannot be read ({e})", path.display())))?;
             let record: ShardRecord = serde_json::from_str(&text)
                 .map_err(|e| fail(format!("{} cannot be read ({e})", path.display())))?;
             if record.digest != digest
                 || record.pose_count != now.pose_count
                 || record.chunk_size != now.chunk_size
             {
+                if let Some(formats) = self.formats_of(&record) {
+                    return Err(fail(format!(
+                        "the shards were written with `--formats {formats}`, not this merge's formats: merge with `hexamap merge <study> --formats {formats}`"
+                    )));
+                }
                 return Err(fail(format!(
                     "shard {index} of {count} ({}) was run with another study, robot or settings than this merge's: if this is the wrong study file, merge with the one the shards ran; if that shard is stale, rerun it with `hexamap map <study> --shard {index}/{count} --force` (it overwrites that shard)",
                     folder.join(shard.folder_name()).display()
                 )));
             }
-            let expected = shard.chunks(self.source.len().div_ceil(self.chunk_size as u64));
+            let expected = shard.chunks(chunks);
             if record.chunks != expected {
                 return Err(fail(format!(
                     "shard {index} of {count} holds chunks {:?}, not {expected:?}",
@@ -140,6 +161,44 @@ impl MapJob<'_> {
         }
         Ok(records)
     }
+
+    /// The formats the shard of `record` was written with, when this job's other
+    /// formats are all that differ from it (`csv`, `hdf5` or `csv,hdf5`).
+    fn formats_of(&self, record: &ShardRecord) -> Option<&'static str> {
+        if record.pose_count != self.source.len() || record.chunk_size != self.chunk_size {
+            return None;
+        }
+        let hdf5 = Some(self.hdf5_of_study);
+        [
+            ("csv", true, None),
+            ("hdf5", false, hdf5),
+            ("csv,hdf5", true, hdf5),
+        ]
+        .into_iter()
+        .find(|(_, csv, hdf5)| self.digests_with(*csv, *hdf5).combined() == record.digest)
+        .map(|(name, _, _)| name)
+    }
+}
+
+/// Shard numbers written compactly: `2, 5-7`.
+fn index_ranges(indices: &[u64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut k = 0;
+    while k < indices.len() {
+        let start = indices[k];
+        let mut end = start;
+        while k + 1 < indices.len() && indices[k + 1] == end + 1 {
+            k += 1;
+            end = indices[k];
+        }
+        parts.push(if end == start {
+            start.to_string()
+        } else {
+            format!("{start}-{end}")
+        });
+        k += 1;
+    }
+    parts.join(", ")
 }
 
 /// The number of shards of the one split whose `shard-i-of-N` folders are in `folder`.
@@ -203,4 +262,14 @@ fn append_csv_body(path: &Path, csv: &mut CsvMap) -> std::io::Result<()> {
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn shard_numbers_are_written_as_ranges() {
+        assert_eq!(super::index_ranges(&[2]), "2");
+        assert_eq!(super::index_ranges(&[2, 5, 6, 7]), "2, 5-7");
+        assert_eq!(super::index_ranges(&[1, 2, 4, 6, 7]), "1-2, 4, 6-7");
+    }
 }
