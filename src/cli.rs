@@ -15,12 +15,25 @@ use hexamap::robot::{Robot, WorkingMode};
 #[command(
     name = "hexamap",
     version,
-    about = "Workspace maps of Hexa-type parallel robots (6-R(U)S, rotary Stewart)"
+    about = "Workspace maps of Hexa-type parallel robots (6-R(U)S, rotary Stewart)",
+    after_help = EXIT_CODES
 )]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
 }
+
+/// The exit codes of every command (README "Exit codes"; tested).
+pub const EXIT_CODES: &str = "Exit codes:
+  0  done (also `pose` of an unreachable pose: the report says why)
+  1  done, but without the answer asked for: `fk` did not converge, `design` found no
+     design that meets its constraints, `dynamics` has states or samples without
+     dynamics (they are in its files with their times)
+  2  an error: bad input (the message names the file, the key and the fix), a refused
+     run (an existing output, a folder in use, no room on the disk or in memory), a
+     failed write; nothing is passed off as complete
+  3  stopped by Ctrl-C or SIGTERM: `map` and `design` continue with --resume; `atlas`
+     keeps nothing and is run again";
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -30,7 +43,8 @@ pub enum Command {
     /// Forward kinematics: the pose from six actuator angles (Newton iteration).
     Fk(FkArgs),
     /// Run a study: evaluate every pose of its sampler in parallel and write the map
-    /// (CSV) and summary.json into its output folder.
+    /// (map.csv and/or map.h5, as the study's `formats` or --formats say), summary.json,
+    /// study.toml and the pictures into its output folder.
     Map(MapArgs),
     /// Join the shards of a study run with `map --shard i/N` into the outputs one
     /// unsharded run writes (identical CSV, HDF5 datasets and summary).

@@ -360,3 +360,29 @@ fn fk_from_home_warns_exactly_when_the_answer_is_across_det_jx_zero() {
     assert!(help.contains("best-conditioned height"), "{help}");
     assert!(!help.contains("mid-way"), "{help}");
 }
+
+#[test]
+fn the_exit_codes_are_listed_in_the_help_and_given_as_listed() {
+    let help = hexamap().arg("--help").output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    for code in [
+        "Exit codes:",
+        "  0  done",
+        "  1  done, but",
+        "  2  an error",
+        "  3  stopped",
+    ] {
+        assert!(help.contains(code), "`{code}` in {help}");
+    }
+    let code = |args: &[&str]| hexamap().args(args).output().unwrap().status.code();
+    // 0: an unreachable pose is a report, not a failure.
+    assert_eq!(
+        code(&["pose", "--robot", "paper", "--pose", "0,0,0,0,0,0"]),
+        Some(0)
+    );
+    // 1: a state without dynamics.
+    assert_eq!(code(&["dynamics", "--pose", "0,0,-2000,0,0,0"]), Some(1));
+    // 2: bad input, of the command line or of a file.
+    assert_eq!(code(&["map", "no-such-study.toml"]), Some(2));
+    assert_eq!(code(&["map", "--no-such-option"]), Some(2));
+}
