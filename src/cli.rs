@@ -405,8 +405,8 @@ pub struct PoseArgs {
     /// Characteristic length L of the normalisation (mm); default: the arm length.
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub length: Option<f64>,
-    /// The band on the eigenvalues of J_nᵀJ_n, as low,high.
-    #[arg(long, value_parser = parse_band, default_value = "0.1111111111111111,9")]
+    /// The band on the eigenvalues of J_nᵀJ_n, as low,high (numbers or fractions).
+    #[arg(long, value_parser = parse_band, default_value = "1/9,9")]
     pub band: Band,
     /// Serial singularity when some |ti_j| is below this.
     #[arg(long, default_value_t = hexamap::metrics::Thresholds::default().ti)]
@@ -574,9 +574,27 @@ fn parse_seconds(text: &str) -> Result<f64, String> {
 }
 
 /// low,high: checked by the rule of a study's `metrics.band`.
+/// "low,high", each a number or a fraction such as `1/9`.
 fn parse_band(text: &str) -> Result<Band, String> {
-    match parse_numbers(text)?.as_slice() {
-        [low, high] => values::band(*low, *high).map_err(|e| format!("the band {e}, e.g. 0.111,9")),
+    let number = |item: &str| -> Result<f64, String> {
+        let item = item.trim();
+        let value = match item.split_once('/') {
+            Some((p, q)) => match (p.trim().parse::<f64>(), q.trim().parse::<f64>()) {
+                (Ok(p), Ok(q)) => Some(p / q),
+                _ => None,
+            },
+            None => item.parse::<f64>().ok(),
+        };
+        value
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("'{item}' is not a finite number or fraction"))
+    };
+    let values = text
+        .split(',')
+        .map(number)
+        .collect::<Result<Vec<f64>, String>>()?;
+    match values.as_slice() {
+        [low, high] => values::band(*low, *high).map_err(|e| format!("the band {e}, e.g. 1/9,9")),
         other => Err(format!(
             "expected low,high (2 numbers), got {}",
             other.len()

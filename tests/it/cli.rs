@@ -386,3 +386,45 @@ fn the_exit_codes_are_listed_in_the_help_and_given_as_listed() {
     assert_eq!(code(&["map", "no-such-study.toml"]), Some(2));
     assert_eq!(code(&["map", "--no-such-option"]), Some(2));
 }
+
+#[test]
+fn the_band_takes_fractions_and_its_default_reads_as_one() {
+    let help = hexamap().args(["pose", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout).into_owned();
+    assert!(help.contains("[default: 1/9,9]"), "{help}");
+    let json = |extra: &[&str]| {
+        let out = hexamap()
+            .args([
+                "pose",
+                "--robot",
+                "paper",
+                "--pose",
+                "0,0,-450,5,0,0",
+                "--json",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let default = json(&[]);
+    assert_eq!(json(&["--band", "1/9,9"]), default);
+    assert_eq!(json(&["--band", "0.1111111111111111,9"]), default);
+    assert_ne!(json(&["--band", "1/8,8"]), default);
+    let bad = hexamap()
+        .args([
+            "pose",
+            "--robot",
+            "paper",
+            "--pose",
+            "0,0,-450,0,0,0",
+            "--band",
+            "1/x,9",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("'1/x' is not a finite number or fraction")
+    );
+}
