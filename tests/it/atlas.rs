@@ -563,7 +563,9 @@ with h5py.File(sys.argv[2], "r") as h5:
             if d.dtype.kind == "f":
                 same = math.isnan(v) if cell == "" else float(cell) == float(v)
             elif d.dtype.kind in "iu":
-                same = int(v) == (0 if cell == "" else int(cell))
+                # A count that does not exist is the dataset's _FillValue.
+                fill = d.attrs.get("_FillValue")
+                same = (v == fill) if cell == "" else (int(v) == int(cell) and v != fill)
             else:
                 same = v.decode().rstrip("\x00") == cell
             if not same:

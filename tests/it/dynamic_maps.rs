@@ -416,7 +416,16 @@ fn map_files_hold_newton_euler_and_agree() {
         let cells: Vec<&str> = line.split(',').collect();
         assert_eq!(cells.len(), header.len(), "row {i}");
         if cells[6] == "0" {
-            assert!(cells[8..].iter().all(|c| c.is_empty()), "row {i}: {line}");
+            // Nothing exists at an unreachable pose but its label (docs/model.md#missing-values).
+            let singularity = header.iter().position(|h| *h == "singularity").unwrap();
+            assert_eq!(cells[singularity], "unreachable", "row {i}: {line}");
+            assert!(
+                cells[8..]
+                    .iter()
+                    .enumerate()
+                    .all(|(k, c)| k + 8 == singularity || c.is_empty()),
+                "row {i}: {line}"
+            );
             unreachable += 1;
             continue;
         }

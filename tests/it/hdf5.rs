@@ -383,3 +383,72 @@ fn every_column_has_units() {
     assert_eq!(units_of("fe_mid_dir_z"), "1");
     assert_eq!(units_of("no_such_column"), "");
 }
+
+/// scripts/hexamap_xarray.py's `open_map` on a grid map, against its CSV: every numeric
+/// column reshaped to the grid in order, the axes as coordinates, absent flags as NaN.
+const XARRAY_CHECK: &str = r#"
+import csv, json, math, sys
+sys.path.insert(0, sys.argv[1])
+from hexamap_xarray import open_map
+ds = open_map(sys.argv[2])
+rows = list(csv.DictReader(open(sys.argv[3], newline="")))
+out = {"dims": list(ds["cond"].dims), "sizes": [int(n) for n in ds["cond"].shape]}
+bad = []
+for name in ds.data_vars:
+    flat = ds[name].values.ravel()
+    for value, row in zip(flat, rows):
+        cell = row[name]
+        if isinstance(value, str):
+            same = value == cell
+        elif cell == "":
+            same = math.isnan(value)
+        else:
+            same = float(value) == float(cell)
+        if not same:
+            bad.append([name, cell, str(value)])
+            break
+out["bad"] = bad
+out["coords"] = {a: [float(v) for v in ds[a].values] for a in ds["cond"].dims}
+# Each pose column equals its axis's coordinate at every node: reshaped in grid order.
+out["aligned"] = [a for a in ds["cond"].dims if bool((ds[a + "_mm"] == ds[a]).all())]
+out["units"] = ds["x_mm"].attrs["units"]
+out["masked"] = int(sum(1 for v in ds["in_band"].values.ravel() if math.isnan(v)))
+out["unreachable"] = sum(1 for r in rows if r["reachable"] == "0")
+print(json.dumps(out))
+"#;
+
+#[test]
+fn the_xarray_reader_opens_a_grid_map_on_its_axes() {
+    let dir = temp_dir("xarray");
+    let study = crate::common::write_file(
+        &dir,
+        "grid.toml",
+        format!(
+            "{}\n[output]\nformats = [\"csv\", \"hdf5\"]\n",
+            crate::common::study_text("small-grid")
+        ),
+    );
+    let out = dir.join("out");
+    crate::common::study_command("map", &study, &out)
+        .arg("--no-plots")
+        .assert()
+        .success();
+    let scripts = crate::common::repo("scripts");
+    let seen = crate::common::python_json(
+        XARRAY_CHECK,
+        &[scripts, out.join("map.h5"), out.join("map.csv")],
+    );
+    assert_eq!(seen["dims"], serde_json::json!(["z", "y", "x"]), "{seen}");
+    assert_eq!(seen["sizes"], serde_json::json!([21, 25, 25]), "{seen}");
+    assert_eq!(seen["bad"], serde_json::json!([]), "{seen}");
+    let z: Vec<f64> = serde_json::from_value(seen["coords"]["z"].clone()).unwrap();
+    assert_eq!((z[0], z[20], z.len()), (-900.0, 100.0, 21));
+    assert_eq!(
+        seen["aligned"],
+        serde_json::json!(["z", "y", "x"]),
+        "{seen}"
+    );
+    assert_eq!(seen["units"], "mm");
+    assert!(seen["unreachable"].as_u64().unwrap() > 100, "{seen}");
+    assert_eq!(seen["masked"], seen["unreachable"], "{seen}");
+}
