@@ -247,6 +247,30 @@ fn resume_without_a_checkpoint_starts_afresh_unless_the_folder_holds_another_map
 /// SIGTERM once every chunk is written and the HDF5 segments are being joined into
 /// map.h5 (strace sends it when the join creates map.h5's temporary file): the run stops
 /// with exit code 3 and no map.h5, and `--resume` finishes the same map.
+/// `hexamap map study --output out --quiet --no-plots extra...`, sent SIGTERM by strace
+/// when it first opens `file` (an observed state, not a time).
+fn map_stopped_on_opening(
+    study: &Path,
+    out: &Path,
+    file: &Path,
+    extra: &[&str],
+) -> std::process::Output {
+    std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null", "-P"])
+        .arg(file)
+        .args(["-e", "trace=open,openat,creat"])
+        .args(["-e", "inject=open,openat,creat:signal=TERM:when=1"])
+        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
+        .arg("map")
+        .arg(study)
+        .arg("--output")
+        .arg(out)
+        .args(["--quiet", "--no-plots"])
+        .args(extra)
+        .output()
+        .expect("strace runs (scripts/setup.sh installs it)")
+}
+
 #[test]
 fn sigterm_during_the_hdf5_join_stops_the_run_and_resume_finishes_it() {
     let dir = temp_dir("join-stop");
@@ -263,19 +287,7 @@ fn sigterm_during_the_hdf5_join_stops_the_run_and_resume_finishes_it() {
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     let joined = out.join(".map.h5.partial");
-    let traced = std::process::Command::new("strace")
-        .args(["-f", "-qq", "-o", "/dev/null", "-P"])
-        .arg(&joined)
-        .args(["-e", "trace=open,openat,creat"])
-        .args(["-e", "inject=open,openat,creat:signal=TERM:when=1"])
-        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
-        .arg("map")
-        .arg(&study)
-        .arg("--output")
-        .arg(&out)
-        .args(["--quiet", "--no-plots", "--checkpoint-seconds", "0"])
-        .output()
-        .expect("strace runs (scripts/setup.sh installs it)");
+    let traced = map_stopped_on_opening(&study, &out, &joined, &["--checkpoint-seconds", "0"]);
     let stderr = String::from_utf8_lossy(&traced.stderr);
     assert_eq!(traced.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("stopped while joining map.h5"), "{stderr}");
@@ -297,19 +309,7 @@ fn sigterm_stops_a_dense_reduced_chunk_between_two_positions() {
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     let partial = out.join(".map.csv.partial");
-    let traced = std::process::Command::new("strace")
-        .args(["-f", "-qq", "-o", "/dev/null", "-P"])
-        .arg(&partial)
-        .args(["-e", "trace=open,openat,creat"])
-        .args(["-e", "inject=open,openat,creat:signal=TERM:when=1"])
-        .arg(assert_cmd::cargo::cargo_bin("hexamap"))
-        .arg("map")
-        .arg(&study)
-        .arg("--output")
-        .arg(&out)
-        .args(["--quiet", "--no-plots", "--threads", "1"])
-        .output()
-        .expect("strace runs (scripts/setup.sh installs it)");
+    let traced = map_stopped_on_opening(&study, &out, &partial, &["--threads", "1"]);
     let stderr = String::from_utf8_lossy(&traced.stderr);
     assert_eq!(traced.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("stopped after 0 of 64 rows"), "{stderr}");
