@@ -34,6 +34,10 @@ pub trait Lane:
     fn equal(self, other: Self) -> Self::Mask;
     /// `a || b`, lane by lane.
     fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// `a && b`, lane by lane.
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask;
+    /// `!a`, lane by lane.
+    fn not(a: Self::Mask) -> Self::Mask;
     /// `mask ? if_true : if_false`, lane by lane.
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self;
     /// True if the mask holds in any lane.
@@ -81,6 +85,14 @@ impl Lane for f64 {
     #[inline(always)]
     fn or(a: bool, b: bool) -> bool {
         a || b
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a && b
+    }
+    #[inline(always)]
+    fn not(a: bool) -> bool {
+        !a
     }
     #[inline(always)]
     fn select(mask: bool, if_true: Self, if_false: Self) -> Self {
@@ -148,6 +160,14 @@ impl Lane for f64x4 {
     #[inline(always)]
     fn or(a: f64x4, b: f64x4) -> f64x4 {
         a | b
+    }
+    #[inline(always)]
+    fn and(a: f64x4, b: f64x4) -> f64x4 {
+        a & b
+    }
+    #[inline(always)]
+    fn not(a: f64x4) -> f64x4 {
+        !a
     }
     #[inline(always)]
     fn select(mask: f64x4, if_true: Self, if_false: Self) -> Self {
@@ -236,6 +256,14 @@ impl<T: Lane> Lane for Twice<T> {
     #[inline(always)]
     fn or(a: Self::Mask, b: Self::Mask) -> Self::Mask {
         (T::or(a.0, b.0), T::or(a.1, b.1))
+    }
+    #[inline(always)]
+    fn and(a: Self::Mask, b: Self::Mask) -> Self::Mask {
+        (T::and(a.0, b.0), T::and(a.1, b.1))
+    }
+    #[inline(always)]
+    fn not(a: Self::Mask) -> Self::Mask {
+        (T::not(a.0), T::not(a.1))
     }
     #[inline(always)]
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self {

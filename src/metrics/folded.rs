@@ -14,9 +14,10 @@
 //!
 //! Lanes past a batch's count repeat a pose: a maximum does not change by a repeat.
 
+use super::band_check::BandCheck;
 use super::pose::{
-    BATCH, Batch, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, by_lane, capability_sums, det_jx_n,
-    ik_scratch, inverse, prepared_into, sort_lanes, three_by_three,
+    BATCH, Batch, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, block_in_band, by_lane,
+    capability_sums, det_jx_n, force_block, ik_scratch, inverse, prepared_into, sort_lanes,
 };
 use crate::kinematics::inverse::solve_chains_rotated;
 use crate::linalg::Lane;
@@ -146,12 +147,14 @@ fn finish_folded(
     let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn_all());
     let mut six = [rt_n];
     orthogonalize(&mut six, None);
-    let three = three_by_three(&inv);
+    let band = &settings.band;
+    let check = BandCheck::new(band);
+    let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
+    let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
+    let force = force_block(&inv);
 
     let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
-    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
-    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
-    let sigma2 = sort_lanes_descending(squared_norms(&three[2]), &SORT3);
+    let sigma2 = sort_lanes_descending(squared_norms(&force), &SORT3);
     den.fe = max_nan(den.fe, sigma2[0]);
     let compliance_of = robot.actuator_stiffness.map(|k| Batch::splat(1.0 / k));
     for i in 0..6 {
@@ -165,18 +168,14 @@ fn finish_folded(
     let cond = (eig[5] / eig[0]).sqrt();
 
     let eig = by_lane(&eig);
-    let eigt = by_lane(&eigt);
-    let eigr = by_lane(&eigr);
     let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
-    let band = &settings.band;
     for (lane, prepared) in lanes.iter().enumerate().take(count) {
         let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
-        let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
         each(&PoseScalars {
             cond: cond[lane],
             in_band: all_in(band, &pick(&eig)),
-            in_band_t: all_in(band, &pick3(&eigt)),
-            in_band_r: all_in(band, &pick3(&eigr)),
+            in_band_t: in_band_t[lane],
+            in_band_r: in_band_r[lane],
             det_jx_n: det_jx_n(det_jx[lane], prepared, settings.length),
             ti: prepared.ti,
         });

@@ -14,6 +14,7 @@
 //! The dynamic metrics ([`crate::metrics::dynamic`]) are filled in after the batch, pose by
 //! pose, only when [`MetricSettings::dynamics`] is set; otherwise they stay NaN.
 
+mod band_check;
 pub mod dynamic;
 mod folded;
 pub mod home;

@@ -10,6 +10,7 @@ use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
 use crate::linalg::qr::r_transposed;
 use crate::linalg::{Lane, Twice};
+use crate::metrics::band_check::BandCheck;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings, DynamicsEvaluator};
 use crate::metrics::{Band, MetricSettings, Metrics, PoseResult, ReductionMetrics, Singularity};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
@@ -154,7 +155,7 @@ pub(super) struct Inverse<L: Lane> {
 impl<L: Lane> Inverse<L> {
     /// Column `c` of J_n.
     #[inline(always)]
-    fn jn(&self, c: usize) -> [L; 6] {
+    pub(super) fn jn(&self, c: usize) -> [L; 6] {
         let mut column = self.j[c];
         if c < 3 {
             for x in &mut column {
@@ -224,6 +225,40 @@ pub(super) fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
     let mut three = [rt_t, rt_r, rt_f];
     orthogonalize(&mut three, None);
     three
+}
+
+/// The force block alone: Rᵀ of Aᵀ = Q·R (A the force rows of J⁻¹), orthogonalized as in
+/// [`three_by_three`] (the kernel leaves each matrix as it would be alone: the same bits).
+#[inline(always)]
+pub(super) fn force_block<L: Lane>(inv: &Inverse<L>) -> [[L; 3]; 3] {
+    let j_inv_t = &inv.j_inv_t;
+    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
+    let mut three = [rt_f];
+    orthogonalize(&mut three, None);
+    three[0]
+}
+
+/// Per lane, whether every eigenvalue of AᵀA (A by its columns, L·J_t or J_r) is in the
+/// band: by [`BandCheck`] when it decides every lane, else from the SVD as [`finish`]
+/// computes it (the same answer where the check decides, see [`super::band_check`]).
+#[inline(always)]
+pub(super) fn block_in_band<L: Lane>(
+    band: &Band,
+    check: Option<&BandCheck>,
+    a: [[L; 6]; 3],
+) -> [bool; MAX_WIDTH] {
+    if let Some(check) = check {
+        let verdict = check.check(&a);
+        if !L::any(L::not(verdict.decided)) {
+            let [inside] = by_lane(&[L::select(verdict.inside, L::splat(1.0), L::splat(0.0))]);
+            return inside.map(|x| x == 1.0);
+        }
+    }
+    let (rt, _) = r_transposed::<L, 6, 3, false>(a);
+    let mut three = [rt];
+    orthogonalize(&mut three, None);
+    let [e0, e1, e2] = by_lane(&squared_norms(&three[0]));
+    std::array::from_fn(|lane| all_in(band, &[e0[lane], e1[lane], e2[lane]]))
 }
 
 /// The denominators of DOF `i`'s capabilities: Σ t², max |t| and Σ t²/k_k over row i of
@@ -455,34 +490,32 @@ fn finish_reduced(
     let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn_all());
     let mut six = [rt_n];
     orthogonalize(&mut six, None);
-    let three = three_by_three(&inv);
+    let band = &settings.band;
+    let check = BandCheck::new(band);
+    let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
+    let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
+    let force = force_block(&inv);
 
     let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
-    let eigt = sort_lanes(squared_norms(&three[0]), &SORT3);
-    let eigr = sort_lanes(squared_norms(&three[1]), &SORT3);
     // The same compare-exchanges as `finish`, without the directions riding along.
-    let fe = sort_lanes(squared_norms(&three[2]).map(|s2| one / s2.sqrt()), &SORT3);
+    let fe = sort_lanes(squared_norms(&force).map(|s2| one / s2.sqrt()), &SORT3);
     let caps = capabilities(robot, &inv);
     let cond = (eig[5] / eig[0]).sqrt();
 
     let eig = by_lane(&eig);
-    let eigt = by_lane(&eigt);
-    let eigr = by_lane(&eigr);
     let [cond, det_jx, fe_min] = by_lane(&[cond, inv.det_jx, fe[0]]);
     let fcap = by_lane(&caps.fcap);
     let vcap = by_lane(&caps.vcap);
     let fmax = by_lane(&caps.fmax);
     let vmax = by_lane(&caps.vmax);
     let stiff = by_lane(&caps.stiff);
-    let band = &settings.band;
     for (lane, prepared) in lanes.iter().enumerate().take(count) {
         let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
-        let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
         each(&ReductionMetrics {
             cond: cond[lane],
             in_band: all_in(band, &pick(&eig)),
-            in_band_t: all_in(band, &pick3(&eigt)),
-            in_band_r: all_in(band, &pick3(&eigr)),
+            in_band_t: in_band_t[lane],
+            in_band_r: in_band_r[lane],
             fcap: pick(&fcap),
             vcap: pick(&vcap),
             fmax: pick(&fmax),
