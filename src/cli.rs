@@ -92,9 +92,14 @@ pub enum RobotCommand {
     Show {
         /// A preset name (see `hexamap robot list`) or a robot file (.toml).
         robot: String,
-        /// Print it as an explicit robot file instead, which loads back to the same robot.
+        /// Print it as an explicit robot file instead, its numbers rounded for reading (to
+        /// within 1e-12 of each quantity's scale; the file says so at its top).
         #[arg(long)]
         toml: bool,
+        /// With --toml: write every number exactly, so the file loads back to the same
+        /// robot bit for bit (the text hexamap keeps in output files and digests).
+        #[arg(long, requires = "toml")]
+        exact: bool,
     },
     /// List the built-in presets.
     List,

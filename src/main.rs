@@ -104,9 +104,13 @@ fn print_report(
 
 fn robot(command: RobotCommand) -> Result<ExitCode> {
     match command {
-        RobotCommand::Show { robot, toml } => {
+        RobotCommand::Show { robot, toml, exact } => {
             let robot = file::load(&robot)?;
-            let shown = if toml { show::to_toml } else { show::describe };
+            let shown = match (toml, exact) {
+                (true, true) => show::to_toml,
+                (true, false) => show::to_display_toml,
+                (false, _) => show::describe,
+            };
             put!("{}", shown(&robot));
         }
         RobotCommand::List => {

@@ -201,62 +201,204 @@ fn describe_mass(out: &mut String, mass: &MassModel) {
     );
 }
 
+/// How a robot file's numbers are written.
+#[derive(Clone, Copy)]
+enum Numbers {
+    /// Each value as the shortest decimal that loads back to the same bits.
+    Exact,
+    /// Each value as the shortest decimal within [`DISPLAY_TOLERANCE`] times the scale of
+    /// its quantity, small values snapped to 0.
+    Rounded(Scales),
+}
+
+/// The scales of a robot's quantities for [`Numbers::Rounded`]; the other quantities are
+/// scaled by the largest magnitude of their own key (or array).
+#[derive(Clone, Copy)]
+struct Scales {
+    /// The largest magnitude of any length, mm (coordinates, l, h, rod diameter, centres
+    /// of mass).
+    length_mm: f64,
+    /// The largest magnitude of any angle, degrees (actuator ranges, cones).
+    angle_deg: f64,
+}
+
+/// The relative tolerance of [`to_display_toml`]: each number it writes is within this
+/// times the scale of its quantity of the exact value.
+pub const DISPLAY_TOLERANCE: f64 = 1e-12;
+
+impl Scales {
+    fn of(robot: &Robot) -> Self {
+        let mut lengths: Vec<f64> = Vec::new();
+        for c in &robot.chains {
+            lengths.extend(c.ps.iter().chain(c.bp.iter()));
+            lengths.extend([c.l, c.h]);
+        }
+        lengths.extend(robot.limits.rod_diameter);
+        if let Some(mass) = &robot.mass {
+            lengths.extend(mass.arms.iter().map(|a| a.c_ml));
+            lengths.extend(mass.rods.iter().map(|r| r.c_mh));
+            for body in std::iter::once(&mass.platform).chain(&mass.payload) {
+                lengths.extend(body.com.iter());
+            }
+        }
+        let limits = &robot.limits;
+        let angles = limits
+            .theta
+            .iter()
+            .flatten()
+            .flat_map(|&(lo, hi)| [lo, hi])
+            .chain(limits.cone_pa)
+            .chain(limits.cone_pi);
+        Scales {
+            length_mm: largest(lengths.into_iter().map(to_mm)),
+            angle_deg: largest(angles.map(to_deg)),
+        }
+    }
+}
+
+/// The largest magnitude of `values` (0 for none).
+fn largest(values: impl IntoIterator<Item = f64>) -> f64 {
+    values.into_iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// `x` as the shortest decimal within [`DISPLAY_TOLERANCE`]·`scale` of it: `0.0` (never
+/// `-0.0`) when `x` itself is that close to zero.
+fn rounded(x: f64, scale: f64) -> String {
+    let tolerance = DISPLAY_TOLERANCE * scale;
+    if x.abs() <= tolerance {
+        return "0.0".to_string();
+    }
+    for digits in 1..17 {
+        // A float written by `format!` always parses back.
+        let y: f64 = format!("{:.*e}", digits - 1, x).parse().unwrap_or(x);
+        if (y - x).abs() <= tolerance {
+            return float(y);
+        }
+    }
+    float(x)
+}
+
+impl Numbers {
+    /// A length (SI) in mm.
+    fn length(self, x: f64) -> String {
+        match self {
+            Numbers::Exact => mm_value(x),
+            Numbers::Rounded(s) => rounded(to_mm(x), s.length_mm),
+        }
+    }
+
+    /// An angle (SI) in degrees.
+    fn angle(self, x: f64) -> String {
+        match self {
+            Numbers::Exact => deg_value(x),
+            Numbers::Rounded(s) => rounded(to_deg(x), s.angle_deg),
+        }
+    }
+
+    /// A length vector (SI) in mm: `[100.0, 250.0, 0.0]`.
+    fn lengths(self, v: &Vec3) -> String {
+        array(v.iter().map(|x| self.length(*x)).collect())
+    }
+
+    /// A unit vector, scale 1.
+    fn unit(self, v: &Vec3) -> String {
+        array(v.iter().map(|x| self.scaled(*x, 1.0)).collect())
+    }
+
+    /// Values of one quantity without an edge unit, scaled by their largest magnitude.
+    fn group(self, values: &[f64]) -> Vec<String> {
+        let scale = largest(values.iter().copied());
+        values.iter().map(|x| self.scaled(*x, scale)).collect()
+    }
+
+    fn scaled(self, x: f64, scale: f64) -> String {
+        match self {
+            Numbers::Exact => float(x),
+            Numbers::Rounded(_) => rounded(x, scale),
+        }
+    }
+}
+
+/// `[a, b, c]`.
+fn array(parts: Vec<String>) -> String {
+    format!("[{}]", parts.join(", "))
+}
+
 /// The `[mass]` table of a robot file that loads back to `mass` bit for bit.
 pub fn mass_toml(mass: &MassModel) -> String {
+    mass_table(mass, Numbers::Exact)
+}
+
+fn mass_table(mass: &MassModel, numbers: Numbers) -> String {
     let mut out = String::from("\n[mass]\n");
     if let Some(note) = &mass.assumption {
         let _ = writeln!(out, "assumption = {}", toml_string(note));
     }
-    let per_chain = |values: [f64; CHAINS], edge: fn(f64) -> String| {
-        if values.iter().all(|v| v.to_bits() == values[0].to_bits()) {
-            edge(values[0])
+    // One value when the six chains write the same text (the same bits when exact).
+    let per_chain = |parts: Vec<String>| {
+        if parts.iter().all(|p| *p == parts[0]) {
+            parts[0].clone()
         } else {
-            let parts: Vec<String> = values.iter().map(|v| edge(*v)).collect();
-            format!("[{}]", parts.join(", "))
+            array(parts)
         }
     };
-    type Row = (&'static str, [f64; CHAINS], fn(f64) -> String);
-    let rows: [Row; 8] = [
-        ("arm_kg", mass.arms.map(|a| a.mass), float),
-        ("c_ml_mm", mass.arms.map(|a| a.c_ml), mm_value),
-        ("arm_inertia_kg_m2", mass.arms.map(|a| a.inertia), float),
+    let lengths = |values: [f64; CHAINS]| values.iter().map(|x| numbers.length(*x)).collect();
+    let rows: [(&str, Vec<String>); 8] = [
+        ("arm_kg", numbers.group(&mass.arms.map(|a| a.mass))),
+        ("c_ml_mm", lengths(mass.arms.map(|a| a.c_ml))),
+        (
+            "arm_inertia_kg_m2",
+            numbers.group(&mass.arms.map(|a| a.inertia)),
+        ),
         (
             "rotor_inertia_kg_m2",
-            mass.arms.map(|a| a.rotor_inertia),
-            float,
+            numbers.group(&mass.arms.map(|a| a.rotor_inertia)),
         ),
-        ("gear_ratio", mass.arms.map(|a| a.gear_ratio), float),
-        ("rod_kg", mass.rods.map(|r| r.mass), float),
-        ("c_mh_mm", mass.rods.map(|r| r.c_mh), mm_value),
-        ("rod_inertia_kg_m2", mass.rods.map(|r| r.inertia), float),
+        (
+            "gear_ratio",
+            numbers.group(&mass.arms.map(|a| a.gear_ratio)),
+        ),
+        ("rod_kg", numbers.group(&mass.rods.map(|r| r.mass))),
+        ("c_mh_mm", lengths(mass.rods.map(|r| r.c_mh))),
+        (
+            "rod_inertia_kg_m2",
+            numbers.group(&mass.rods.map(|r| r.inertia)),
+        ),
     ];
-    for (key, values, edge) in rows {
-        let _ = writeln!(out, "{key} = {}", per_chain(values, edge));
+    for (key, parts) in rows {
+        let _ = writeln!(out, "{key} = {}", per_chain(parts));
     }
     let tensor = |i: &nalgebra::Matrix3<f64>| {
-        format!(
-            "[{}, {}, {}, {}, {}, {}]",
-            float(i[(0, 0)]),
-            float(i[(1, 1)]),
-            float(i[(2, 2)]),
-            float(i[(0, 1)]),
-            float(i[(0, 2)]),
-            float(i[(1, 2)])
-        )
+        array(numbers.group(&[
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 2)],
+        ]))
     };
+    let single = |x: f64| numbers.group(&[x]).remove(0);
     let p = &mass.platform;
-    let _ = writeln!(out, "platform_kg = {}", float(p.mass));
-    let _ = writeln!(out, "gp_mm = {}", mm_array(&p.com));
+    let _ = writeln!(out, "platform_kg = {}", single(p.mass));
+    let _ = writeln!(out, "gp_mm = {}", numbers.lengths(&p.com));
     let _ = writeln!(out, "platform_inertia_kg_m2 = {}", tensor(&p.inertia));
     if let Some(p) = &mass.payload {
-        let _ = writeln!(out, "payload_kg = {}", float(p.mass));
-        let _ = writeln!(out, "payload_com_mm = {}", mm_array(&p.com));
+        let _ = writeln!(out, "payload_kg = {}", single(p.mass));
+        let _ = writeln!(out, "payload_com_mm = {}", numbers.lengths(&p.com));
         let _ = writeln!(out, "payload_inertia_kg_m2 = {}", tensor(&p.inertia));
     }
-    let _ = writeln!(out, "gravity_m_s2 = {}", plain_array(&mass.gravity));
+    let g = &mass.gravity;
+    let _ = writeln!(
+        out,
+        "gravity_m_s2 = {}",
+        array(numbers.group(&[g.x, g.y, g.z]))
+    );
+    // Forces (N) and moments (N·m) are scaled apart.
     let w = &mass.external_wrench;
-    let parts: Vec<String> = w.iter().map(|x| float(*x)).collect();
-    let _ = writeln!(out, "wrench_n_nm = [{}]", parts.join(", "));
+    let mut parts = numbers.group(&[w[0], w[1], w[2]]);
+    parts.extend(numbers.group(&[w[3], w[4], w[5]]));
+    let _ = writeln!(out, "wrench_n_nm = {}", array(parts));
     out
 }
 
@@ -298,14 +440,6 @@ fn deg_value(x: f64) -> String {
     float(edge_value(x, to_deg, deg))
 }
 
-fn mm_array(v: &Vec3) -> String {
-    format!("[{}, {}, {}]", mm_value(v.x), mm_value(v.y), mm_value(v.z))
-}
-
-fn plain_array(v: &Vec3) -> String {
-    format!("[{}, {}, {}]", float(v.x), float(v.y), float(v.z))
-}
-
 /// A TOML basic string with every character that needs it escaped.
 fn toml_string(s: &str) -> String {
     let mut out = String::from("\"");
@@ -326,8 +460,23 @@ fn toml_string(s: &str) -> String {
     out
 }
 
-/// The robot as an explicit robot file that loads back to the same robot.
+/// The robot as an explicit robot file that loads back to the same robot, bit for bit:
+/// the text behind robot digests, the `robot_toml` attribute of output files and
+/// `robot.set` overrides (`hexamap robot show --toml --exact`).
 pub fn to_toml(robot: &Robot) -> String {
+    explicit_toml(robot, Numbers::Exact)
+}
+
+/// The robot as an explicit robot file rounded for reading (`hexamap robot show --toml`):
+/// each number is the shortest decimal within [`DISPLAY_TOLERANCE`] times the scale of its
+/// quantity (the largest length in mm, the largest angle in degrees, 1 for unit vectors,
+/// the largest value of the same key otherwise), so cos 90° noise reads 0. It loads back
+/// to a robot within that tolerance of `robot`; [`to_toml`] is the exact text.
+pub fn to_display_toml(robot: &Robot) -> String {
+    explicit_toml(robot, Numbers::Rounded(Scales::of(robot)))
+}
+
+fn explicit_toml(robot: &Robot, numbers: Numbers) -> String {
     let mut out = String::new();
     let limits = &robot.limits;
     let comment_name: String = robot
@@ -339,6 +488,15 @@ pub fn to_toml(robot: &Robot) -> String {
         out,
         "# Robot `{comment_name}`, written by hexamap in the explicit form."
     );
+    if let Numbers::Rounded(_) = numbers {
+        let _ = writeln!(
+            out,
+            "# Rounded for reading: each number is the shortest decimal within {DISPLAY_TOLERANCE:e} times its quantity's\n\
+             # scale (the largest length in mm, the largest angle, 1 for unit vectors, else the largest value\n\
+             # of its key) of the exact value, and loads back within that tolerance; for the exact values:\n\
+             # `hexamap robot show NAME --toml --exact`."
+        );
+    }
     let _ = writeln!(
         out,
         "# Lengths in mm, angles in degrees; world frame z up; bp_mm and pi_axis in the platform frame,\n\
@@ -351,38 +509,35 @@ pub fn to_toml(robot: &Robot) -> String {
     if limits.cone_pa.is_some() || limits.cone_pi.is_some() || limits.rod_diameter.is_some() {
         let _ = writeln!(out, "\n[limits]");
         if let Some(cone) = limits.cone_pa {
-            let _ = writeln!(out, "cone_pa_deg = {}", deg_value(cone));
+            let _ = writeln!(out, "cone_pa_deg = {}", numbers.angle(cone));
         }
         if let Some(cone) = limits.cone_pi {
-            let _ = writeln!(out, "cone_pi_deg = {}", deg_value(cone));
+            let _ = writeln!(out, "cone_pi_deg = {}", numbers.angle(cone));
         }
         if let Some(d) = limits.rod_diameter {
-            let _ = writeln!(out, "rod_diameter_mm = {}", mm_value(d));
+            let _ = writeln!(out, "rod_diameter_mm = {}", numbers.length(d));
         }
     }
 
+    let stiffness = numbers.group(&robot.actuator_stiffness);
     for (j, c) in robot.chains.iter().enumerate() {
         let _ = writeln!(out, "\n[[chain]] # chain {}", j + 1);
-        let _ = writeln!(out, "ps_mm = {}", mm_array(&c.ps));
-        let _ = writeln!(out, "e = {}", plain_array(&c.e));
-        let _ = writeln!(out, "r = {}", plain_array(&c.r));
-        let _ = writeln!(out, "bp_mm = {}", mm_array(&c.bp));
-        let _ = writeln!(out, "l_mm = {}", mm_value(c.l));
-        let _ = writeln!(out, "h_mm = {}", mm_value(c.h));
+        let _ = writeln!(out, "ps_mm = {}", numbers.lengths(&c.ps));
+        let _ = writeln!(out, "e = {}", numbers.unit(&c.e));
+        let _ = writeln!(out, "r = {}", numbers.unit(&c.r));
+        let _ = writeln!(out, "bp_mm = {}", numbers.lengths(&c.bp));
+        let _ = writeln!(out, "l_mm = {}", numbers.length(c.l));
+        let _ = writeln!(out, "h_mm = {}", numbers.length(c.h));
         if let Some((lo, hi)) = limits.theta[j] {
-            let _ = writeln!(out, "theta_min_deg = {}", deg_value(lo));
-            let _ = writeln!(out, "theta_max_deg = {}", deg_value(hi));
+            let _ = writeln!(out, "theta_min_deg = {}", numbers.angle(lo));
+            let _ = writeln!(out, "theta_max_deg = {}", numbers.angle(hi));
         }
-        let _ = writeln!(out, "pa_axis = {}", plain_array(&limits.pa_axis[j]));
-        let _ = writeln!(out, "pi_axis = {}", plain_array(&limits.pi_axis[j]));
-        let _ = writeln!(
-            out,
-            "stiffness_nm_per_rad = {}",
-            float(robot.actuator_stiffness[j])
-        );
+        let _ = writeln!(out, "pa_axis = {}", numbers.unit(&limits.pa_axis[j]));
+        let _ = writeln!(out, "pi_axis = {}", numbers.unit(&limits.pi_axis[j]));
+        let _ = writeln!(out, "stiffness_nm_per_rad = {}", stiffness[j]);
     }
     if let Some(mass) = &robot.mass {
-        out.push_str(&mass_toml(mass));
+        out.push_str(&mass_table(mass, numbers));
     }
     out
 }
@@ -423,6 +578,27 @@ mod tests {
         }
         assert_eq!(mm_value(0.25), "250.0");
         assert_eq!(deg_value(deg(-90.0)), "-90.0");
+    }
+
+    #[test]
+    fn rounded_values_snap_noise_to_zero_and_keep_the_shortest_close_decimal() {
+        assert_eq!(rounded(6.123233995736766e-17, 1.0), "0.0");
+        assert_eq!(rounded(-6.938893903907228e-15, 500.0), "0.0");
+        assert_eq!(rounded(-0.0, 1.0), "0.0");
+        assert_eq!(rounded(0.0, 0.0), "0.0");
+        assert_eq!(rounded(100.00000000000001, 500.0), "100.0");
+        assert_eq!(rounded(-99.99999999999999, 500.0), "-100.0");
+        assert_eq!(rounded(0.8660254037844386, 1.0), "0.866025403784");
+        // A small value of its own scale keeps its digits.
+        assert_eq!(rounded(2e-5, 2e-5), "2e-5");
+        assert_eq!(
+            rounded(1.2345678901234567e-7, 1.2345678901234567e-7),
+            "1.234567890123e-7"
+        );
+        for (x, scale) in [(28.867513459481287, 500.0), (-0.3466483367051578, 1.0)] {
+            let back: f64 = rounded(x, scale).parse().unwrap();
+            assert!((back - x).abs() <= DISPLAY_TOLERANCE * scale, "{x}");
+        }
     }
 
     #[test]

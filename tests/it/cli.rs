@@ -3,6 +3,7 @@
 use crate::common::{bad_files, data, fresh_dir, hexamap, json_of};
 use hexamap::kinematics::Pose;
 use hexamap::metrics::{MetricSettings, evaluate};
+use hexamap::robot::Robot;
 use hexamap::robot::presets::preset;
 use serde_json::Value;
 
@@ -146,11 +147,13 @@ fn fk_inverts_pose_through_the_command_line() {
         .code(1);
 }
 
+/// `--toml --exact` is the exact text (the one output files and digests keep): it loads
+/// back to the same robot, so showing the loaded file gives the same text.
 #[test]
 fn robot_show_toml_loads_back_through_the_command_line() {
     for name in ["paper", "stewartjs"] {
         let toml = hexamap()
-            .args(["robot", "show", name, "--toml"])
+            .args(["robot", "show", name, "--toml", "--exact"])
             .assert()
             .success()
             .get_output()
@@ -160,7 +163,7 @@ fn robot_show_toml_loads_back_through_the_command_line() {
         let file = dir.join("robot.toml");
         std::fs::write(&file, &toml).unwrap();
         let again = hexamap()
-            .args(["robot", "show", file.to_str().unwrap(), "--toml"])
+            .args(["robot", "show", file.to_str().unwrap(), "--toml", "--exact"])
             .assert()
             .success()
             .get_output()
@@ -192,6 +195,224 @@ fn robot_show_toml_loads_back_through_the_command_line() {
         .stdout
         .clone();
     assert_eq!(String::from_utf8(list).unwrap(), "paper\nstewartjs\n");
+}
+
+/// The numbers of a robot file's text: every token of a line that is not a comment, a
+/// string or a table header, outside its `# comment`.
+fn number_tokens(text: &str) -> Vec<String> {
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with('[') && !l.contains('"'))
+        .filter_map(|l| l.split('#').next()?.split_once(" = "))
+        .flat_map(|(_, value)| {
+            value
+                .split(|c: char| c == '[' || c == ']' || c == ',' || c.is_whitespace())
+                .filter(|t| !t.is_empty())
+                .map(str::to_string)
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Every number two robots hold, side by side, with the tolerance `robot show --toml`
+/// promises for it: 1e-9 mm for lengths, 1e-12 for unit vectors (2e-12: the loader
+/// normalises them) and 1e-12 relative to the largest value of the same kind otherwise.
+fn paired_quantities(a: &Robot, b: &Robot) -> Vec<(String, f64, f64, f64)> {
+    let mut out = Vec::new();
+    let mut push = |what: String, x: &[f64], y: &[f64], tolerance: f64| {
+        assert_eq!(x.len(), y.len(), "{what}");
+        for (i, (x, y)) in x.iter().zip(y).enumerate() {
+            out.push((format!("{what}[{i}]"), *x, *y, tolerance));
+        }
+    };
+    let length = 1e-12; // m: 1e-9 mm
+    let relative = |values: &[f64]| 1e-12 * values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (j, (c, d)) in a.chains.iter().zip(&b.chains).enumerate() {
+        push(
+            format!("chain {j} ps"),
+            c.ps.as_slice(),
+            d.ps.as_slice(),
+            length,
+        );
+        push(
+            format!("chain {j} bp"),
+            c.bp.as_slice(),
+            d.bp.as_slice(),
+            length,
+        );
+        push(format!("chain {j} l, h"), &[c.l, c.h], &[d.l, d.h], length);
+        for (what, u, v) in [("e", c.e, d.e), ("r", c.r, d.r), ("er", c.er, d.er)] {
+            push(
+                format!("chain {j} {what}"),
+                u.as_slice(),
+                v.as_slice(),
+                2e-12,
+            );
+        }
+    }
+    let (la, lb) = (&a.limits, &b.limits);
+    let angles = |l: &hexamap::robot::Limits| -> Vec<f64> {
+        let mut v: Vec<f64> = l
+            .theta
+            .iter()
+            .flatten()
+            .flat_map(|&(lo, hi)| [lo, hi])
+            .collect();
+        v.extend(l.cone_pa);
+        v.extend(l.cone_pi);
+        v
+    };
+    assert_eq!(la.theta.map(|t| t.is_some()), lb.theta.map(|t| t.is_some()));
+    assert_eq!(la.cone_pa.is_some(), lb.cone_pa.is_some());
+    assert_eq!(la.cone_pi.is_some(), lb.cone_pi.is_some());
+    let angles_a = angles(la);
+    push("angles".into(), &angles_a, &angles(lb), relative(&angles_a));
+    for j in 0..6 {
+        let (pa, pb) = (la.pa_axis[j], lb.pa_axis[j]);
+        push(format!("pa_axis {j}"), pa.as_slice(), pb.as_slice(), 2e-12);
+        let (pa, pb) = (la.pi_axis[j], lb.pi_axis[j]);
+        push(format!("pi_axis {j}"), pa.as_slice(), pb.as_slice(), 2e-12);
+    }
+    let diameters = (
+        la.rod_diameter.into_iter().collect::<Vec<_>>(),
+        lb.rod_diameter.into_iter().collect::<Vec<_>>(),
+    );
+    push("rod_diameter".into(), &diameters.0, &diameters.1, length);
+    let stiffness = a.actuator_stiffness;
+    push(
+        "stiffness".into(),
+        &stiffness,
+        &b.actuator_stiffness,
+        relative(&stiffness),
+    );
+    assert_eq!(a.mass.is_some(), b.mass.is_some());
+    if let (Some(m), Some(n)) = (&a.mass, &b.mass) {
+        type Of = fn(&hexamap::robot::mass::MassModel, usize) -> f64;
+        let per_chain: [(&str, Of); 8] = [
+            ("arm kg", |m, j| m.arms[j].mass),
+            ("c_ml", |m, j| m.arms[j].c_ml),
+            ("arm inertia", |m, j| m.arms[j].inertia),
+            ("rotor inertia", |m, j| m.arms[j].rotor_inertia),
+            ("gear ratio", |m, j| m.arms[j].gear_ratio),
+            ("rod kg", |m, j| m.rods[j].mass),
+            ("c_mh", |m, j| m.rods[j].c_mh),
+            ("rod inertia", |m, j| m.rods[j].inertia),
+        ];
+        for (what, of) in per_chain {
+            let x: Vec<f64> = (0..6).map(|j| of(m, j)).collect();
+            let y: Vec<f64> = (0..6).map(|j| of(n, j)).collect();
+            let tolerance = if what.starts_with("c_") {
+                length
+            } else {
+                relative(&x)
+            };
+            push(what.into(), &x, &y, tolerance);
+        }
+        let bodies = [
+            ("platform", Some(&m.platform), Some(&n.platform)),
+            ("payload", m.payload.as_ref(), n.payload.as_ref()),
+        ];
+        for (what, p, q) in bodies {
+            assert_eq!(p.is_some(), q.is_some(), "{what}");
+            let (Some(p), Some(q)) = (p, q) else { continue };
+            push(
+                format!("{what} kg"),
+                &[p.mass],
+                &[q.mass],
+                relative(&[p.mass]),
+            );
+            push(
+                format!("{what} com"),
+                p.com.as_slice(),
+                q.com.as_slice(),
+                length,
+            );
+            let inertia = p.inertia.as_slice();
+            push(
+                format!("{what} inertia"),
+                inertia,
+                q.inertia.as_slice(),
+                relative(inertia),
+            );
+        }
+        let g = m.gravity.as_slice();
+        push("gravity".into(), g, n.gravity.as_slice(), relative(g));
+        let (w, v) = (m.external_wrench.as_slice(), n.external_wrench.as_slice());
+        push("force".into(), &w[..3], &v[..3], relative(&w[..3]));
+        push("moment".into(), &w[3..], &v[3..], relative(&w[3..]));
+    }
+    out
+}
+
+/// `robot show --toml` rounds for reading: no floating-point noise (cos 90° = 6.1e-17)
+/// and no `-0` in the text of any preset or robot file, a comment saying so, and the text
+/// loads back through the command line to a robot within the stated tolerance.
+#[test]
+fn robot_show_toml_is_rounded_for_reading_and_loads_back_within_its_tolerance() {
+    let stdout = |args: &[&str]| -> String {
+        let out = hexamap()
+            .args(args)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        String::from_utf8(out).unwrap()
+    };
+    let presets = stdout(&["robot", "list"]);
+    let good = |f: &str| data("good").join(f).to_str().unwrap().to_string();
+    let robots: Vec<String> = presets
+        .lines()
+        .map(str::to_string)
+        .chain([good("paper_limits.toml"), good("crossed.toml")])
+        .collect();
+    assert!(robots.len() >= 4, "{robots:?}");
+    let dir = fresh_dir("cli", "robot-show-rounded");
+    let mut noisy_before = 0;
+    for (i, spec) in robots.iter().enumerate() {
+        let text = stdout(&["robot", "show", spec, "--toml"]);
+        assert!(
+            text.lines()
+                .take(3)
+                .any(|l| l.starts_with("# Rounded for reading")),
+            "{text}"
+        );
+        let tokens = number_tokens(&text);
+        assert!(tokens.len() > 100, "{spec}: {tokens:?}");
+        for token in &tokens {
+            let exponent = token
+                .split_once('e')
+                .map(|(_, e)| e.parse::<i32>().unwrap());
+            assert!(
+                exponent.is_none_or(|e| e >= -10),
+                "{spec}: noise {token} in\n{text}"
+            );
+            assert!(token != "-0" && token != "-0.0", "{spec}: a -0 in\n{text}");
+            assert!(token.parse::<f64>().is_ok(), "{spec}: {token}");
+        }
+        let exact = stdout(&["robot", "show", spec, "--toml", "--exact"]);
+        noisy_before += number_tokens(&exact)
+            .iter()
+            .filter(|t| t.contains("e-1"))
+            .count();
+        // Through the command line: the file loads, and its exact text gives the robot it
+        // loads to.
+        let file = dir.join(format!("robot-{i}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let loaded = stdout(&["robot", "show", file.to_str().unwrap(), "--toml", "--exact"]);
+        let loaded = hexamap::input::robot_file::parse_str(&loaded, "loaded.toml").unwrap();
+        let original = hexamap::input::robot_file::parse_str(&exact, "original.toml").unwrap();
+        assert_eq!(loaded.mode, original.mode);
+        let pairs = paired_quantities(&original, &loaded);
+        assert!(pairs.len() > 100, "{spec}");
+        for (what, x, y, tolerance) in pairs {
+            assert!(
+                (x - y).abs() <= tolerance,
+                "{spec}: {what}: {x} against {y} (tolerance {tolerance:e})"
+            );
+        }
+    }
+    // The exact texts do carry the noise this test looks for.
+    assert!(noisy_before > 0);
 }
 
 #[test]
@@ -269,7 +490,8 @@ fn robot_new_prints_a_commented_file_that_loads_as_the_paper_robot() {
         String::from_utf8(out).unwrap()
     };
     let dir = fresh_dir("cli", "robot-new");
-    for (form, shown) in [("--parametric", "--toml"), ("--explicit", "")] {
+    // `--exact`: the same bits, not only the same rounded text.
+    for (form, shown) in [("--parametric", "--toml --exact"), ("--explicit", "")] {
         let text = stdout(&["robot", "new", form]);
         // Every key is explained on its line or in a comment that names it.
         let comments: Vec<&str> = text
@@ -295,7 +517,7 @@ fn robot_new_prints_a_commented_file_that_loads_as_the_paper_robot() {
         let path = file.to_str().unwrap();
         let args = |robot: &str| -> Vec<String> {
             let mut a = vec!["robot".to_string(), "show".into(), robot.into()];
-            a.extend((!shown.is_empty()).then(|| shown.to_string()));
+            a.extend(shown.split_whitespace().map(str::to_string));
             a
         };
         let mine = stdout(&args(path).iter().map(String::as_str).collect::<Vec<_>>());
