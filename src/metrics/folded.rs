@@ -16,8 +16,8 @@
 
 use super::band_check::BandCheck;
 use super::pose::{
-    BATCH, Batch, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, block_in_band, by_lane,
-    capability_sums, det_jx_n, force_block, ik_scratch, inverse, prepared_into, sort_lanes,
+    BATCH, Batch, Inverse, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, block_in_band, by_lane,
+    capability_sums, det_jx_n, force_rt, ik_scratch, inverse, prepared_into, sort_lanes,
 };
 use crate::kinematics::inverse::solve_chains_rotated;
 use crate::linalg::Lane;
@@ -132,53 +132,58 @@ fn sort_lanes_descending<const N: usize>(
     values
 }
 
-/// One batch: the spectra as `finish_reduced` computes them, the scalars to `each` in lane
-/// order, the denominators into `den`.
+/// `N` batches of eight (one or two): the spectra as `finish_reduced` computes them, the
+/// scalars to `each` in batch then lane order, the denominators into `den`. Two batches
+/// go through the Jacobi kernels together: their rotations are independent chains of
+/// square roots and divisions that overlap, and each matrix ends with the bits it has
+/// alone.
 #[inline(always)]
-fn finish_folded(
+fn finish_folded<const N: usize>(
     robot: &Robot,
     settings: &MetricSettings,
-    lanes: &[&Prepared],
-    count: usize,
+    batches: [(&[&Prepared; BATCH], usize); N],
     den: &mut Denominators,
     each: &mut impl FnMut(&PoseScalars),
 ) {
-    let inv = inverse::<Batch>(settings, lanes);
-    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn_all());
-    let mut six = [rt_n];
+    let inv: [Inverse<Batch>; N] = batches.map(|(lanes, _)| inverse::<Batch>(settings, lanes));
+    let mut six: [[[Batch; 6]; 6]; N] =
+        std::array::from_fn(|n| r_transposed::<Batch, 6, 6, true>(inv[n].jn_all()).0);
     orthogonalize(&mut six, None);
+    let mut force: [[[Batch; 3]; 3]; N] = std::array::from_fn(|n| force_rt(&inv[n]));
+    orthogonalize(&mut force, None);
     let band = &settings.band;
     let check = BandCheck::new(band);
-    let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
-    let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
-    let force = force_block(&inv);
-
-    let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
-    let sigma2 = sort_lanes_descending(squared_norms(&force), &SORT3);
-    den.fe = max_nan(den.fe, sigma2[0]);
     let compliance_of = robot.actuator_stiffness.map(|k| Batch::splat(1.0 / k));
-    for i in 0..6 {
-        let [sum2, inf, compliance, v_sum2, v_inf] = capability_sums(&inv, &compliance_of, i);
-        den.fcap[i] = max_nan(den.fcap[i], sum2);
-        den.fmax[i] = max_nan(den.fmax[i], inf);
-        den.stiff[i] = max_nan(den.stiff[i], compliance);
-        den.vcap[i] = max_nan(den.vcap[i], v_sum2);
-        den.vmax[i] = max_nan(den.vmax[i], v_inf);
-    }
-    let cond = (eig[5] / eig[0]).sqrt();
+    for (n, (lanes, count)) in batches.into_iter().enumerate() {
+        let inv = &inv[n];
+        let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
+        let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
+        let eig = sort_lanes(squared_norms(&six[n]), &SORT6);
+        let sigma2 = sort_lanes_descending(squared_norms(&force[n]), &SORT3);
+        den.fe = max_nan(den.fe, sigma2[0]);
+        for i in 0..6 {
+            let [sum2, inf, compliance, v_sum2, v_inf] = capability_sums(inv, &compliance_of, i);
+            den.fcap[i] = max_nan(den.fcap[i], sum2);
+            den.fmax[i] = max_nan(den.fmax[i], inf);
+            den.stiff[i] = max_nan(den.stiff[i], compliance);
+            den.vcap[i] = max_nan(den.vcap[i], v_sum2);
+            den.vmax[i] = max_nan(den.vmax[i], v_inf);
+        }
+        let cond = (eig[5] / eig[0]).sqrt();
 
-    let eig = by_lane(&eig);
-    let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
-    for (lane, prepared) in lanes.iter().enumerate().take(count) {
-        let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
-        each(&PoseScalars {
-            cond: cond[lane],
-            in_band: all_in(band, &pick(&eig)),
-            in_band_t: in_band_t[lane],
-            in_band_r: in_band_r[lane],
-            det_jx_n: det_jx_n(det_jx[lane], prepared, settings.length),
-            ti: prepared.ti,
-        });
+        let eig = by_lane(&eig);
+        let [cond, det_jx] = by_lane(&[cond, inv.det_jx]);
+        for (lane, prepared) in lanes.iter().enumerate().take(count) {
+            let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
+            each(&PoseScalars {
+                cond: cond[lane],
+                in_band: all_in(band, &pick(&eig)),
+                in_band_t: in_band_t[lane],
+                in_band_r: in_band_r[lane],
+                det_jx_n: det_jx_n(det_jx[lane], prepared, settings.length),
+                ti: prepared.ti,
+            });
+        }
     }
 }
 
@@ -195,22 +200,34 @@ pub(crate) fn fold_position(
 ) -> (Minima, usize) {
     let with_theta = robot.limits.theta.iter().any(Option::is_some);
     let mut scratch = ik_scratch();
-    let mut slots = [Prepared::ZERO; BATCH];
+    // Two batches' slots, finished together when both are full.
+    let mut slots = [Prepared::ZERO; 2 * BATCH];
     let mut count = 0;
     let mut den = Denominators::new();
-    let mut flush = |slots: &[Prepared; BATCH], count: usize, den: &mut Denominators| {
-        if count == 0 {
-            return;
+    let mut flush = |slots: &[Prepared; 2 * BATCH], count: usize, den: &mut Denominators| {
+        // Lanes past `count` repeat the last pose.
+        let lanes = |first: usize| -> [&Prepared; BATCH] {
+            std::array::from_fn(|k| &slots[(first + k).min(count - 1)])
+        };
+        let (a, b) = (lanes(0), lanes(BATCH));
+        match count {
+            0 => {}
+            1..=BATCH => finish_folded(robot, settings, [(&a, count)], den, &mut each),
+            _ => finish_folded(
+                robot,
+                settings,
+                [(&a, BATCH), (&b, count - BATCH)],
+                den,
+                &mut each,
+            ),
         }
-        let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
-        finish_folded(robot, settings, &lanes, count, den, &mut each);
     };
     for rotation in rotations {
         let solved =
             solve_chains_rotated(robot, position, rotation, mode, with_theta, &mut scratch);
         if solved.is_ok() && prepared_into(robot, &scratch, &mut slots[count]).is_ok() {
             count += 1;
-            if count == BATCH {
+            if count == 2 * BATCH {
                 flush(&slots, count, &mut den);
                 count = 0;
             }
@@ -279,5 +296,22 @@ mod tests {
         soft.actuator_stiffness[2] = 0.0;
         assert!(!applies(&soft));
         same_as_pose_by_pose(&soft, &set, &positions());
+    }
+
+    /// Sixteen poses go through the kernels at a time (two batches of eight): every
+    /// remainder, one batch, one and a part, two, and more, folds as pose by pose.
+    #[test]
+    fn every_batch_remainder_folds_as_pose_by_pose() {
+        let robot = preset("paper").unwrap();
+        for n in [1usize, 7, 8, 9, 15, 16, 17, 24, 31, 32, 33] {
+            let rpy = (0..n)
+                .map(|k| {
+                    let a = (k as f64 * 0.7).sin() * 0.15;
+                    [a, (k as f64 * 1.3).cos() * 0.12, a * 0.5]
+                })
+                .collect();
+            let set = OrientationSet::from_list(rpy).unwrap();
+            same_as_pose_by_pose(&robot, &set, &positions());
+        }
     }
 }

@@ -227,15 +227,13 @@ pub(super) fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
     three
 }
 
-/// The force block alone: Rᵀ of Aᵀ = Q·R (A the force rows of J⁻¹), orthogonalized as in
-/// [`three_by_three`] (the kernel leaves each matrix as it would be alone: the same bits).
+/// The force block alone: Rᵀ of Aᵀ = Q·R (A the force rows of J⁻¹), as in
+/// [`three_by_three`]; orthogonalized, alone or with others (the kernel leaves each
+/// matrix as it would be alone: the same bits), column k is σ_k·v_k.
 #[inline(always)]
-pub(super) fn force_block<L: Lane>(inv: &Inverse<L>) -> [[L; 3]; 3] {
+pub(super) fn force_rt<L: Lane>(inv: &Inverse<L>) -> [[L; 3]; 3] {
     let j_inv_t = &inv.j_inv_t;
-    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
-    let mut three = [rt_f];
-    orthogonalize(&mut three, None);
-    three[0]
+    r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]).0
 }
 
 /// Per lane, whether every eigenvalue of AᵀA (A by its columns, L·J_t or J_r) is in the
@@ -494,7 +492,9 @@ fn finish_reduced(
     let check = BandCheck::new(band);
     let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
     let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
-    let force = force_block(&inv);
+    let mut force = [force_rt(&inv)];
+    orthogonalize(&mut force, None);
+    let force = force[0];
 
     let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
     // The same compare-exchanges as `finish`, without the directions riding along.
