@@ -119,6 +119,58 @@ pub fn push_edge_text(out: &mut Vec<u8>, si: f64, millimetres: bool) {
     }
 }
 
+/// [`push_edge_text`] with the last texts remembered: a grid repeats each coordinate's
+/// few values row after row, and finding a value's exact text can take a long decimal
+/// expansion. Direct-mapped on the value's bits; a text longer than a slot is not kept.
+pub struct EdgeTexts {
+    slots: Vec<EdgeSlot>,
+}
+
+#[derive(Clone, Copy)]
+struct EdgeSlot {
+    /// The SI value's bits, and whether it is a length; `None` when empty.
+    key: Option<(u64, bool)>,
+    len: u8,
+    text: [u8; EDGE_SLOT_BYTES],
+}
+
+const EDGE_SLOTS: usize = 512;
+const EDGE_SLOT_BYTES: usize = 40;
+
+impl Default for EdgeTexts {
+    fn default() -> Self {
+        let empty = EdgeSlot {
+            key: None,
+            len: 0,
+            text: [0; EDGE_SLOT_BYTES],
+        };
+        EdgeTexts {
+            slots: vec![empty; EDGE_SLOTS],
+        }
+    }
+}
+
+impl EdgeTexts {
+    /// Appends [`edge_text`] of `si` to `out` (the same bytes as [`push_edge_text`]).
+    pub fn push(&mut self, out: &mut Vec<u8>, si: f64, millimetres: bool) {
+        let bits = si.to_bits();
+        let hash = (bits ^ u64::from(millimetres)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let slot = &mut self.slots[(hash >> 55) as usize % EDGE_SLOTS];
+        if slot.key == Some((bits, millimetres)) {
+            out.extend_from_slice(&slot.text[..usize::from(slot.len)]);
+            return;
+        }
+        let start = out.len();
+        push_edge_text(out, si, millimetres);
+        let text = &out[start..];
+        if text.len() <= EDGE_SLOT_BYTES {
+            slot.key = Some((bits, millimetres));
+            slot.len = text.len() as u8;
+            slot.text[..text.len()].copy_from_slice(text);
+        }
+    }
+}
+
 /// Significant digits up to which a decimal is read as an f64 then converted (as
 /// every value of a study file is): the shortest decimal of any f64 has at most 17.
 const PLAIN_DIGITS: u32 = 17;
@@ -321,6 +373,44 @@ pub fn snapped(si: f64, millimetres: bool, scale: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+
+    /// The remembered texts are the texts: values repeated in cycles (hits), more values
+    /// than slots (collisions and replacements), -0, ±∞ and NaN, both units.
+    #[test]
+    fn remembered_edge_texts_are_the_edge_texts() {
+        let mut values: Vec<f64> = (0..3000)
+            .map(|k| {
+                let v = mm(k as f64 * 0.37 - 500.0);
+                if k % 3 == 0 { v.next_up() } else { v }
+            })
+            .collect();
+        values.extend([
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            deg(-23.4),
+        ]);
+        let mut texts = EdgeTexts::default();
+        for round in 0..3 {
+            for (k, &si) in values.iter().enumerate() {
+                let si = if round == 1 {
+                    values[values.len() - 1 - k]
+                } else {
+                    si
+                };
+                for millimetres in [true, false] {
+                    let (mut want, mut got) = (Vec::new(), Vec::new());
+                    push_edge_text(&mut want, si, millimetres);
+                    // The second push finds the first's slot.
+                    texts.push(&mut got, si, millimetres);
+                    texts.push(&mut got, si, millimetres);
+                    assert_eq!(got, [want.clone(), want].concat(), "{si:e}, round {round}");
+                }
+            }
+        }
+    }
     use super::*;
 
     #[test]

@@ -135,6 +135,7 @@ pub fn push_styled_rows<R: ?Sized>(
         .iter()
         .map(|&(j, _)| table.pose_of(j).map(|(pose, _)| pose))
         .collect();
+    let mut pose_texts = crate::units::EdgeTexts::default();
     for i in 0..count {
         table.fill(rows, i, &mut numbers);
         for (c, &(j, format)) in columns.iter().enumerate() {
@@ -164,7 +165,7 @@ pub fn push_styled_rows<R: ?Sized>(
                 CellFormat::Pose(k) => {
                     let pose = poses[c].expect("a pose column");
                     let si = pose(rows, i).coordinates()[k];
-                    crate::units::push_edge_text(out, si, k < 3);
+                    pose_texts.push(out, si, k < 3);
                 }
                 _ => {}
             }
