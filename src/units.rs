@@ -85,13 +85,34 @@ fn exact_edge(si: f64, millimetres: bool) -> Option<f64> {
 /// decimal ([`edge_text`]) a float parser reads, so CSV, HDF5 and JSON give the same
 /// number.
 fn written(si: f64, millimetres: bool) -> f64 {
-    match exact_edge(si, millimetres) {
+    // A thread's last values, direct-mapped on the bits: writers ask for each pose's
+    // coordinates, a grid repeats a few values, and a value with no exact short
+    // decimal takes a long expansion.
+    thread_local! {
+        static LAST: std::cell::RefCell<Vec<(u64, bool, f64)>> =
+            std::cell::RefCell::new(vec![(0, false, f64::NAN); WRITTEN_SLOTS]);
+    }
+    let bits = si.to_bits();
+    let hash = (bits ^ u64::from(millimetres)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let slot = (hash >> 56) as usize % WRITTEN_SLOTS;
+    let hit = LAST.with_borrow(|last| {
+        let (b, mm, v) = last[slot];
+        (b == bits && mm == millimetres && !v.is_nan()).then_some(v)
+    });
+    if let Some(v) = hit {
+        return v;
+    }
+    let v = match exact_edge(si, millimetres) {
         Some(v) => v,
         None => edge_text(si, millimetres)
             .parse()
             .unwrap_or_else(|_| edge(si, millimetres)),
-    }
+    };
+    LAST.with_borrow_mut(|last| last[slot] = (bits, millimetres, v));
+    v
 }
+
+const WRITTEN_SLOTS: usize = 256;
 
 /// The decimal text of an SI value in edge units (mm or deg) that [`read_edge`] (the
 /// list sampler's reader) loads back to exactly `si`: the shortest decimal of the f64 of
@@ -374,8 +395,9 @@ pub fn snapped(si: f64, millimetres: bool, scale: f64) -> f64 {
 #[cfg(test)]
 mod tests {
 
-    /// The remembered texts are the texts: values repeated in cycles (hits), more values
-    /// than slots (collisions and replacements), -0, ±∞ and NaN, both units.
+    /// The remembered texts (and written values) are the texts: values repeated in cycles
+    /// (hits), more values than slots (collisions and replacements), -0, ±∞ and NaN, both
+    /// units.
     #[test]
     fn remembered_edge_texts_are_the_edge_texts() {
         let mut values: Vec<f64> = (0..3000)
@@ -407,6 +429,13 @@ mod tests {
                     texts.push(&mut got, si, millimetres);
                     texts.push(&mut got, si, millimetres);
                     assert_eq!(got, [want.clone(), want].concat(), "{si:e}, round {round}");
+                    // The thread's remembered written values, a miss then a hit.
+                    if let Ok(value) = edge_text(si, millimetres).parse::<f64>() {
+                        for _ in 0..2 {
+                            let w = written(si, millimetres);
+                            assert!(w.to_bits() == value.to_bits() || w.is_nan() && value.is_nan());
+                        }
+                    }
                 }
             }
         }

@@ -137,7 +137,8 @@ pub fn push_styled_rows<R: ?Sized>(
         .collect();
     let mut pose_texts = crate::units::EdgeTexts::default();
     for i in 0..count {
-        table.fill(rows, i, &mut numbers);
+        // Pose cells are written from the pose (`pose_texts`), not from these numbers.
+        table.fill_numbers(rows, i, &mut numbers);
         for (c, &(j, format)) in columns.iter().enumerate() {
             if c > 0 {
                 out.push(style.delimiter);

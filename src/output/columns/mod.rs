@@ -333,6 +333,19 @@ impl<R: ?Sized> Table<R> {
         }
     }
 
+    /// [`Table::fill`] without the pose columns' cells (left as they are): for a writer
+    /// that writes those from the pose itself (the CSV's exact pose text).
+    pub fn fill_numbers(&self, rows: &R, i: usize, out: &mut [f64]) {
+        for g in &self.groups {
+            let cells = &mut out[g.start..g.start + g.len];
+            match &g.cells {
+                Cells::Numbers(fill) => fill(rows, i, cells),
+                Cells::Poses(_) => {}
+                Cells::Text(_) => cells.fill(f64::NAN),
+            }
+        }
+    }
+
     /// The cells of row `i` in the columns that have [`Column::extremes`], in column
     /// order: `out` holds as many values as there are such columns. Cheaper than
     /// [`Table::fill`] for the running summary, which reads no other cell.
