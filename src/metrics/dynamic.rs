@@ -23,10 +23,11 @@
 //! the rotor's inertia included. The values of a pose are NaN where its dynamics do not
 //! exist (a serial or parallel singularity); unreachable poses have no metrics at all.
 
-use crate::dynamics::newton_euler::newton_euler_at;
-use crate::dynamics::{Dynamics, DynamicsData, DynamicsError, Twist};
-use crate::kinematics::inverse::solve_chains_into;
+use crate::dynamics::newton_euler::torques_at_rest;
+use crate::dynamics::{DynamicsData, DynamicsError, Twist};
+use crate::kinematics::inverse::solve_chains_rotated;
 use crate::kinematics::limits::check_limits;
+use crate::kinematics::pose::rotation_from_rpy;
 use crate::kinematics::{IkSolution, Pose};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, WorkingMode};
@@ -147,27 +148,42 @@ pub struct AccelResponse {
     pub a: [[f64; 6]; CHAINS],
 }
 
-/// The [`AccelResponse`] at the pose solved in `ik`: one Newton-Euler solve at rest and
-/// one per unit acceleration (three linear, three more when `angular`).
+/// The [`AccelResponse`] at the pose solved in `ik`: Newton-Euler at rest and at each unit
+/// acceleration (three linear, three more when `angular`), the rate-independent part of
+/// Newton-Euler shared ([`torques_at_rest`]: the bits of one solve each).
 pub fn accel_response(
     robot: &Robot,
     mass: &MassModel,
     ik: &IkSolution,
     angular: bool,
-    scratch: &mut Dynamics,
 ) -> Result<AccelResponse, DynamicsError> {
-    let rest = Twist::zeros();
-    newton_euler_at(robot, mass, ik, &rest, &rest, scratch)?;
-    let tau_hold = scratch.tau();
-    let mut a = [[0.0; 6]; CHAINS];
-    for k in 0..if angular { 6 } else { 3 } {
+    let unit = |k: usize| {
         let mut rate = Twist::zeros();
         rate[k] = 1.0;
-        newton_euler_at(robot, mass, ik, &rest, &rate, scratch)?;
+        rate
+    };
+    let rest = Twist::zeros();
+    let mut a = [[0.0; 6]; CHAINS];
+    let mut fill = |tau_hold: &[f64; CHAINS], k: usize, tau: &[f64; CHAINS]| {
         for (j, row) in a.iter_mut().enumerate() {
-            row[k] = scratch.chains[j].tau - tau_hold[j];
+            row[k] = tau[j] - tau_hold[j];
         }
-    }
+    };
+    let tau_hold = if angular {
+        let [hold, taus @ ..] = torques_at_rest(
+            robot,
+            mass,
+            ik,
+            &[rest, unit(0), unit(1), unit(2), unit(3), unit(4), unit(5)],
+        )?;
+        taus.iter().enumerate().for_each(|(k, t)| fill(&hold, k, t));
+        hold
+    } else {
+        let [hold, taus @ ..] =
+            torques_at_rest(robot, mass, ik, &[rest, unit(0), unit(1), unit(2)])?;
+        taus.iter().enumerate().for_each(|(k, t)| fill(&hold, k, t));
+        hold
+    };
     Ok(AccelResponse { tau_hold, a })
 }
 
@@ -226,22 +242,22 @@ pub fn dynamic_metrics(
     mass: &MassModel,
     ik: &IkSolution,
     settings: &DynamicSettings,
-    scratch: &mut Dynamics,
 ) -> DynamicMetrics {
-    match accel_response(robot, mass, ik, settings.angular_accel > 0.0, scratch) {
+    match accel_response(robot, mass, ik, settings.angular_accel > 0.0) {
         Ok(response) => response.metrics(settings),
         Err(_) => DynamicMetrics::NONE,
     }
 }
 
-/// The dynamic metrics pose after pose, with its scratch (the inverse kinematics and one
-/// Newton-Euler state) reused.
+/// The dynamic metrics pose after pose, with its scratch (the inverse kinematics) reused.
 pub struct DynamicsEvaluator<'a> {
     robot: &'a Robot,
     mass: Option<&'a MassModel>,
     mode: WorkingMode,
     settings: DynamicSettings,
-    data: Box<DynamicsData>,
+    /// Whether the robot limits θ: the only reader of θ here (the torques do not need it).
+    with_theta: bool,
+    ik: IkSolution,
 }
 
 impl<'a> DynamicsEvaluator<'a> {
@@ -251,7 +267,8 @@ impl<'a> DynamicsEvaluator<'a> {
             mass: robot.mass.as_ref(),
             mode,
             settings,
-            data: Box::default(),
+            with_theta: robot.limits.theta.iter().any(Option::is_some),
+            ik: DynamicsData::default().ik,
         }
     }
 
@@ -259,19 +276,22 @@ impl<'a> DynamicsEvaluator<'a> {
     /// kinematics or joint limits: what [`crate::metrics::evaluate`] calls unreachable).
     /// NaN values when the robot has no mass model or the pose's dynamics do not exist.
     pub fn at(&mut self, pose: &Pose) -> Option<DynamicMetrics> {
-        let data = &mut *self.data;
-        solve_chains_into(self.robot, pose, self.mode, &mut data.ik).ok()?;
-        check_limits(self.robot, &data.ik).ok()?;
+        let rotation = rotation_from_rpy(pose.rpy);
+        let ik = &mut self.ik;
+        solve_chains_rotated(
+            self.robot,
+            pose.position,
+            &rotation,
+            self.mode,
+            self.with_theta,
+            ik,
+        )
+        .ok()?;
+        check_limits(self.robot, ik).ok()?;
         let Some(mass) = self.mass else {
             return Some(DynamicMetrics::NONE);
         };
-        Some(dynamic_metrics(
-            self.robot,
-            mass,
-            &data.ik,
-            &self.settings,
-            &mut data.dynamics,
-        ))
+        Some(dynamic_metrics(self.robot, mass, ik, &self.settings))
     }
 }
 
@@ -293,17 +313,139 @@ mod tests {
             accel: 10.0,
             angular_accel: 0.0,
         };
-        let mut scratch = DynamicsData::default().dynamics;
-        let fine = dynamic_metrics(&robot, &mass, &ik, &settings, &mut scratch);
+        let fine = dynamic_metrics(&robot, &mass, &ik, &settings);
         assert!(fine.tau_accel_max > fine.tau_hold_max && fine.tau_hold_max > 0.0);
         ik.h[1] = ik.l[1] * (robot.chains[1].h / robot.chains[1].l);
         assert_eq!(
-            accel_response(&robot, &mass, &ik, false, &mut scratch),
+            accel_response(&robot, &mass, &ik, false),
             Err(DynamicsError::SerialSingularity { chain: 2 })
         );
-        let none = dynamic_metrics(&robot, &mass, &ik, &settings, &mut scratch);
+        let none = dynamic_metrics(&robot, &mass, &ik, &settings);
         assert!(none.tau_hold.iter().all(|t| t.is_nan()));
         assert!(none.tau_hold_max.is_nan() && none.tau_accel_max.is_nan());
+    }
+
+    /// Inverse kinematics over the paper preset's workspace with rotations up to ±30°, and
+    /// as many again bisected onto the edge of reach below them (a chain's arm and rod
+    /// nearly aligned: close to a serial singularity, where θ̈ divides by a small e·(l × h)).
+    fn states_and_edges(robot: &Robot, count: usize) -> Vec<IkSolution> {
+        let mode = robot.mode;
+        let solve = |pose: &Pose| solve_chains(robot, pose, mode).ok();
+        let mut out = Vec::new();
+        let mut k = 0u64;
+        while out.len() < count {
+            k += 1;
+            let f = |m: u64, span: f64| ((k * m) % 1009) as f64 / 1009.0 * 2.0 * span - span;
+            let mut at = [
+                f(7919, 200.0),
+                f(104729, 200.0),
+                -450.0 + f(1299709, 150.0),
+                f(15485863, 30.0),
+                f(32452843, 30.0),
+                f(49979687, 30.0),
+            ];
+            let Some(ik) = solve(&Pose::from_mm_deg(at)) else {
+                continue;
+            };
+            out.push(ik);
+            // Down to the last reachable z (mm) within 1e-9 mm.
+            let (mut inside, mut outside) = (at[2], -1500.0);
+            at[2] = outside;
+            if solve(&Pose::from_mm_deg(at)).is_some() {
+                continue;
+            }
+            while inside - outside > 1e-9 {
+                at[2] = 0.5 * (inside + outside);
+                if solve(&Pose::from_mm_deg(at)).is_some() {
+                    inside = at[2];
+                } else {
+                    outside = at[2];
+                }
+            }
+            at[2] = inside;
+            out.extend(solve(&Pose::from_mm_deg(at)));
+        }
+        out
+    }
+
+    /// The shared-factor response is bitwise the definition it stands for, one full
+    /// Newton-Euler solve per rate (τ at rest, τ at each unit rate, their differences), and
+    /// [`torques_at_rest`] bitwise [`newton_euler_at`] at other rates, errors included, over
+    /// 10⁴ states of which hundreds are within 1e-6 (relative) of a serial singularity.
+    #[test]
+    fn accel_response_is_bitwise_one_newton_euler_solve_per_rate() {
+        use crate::dynamics::newton_euler::newton_euler_at;
+        let robot = preset("paper").unwrap();
+        let mass = robot.mass.clone().unwrap();
+        let states = states_and_edges(&robot, 10_000);
+        let mut scratch = DynamicsData::default().dynamics;
+        let rest = Twist::zeros();
+        let mut solve = |ik: &IkSolution, rate: &Twist| {
+            newton_euler_at(&robot, &mass, ik, &rest, rate, &mut scratch).map(|()| scratch.tau())
+        };
+        let bits = |t: [f64; CHAINS]| t.map(f64::to_bits);
+        let (mut near, mut singular) = (0, 0);
+        for (i, ik) in states.iter().enumerate() {
+            let relative = (0..CHAINS)
+                .map(|j| {
+                    let chain = &robot.chains[j];
+                    chain.e.cross(&ik.l[j]).dot(&ik.h[j]).abs() / (chain.l * chain.h)
+                })
+                .fold(f64::INFINITY, f64::min);
+            near += usize::from(relative < 1e-6);
+            let hold = solve(ik, &rest);
+            for angular in [false, true] {
+                let got = accel_response(&robot, &mass, ik, angular);
+                let Ok(hold) = hold else {
+                    singular += usize::from(!angular);
+                    assert_eq!(got.map(|_| ()), hold.map(|_| ()));
+                    continue;
+                };
+                let got = got.unwrap();
+                assert_eq!(bits(got.tau_hold), bits(hold), "state {i}");
+                for k in 0..6 {
+                    let want: [f64; CHAINS] = if k < 3 || angular {
+                        let mut rate = Twist::zeros();
+                        rate[k] = 1.0;
+                        let tau = solve(ik, &rate).unwrap();
+                        std::array::from_fn(|j| tau[j] - hold[j])
+                    } else {
+                        [0.0; CHAINS]
+                    };
+                    let column = std::array::from_fn(|j| got.a[j][k]);
+                    assert_eq!(bits(column), bits(want), "state {i}, rate {k}");
+                }
+            }
+            let f = |m: usize, span: f64| ((i * m) % 101) as f64 / 101.0 * 2.0 * span - span;
+            let rates = [
+                Twist::new(f(3, 30.0), f(5, 30.0), f(7, 20.0), 0.0, 0.0, 0.0),
+                Twist::new(0.0, 0.0, 0.0, f(11, 400.0), f(13, 400.0), f(17, 400.0)),
+                Twist::new(
+                    f(19, 1e3),
+                    f(23, 1e-3),
+                    -0.0,
+                    f(29, 4.0),
+                    f(31, 1e4),
+                    f(37, 1.0),
+                ),
+            ];
+            let got = torques_at_rest(&robot, &mass, ik, &rates);
+            let want: Result<Vec<_>, _> = rates.iter().map(|r| solve(ik, r)).collect();
+            match (got, want) {
+                (Ok(got), Ok(want)) => {
+                    assert_eq!(
+                        got.map(bits).to_vec(),
+                        want.into_iter().map(bits).collect::<Vec<_>>()
+                    )
+                }
+                (got, want) => assert_eq!(got.err(), want.err(), "state {i}"),
+            }
+        }
+        assert!(
+            states.len() >= 10_000 && near >= 500,
+            "{near} near-singular states"
+        );
+        assert!(singular < states.len() / 10, "{singular} singular states");
     }
 
     /// Without a mass model the evaluator gives NaN values for reachable poses and `None`

@@ -134,8 +134,7 @@ fn torques_from_rest_are_affine_in_the_twist_rate() {
     let mut rng = Rng::new(5);
     for pose in reachable_poses(&robot, robot.mode, 30, 3) {
         let ik = hexamap::kinematics::solve_chains(&robot, &pose, robot.mode).unwrap();
-        let mut scratch = DynamicsData::default().dynamics;
-        let response = accel_response(&robot, &mass, &ik, true, &mut scratch).unwrap();
+        let response = accel_response(&robot, &mass, &ik, true).unwrap();
         for _ in 0..5 {
             let rate = Twist::from_fn(|k, _| {
                 if k < 3 {
@@ -209,7 +208,7 @@ fn tau_accel_max_is_the_maximum_over_every_direction() {
         assert!(want - brute <= 1e-3 * want, "{brute} vs {want} at {pose:?}");
         // The maximising acceleration attains it.
         let ik = hexamap::kinematics::solve_chains(&robot, &pose, robot.mode).unwrap();
-        let response = accel_response(&robot, &mass, &ik, false, &mut data.dynamics).unwrap();
+        let response = accel_response(&robot, &mass, &ik, false).unwrap();
         let dyn_settings = settings.dynamics.unwrap();
         let worst = (0..CHAINS)
             .max_by(|a, b| {
@@ -260,8 +259,7 @@ fn tau_accel_max_with_angular_acceleration() {
             assert!(got <= want * (1.0 + 1e-12), "{got} > {want}");
         }
         let ik = hexamap::kinematics::solve_chains(&robot, &pose, robot.mode).unwrap();
-        let mut scratch = DynamicsData::default().dynamics;
-        let response = accel_response(&robot, &mass, &ik, true, &mut scratch).unwrap();
+        let response = accel_response(&robot, &mass, &ik, true).unwrap();
         let dyn_settings = settings.dynamics.unwrap();
         let attained = (0..CHAINS)
             .map(|j| {
