@@ -11,9 +11,11 @@ use super::lanes::{Scalars, Vectors};
 use super::{DynamicsError, SINGULAR, Twist};
 use crate::kinematics::Pose;
 use crate::kinematics::inverse::{IkSolution, solve_chains_into};
+use crate::linalg::lane::{Lane, Twice};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use nalgebra::Matrix3;
+use wide::f64x4;
 
 /// One chain's kinematics and forces (SI, world frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -142,38 +144,193 @@ pub fn newton_euler_at(
     let w = Vec3::new(twist[3], twist[4], twist[5]);
     let a = Vec3::new(rate[0], rate[1], rate[2]);
     let alpha = Vec3::new(rate[3], rate[4], rate[5]);
+    let g = mass.gravity;
     let out = &mut result.chains;
-    newton_euler_lanes(robot, mass, ik, v, w, &[(a, alpha)], |_, s| {
-        let (theta_dot, theta_ddot) = (s.theta_dot.to_array(), s.theta_ddot.to_array());
-        let (v_pi, a_pi, v_pa, a_pa) = (
-            s.v_pi.to_array(),
-            s.a_pi.to_array(),
-            s.v_pa.to_array(),
-            s.a_pa.to_array(),
-        );
-        let (omega_rod, alpha_rod) = (s.omega_rod.to_array(), s.alpha_rod.to_array());
-        let (v_g_rod, a_g_rod) = (s.v_g_rod.to_array(), s.a_g_rod.to_array());
-        let (v_g_arm, a_g_arm) = (s.v_g_arm.to_array(), s.a_g_arm.to_array());
-        let [f_b, f_c, f_a, m_a] = [s.f_b, s.f_c, s.f_a, s.m_a].map(Vectors::to_array);
-        let (tau, tau_motor) = (s.tau.to_array(), s.tau_motor.to_array());
-        for j in 0..CHAINS {
-            let c = &mut out[j];
-            c.theta = ik.theta[j];
-            (c.theta_dot, c.theta_ddot) = (theta_dot[j], theta_ddot[j]);
-            (c.v_pi, c.a_pi, c.v_pa, c.a_pa) = (v_pi[j], a_pi[j], v_pa[j], a_pa[j]);
-            (c.omega_rod, c.alpha_rod) = (omega_rod[j], alpha_rod[j]);
-            (c.v_g_rod, c.a_g_rod) = (v_g_rod[j], a_g_rod[j]);
-            (c.v_g_arm, c.a_g_arm) = (v_g_arm[j], a_g_arm[j]);
-            (c.f_b, c.f_c, c.f_a, c.m_a) = (f_b[j], f_c[j], f_a[j], m_a[j]);
-            (c.tau, c.tau_motor) = (tau[j], tau_motor[j]);
-        }
-    })?;
+    // The chains run side by side in SIMD lanes ([`Vectors`], [`Scalars`]); each formula is
+    // the one of a single chain.
+    let e = Vectors::from_fn(|j| robot.chains[j].e);
+    let arm_length = Scalars::from_fn(|j| robot.chains[j].l);
+    let rod_length = Scalars::from_fn(|j| robot.chains[j].h);
+    let rod_mass = Scalars::from_fn(|j| mass.rods[j].mass);
+    let rod_c_mh = Scalars::from_fn(|j| mass.rods[j].c_mh);
+    let rod_inertia = Scalars::from_fn(|j| mass.rods[j].inertia);
+    let arm_c_ml = Scalars::from_fn(|j| mass.arms[j].c_ml);
+    let (b, l, h) = (
+        Vectors::from_fn(|j| ik.b[j]),
+        Vectors::from_fn(|j| ik.l[j]),
+        Vectors::from_fn(|j| ik.h[j]),
+    );
+    let (v_all, w_all, a_all, alpha_all, g_all) = (
+        Vectors::splat(v),
+        Vectors::splat(w),
+        Vectors::splat(a),
+        Vectors::splat(alpha),
+        Vectors::splat(g),
+    );
+
+    // Steps 1-3.
+    let wb = w_all.cross(&b);
+    let v_pi = v_all + wb;
+    let a_pi = a_all + alpha_all.cross(&b) + w_all.cross(&wb);
+    // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
+    let el = e.cross(&l);
+    let jq = h.dot(&el);
+    let limit = Scalars::splat(SINGULAR) * arm_length * rod_length;
+    let (jq_chains, limit) = (jq.to_array(), limit.to_array());
+    if let Some(j) = (0..CHAINS).find(|&j| jq_chains[j].abs() <= limit[j]) {
+        return Err(DynamicsError::SerialSingularity { chain: j + 1 });
+    }
+    let theta_dot = h.dot(&v_pi) / jq;
+    let v_pa = el * theta_dot;
+    let dv = v_pi - v_pa;
+    // d²|h|²/dt² = 0: h·(a_Pi − a_Pa) + |v_Pi − v_Pa|² = 0, a_Pa = θ̈ e×l − θ̇² l.
+    let td2 = theta_dot * theta_dot;
+    let theta_ddot = (h.dot(&a_pi) + td2 * h.dot(&l) + dv.norm_squared()) / jq;
+    let a_pa = el * theta_ddot - l * td2;
+    let da = a_pi - a_pa;
+    let h2 = h.norm_squared();
+    let inv_h2 = h2.recip();
+    let omega_rod = h.cross(&dv) * inv_h2;
+    let alpha_rod = h.cross(&da) * inv_h2;
+    let h_unit = h / h2.sqrt();
+    let rg = h_unit * rod_c_mh;
+    let wr = omega_rod.cross(&rg);
+    let v_g_rod = v_pa + wr;
+    let a_g_rod = a_pa + alpha_rod.cross(&rg) + omega_rod.cross(&wr);
+    // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
+    // (ω × Iω = 0 for a slender rod turning about a transverse axis). The rods'
+    // perpendicular forces on the platform follow.
+    let moment = rg.cross(&((g_all - a_g_rod) * rod_mass)) - alpha_rod * rod_inertia;
+    let fb_perp = moment.cross(&h) * inv_h2;
+    // The arm's centre of mass.
+    let rl = l / arm_length * arm_c_ml;
+    let erl = e.cross(&rl);
+    let v_g_arm = erl * theta_dot;
+    let a_g_arm = erl * theta_ddot - rl * td2;
+    // Out to the chains; `_c` names the per-chain copy of lanes step 5 still uses.
+    let (theta_dot_c, theta_ddot_c) = (theta_dot.to_array(), theta_ddot.to_array());
+    let (v_pi, a_pi, v_pa, a_pa) = (
+        v_pi.to_array(),
+        a_pi.to_array(),
+        v_pa.to_array(),
+        a_pa.to_array(),
+    );
+    let (omega_rod, alpha_rod) = (omega_rod.to_array(), alpha_rod.to_array());
+    let (v_g_rod_c, a_g_rod_c) = (v_g_rod.to_array(), a_g_rod.to_array());
+    let (v_g_arm_c, a_g_arm_c) = (v_g_arm.to_array(), a_g_arm.to_array());
+    for j in 0..CHAINS {
+        let c = &mut out[j];
+        c.theta = ik.theta[j];
+        (c.theta_dot, c.theta_ddot) = (theta_dot_c[j], theta_ddot_c[j]);
+        (c.v_pi, c.a_pi, c.v_pa, c.a_pa) = (v_pi[j], a_pi[j], v_pa[j], a_pa[j]);
+        (c.omega_rod, c.alpha_rod) = (omega_rod[j], alpha_rod[j]);
+        (c.v_g_rod, c.a_g_rod) = (v_g_rod_c[j], a_g_rod_c[j]);
+        (c.v_g_arm, c.a_g_arm) = (v_g_arm_c[j], a_g_arm_c[j]);
+    }
+    let (h_unit_c, fb_perp_c) = (h_unit.to_array(), fb_perp.to_array());
+
+    // Step 4: the platform (with its payload) about Pc, world axes.
+    let body = mass.carried();
     let rot = ik.rotation;
+    let gp = rot * body.com;
+    let inertia = rot * body.inertia * rot.transpose();
+    let wgp = w.cross(&gp);
+    let a_g = a + alpha.cross(&gp) + w.cross(&wgp);
+    let force = (a_g - g) * body.mass - mass.external_wrench.fixed_rows::<3>(0);
+    let moment = inertia * alpha + w.cross(&(inertia * w)) + gp.cross(&force)
+        - mass.external_wrench.fixed_rows::<3>(3)
+        + gp.cross(&mass.external_wrench.fixed_rows::<3>(0));
+    // Σ f_b = force, Σ b × f_b = moment; f_b = s ĥ + f_b⊥.
+    let mut m = [[0.0; 7]; 6];
+    let (mut rf, mut rm) = (force, moment);
+    for j in 0..CHAINS {
+        let (unit, perp) = (h_unit_c[j], fb_perp_c[j]);
+        let bh = ik.b[j].cross(&unit);
+        rf -= perp;
+        rm -= ik.b[j].cross(&perp);
+        for k in 0..3 {
+            m[k][j] = unit[k];
+            m[k + 3][j] = bh[k];
+        }
+    }
+    for k in 0..3 {
+        m[k][6] = rf[k];
+        m[k + 3][6] = rm[k];
+    }
+    let s = solve6(m).ok_or(DynamicsError::ParallelSingularity)?;
+
+    // Step 5: f_c from each rod's Newton equation, then the arm.
+    let arm_mass = Scalars::from_fn(|j| mass.arms[j].mass);
+    let arm_inertia = Scalars::from_fn(|j| mass.arms[j].inertia);
+    let gear = Scalars::from_fn(|j| mass.arms[j].gear_ratio);
+    let rotor = Scalars::from_fn(|j| mass.arms[j].rotor_inertia);
+    let f_b = h_unit * Scalars::from_fn(|j| s[j]) + fb_perp;
+    let f_c = f_b + (a_g_rod - g_all) * rod_mass;
+    let arm_force = (a_g_arm - g_all) * arm_mass;
+    let f_a = f_c + arm_force;
+    // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
+    let rl = l * (arm_c_ml / arm_length);
+    let required = e * (arm_inertia * theta_ddot) + rl.cross(&arm_force) + l.cross(&f_c);
+    let tau_arm = e.dot(&required);
+    let m_a = required - e * tau_arm;
+    let tau = tau_arm + gear * gear * rotor * theta_ddot;
+    let tau_motor = tau / gear;
+    let [f_b, f_c, f_a, m_a] = [f_b, f_c, f_a, m_a].map(Vectors::to_array);
+    let (tau, tau_motor) = (tau.to_array(), tau_motor.to_array());
+    for j in 0..CHAINS {
+        let c = &mut out[j];
+        (c.f_b, c.f_c, c.f_a, c.m_a) = (f_b[j], f_c[j], f_a[j], m_a[j]);
+        (c.tau, c.tau_motor) = (tau[j], tau_motor[j]);
+    }
+
     let gp_own = rot * mass.platform.com;
     let w_own = w.cross(&gp_own);
     result.v_gp = v + w_own;
     result.a_gp = a + alpha.cross(&gp_own) + w.cross(&w_own);
     Ok(())
+}
+
+/// Solves the 6×6 system held as rows [A | rhs] by Gaussian elimination with partial
+/// pivoting; `None` when a pivot is (relatively) zero.
+#[inline]
+fn solve6(mut m: [[f64; 7]; 6]) -> Option<[f64; 6]> {
+    let scale = m
+        .iter()
+        .flat_map(|row| row[..6].iter())
+        .fold(0.0f64, |acc, x| acc.max(x.abs()));
+    for k in 0..6 {
+        let mut p = k;
+        for i in k + 1..6 {
+            if m[i][k].abs() > m[p][k].abs() {
+                p = i;
+            }
+        }
+        // A NaN pivot fails too.
+        if m[p][k].abs().partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        if p != k {
+            m.swap(k, p);
+        }
+        let inv = 1.0 / m[k][k];
+        for i in k + 1..6 {
+            let f = m[i][k] * inv;
+            if f != 0.0 {
+                for c in k..7 {
+                    m[i][c] -= f * m[k][c];
+                }
+            }
+        }
+    }
+    let mut x = [0.0; 6];
+    for k in (0..6).rev() {
+        let mut acc = m[k][6];
+        for c in k + 1..6 {
+            acc -= m[k][c] * x[c];
+        }
+        x[k] = acc / m[k][k];
+    }
+    Some(x)
 }
 
 /// The torques τ (N·m) of [`newton_euler_at`] with the platform at rest (zero twist) at
@@ -188,51 +345,23 @@ pub fn torques_at_rest<const N: usize>(
 ) -> Result<[[f64; CHAINS]; N], DynamicsError> {
     let zero = Vec3::zeros();
     let rates = rates.map(|r| (Vec3::new(r[0], r[1], r[2]), Vec3::new(r[3], r[4], r[5])));
-    let mut tau = [[0.0; CHAINS]; N];
-    newton_euler_lanes(robot, mass, ik, zero, zero, &rates, |k, s| {
-        tau[k] = s.tau.to_array()
-    })?;
-    Ok(tau)
+    torques_in_lanes(robot, mass, ik, zero, zero, &rates)
 }
 
-/// Every per-chain quantity of one state, chains in lanes (the fields of [`ChainDynamics`]
-/// but θ).
-struct StateLanes {
-    theta_dot: Scalars,
-    theta_ddot: Scalars,
-    v_pi: Vectors,
-    a_pi: Vectors,
-    v_pa: Vectors,
-    a_pa: Vectors,
-    omega_rod: Vectors,
-    alpha_rod: Vectors,
-    v_g_rod: Vectors,
-    a_g_rod: Vectors,
-    v_g_arm: Vectors,
-    a_g_arm: Vectors,
-    f_b: Vectors,
-    f_c: Vectors,
-    f_a: Vectors,
-    m_a: Vectors,
-    tau: Scalars,
-    tau_motor: Scalars,
-}
-
-/// Newton-Euler at the pose solved in `ik` and twist [`v`; `w`], at each twist rate
-/// `rates[k]` = (v̇_Pc, ω̇): `each(k, state)`. What does not depend on the rate is computed
-/// once; each rate's values are the bits of the one-pass formulas (every term computed as
-/// they write it, in their order; only its evaluation is shared). Inlined, so that a
-/// caller reading only some fields (τ) leaves the rest uncomputed.
+/// The torques τ of Newton-Euler at the pose solved in `ik` and twist [`v`; `w`], at each
+/// twist rate `rates[k]` = (v̇_Pc, ω̇). What does not depend on the rate is computed once;
+/// each rate's torques are the bits of [`newton_euler_at`]'s one-pass formulas: every term
+/// is computed as they write it, in their order, only its evaluation is shared (the
+/// platform's system is factored once and solved for every rate in lanes).
 #[inline(always)]
-fn newton_euler_lanes<const N: usize>(
+fn torques_in_lanes<const N: usize>(
     robot: &Robot,
     mass: &MassModel,
     ik: &IkSolution,
     v: Vec3,
     w: Vec3,
     rates: &[(Vec3, Vec3); N],
-    mut each: impl FnMut(usize, &StateLanes),
-) -> Result<(), DynamicsError> {
+) -> Result<[[f64; CHAINS]; N], DynamicsError> {
     let g = mass.gravity;
     // The chains run side by side in SIMD lanes ([`Vectors`], [`Scalars`]); each formula
     // is the one of a single chain.
@@ -274,12 +403,10 @@ fn newton_euler_lanes<const N: usize>(
     let h_unit = h / h2.sqrt();
     let rg = h_unit * rod_c_mh;
     let wr = omega_rod.cross(&rg);
-    let v_g_rod = v_pa + wr;
     let w_wr = omega_rod.cross(&wr);
     // The arm's centre of mass.
     let rl = l / arm_length * arm_c_ml;
     let erl = e.cross(&rl);
-    let v_g_arm = erl * theta_dot;
     let rl_td2 = rl * td2;
 
     // Step 4's matrix: Σ f_b = force, Σ b × f_b = moment; f_b = s ĥ + f_b⊥. The platform
@@ -304,7 +431,7 @@ fn newton_euler_lanes<const N: usize>(
             m[k + 3][j] = bh[k];
         }
     }
-    let lu = Lu6::factor(m).ok_or(DynamicsError::ParallelSingularity)?;
+    let lu = Lu6::factor(&m).ok_or(DynamicsError::ParallelSingularity)?;
 
     // Step 5's constants.
     let arm_mass = Scalars::from_fn(|j| mass.arms[j].mass);
@@ -314,7 +441,11 @@ fn newton_euler_lanes<const N: usize>(
     let gear2_rotor = gear * gear * rotor;
     let rl_arm = l * (arm_c_ml / arm_length);
 
-    for (k, &(a, alpha)) in rates.iter().enumerate() {
+    // Steps 1-4 at each rate, up to the platform's equations: their right-hand sides side
+    // by side (rhs[i][k]: equation i at rate k), solved together.
+    let mut rhs = [[0.0; 8]; 6];
+    let at_rate: [AtRate; N] = std::array::from_fn(|k| {
+        let (a, alpha) = rates[k];
         let (a_all, alpha_all) = (Vectors::splat(a), Vectors::splat(alpha));
         // Steps 1-3, the accelerations.
         let a_pi = a_all + alpha_all.cross(&b) + w_wb;
@@ -341,93 +472,101 @@ fn newton_euler_lanes<const N: usize>(
             rf -= perp;
             rm -= ik.b[j].cross(&perp);
         }
-        let s = lu.solve([rf.x, rf.y, rf.z, rm.x, rm.y, rm.z]);
+        for i in 0..3 {
+            (rhs[i][k], rhs[i + 3][k]) = (rf[i], rm[i]);
+        }
+        AtRate {
+            theta_ddot,
+            a_g_rod,
+            a_g_arm,
+            fb_perp,
+        }
+    });
+    let s = lu.solve(rhs);
 
+    let mut tau = [[0.0; CHAINS]; N];
+    for (k, r) in at_rate.iter().enumerate() {
         // Step 5: f_c from each rod's Newton equation, then the arm.
-        let f_b = h_unit * Scalars::from_fn(|j| s[j]) + fb_perp;
-        let f_c = f_b + (a_g_rod - g_all) * rod_mass;
-        let arm_force = (a_g_arm - g_all) * arm_mass;
-        let f_a = f_c + arm_force;
+        let theta_ddot = r.theta_ddot;
+        let f_b = h_unit * Scalars::from_fn(|j| s[j][k]) + r.fb_perp;
+        let f_c = f_b + (r.a_g_rod - g_all) * rod_mass;
+        let arm_force = (r.a_g_arm - g_all) * arm_mass;
         // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
         let required = e * (arm_inertia * theta_ddot) + rl_arm.cross(&arm_force) + l.cross(&f_c);
         let tau_arm = e.dot(&required);
-        let m_a = required - e * tau_arm;
-        let tau = tau_arm + gear2_rotor * theta_ddot;
-        let tau_motor = tau / gear;
-        each(
-            k,
-            &StateLanes {
-                theta_dot,
-                theta_ddot,
-                v_pi,
-                a_pi,
-                v_pa,
-                a_pa,
-                omega_rod,
-                alpha_rod,
-                v_g_rod,
-                a_g_rod,
-                v_g_arm,
-                a_g_arm,
-                f_b,
-                f_c,
-                f_a,
-                m_a,
-                tau,
-                tau_motor,
-            },
-        );
+        tau[k] = (tau_arm + gear2_rotor * theta_ddot).to_array();
     }
-    Ok(())
+    Ok(tau)
 }
 
-/// The 6×6 system of step 4 by Gaussian elimination with partial pivoting, its factors
-/// kept so that several right-hand sides are solved with the operations (so the bits) of
-/// eliminating each one alongside the matrix.
+/// Steps 1-4's values at one twist rate that step 5 reads.
+struct AtRate {
+    theta_ddot: Scalars,
+    a_g_rod: Vectors,
+    a_g_arm: Vectors,
+    fb_perp: Vectors,
+}
+
+/// The 6×6 system of step 4 by Gaussian elimination with partial pivoting, factored once
+/// for any number of right-hand sides: each solve makes the operations (so gives the bits)
+/// of eliminating its right-hand side alongside the matrix. Rows are padded to eight
+/// columns and updated whole in SIMD lanes; the columns left of a step's pivot are never
+/// read again, so what the whole-row update leaves there does not matter.
 #[derive(Debug, Clone, Copy)]
 struct Lu6 {
     /// The rows after elimination (their upper triangle is read).
-    upper: [[f64; 6]; 6],
+    upper: [[f64; 8]; 6],
     /// The row swapped with row k at step k.
     pivot: [usize; 6],
     /// factor[k][i]: the multiple of row k taken from row i > k at step k.
     factor: [[f64; 6]; 6],
 }
 
+type Row = Twice<f64x4>;
+
 impl Lu6 {
     /// `None` when a pivot is (relatively) zero.
-    #[inline]
-    fn factor(mut m: [[f64; 6]; 6]) -> Option<Lu6> {
-        let scale = m
-            .iter()
-            .flat_map(|row| row.iter())
-            .fold(0.0f64, |acc, x| acc.max(x.abs()));
+    #[inline(always)]
+    fn factor(a: &[[f64; 6]; 6]) -> Option<Lu6> {
+        let mut m = [[0.0; 8]; 6];
+        for (row, a) in m.iter_mut().zip(a) {
+            row[..6].copy_from_slice(a);
+        }
+        // max |a_ik|; a NaN entry is skipped, as f64::max skips it.
+        let mut most = Row::splat(0.0);
+        for row in &m {
+            let x = Row::from_lanes(row).abs();
+            most = x.max(most);
+        }
+        let mut lanes = [0.0; 8];
+        most.write_lanes(&mut lanes);
+        let scale = lanes.iter().fold(0.0f64, |acc, &x| acc.max(x));
         let mut pivot = [0; 6];
         let mut factor = [[0.0; 6]; 6];
         for k in 0..6 {
-            let mut p = k;
-            for i in k + 1..6 {
-                if m[i][k].abs() > m[p][k].abs() {
-                    p = i;
+            let (mut p, mut best) = (k, m[k][k].abs());
+            for (i, row) in m.iter().enumerate().skip(k + 1) {
+                let x = row[k].abs();
+                if x > best {
+                    (p, best) = (i, x);
                 }
             }
             // A NaN pivot fails too.
-            if m[p][k].abs().partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+            if best.partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
                 return None;
             }
             pivot[k] = p;
-            if p != k {
-                m.swap(k, p);
-            }
+            m.swap(k, p);
             let inv = 1.0 / m[k][k];
+            let pivot_row = Row::from_lanes(&m[k]);
             for i in k + 1..6 {
                 let f = m[i][k] * inv;
                 factor[k][i] = f;
-                if f != 0.0 {
-                    for c in k..6 {
-                        m[i][c] -= f * m[k][c];
-                    }
-                }
+                let row = Row::from_lanes(&m[i]);
+                let f = Row::splat(f);
+                // A zero multiple leaves the row as it is (x − 0·y may not be x: −0, ∞).
+                Row::select(f.equal(Row::splat(0.0)), row, row - f * pivot_row)
+                    .write_lanes(&mut m[i]);
             }
         }
         Some(Lu6 {
@@ -437,30 +576,34 @@ impl Lu6 {
         })
     }
 
-    #[inline]
-    fn solve(&self, mut r: [f64; 6]) -> [f64; 6] {
+    /// The solutions of the systems with right-hand sides `rhs[..][k]`, side by side
+    /// (`x[j][k]`), each bitwise the elimination of its own.
+    #[inline(always)]
+    fn solve(&self, rhs: [[f64; 8]; 6]) -> [[f64; 8]; 6] {
+        let mut r = rhs.map(|row| Row::from_lanes(&row));
         for k in 0..6 {
-            let p = self.pivot[k];
-            if p != k {
-                r.swap(k, p);
-            }
+            r.swap(k, self.pivot[k]);
+            let rk = r[k];
             for i in k + 1..6 {
                 let f = self.factor[k][i];
                 if f != 0.0 {
-                    r[i] -= f * r[k];
+                    r[i] = r[i] - Row::splat(f) * rk;
                 }
             }
         }
-        let m = &self.upper;
-        let mut x = [0.0; 6];
+        let mut x = [Row::splat(0.0); 6];
         for k in (0..6).rev() {
             let mut acc = r[k];
             for c in k + 1..6 {
-                acc -= m[k][c] * x[c];
+                acc = acc - Row::splat(self.upper[k][c]) * x[c];
             }
-            x[k] = acc / m[k][k];
+            x[k] = acc / Row::splat(self.upper[k][k]);
         }
-        x
+        x.map(|row| {
+            let mut lanes = [0.0; 8];
+            row.write_lanes(&mut lanes);
+            lanes
+        })
     }
 }
 

@@ -31,6 +31,7 @@ use crate::kinematics::pose::rotation_from_rpy;
 use crate::kinematics::{IkSolution, Pose};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, WorkingMode};
+use nalgebra::Matrix3;
 
 /// What the dynamic metrics depend on besides the robot and the pose (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -258,6 +259,9 @@ pub struct DynamicsEvaluator<'a> {
     /// Whether the robot limits θ: the only reader of θ here (the torques do not need it).
     with_theta: bool,
     ik: IkSolution,
+    /// The last pose's angles (their bits) and rotation: a per-pose grid at one
+    /// orientation computes it once.
+    rotation: Option<([u64; 3], Matrix3<f64>)>,
 }
 
 impl<'a> DynamicsEvaluator<'a> {
@@ -269,6 +273,7 @@ impl<'a> DynamicsEvaluator<'a> {
             settings,
             with_theta: robot.limits.theta.iter().any(Option::is_some),
             ik: DynamicsData::default().ik,
+            rotation: None,
         }
     }
 
@@ -276,7 +281,15 @@ impl<'a> DynamicsEvaluator<'a> {
     /// kinematics or joint limits: what [`crate::metrics::evaluate`] calls unreachable).
     /// NaN values when the robot has no mass model or the pose's dynamics do not exist.
     pub fn at(&mut self, pose: &Pose) -> Option<DynamicMetrics> {
-        let rotation = rotation_from_rpy(pose.rpy);
+        let angles = [pose.rpy.x, pose.rpy.y, pose.rpy.z].map(f64::to_bits);
+        let rotation = match self.rotation {
+            Some((last, rotation)) if last == angles => rotation,
+            _ => {
+                let rotation = rotation_from_rpy(pose.rpy);
+                self.rotation = Some((angles, rotation));
+                rotation
+            }
+        };
         let ik = &mut self.ik;
         solve_chains_rotated(
             self.robot,
@@ -446,6 +459,50 @@ mod tests {
             "{near} near-singular states"
         );
         assert!(singular < states.len() / 10, "{singular} singular states");
+    }
+
+    /// The evaluator (its rotation kept from pose to pose, θ skipped) gives the bits of a
+    /// fresh solve of each pose, whether the orientation repeats, changes, or changes only
+    /// the sign of a zero angle.
+    #[test]
+    fn evaluator_gives_the_bits_of_each_pose_solved_afresh() {
+        let robot = preset("paper").unwrap();
+        let mass = robot.mass.clone().unwrap();
+        let settings = DynamicSettings {
+            accel: 10.0,
+            angular_accel: 40.0,
+        };
+        let mut evaluator = DynamicsEvaluator::new(&robot, robot.mode, settings);
+        let angles = [
+            [0.0, 0.0, 0.0],
+            [-0.0, 0.0, 0.0],
+            [5.0, -3.0, 8.0],
+            [5.0, -3.0, 8.0],
+        ];
+        let mut checked = 0;
+        for k in 0..200 {
+            let f = |m: usize, span: f64| ((k * m) % 97) as f64 / 97.0 * 2.0 * span - span;
+            let rpy = angles[(k / 3) % angles.len()];
+            let pose =
+                Pose::from_mm_deg([f(7, 150.0), f(11, 150.0), -450.0, rpy[0], rpy[1], rpy[2]]);
+            let got = evaluator.at(&pose);
+            let want = solve_chains(&robot, &pose, robot.mode)
+                .ok()
+                .filter(|ik| check_limits(&robot, ik).is_ok())
+                .map(|ik| dynamic_metrics(&robot, &mass, &ik, &settings));
+            let bits = |m: Option<DynamicMetrics>| {
+                m.map(|m| {
+                    (
+                        m.tau_hold.map(f64::to_bits),
+                        m.tau_hold_max.to_bits(),
+                        m.tau_accel_max.to_bits(),
+                    )
+                })
+            };
+            assert_eq!(bits(got), bits(want), "pose {k}");
+            checked += usize::from(got.is_some());
+        }
+        assert!(checked > 150, "{checked}");
     }
 
     /// Without a mass model the evaluator gives NaN values for reachable poses and `None`
