@@ -4,6 +4,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use hexamap::dynamics::{DynamicsData, Twist, newton_euler, newton_euler_in, virtual_work};
 use hexamap::kinematics::{Pose, solve_chains};
+use hexamap::metrics::dynamic::{DynamicSettings, DynamicsEvaluator};
 use hexamap::robot::presets::preset;
 use std::hint::black_box;
 
@@ -85,6 +86,20 @@ fn bench(c: &mut Criterion) {
                 black_box(
                     newton_euler(&robot, &mass, black_box(pose), robot.mode, twist, rate).ok(),
                 );
+            }
+        })
+    });
+    // The dynamic map columns of one pose (tau_hold, tau_hold_max, tau_accel_max at
+    // a₀ = 10 m/s²): its inverse kinematics and the response to the acceleration from rest.
+    group.bench_function("dynamic_metrics", |b| {
+        let settings = DynamicSettings {
+            accel: 10.0,
+            angular_accel: 0.0,
+        };
+        let mut evaluator = DynamicsEvaluator::new(&robot, robot.mode, settings);
+        b.iter(|| {
+            for (pose, _, _) in &states {
+                black_box(evaluator.at(black_box(pose)));
             }
         })
     });
