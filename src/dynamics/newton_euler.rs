@@ -11,9 +11,11 @@ use super::lanes::{Scalars, Vectors};
 use super::{DynamicsError, SINGULAR, Twist};
 use crate::kinematics::Pose;
 use crate::kinematics::inverse::{IkSolution, solve_chains_into};
+use crate::linalg::lane::{Lane, Twice};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use nalgebra::Matrix3;
+use wide::f64x4;
 
 /// One chain's kinematics and forces (SI, world frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -329,6 +331,280 @@ fn solve6(mut m: [[f64; 7]; 6]) -> Option<[f64; 6]> {
         x[k] = acc / m[k][k];
     }
     Some(x)
+}
+
+/// The torques τ (N·m) of [`newton_euler_at`] with the platform at rest (zero twist) at
+/// each twist rate `rates[k]` = [v̇_Pc; ω̇], each bitwise what [`newton_euler_at`] gives:
+/// what does not depend on the rate (the chains' geometry, the singularity tests, the
+/// factors of the platform's 6×6 system) is computed once, and nothing but τ is kept.
+pub fn torques_at_rest<const N: usize>(
+    robot: &Robot,
+    mass: &MassModel,
+    ik: &IkSolution,
+    rates: &[Twist; N],
+) -> Result<[[f64; CHAINS]; N], DynamicsError> {
+    let zero = Vec3::zeros();
+    let rates = rates.map(|r| (Vec3::new(r[0], r[1], r[2]), Vec3::new(r[3], r[4], r[5])));
+    torques_in_lanes(robot, mass, ik, zero, zero, &rates)
+}
+
+/// The torques τ of Newton-Euler at the pose solved in `ik` and twist [`v`; `w`], at each
+/// twist rate `rates[k]` = (v̇_Pc, ω̇). What does not depend on the rate is computed once;
+/// each rate's torques are the bits of [`newton_euler_at`]'s one-pass formulas: every term
+/// is computed as they write it, in their order, only its evaluation is shared (the
+/// platform's system is factored once and solved for every rate in lanes).
+#[inline(always)]
+fn torques_in_lanes<const N: usize>(
+    robot: &Robot,
+    mass: &MassModel,
+    ik: &IkSolution,
+    v: Vec3,
+    w: Vec3,
+    rates: &[(Vec3, Vec3); N],
+) -> Result<[[f64; CHAINS]; N], DynamicsError> {
+    let g = mass.gravity;
+    // The chains run side by side in SIMD lanes ([`Vectors`], [`Scalars`]); each formula
+    // is the one of a single chain.
+    let e = Vectors::from_fn(|j| robot.chains[j].e);
+    let arm_length = Scalars::from_fn(|j| robot.chains[j].l);
+    let rod_length = Scalars::from_fn(|j| robot.chains[j].h);
+    let rod_mass = Scalars::from_fn(|j| mass.rods[j].mass);
+    let rod_c_mh = Scalars::from_fn(|j| mass.rods[j].c_mh);
+    let rod_inertia = Scalars::from_fn(|j| mass.rods[j].inertia);
+    let arm_c_ml = Scalars::from_fn(|j| mass.arms[j].c_ml);
+    let (b, l, h) = (
+        Vectors::from_fn(|j| ik.b[j]),
+        Vectors::from_fn(|j| ik.l[j]),
+        Vectors::from_fn(|j| ik.h[j]),
+    );
+    let (v_all, w_all, g_all) = (Vectors::splat(v), Vectors::splat(w), Vectors::splat(g));
+
+    // Steps 1-3, the velocities and every rate-free term.
+    let wb = w_all.cross(&b);
+    let v_pi = v_all + wb;
+    let w_wb = w_all.cross(&wb);
+    // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
+    let el = e.cross(&l);
+    let jq = h.dot(&el);
+    let limit = Scalars::splat(SINGULAR) * arm_length * rod_length;
+    let (jq_chains, limit) = (jq.to_array(), limit.to_array());
+    if let Some(j) = (0..CHAINS).find(|&j| jq_chains[j].abs() <= limit[j]) {
+        return Err(DynamicsError::SerialSingularity { chain: j + 1 });
+    }
+    let theta_dot = h.dot(&v_pi) / jq;
+    let v_pa = el * theta_dot;
+    let dv = v_pi - v_pa;
+    // d²|h|²/dt² = 0: h·(a_Pi − a_Pa) + |v_Pi − v_Pa|² = 0, a_Pa = θ̈ e×l − θ̇² l.
+    let td2 = theta_dot * theta_dot;
+    let (td2_hl, dv2, l_td2) = (td2 * h.dot(&l), dv.norm_squared(), l * td2);
+    let h2 = h.norm_squared();
+    let inv_h2 = h2.recip();
+    let omega_rod = h.cross(&dv) * inv_h2;
+    let h_unit = h / h2.sqrt();
+    let rg = h_unit * rod_c_mh;
+    let wr = omega_rod.cross(&rg);
+    let w_wr = omega_rod.cross(&wr);
+    // The arm's centre of mass.
+    let rl = l / arm_length * arm_c_ml;
+    let erl = e.cross(&rl);
+    let rl_td2 = rl * td2;
+
+    // Step 4's matrix: Σ f_b = force, Σ b × f_b = moment; f_b = s ĥ + f_b⊥. The platform
+    // (with its payload) about Pc, world axes.
+    let body = mass.carried();
+    let rot = ik.rotation;
+    let gp = rot * body.com;
+    let inertia = rot * body.inertia * rot.transpose();
+    let wgp = w.cross(&gp);
+    let w_wgp = w.cross(&wgp);
+    let w_iw = w.cross(&(inertia * w));
+    let external_force = mass.external_wrench.fixed_rows::<3>(0);
+    let external_moment = mass.external_wrench.fixed_rows::<3>(3);
+    let gp_external = gp.cross(&external_force);
+    let h_unit_c = h_unit.to_array();
+    let mut m = [[0.0; 6]; 6];
+    for j in 0..CHAINS {
+        let unit = h_unit_c[j];
+        let bh = ik.b[j].cross(&unit);
+        for k in 0..3 {
+            m[k][j] = unit[k];
+            m[k + 3][j] = bh[k];
+        }
+    }
+    let lu = Lu6::factor(&m).ok_or(DynamicsError::ParallelSingularity)?;
+
+    // Step 5's constants.
+    let arm_mass = Scalars::from_fn(|j| mass.arms[j].mass);
+    let arm_inertia = Scalars::from_fn(|j| mass.arms[j].inertia);
+    let gear = Scalars::from_fn(|j| mass.arms[j].gear_ratio);
+    let rotor = Scalars::from_fn(|j| mass.arms[j].rotor_inertia);
+    let gear2_rotor = gear * gear * rotor;
+    let rl_arm = l * (arm_c_ml / arm_length);
+
+    // Steps 1-4 at each rate, up to the platform's equations: their right-hand sides side
+    // by side (rhs[i][k]: equation i at rate k), solved together.
+    let mut rhs = [[0.0; 8]; 6];
+    let at_rate: [AtRate; N] = std::array::from_fn(|k| {
+        let (a, alpha) = rates[k];
+        let (a_all, alpha_all) = (Vectors::splat(a), Vectors::splat(alpha));
+        // Steps 1-3, the accelerations.
+        let a_pi = a_all + alpha_all.cross(&b) + w_wb;
+        let theta_ddot = (h.dot(&a_pi) + td2_hl + dv2) / jq;
+        let a_pa = el * theta_ddot - l_td2;
+        let da = a_pi - a_pa;
+        let alpha_rod = h.cross(&da) * inv_h2;
+        let a_g_rod = a_pa + alpha_rod.cross(&rg) + w_wr;
+        // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
+        // (ω × Iω = 0 for a slender rod turning about a transverse axis). The rods'
+        // perpendicular forces on the platform follow.
+        let moment = rg.cross(&((g_all - a_g_rod) * rod_mass)) - alpha_rod * rod_inertia;
+        let fb_perp = moment.cross(&h) * inv_h2;
+        let a_g_arm = erl * theta_ddot - rl_td2;
+
+        // Step 4: the platform's Newton-Euler equations give the rods' axial forces s.
+        let a_g = a + alpha.cross(&gp) + w_wgp;
+        let force = (a_g - g) * body.mass - external_force;
+        let moment = inertia * alpha + w_iw + gp.cross(&force) - external_moment + gp_external;
+        let (mut rf, mut rm) = (force, moment);
+        let fb_perp_c = fb_perp.to_array();
+        for j in 0..CHAINS {
+            let perp = fb_perp_c[j];
+            rf -= perp;
+            rm -= ik.b[j].cross(&perp);
+        }
+        for i in 0..3 {
+            (rhs[i][k], rhs[i + 3][k]) = (rf[i], rm[i]);
+        }
+        AtRate {
+            theta_ddot,
+            a_g_rod,
+            a_g_arm,
+            fb_perp,
+        }
+    });
+    let s = lu.solve(rhs);
+
+    let mut tau = [[0.0; CHAINS]; N];
+    for (k, r) in at_rate.iter().enumerate() {
+        // Step 5: f_c from each rod's Newton equation, then the arm.
+        let theta_ddot = r.theta_ddot;
+        let f_b = h_unit * Scalars::from_fn(|j| s[j][k]) + r.fb_perp;
+        let f_c = f_b + (r.a_g_rod - g_all) * rod_mass;
+        let arm_force = (r.a_g_arm - g_all) * arm_mass;
+        // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
+        let required = e * (arm_inertia * theta_ddot) + rl_arm.cross(&arm_force) + l.cross(&f_c);
+        let tau_arm = e.dot(&required);
+        tau[k] = (tau_arm + gear2_rotor * theta_ddot).to_array();
+    }
+    Ok(tau)
+}
+
+/// Steps 1-4's values at one twist rate that step 5 reads.
+struct AtRate {
+    theta_ddot: Scalars,
+    a_g_rod: Vectors,
+    a_g_arm: Vectors,
+    fb_perp: Vectors,
+}
+
+/// The 6×6 system of step 4 by Gaussian elimination with partial pivoting, factored once
+/// for any number of right-hand sides: each solve makes the operations (so gives the bits)
+/// of eliminating its right-hand side alongside the matrix. Rows are padded to eight
+/// columns and updated whole in SIMD lanes; the columns left of a step's pivot are never
+/// read again, so what the whole-row update leaves there does not matter.
+#[derive(Debug, Clone, Copy)]
+struct Lu6 {
+    /// The rows after elimination (their upper triangle is read).
+    upper: [[f64; 8]; 6],
+    /// The row swapped with row k at step k.
+    pivot: [usize; 6],
+    /// factor[k][i]: the multiple of row k taken from row i > k at step k.
+    factor: [[f64; 6]; 6],
+}
+
+type Row = Twice<f64x4>;
+
+impl Lu6 {
+    /// `None` when a pivot is (relatively) zero.
+    #[inline(always)]
+    fn factor(a: &[[f64; 6]; 6]) -> Option<Lu6> {
+        let mut m = [[0.0; 8]; 6];
+        for (row, a) in m.iter_mut().zip(a) {
+            row[..6].copy_from_slice(a);
+        }
+        // max |a_ik|; a NaN entry is skipped, as f64::max skips it.
+        let mut most = Row::splat(0.0);
+        for row in &m {
+            let x = Row::from_lanes(row).abs();
+            most = x.max(most);
+        }
+        let mut lanes = [0.0; 8];
+        most.write_lanes(&mut lanes);
+        let scale = lanes.iter().fold(0.0f64, |acc, &x| acc.max(x));
+        let mut pivot = [0; 6];
+        let mut factor = [[0.0; 6]; 6];
+        for k in 0..6 {
+            let (mut p, mut best) = (k, m[k][k].abs());
+            for (i, row) in m.iter().enumerate().skip(k + 1) {
+                let x = row[k].abs();
+                if x > best {
+                    (p, best) = (i, x);
+                }
+            }
+            // A NaN pivot fails too.
+            if best.partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+                return None;
+            }
+            pivot[k] = p;
+            m.swap(k, p);
+            let inv = 1.0 / m[k][k];
+            let pivot_row = Row::from_lanes(&m[k]);
+            for i in k + 1..6 {
+                let f = m[i][k] * inv;
+                factor[k][i] = f;
+                let row = Row::from_lanes(&m[i]);
+                let f = Row::splat(f);
+                // A zero multiple leaves the row as it is (x − 0·y may not be x: −0, ∞).
+                Row::select(f.equal(Row::splat(0.0)), row, row - f * pivot_row)
+                    .write_lanes(&mut m[i]);
+            }
+        }
+        Some(Lu6 {
+            upper: m,
+            pivot,
+            factor,
+        })
+    }
+
+    /// The solutions of the systems with right-hand sides `rhs[..][k]`, side by side
+    /// (`x[j][k]`), each bitwise the elimination of its own.
+    #[inline(always)]
+    fn solve(&self, rhs: [[f64; 8]; 6]) -> [[f64; 8]; 6] {
+        let mut r = rhs.map(|row| Row::from_lanes(&row));
+        for k in 0..6 {
+            r.swap(k, self.pivot[k]);
+            let rk = r[k];
+            for i in k + 1..6 {
+                let f = self.factor[k][i];
+                if f != 0.0 {
+                    r[i] = r[i] - Row::splat(f) * rk;
+                }
+            }
+        }
+        let mut x = [Row::splat(0.0); 6];
+        for k in (0..6).rev() {
+            let mut acc = r[k];
+            for c in k + 1..6 {
+                acc = acc - Row::splat(self.upper[k][c]) * x[c];
+            }
+            x[k] = acc / Row::splat(self.upper[k][k]);
+        }
+        x.map(|row| {
+            let mut lanes = [0.0; 8];
+            row.write_lanes(&mut lanes);
+            lanes
+        })
+    }
 }
 
 /// Kinetic and potential energy (J) of every moving body at `pose` with twist `twist`,
