@@ -93,8 +93,7 @@ fn written(si: f64, millimetres: bool) -> f64 {
             std::cell::RefCell::new(vec![(0, false, f64::NAN); WRITTEN_SLOTS]);
     }
     let bits = si.to_bits();
-    let hash = (bits ^ u64::from(millimetres)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    let slot = (hash >> 56) as usize % WRITTEN_SLOTS;
+    let slot = slot_of(bits, millimetres, WRITTEN_SLOTS);
     let hit = LAST.with_borrow(|last| {
         let (b, mm, v) = last[slot];
         (b == bits && mm == millimetres && !v.is_nan()).then_some(v)
@@ -113,6 +112,13 @@ fn written(si: f64, millimetres: bool) -> f64 {
 }
 
 const WRITTEN_SLOTS: usize = 256;
+
+/// The slot of a value in a direct-mapped memo of `slots` (a power of two up to 4096)
+/// entries: the top bits of a Fibonacci hash of its bits and unit.
+fn slot_of(bits: u64, millimetres: bool, slots: usize) -> usize {
+    let hash = (bits ^ u64::from(millimetres)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    (hash >> 52) as usize % slots
+}
 
 /// The decimal text of an SI value in edge units (mm or deg) that [`read_edge`] (the
 /// list sampler's reader) loads back to exactly `si`: the shortest decimal of the f64 of
@@ -175,8 +181,7 @@ impl EdgeTexts {
     /// Appends [`edge_text`] of `si` to `out` (the same bytes as [`push_edge_text`]).
     pub fn push(&mut self, out: &mut Vec<u8>, si: f64, millimetres: bool) {
         let bits = si.to_bits();
-        let hash = (bits ^ u64::from(millimetres)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let slot = &mut self.slots[(hash >> 55) as usize % EDGE_SLOTS];
+        let slot = &mut self.slots[slot_of(bits, millimetres, EDGE_SLOTS)];
         if slot.key == Some((bits, millimetres)) {
             out.extend_from_slice(&slot.text[..usize::from(slot.len)]);
             return;

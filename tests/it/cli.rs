@@ -1,6 +1,6 @@
 //! The binary, driven as a user drives it.
 
-use crate::common::{bad_files, data, fresh_dir, hexamap, json_of};
+use crate::common::{bad_files, data, fresh_dir, hexamap, json_of, stdout_of};
 use hexamap::kinematics::Pose;
 use hexamap::metrics::{MetricSettings, evaluate};
 use hexamap::robot::Robot;
@@ -348,17 +348,7 @@ fn paired_quantities(a: &Robot, b: &Robot) -> Vec<(String, f64, f64, f64)> {
 /// loads back through the command line to a robot within the stated tolerance.
 #[test]
 fn robot_show_toml_is_rounded_for_reading_and_loads_back_within_its_tolerance() {
-    let stdout = |args: &[&str]| -> String {
-        let out = hexamap()
-            .args(args)
-            .assert()
-            .success()
-            .get_output()
-            .stdout
-            .clone();
-        String::from_utf8(out).unwrap()
-    };
-    let presets = stdout(&["robot", "list"]);
+    let presets = stdout_of(&["robot", "list"]);
     let good = |f: &str| data("good").join(f).to_str().unwrap().to_string();
     let robots: Vec<String> = presets
         .lines()
@@ -369,7 +359,7 @@ fn robot_show_toml_is_rounded_for_reading_and_loads_back_within_its_tolerance() 
     let dir = fresh_dir("cli", "robot-show-rounded");
     let mut noisy_before = 0;
     for (i, spec) in robots.iter().enumerate() {
-        let text = stdout(&["robot", "show", spec, "--toml"]);
+        let text = stdout_of(&["robot", "show", spec, "--toml"]);
         assert!(
             text.lines()
                 .take(3)
@@ -389,7 +379,7 @@ fn robot_show_toml_is_rounded_for_reading_and_loads_back_within_its_tolerance() 
             assert!(token != "-0" && token != "-0.0", "{spec}: a -0 in\n{text}");
             assert!(token.parse::<f64>().is_ok(), "{spec}: {token}");
         }
-        let exact = stdout(&["robot", "show", spec, "--toml", "--exact"]);
+        let exact = stdout_of(&["robot", "show", spec, "--toml", "--exact"]);
         noisy_before += number_tokens(&exact)
             .iter()
             .filter(|t| t.contains("e-1"))
@@ -398,7 +388,7 @@ fn robot_show_toml_is_rounded_for_reading_and_loads_back_within_its_tolerance() 
         // loads to.
         let file = dir.join(format!("robot-{i}.toml"));
         std::fs::write(&file, &text).unwrap();
-        let loaded = stdout(&["robot", "show", file.to_str().unwrap(), "--toml", "--exact"]);
+        let loaded = stdout_of(&["robot", "show", file.to_str().unwrap(), "--toml", "--exact"]);
         let loaded = hexamap::input::robot_file::parse_str(&loaded, "loaded.toml").unwrap();
         let original = hexamap::input::robot_file::parse_str(&exact, "original.toml").unwrap();
         assert_eq!(loaded.mode, original.mode);
@@ -479,20 +469,10 @@ fn bad_robot_files_fail_on_the_command_line_with_their_message() {
 /// commented.
 #[test]
 fn robot_new_prints_a_commented_file_that_loads_as_the_paper_robot() {
-    let stdout = |args: &[&str]| -> String {
-        let out = hexamap()
-            .args(args)
-            .assert()
-            .success()
-            .get_output()
-            .stdout
-            .clone();
-        String::from_utf8(out).unwrap()
-    };
     let dir = fresh_dir("cli", "robot-new");
     // `--exact`: the same bits, not only the same rounded text.
     for (form, shown) in [("--parametric", "--toml --exact"), ("--explicit", "")] {
-        let text = stdout(&["robot", "new", form]);
+        let text = stdout_of(&["robot", "new", form]);
         // Every key is explained on its line or in a comment that names it.
         let comments: Vec<&str> = text
             .lines()
@@ -520,15 +500,15 @@ fn robot_new_prints_a_commented_file_that_loads_as_the_paper_robot() {
             a.extend(shown.split_whitespace().map(str::to_string));
             a
         };
-        let mine = stdout(&args(path).iter().map(String::as_str).collect::<Vec<_>>());
-        let paper = stdout(&args("paper").iter().map(String::as_str).collect::<Vec<_>>());
+        let mine = stdout_of(&args(path).iter().map(String::as_str).collect::<Vec<_>>());
+        let paper = stdout_of(&args("paper").iter().map(String::as_str).collect::<Vec<_>>());
         assert_eq!(mine, paper, "{form}");
     }
     assert_eq!(
-        stdout(&["robot", "new"]),
-        stdout(&["robot", "new", "--parametric"])
+        stdout_of(&["robot", "new"]),
+        stdout_of(&["robot", "new", "--parametric"])
     );
-    let help = stdout(&["robot", "--help"]);
+    let help = stdout_of(&["robot", "--help"]);
     assert!(help.contains("docs/model.md"), "{help}");
 }
 

@@ -356,8 +356,8 @@ pub fn study_command(
     cmd
 }
 
-/// What `hexamap args...` prints on stdout when it succeeds, parsed as JSON.
-pub fn json_of(args: &[&str]) -> serde_json::Value {
+/// What `hexamap args...` prints on stdout when it succeeds.
+pub fn stdout_of(args: &[&str]) -> String {
     let out = hexamap()
         .args(args)
         .assert()
@@ -365,7 +365,12 @@ pub fn json_of(args: &[&str]) -> serde_json::Value {
         .get_output()
         .stdout
         .clone();
-    serde_json::from_slice(&out).unwrap()
+    String::from_utf8(out).unwrap()
+}
+
+/// What `hexamap args...` prints on stdout when it succeeds, parsed as JSON.
+pub fn json_of(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&stdout_of(args)).unwrap()
 }
 
 /// Every row of a CSV as (column name -> cell), read by the csv crate.

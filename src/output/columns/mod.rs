@@ -320,26 +320,24 @@ impl<R: ?Sized> Table<R> {
     /// does not exist and in the text columns ([`Table::text`] gives those). `out` holds
     /// at least [`Table::columns`]`.len()` values.
     pub fn fill(&self, rows: &R, i: usize, out: &mut [f64]) {
-        for g in &self.groups {
-            let cells = &mut out[g.start..g.start + g.len];
-            match &g.cells {
-                Cells::Numbers(fill) => fill(rows, i, cells),
-                Cells::Poses(pose) => {
-                    let values = pose(rows, i).to_mm_deg();
-                    cells.copy_from_slice(&values[..cells.len()]);
-                }
-                Cells::Text(_) => cells.fill(f64::NAN),
-            }
-        }
+        self.fill_cells(rows, i, out, true)
     }
 
     /// [`Table::fill`] without the pose columns' cells (left as they are): for a writer
     /// that writes those from the pose itself (the CSV's exact pose text).
     pub fn fill_numbers(&self, rows: &R, i: usize, out: &mut [f64]) {
+        self.fill_cells(rows, i, out, false)
+    }
+
+    fn fill_cells(&self, rows: &R, i: usize, out: &mut [f64], with_poses: bool) {
         for g in &self.groups {
             let cells = &mut out[g.start..g.start + g.len];
             match &g.cells {
                 Cells::Numbers(fill) => fill(rows, i, cells),
+                Cells::Poses(pose) if with_poses => {
+                    let values = pose(rows, i).to_mm_deg();
+                    cells.copy_from_slice(&values[..cells.len()]);
+                }
                 Cells::Poses(_) => {}
                 Cells::Text(_) => cells.fill(f64::NAN),
             }
