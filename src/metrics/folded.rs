@@ -14,9 +14,8 @@
 //!
 //! Lanes past a batch's count repeat a pose: a maximum does not change by a repeat.
 
-use super::band_check::BandCheck;
 use super::pose::{
-    BATCH, Batch, Inverse, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, block_in_band, by_lane,
+    BATCH, Batch, Inverse, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, blocks_in_band, by_lane,
     capability_sums, det_jx_n, force_rt, ik_scratch, inverse, prepared_into, sort_lanes,
 };
 use crate::kinematics::inverse::solve_chains_rotated;
@@ -152,12 +151,10 @@ fn finish_folded<const N: usize>(
     let mut force: [[[Batch; 3]; 3]; N] = std::array::from_fn(|n| force_rt(&inv[n]));
     orthogonalize(&mut force, None);
     let band = &settings.band;
-    let check = BandCheck::new(band);
     let compliance_of = robot.actuator_stiffness.map(|k| Batch::splat(1.0 / k));
     for (n, (lanes, count)) in batches.into_iter().enumerate() {
         let inv = &inv[n];
-        let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
-        let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
+        let (in_band_t, in_band_r) = blocks_in_band(band, inv);
         let eig = sort_lanes(squared_norms(&six[n]), &SORT6);
         let sigma2 = sort_lanes_descending(squared_norms(&force[n]), &SORT3);
         den.fe = max_nan(den.fe, sigma2[0]);

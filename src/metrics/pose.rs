@@ -218,11 +218,9 @@ pub(super) fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -
 /// of Aᵀ: the force directions.
 #[inline(always)]
 pub(super) fn three_by_three<L: Lane>(inv: &Inverse<L>) -> [[[L; 3]; 3]; 3] {
-    let j_inv_t = &inv.j_inv_t;
     let (rt_t, _) = r_transposed::<L, 6, 3, false>([inv.jn(0), inv.jn(1), inv.jn(2)]);
     let (rt_r, _) = r_transposed::<L, 6, 3, false>([inv.jn(3), inv.jn(4), inv.jn(5)]);
-    let (rt_f, _) = r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]);
-    let mut three = [rt_t, rt_r, rt_f];
+    let mut three = [rt_t, rt_r, force_rt(inv)];
     orthogonalize(&mut three, None);
     three
 }
@@ -236,11 +234,24 @@ pub(super) fn force_rt<L: Lane>(inv: &Inverse<L>) -> [[L; 3]; 3] {
     r_transposed::<L, 6, 3, false>([j_inv_t[0], j_inv_t[1], j_inv_t[2]]).0
 }
 
+/// `in_band_t` and `in_band_r` per lane ([`block_in_band`] of L·J_t and of J_r).
+#[inline(always)]
+pub(super) fn blocks_in_band<L: Lane>(
+    band: &Band,
+    inv: &Inverse<L>,
+) -> ([bool; MAX_WIDTH], [bool; MAX_WIDTH]) {
+    let check = BandCheck::new(band);
+    (
+        block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]),
+        block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]),
+    )
+}
+
 /// Per lane, whether every eigenvalue of AᵀA (A by its columns, L·J_t or J_r) is in the
 /// band: by [`BandCheck`] when it decides every lane, else from the SVD as [`finish`]
 /// computes it (the same answer where the check decides, see [`super::band_check`]).
 #[inline(always)]
-pub(super) fn block_in_band<L: Lane>(
+fn block_in_band<L: Lane>(
     band: &Band,
     check: Option<&BandCheck>,
     a: [[L; 6]; 3],
@@ -489,9 +500,7 @@ fn finish_reduced(
     let mut six = [rt_n];
     orthogonalize(&mut six, None);
     let band = &settings.band;
-    let check = BandCheck::new(band);
-    let in_band_t = block_in_band(band, check.as_ref(), [inv.jn(0), inv.jn(1), inv.jn(2)]);
-    let in_band_r = block_in_band(band, check.as_ref(), [inv.jn(3), inv.jn(4), inv.jn(5)]);
+    let (in_band_t, in_band_r) = blocks_in_band(band, &inv);
     let mut force = [force_rt(&inv)];
     orthogonalize(&mut force, None);
     let force = force[0];
