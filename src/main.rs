@@ -58,6 +58,8 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<ExitCode> {
+    // A bad HEXAMAP_SIMD stops here, before any work (the kernels would ignore it).
+    hexamap::linalg::dispatch::requested()?;
     match cli.command {
         Command::Pose(args) => pose(args),
         Command::Fk(args) => fk(args),

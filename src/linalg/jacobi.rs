@@ -11,7 +11,7 @@
 //! identity rotation, which could turn -0 into +0 or 0·∞ into NaN), so each matrix and
 //! lane ends exactly as it would if run alone: the batched metrics equal the scalar ones.
 
-use super::Lane;
+use super::{Lane, build_array, map_array};
 
 /// Sweeps after which the iteration stops even if not converged (it converges in 4–6,
 /// the last one rotating nothing).
@@ -67,15 +67,24 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
         for p in 0..C {
             for q in p + 1..C {
                 // Straight-line over the M matrices, one branch for all of them.
-                let d: [(L, L, L); M] = std::array::from_fn(|m| dots(&a[m][p], &a[m][q]));
-                let needs: [L::Mask; M] =
-                    d.map(|(alpha, beta, gamma)| (tol2 * alpha * beta).less(gamma * gamma));
+                let d: [(L, L, L); M] = build_array(
+                    #[inline(always)]
+                    |m| dots(&a[m][p], &a[m][q]),
+                );
+                let needs: [L::Mask; M] = map_array(
+                    d,
+                    #[inline(always)]
+                    |(alpha, beta, gamma)| (tol2 * alpha * beta).less(gamma * gamma),
+                );
                 if !needs.iter().any(|n| L::any(*n)) {
                     continue;
                 }
                 rotated = true;
                 // All M rotations first: their square roots and divisions overlap.
-                let cs: [(L, L); M] = std::array::from_fn(|m| rotation(d[m].0, d[m].1, d[m].2));
+                let cs: [(L, L); M] = build_array(
+                    #[inline(always)]
+                    |m| rotation(d[m].0, d[m].1, d[m].2),
+                );
                 for m in 0..M {
                     let (c, s) = cs[m];
                     rotate(&mut a[m], p, q, c, s, needs[m]);
@@ -111,7 +120,10 @@ fn rotate<L: Lane, const R: usize, const C: usize>(
 /// Squared column norms.
 #[inline(always)]
 pub fn squared_norms<L: Lane, const R: usize, const C: usize>(a: &[[L; R]; C]) -> [L; C] {
-    std::array::from_fn(|c| dots(&a[c], &a[c]).0)
+    build_array(
+        #[inline(always)]
+        |c| dots(&a[c], &a[c]).0,
+    )
 }
 
 /// The singular values of `a`, in column order (not sorted).
@@ -119,7 +131,7 @@ pub fn squared_norms<L: Lane, const R: usize, const C: usize>(a: &[[L; R]; C]) -
 pub fn singular_values<L: Lane, const R: usize, const C: usize>(a: [[L; R]; C]) -> [L; C] {
     let mut a = [a];
     orthogonalize::<L, R, C, 1>(&mut a, None);
-    squared_norms(&a[0]).map(L::sqrt)
+    map_array(squared_norms(&a[0]), L::sqrt)
 }
 
 /// The singular values of `a` (column order, not sorted) and the right singular vectors:
@@ -131,13 +143,21 @@ pub fn singular_values_and_right_vectors<L: Lane, const R: usize, const C: usize
     let mut a = [a];
     let mut v = [identity::<L, C>()];
     orthogonalize::<L, R, C, 1>(&mut a, Some(&mut v));
-    (squared_norms(&a[0]).map(L::sqrt), v[0])
+    (map_array(squared_norms(&a[0]), L::sqrt), v[0])
 }
 
 /// The identity, by columns.
 #[inline(always)]
 pub fn identity<L: Lane, const C: usize>() -> [[L; C]; C] {
-    std::array::from_fn(|k| std::array::from_fn(|i| L::splat(if i == k { 1.0 } else { 0.0 })))
+    build_array(
+        #[inline(always)]
+        |k| {
+            build_array(
+                #[inline(always)]
+                |i| L::splat(if i == k { 1.0 } else { 0.0 }),
+            )
+        },
+    )
 }
 #[cfg(test)]
 mod tests {

@@ -191,6 +191,28 @@ impl Lane for f64x4 {
     }
 }
 
+/// [`std::array::from_fn`], always inlined; give it an `#[inline(always)]` closure. The
+/// AVX-512 path gets AVX-512 code only for what is inlined into its function (see
+/// [`super::dispatch`]), and LLVM does not inline the std one or plain closures there.
+#[inline(always)]
+pub fn build_array<T, const N: usize>(mut f: impl FnMut(usize) -> T) -> [T; N] {
+    let mut out = [const { std::mem::MaybeUninit::<T>::uninit() }; N];
+    for (k, slot) in out.iter_mut().enumerate() {
+        slot.write(f(k));
+    }
+    // SAFETY: every element is written above, and MaybeUninit<T> has T's layout.
+    unsafe { std::mem::transmute_copy(&out) }
+}
+
+/// `a.map(f)`, always inlined, as [`build_array`].
+#[inline(always)]
+pub fn map_array<T: Copy, U, const N: usize>(a: [T; N], mut f: impl FnMut(T) -> U) -> [U; N] {
+    build_array(
+        #[inline(always)]
+        |k| f(a[k]),
+    )
+}
+
 /// Two values side by side, operated on together: twice the independent work per
 /// instruction stream, which hides the latency of the square roots and divisions that
 /// the Jacobi rotations chain (eight poses for `Twice<f64x4>`).

@@ -25,7 +25,11 @@ impl<L: Lane> Lu6<L> {
     #[inline(always)]
     pub fn new(mut a: [[L; N]; N]) -> Self {
         let zero = L::splat(0.0);
-        let mut perm: [L; N] = std::array::from_fn(|k| L::splat(k as f64));
+        // Loops, not closures, here and below: see `build_array`.
+        let mut perm = [zero; N];
+        for (k, p) in perm.iter_mut().enumerate() {
+            *p = L::splat(k as f64);
+        }
         let mut sign = L::splat(1.0);
         for k in 0..N {
             let mut piv = L::splat(k as f64);
@@ -80,9 +84,12 @@ impl<L: Lane> Lu6<L> {
         let zero = L::splat(0.0);
         let one = L::splat(1.0);
         // Solve L·U·X = P, whole rows of X at a time: forward with L, back with U.
-        let mut x: [[L; N]; N] = std::array::from_fn(|k| {
-            std::array::from_fn(|c| L::select(self.perm[k].equal(L::splat(c as f64)), one, zero))
-        });
+        let mut x = [[zero; N]; N];
+        for k in 0..N {
+            for c in 0..N {
+                x[k][c] = L::select(self.perm[k].equal(L::splat(c as f64)), one, zero);
+            }
+        }
         for i in 1..N {
             for k in 0..i {
                 for c in 0..N {
@@ -104,7 +111,12 @@ impl<L: Lane> Lu6<L> {
             }
         }
         let nan = L::splat(f64::NAN);
-        x.map(|row| row.map(|v| L::select(singular, nan, v)))
+        for row in &mut x {
+            for v in row {
+                *v = L::select(singular, nan, *v);
+            }
+        }
+        x
     }
 }
 

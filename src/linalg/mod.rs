@@ -1,13 +1,17 @@
 //! Small dense kernels for the per-pose hot path, written once over a [`Lane`] so the
 //! same code runs on one pose (`f64`) or on several poses at once (`f64x4`, and
-//! `Twice<f64x4>` for eight), lane by lane bitwise the same.
+//! `Twice<f64x4>` or, where the CPU has AVX-512, `Zmm` for eight; see [`dispatch`]),
+//! lane by lane bitwise the same.
 
+pub mod dispatch;
 pub mod jacobi;
 pub mod lane;
 pub mod lu;
 pub mod qr;
+#[cfg(target_arch = "x86_64")]
+pub mod zmm;
 
-pub use lane::{Lane, Twice};
+pub use lane::{Lane, Twice, build_array, map_array};
 
 /// A seeded uniform number in [−1, 1) for the unit tests (a 64-bit LCG).
 #[cfg(test)]

@@ -16,7 +16,11 @@ pub fn r_transposed<L: Lane, const R: usize, const C: usize, const PIVOT: bool>(
     mut a: [[L; R]; C],
 ) -> ([[L; C]; C], [L; C]) {
     let zero = L::splat(0.0);
-    let mut perm: [L; C] = std::array::from_fn(|k| L::splat(k as f64));
+    // Loops, not closures, here and below: see `super::build_array`.
+    let mut perm = [zero; C];
+    for (k, p) in perm.iter_mut().enumerate() {
+        *p = L::splat(k as f64);
+    }
     for k in 0..C {
         // Squared norms of the columns' trailing parts (rows k..), recomputed exactly.
         let mut norms = [zero; C];
@@ -73,7 +77,12 @@ pub fn r_transposed<L: Lane, const R: usize, const C: usize, const PIVOT: bool>(
         a[k][k] = alpha;
     }
     // Row j of R is (0, …, 0, a[j][j], a[j+1][j], …).
-    let rt = std::array::from_fn(|j| std::array::from_fn(|i| if i >= j { a[i][j] } else { zero }));
+    let mut rt = [[zero; C]; C];
+    for j in 0..C {
+        for i in j..C {
+            rt[j][i] = a[i][j];
+        }
+    }
     (rt, perm)
 }
 

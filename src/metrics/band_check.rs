@@ -18,7 +18,7 @@
 //! at least m/2 beyond it, while the one-sided Jacobi's eigenvalues are within about
 //! 1e-13 (relative) of the true ones. Decided lanes are therefore the SVD path's answer.
 
-use crate::linalg::Lane;
+use crate::linalg::{Lane, map_array};
 use crate::metrics::Band;
 
 /// The relative distance from a band edge below which the SVD decides.
@@ -68,12 +68,14 @@ impl BandCheck {
         for x in g {
             usable = L::and(usable, (x * zero).equal(zero));
         }
-        let above = |s: f64| definite(g, L::splat(1.0), L::splat(s));
-        let below = |s: f64| definite(g, L::splat(-1.0), L::splat(s));
-        let inside = L::and(above(self.low_inside), below(self.high_inside));
+        let (up, down) = (L::splat(1.0), L::splat(-1.0));
+        let inside = L::and(
+            definite(g, up, L::splat(self.low_inside)),
+            definite(g, down, L::splat(self.high_inside)),
+        );
         let outside = L::or(
-            L::not(above(self.low_outside)),
-            L::not(below(self.high_outside)),
+            L::not(definite(g, up, L::splat(self.low_outside))),
+            L::not(definite(g, down, L::splat(self.high_outside))),
         );
         Verdict {
             decided: L::and(usable, L::or(inside, outside)),
@@ -85,13 +87,15 @@ impl BandCheck {
 /// G = AᵀA as (g11, g21, g31, g22, g32, g33).
 #[inline(always)]
 fn gram<L: Lane>(a: &[[L; 6]; 3]) -> [L; 6] {
-    let dot = |x: &[L; 6], y: &[L; 6]| {
+    // A function, not a closure: see `crate::linalg::build_array`.
+    #[inline(always)]
+    fn dot<L: Lane>(x: &[L; 6], y: &[L; 6]) -> L {
         let mut sum = x[0] * y[0];
         for i in 1..6 {
             sum = x[i].mul_add(y[i], sum);
         }
         sum
-    };
+    }
     [
         dot(&a[0], &a[0]),
         dot(&a[1], &a[0]),
@@ -107,7 +111,11 @@ fn gram<L: Lane>(a: &[[L; 6]; 3]) -> [L; 6] {
 #[inline(always)]
 fn definite<L: Lane>(g: [L; 6], sign: L, s: L) -> L::Mask {
     let zero = L::splat(0.0);
-    let [h11, h21, h31, h22, h32, h33] = g.map(|x| sign * x);
+    let [h11, h21, h31, h22, h32, h33] = map_array(
+        g,
+        #[inline(always)]
+        |x| sign * x,
+    );
     let shift = sign * s;
     let d1 = h11 - shift;
     let inv1 = L::splat(1.0) / d1;

@@ -15,13 +15,15 @@
 //! Lanes past a batch's count repeat a pose: a maximum does not change by a repeat.
 
 use super::pose::{
-    BATCH, Batch, Inverse, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, blocks_in_band, by_lane,
-    capability_sums, det_jx_n, force_rt, ik_scratch, inverse, prepared_into, sort_lanes,
+    BATCH, Inverse, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, blocks_in_band, by_lane,
+    capability_sums, compliances, det_jx_n, force_rt, ik_scratch, inverse, prepared_into,
+    sort_lanes,
 };
 use crate::kinematics::inverse::solve_chains_rotated;
-use crate::linalg::Lane;
+use crate::linalg::dispatch::{self, BatchKernel, Simd};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::qr::r_transposed;
+use crate::linalg::{Lane, build_array};
 use crate::metrics::MetricSettings;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use nalgebra::Matrix3;
@@ -57,24 +59,25 @@ pub(crate) fn applies(robot: &Robot) -> bool {
 }
 
 /// Running maxima, lane by lane, of the denominators whose reciprocals are the minima.
-struct Denominators {
-    fcap: [Batch; 6],
-    fmax: [Batch; 6],
-    stiff: [Batch; 6],
-    vcap: [Batch; 6],
-    vmax: [Batch; 6],
-    fe: Batch,
+struct Denominators<B: Lane> {
+    fcap: [B; 6],
+    fmax: [B; 6],
+    stiff: [B; 6],
+    vcap: [B; 6],
+    vmax: [B; 6],
+    fe: B,
 }
 
 /// The larger of two values, lane by lane, NaN if either is.
 #[inline(always)]
-fn max_nan(acc: Batch, v: Batch) -> Batch {
-    let larger = Batch::select(acc.less(v), v, acc);
-    Batch::select(v.equal(v), larger, v)
+fn max_nan<B: Lane>(acc: B, v: B) -> B {
+    let larger = B::select(acc.less(v), v, acc);
+    B::select(v.equal(v), larger, v)
 }
 
 /// The largest lane, NaN if any is.
-fn lanes_max(v: Batch) -> f64 {
+#[inline(always)]
+fn lanes_max<B: Lane>(v: B) -> f64 {
     let mut values = [0.0; MAX_WIDTH];
     v.write_lanes(&mut values);
     values[1..BATCH].iter().fold(values[0], |acc, &x| {
@@ -88,9 +91,10 @@ fn lanes_max(v: Batch) -> f64 {
     })
 }
 
-impl Denominators {
+impl<B: Lane> Denominators<B> {
+    #[inline(always)]
     fn new() -> Self {
-        let zero = Batch::splat(0.0);
+        let zero = B::splat(0.0);
         Denominators {
             fcap: [zero; 6],
             fmax: [zero; 6],
@@ -102,9 +106,23 @@ impl Denominators {
     }
 
     /// The reciprocals, as the per-pose metrics take them (1/0 = +∞ for no pose).
+    #[inline(always)]
     fn minima(&self) -> Minima {
-        let root = |v: &[Batch; 6]| v.map(|s| 1.0 / lanes_max(s).sqrt());
-        let plain = |v: &[Batch; 6]| v.map(|s| 1.0 / lanes_max(s));
+        // Functions, not closures: see `build_array`.
+        #[inline(always)]
+        fn root<B: Lane>(v: &[B; 6]) -> [f64; 6] {
+            build_array(
+                #[inline(always)]
+                |i| 1.0 / lanes_max(v[i]).sqrt(),
+            )
+        }
+        #[inline(always)]
+        fn plain<B: Lane>(v: &[B; 6]) -> [f64; 6] {
+            build_array(
+                #[inline(always)]
+                |i| 1.0 / lanes_max(v[i]),
+            )
+        }
         Minima {
             fcap: root(&self.fcap),
             vcap: root(&self.vcap),
@@ -118,15 +136,15 @@ impl Denominators {
 
 /// Sorts descending, lane by lane, by the compare-exchanges of [`sort_lanes`].
 #[inline(always)]
-fn sort_lanes_descending<const N: usize>(
-    mut values: [Batch; N],
+fn sort_lanes_descending<B: Lane, const N: usize>(
+    mut values: [B; N],
     network: &[(usize, usize)],
-) -> [Batch; N] {
+) -> [B; N] {
     for &(a, b) in network {
         let swap = values[a].less(values[b]);
         let (x, y) = (values[a], values[b]);
-        values[a] = Batch::select(swap, y, x);
-        values[b] = Batch::select(swap, x, y);
+        values[a] = B::select(swap, y, x);
+        values[b] = B::select(swap, x, y);
     }
     values
 }
@@ -137,21 +155,29 @@ fn sort_lanes_descending<const N: usize>(
 /// square roots and divisions that overlap, and each matrix ends with the bits it has
 /// alone.
 #[inline(always)]
-fn finish_folded<const N: usize>(
+fn finish_folded<B: Lane, const N: usize>(
     robot: &Robot,
     settings: &MetricSettings,
     batches: [(&[&Prepared; BATCH], usize); N],
-    den: &mut Denominators,
+    den: &mut Denominators<B>,
     each: &mut impl FnMut(&PoseScalars),
 ) {
-    let inv: [Inverse<Batch>; N] = batches.map(|(lanes, _)| inverse::<Batch>(settings, lanes));
-    let mut six: [[[Batch; 6]; 6]; N] =
-        std::array::from_fn(|n| r_transposed::<Batch, 6, 6, true>(inv[n].jn_all()).0);
+    let inv: [Inverse<B>; N] = build_array(
+        #[inline(always)]
+        |n| inverse::<B>(settings, batches[n].0),
+    );
+    let mut six: [[[B; 6]; 6]; N] = build_array(
+        #[inline(always)]
+        |n| r_transposed::<B, 6, 6, true>(inv[n].jn_all()).0,
+    );
     orthogonalize(&mut six, None);
-    let mut force: [[[Batch; 3]; 3]; N] = std::array::from_fn(|n| force_rt(&inv[n]));
+    let mut force: [[[B; 3]; 3]; N] = build_array(
+        #[inline(always)]
+        |n| force_rt(&inv[n]),
+    );
     orthogonalize(&mut force, None);
     let band = &settings.band;
-    let compliance_of = robot.actuator_stiffness.map(|k| Batch::splat(1.0 / k));
+    let compliance_of = compliances::<B>(robot);
     for (n, (lanes, count)) in batches.into_iter().enumerate() {
         let inv = &inv[n];
         let (in_band_t, in_band_r) = blocks_in_band(band, inv);
@@ -186,52 +212,102 @@ fn finish_folded<const N: usize>(
 
 /// Evaluates `position` (m) at every rotation of `rotations` (a set's, in set order):
 /// calls `each` with the scalars of every reachable pose in order and returns the minima
-/// and the number of poses. Only where [`applies`] holds.
+/// and the number of poses. Only where [`applies`] holds. On the batch kernels' path
+/// `simd` (the same bits on every path).
 pub(crate) fn fold_position(
+    simd: Simd,
     robot: &Robot,
     position: Vec3,
     rotations: &[Matrix3<f64>],
     mode: WorkingMode,
     settings: &MetricSettings,
-    mut each: impl FnMut(&PoseScalars),
+    each: impl FnMut(&PoseScalars),
 ) -> (Minima, usize) {
-    let with_theta = robot.limits.theta.iter().any(Option::is_some);
-    let mut scratch = ik_scratch();
-    // Two batches' slots, finished together when both are full.
-    let mut slots = [Prepared::ZERO; 2 * BATCH];
-    let mut count = 0;
-    let mut den = Denominators::new();
-    let mut flush = |slots: &[Prepared; 2 * BATCH], count: usize, den: &mut Denominators| {
-        // Lanes past `count` repeat the last pose.
-        let lanes = |first: usize| -> [&Prepared; BATCH] {
-            std::array::from_fn(|k| &slots[(first + k).min(count - 1)])
-        };
-        let (a, b) = (lanes(0), lanes(BATCH));
-        match count {
-            0 => {}
-            1..=BATCH => finish_folded(robot, settings, [(&a, count)], den, &mut each),
-            _ => finish_folded(
-                robot,
-                settings,
-                [(&a, BATCH), (&b, count - BATCH)],
-                den,
-                &mut each,
-            ),
-        }
-    };
-    for rotation in rotations {
-        let solved =
-            solve_chains_rotated(robot, position, rotation, mode, with_theta, &mut scratch);
-        if solved.is_ok() && prepared_into(robot, &scratch, &mut slots[count]).is_ok() {
-            count += 1;
-            if count == 2 * BATCH {
-                flush(&slots, count, &mut den);
-                count = 0;
+    dispatch::run_on(
+        simd,
+        PositionFold {
+            robot,
+            position,
+            rotations,
+            mode,
+            settings,
+            each,
+        },
+    )
+}
+
+/// The work of [`fold_position`].
+struct PositionFold<'a, F> {
+    robot: &'a Robot,
+    position: Vec3,
+    rotations: &'a [Matrix3<f64>],
+    mode: WorkingMode,
+    settings: &'a MetricSettings,
+    each: F,
+}
+
+impl<F: FnMut(&PoseScalars)> BatchKernel for PositionFold<'_, F> {
+    type Output = (Minima, usize);
+
+    #[inline(always)]
+    fn run<B: Lane>(self) -> (Minima, usize) {
+        let PositionFold {
+            robot,
+            position,
+            rotations,
+            mode,
+            settings,
+            mut each,
+        } = self;
+        let with_theta = robot.limits.theta.iter().any(Option::is_some);
+        let mut scratch = ik_scratch();
+        // Two batches' slots, finished together when both are full.
+        let mut slots = [Prepared::ZERO; 2 * BATCH];
+        let mut count = 0;
+        let mut den = Denominators::<B>::new();
+        for rotation in rotations {
+            let solved =
+                solve_chains_rotated(robot, position, rotation, mode, with_theta, &mut scratch);
+            if solved.is_ok() && prepared_into(robot, &scratch, &mut slots[count]).is_ok() {
+                count += 1;
+                if count == 2 * BATCH {
+                    flush(robot, settings, &slots, count, &mut den, &mut each);
+                    count = 0;
+                }
             }
         }
+        flush(robot, settings, &slots, count, &mut den, &mut each);
+        (den.minima(), rotations.len())
     }
-    flush(&slots, count, &mut den);
-    (den.minima(), rotations.len())
+}
+
+/// Finishes the first `count` of `slots` (a function, not a closure: closures are not
+/// inlined into the AVX-512 path's function, see [`BatchKernel`]).
+#[inline(always)]
+fn flush<B: Lane>(
+    robot: &Robot,
+    settings: &MetricSettings,
+    slots: &[Prepared; 2 * BATCH],
+    count: usize,
+    den: &mut Denominators<B>,
+    each: &mut impl FnMut(&PoseScalars),
+) {
+    // Lanes past `count` repeat the last pose.
+    let lanes = |first: usize| -> [&Prepared; BATCH] {
+        std::array::from_fn(|k| &slots[(first + k).min(count - 1)])
+    };
+    let (a, b) = (lanes(0), lanes(BATCH));
+    match count {
+        0 => {}
+        1..=BATCH => finish_folded(robot, settings, [(&a, count)], den, each),
+        _ => finish_folded(
+            robot,
+            settings,
+            [(&a, BATCH), (&b, count - BATCH)],
+            den,
+            each,
+        ),
+    }
 }
 
 #[cfg(test)]

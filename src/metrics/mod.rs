@@ -21,7 +21,10 @@ pub mod home;
 mod pose;
 pub mod reduced;
 
-pub use pose::{evaluate, evaluate_batch, evaluate_batch_reduced, fill_dynamics};
+pub use pose::{
+    evaluate, evaluate_batch, evaluate_batch_on, evaluate_batch_reduced, evaluate_batch_reduced_on,
+    fill_dynamics,
+};
 
 use crate::kinematics::Unreachable;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings};

@@ -6,15 +6,15 @@ use crate::kinematics::inverse::solve_chains_into;
 use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{IkSolution, Pose, Unreachable};
+use crate::linalg::dispatch::{self, BatchKernel, Simd};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
 use crate::linalg::qr::r_transposed;
-use crate::linalg::{Lane, Twice};
+use crate::linalg::{Lane, build_array, map_array};
 use crate::metrics::band_check::BandCheck;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings, DynamicsEvaluator};
 use crate::metrics::{Band, MetricSettings, Metrics, PoseResult, ReductionMetrics, Singularity};
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
-use wide::f64x4;
 
 /// The scalar part of a pose's evaluation: inverse kinematics and the Jacobians.
 #[derive(Debug, Clone, Copy)]
@@ -125,7 +125,7 @@ pub(super) fn all_in(band: &Band, values: &[f64]) -> bool {
     values.iter().all(|v| band.contains(*v))
 }
 
-/// Widest lane type used: `Twice<f64x4>`.
+/// Widest lane type used: eight poses (`Twice<f64x4>` or `Zmm`).
 pub(super) const MAX_WIDTH: usize = 8;
 
 /// One value per lane, from `lanes[k]` in lane k.
@@ -185,9 +185,17 @@ pub(super) fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -
     let mut jq = [one; 6];
     for r in 0..6 {
         for c in 0..6 {
-            jx[r][c] = gather(lanes, |p| p.jx[r][c]);
+            jx[r][c] = gather(
+                lanes,
+                #[inline(always)]
+                |p| p.jx[r][c],
+            );
         }
-        jq[r] = gather(lanes, |p| p.jq[r]);
+        jq[r] = gather(
+            lanes,
+            #[inline(always)]
+            |p| p.jq[r],
+        );
     }
     // One LU of Jx gives det(Jx) and J⁻¹ = Jx⁻¹·Jq (NaN where Jx is exactly singular).
     let lu = Lu6::new(jx);
@@ -203,7 +211,11 @@ pub(super) fn inverse<L: Lane>(settings: &MetricSettings, lanes: &[&Prepared]) -
             row[k] = row[k] * jq[k];
         }
     }
-    let inv_jq = jq.map(|q| one / q);
+    let inv_jq = map_array(
+        jq,
+        #[inline(always)]
+        |q| one / q,
+    );
     for (c, column) in inv.j.iter_mut().enumerate() {
         for r in 0..6 {
             column[r] = jx[r][c] * inv_jq[r];
@@ -313,7 +325,7 @@ fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
     // the joint rates of a unit twist along i.
     let zero = L::splat(0.0);
     let one = L::splat(1.0);
-    let compliance_of = robot.actuator_stiffness.map(|k| L::splat(1.0 / k));
+    let compliance_of = compliances(robot);
     // Built in place (no arrays moved into the result).
     let mut caps = Capabilities {
         fcap: [zero; 6],
@@ -331,6 +343,16 @@ fn capabilities<L: Lane>(robot: &Robot, inv: &Inverse<L>) -> Capabilities<L> {
         caps.vmax[i] = one / v_inf;
     }
     caps
+}
+
+/// 1/k of each actuator, in lanes.
+#[inline(always)]
+pub(super) fn compliances<L: Lane>(robot: &Robot) -> [L; CHAINS] {
+    map_array(
+        robot.actuator_stiffness,
+        #[inline(always)]
+        |k| L::splat(1.0 / k),
+    )
 }
 
 /// det of Jx with rows [ĥ_j, (b_j × ĥ_j)/L] = diag(1/|h_j|)·Jx·diag(1, 1, 1, 1/L, 1/L, 1/L).
@@ -361,24 +383,42 @@ fn spectra<L: Lane>(settings: &MetricSettings, inv: &Inverse<L>) -> Spectra<L> {
     let (rt_n, perm) = r_transposed::<L, 6, 6, true>(inv.jn_all());
     let inv_length = L::splat(1.0 / settings.length);
     let three_f = L::splat(3.0);
-    let d: [L; 6] = perm.map(|p| L::select(p.less(three_f), inv_length, one));
-    let rt_j: [[L; 6]; 6] = rt_n.map(|col| std::array::from_fn(|i| col[i] * d[i]));
+    let d: [L; 6] = map_array(
+        perm,
+        #[inline(always)]
+        |p| L::select(p.less(three_f), inv_length, one),
+    );
+    let mut rt_j = rt_n;
+    for col in &mut rt_j {
+        for i in 0..6 {
+            col[i] = col[i] * d[i];
+        }
+    }
     let mut six = [rt_n, rt_j];
     orthogonalize(&mut six, None);
     let three = three_by_three(inv);
 
     // Zero-torque ellipsoid: semi-axis 1/σ along the matching right vector, sorted below.
-    let fe = squared_norms(&three[2]).map(|s2| one / s2.sqrt());
+    let fe = map_array(
+        squared_norms(&three[2]),
+        #[inline(always)]
+        |s2| one / s2.sqrt(),
+    );
     // Built in place (no arrays moved into the result).
     let mut s = Spectra {
         eig: sort_lanes(squared_norms(&six[0]), &SORT6),
-        fe6: sort_lanes(squared_norms(&six[1]).map(L::sqrt), &SORT6),
+        fe6: sort_lanes(map_array(squared_norms(&six[1]), L::sqrt), &SORT6),
         eigt: sort_lanes(squared_norms(&three[0]), &SORT3),
         eigr: sort_lanes(squared_norms(&three[1]), &SORT3),
         fe,
-        fe_dir: std::array::from_fn(|k| three[2][k].map(|x| x * fe[k])),
+        fe_dir: three[2],
     };
     let (fe, fe_dir) = (&mut s.fe, &mut s.fe_dir);
+    for k in 0..3 {
+        for x in &mut fe_dir[k] {
+            *x = *x * fe[k];
+        }
+    }
     for &(a, b) in &SORT3 {
         let swap = fe[b].less(fe[a]);
         let (x, y) = (fe[a], fe[b]);
@@ -429,7 +469,10 @@ fn finish<L: Lane>(
     let s = spectra(settings, &inv);
     let caps = capabilities(robot, &inv);
     // In lanes too: ve6 = 1/σ reversed, cond = √(eig6/eig1).
-    let ve6: [L; 6] = std::array::from_fn(|k| one / s.fe6[5 - k]);
+    let ve6: [L; 6] = build_array(
+        #[inline(always)]
+        |k| one / s.fe6[5 - k],
+    );
     let cond = (s.eig[5] / s.eig[0]).sqrt();
 
     // Transpose lanes to poses once, then assemble each pose's record.
@@ -445,7 +488,11 @@ fn finish<L: Lane>(
     let vmax = by_lane(&caps.vmax);
     let stiff = by_lane(&caps.stiff);
     let fe = by_lane(&s.fe);
-    let fe_dir = s.fe_dir.map(|d| by_lane(&d));
+    let fe_dir = [
+        by_lane(&s.fe_dir[0]),
+        by_lane(&s.fe_dir[1]),
+        by_lane(&s.fe_dir[2]),
+    ];
     for (lane, prepared) in lanes.iter().enumerate().take(count) {
         let pick = |v: &[[f64; MAX_WIDTH]; 6]| v.map(|x| x[lane]);
         let pick3 = |v: &[[f64; MAX_WIDTH]; 3]| v.map(|x| x[lane]);
@@ -485,18 +532,18 @@ fn finish<L: Lane>(
 /// lanes 0 … `count` − 1 in order. It skips the Jacobi of J (`fe6`, `ve6`), the force
 /// directions, θ, det Jq and the singularity label.
 #[inline(always)]
-fn finish_reduced(
+fn finish_reduced<B: Lane>(
     robot: &Robot,
     settings: &MetricSettings,
     lanes: &[&Prepared],
     count: usize,
     each: &mut impl FnMut(&ReductionMetrics),
 ) {
-    let one = Batch::splat(1.0);
-    let inv = inverse::<Batch>(settings, lanes);
+    let one = B::splat(1.0);
+    let inv = inverse::<B>(settings, lanes);
     // The spectrum of J_n alone: the Jacobi kernel leaves each matrix as it would be
     // without its neighbours, so dropping J changes no bit of J_n's.
-    let (rt_n, _) = r_transposed::<Batch, 6, 6, true>(inv.jn_all());
+    let (rt_n, _) = r_transposed::<B, 6, 6, true>(inv.jn_all());
     let mut six = [rt_n];
     orthogonalize(&mut six, None);
     let band = &settings.band;
@@ -507,7 +554,12 @@ fn finish_reduced(
 
     let eig = sort_lanes(squared_norms(&six[0]), &SORT6);
     // The same compare-exchanges as `finish`, without the directions riding along.
-    let fe = sort_lanes(squared_norms(&force).map(|s2| one / s2.sqrt()), &SORT3);
+    let fe = map_array(
+        squared_norms(&force),
+        #[inline(always)]
+        |s2| one / s2.sqrt(),
+    );
+    let fe = sort_lanes(fe, &SORT3);
     let caps = capabilities(robot, &inv);
     let cond = (eig[5] / eig[0]).sqrt();
 
@@ -547,9 +599,9 @@ pub(super) fn by_lane<L: Lane, const N: usize>(values: &[L; N]) -> [[f64; MAX_WI
     out
 }
 
-/// The lanes of the batched path: eight poses, as two AVX2 registers operated on
-/// together (latency hiding, see [`Twice`]).
-pub(super) type Batch = Twice<f64x4>;
+/// The poses of a batch: eight, in two AVX2 registers operated on together (latency
+/// hiding, see [`crate::linalg::Twice`]) or in one AVX-512 register (see
+/// [`crate::linalg::dispatch`]).
 pub(super) const BATCH: usize = 8;
 
 /// Every metric of one pose, or why it is unreachable.
@@ -583,46 +635,98 @@ pub fn evaluate_batch(
     settings: &MetricSettings,
     results: &mut Vec<PoseResult>,
 ) {
+    evaluate_batch_on(dispatch::chosen(), robot, poses, mode, settings, results);
+}
+
+/// [`evaluate_batch`] on the batch kernels' path `simd` (the same bits on every path).
+pub fn evaluate_batch_on(
+    simd: Simd,
+    robot: &Robot,
+    poses: &[Pose],
+    mode: WorkingMode,
+    settings: &MetricSettings,
+    results: &mut Vec<PoseResult>,
+) {
     results.clear();
     results.reserve(poses.len());
-    // Reachable poses wait in `slots` (their places in `results` in `index`) until a
-    // batch of eight is ready; their places hold a cheap stand-in meanwhile.
-    let stand_in = Err(Unreachable::NoSolution {
-        chain: 0,
-        excess: f64::NAN,
-    });
-    let mut slots = [Prepared::ZERO; BATCH];
-    let mut index = [0usize; BATCH];
-    let mut count = 0;
-    let flush = |slots: &[Prepared; BATCH],
-                 index: &[usize; BATCH],
-                 count: usize,
-                 results: &mut Vec<PoseResult>| {
-        if count == 0 {
-            return;
-        }
-        let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
-        finish::<Batch>(robot, settings, &lanes, count, results, index);
-    };
-    let mut scratch = ik_scratch();
-    for (i, pose) in poses.iter().enumerate() {
-        match prepare_into(robot, pose, mode, &mut scratch, &mut slots[count]) {
-            Ok(()) => {
-                results.push(stand_in);
-                index[count] = i;
-                count += 1;
-                if count == BATCH {
-                    flush(&slots, &index, count, results);
-                    count = 0;
-                }
-            }
-            Err(why) => results.push(Err(why)),
-        }
-    }
-    flush(&slots, &index, count, results);
+    dispatch::run_on(
+        simd,
+        KinematicBatches {
+            robot,
+            poses,
+            mode,
+            settings,
+            results,
+        },
+    );
     // After the tuned kinematic batch, and only when asked for.
     if let Some(dynamics) = &settings.dynamics {
         fill_dynamics(robot, poses, mode, dynamics, results);
+    }
+}
+
+/// The kinematic metrics of [`evaluate_batch`], pushed onto `results`.
+struct KinematicBatches<'a> {
+    robot: &'a Robot,
+    poses: &'a [Pose],
+    mode: WorkingMode,
+    settings: &'a MetricSettings,
+    results: &'a mut Vec<PoseResult>,
+}
+
+impl BatchKernel for KinematicBatches<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<B: Lane>(self) {
+        let KinematicBatches {
+            robot,
+            poses,
+            mode,
+            settings,
+            results,
+        } = self;
+        // Reachable poses wait in `slots` (their places in `results` in `index`) until a
+        // batch of eight is ready; their places hold a cheap stand-in meanwhile.
+        let stand_in = Err(Unreachable::NoSolution {
+            chain: 0,
+            excess: f64::NAN,
+        });
+        let mut slots = [Prepared::ZERO; BATCH];
+        let mut index = [0usize; BATCH];
+        let mut count = 0;
+        // A function, not a closure: closures are not inlined into the AVX-512 path's
+        // function (see `BatchKernel`).
+        #[inline(always)]
+        fn flush<B: Lane>(
+            robot: &Robot,
+            settings: &MetricSettings,
+            slots: &[Prepared; BATCH],
+            index: &[usize; BATCH],
+            count: usize,
+            results: &mut [PoseResult],
+        ) {
+            if count > 0 {
+                let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
+                finish::<B>(robot, settings, &lanes, count, results, index);
+            }
+        }
+        let mut scratch = ik_scratch();
+        for (i, pose) in poses.iter().enumerate() {
+            match prepare_into(robot, pose, mode, &mut scratch, &mut slots[count]) {
+                Ok(()) => {
+                    results.push(stand_in);
+                    index[count] = i;
+                    count += 1;
+                    if count == BATCH {
+                        flush::<B>(robot, settings, &slots, &index, count, results);
+                        count = 0;
+                    }
+                }
+                Err(why) => results.push(Err(why)),
+            }
+        }
+        flush::<B>(robot, settings, &slots, &index, count, results);
     }
 }
 
@@ -635,31 +739,87 @@ pub fn evaluate_batch_reduced(
     poses: impl IntoIterator<Item = Pose>,
     mode: WorkingMode,
     settings: &MetricSettings,
-    mut each: impl FnMut(&ReductionMetrics),
+    each: impl FnMut(&ReductionMetrics),
 ) -> usize {
-    let mut scratch = ik_scratch();
-    let mut slots = [Prepared::ZERO; BATCH];
-    let mut count = 0;
-    let mut poses_seen = 0;
-    let mut flush = |slots: &[Prepared; BATCH], count: usize| {
-        if count == 0 {
-            return;
-        }
-        let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
-        finish_reduced(robot, settings, &lanes, count, &mut each);
-    };
-    for pose in poses {
-        poses_seen += 1;
-        if prepare_into(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
-            count += 1;
-            if count == BATCH {
-                flush(&slots, count);
-                count = 0;
+    evaluate_batch_reduced_on(dispatch::chosen(), robot, poses, mode, settings, each)
+}
+
+/// [`evaluate_batch_reduced`] on the batch kernels' path `simd` (the same bits on every
+/// path).
+pub fn evaluate_batch_reduced_on(
+    simd: Simd,
+    robot: &Robot,
+    poses: impl IntoIterator<Item = Pose>,
+    mode: WorkingMode,
+    settings: &MetricSettings,
+    each: impl FnMut(&ReductionMetrics),
+) -> usize {
+    dispatch::run_on(
+        simd,
+        ReducedBatches {
+            robot,
+            poses,
+            mode,
+            settings,
+            each,
+        },
+    )
+}
+
+/// The work of [`evaluate_batch_reduced`].
+struct ReducedBatches<'a, P, F> {
+    robot: &'a Robot,
+    poses: P,
+    mode: WorkingMode,
+    settings: &'a MetricSettings,
+    each: F,
+}
+
+impl<P: IntoIterator<Item = Pose>, F: FnMut(&ReductionMetrics)> BatchKernel
+    for ReducedBatches<'_, P, F>
+{
+    type Output = usize;
+
+    #[inline(always)]
+    fn run<B: Lane>(self) -> usize {
+        let ReducedBatches {
+            robot,
+            poses,
+            mode,
+            settings,
+            mut each,
+        } = self;
+        let mut scratch = ik_scratch();
+        let mut slots = [Prepared::ZERO; BATCH];
+        let mut count = 0;
+        let mut poses_seen = 0;
+        // A function, not a closure (see `KinematicBatches`).
+        #[inline(always)]
+        fn flush<B: Lane>(
+            robot: &Robot,
+            settings: &MetricSettings,
+            slots: &[Prepared; BATCH],
+            count: usize,
+            each: &mut impl FnMut(&ReductionMetrics),
+        ) {
+            if count > 0 {
+                let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
+                finish_reduced::<B>(robot, settings, &lanes, count, each);
             }
         }
+        for pose in poses {
+            poses_seen += 1;
+            if prepare_into(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
+                count += 1;
+                if count == BATCH {
+                    flush::<B>(robot, settings, &slots, count, &mut each);
+                    count = 0;
+                }
+            }
+        }
+        flush::<B>(robot, settings, &slots, count, &mut each);
+        poses_seen
     }
-    flush(&slots, count);
-    poses_seen
 }
 
 pub(super) fn ik_scratch() -> IkSolution {

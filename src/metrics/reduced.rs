@@ -41,6 +41,7 @@
 
 use crate::kinematics::Pose;
 use crate::kinematics::pose::rotation_from_rpy;
+use crate::linalg::dispatch::{self, Simd};
 use crate::metrics::dynamic::{DynamicMetrics, DynamicsEvaluator};
 use crate::metrics::folded::{self, Minima, PoseScalars};
 use crate::metrics::{self, MetricSettings, PoseResult, ReductionMetrics};
@@ -418,18 +419,30 @@ pub fn reduce_position(
     mode: WorkingMode,
     settings: &MetricSettings,
 ) -> Reduced {
+    reduce_position_on(dispatch::chosen(), robot, position, set, mode, settings)
+}
+
+/// [`reduce_position`] on the batch kernels' path `simd` (the same bits on every path).
+pub fn reduce_position_on(
+    simd: Simd,
+    robot: &Robot,
+    position: Vec3,
+    set: &OrientationSet,
+    mode: WorkingMode,
+    settings: &MetricSettings,
+) -> Reduced {
     let mut fold = Fold::new();
     let n = if folded::applies(robot) {
+        let rotations = &set.rotations;
         let (minima, n) =
-            folded::fold_position(robot, position, &set.rotations, mode, settings, |m| {
+            folded::fold_position(simd, robot, position, rotations, mode, settings, |m| {
                 fold.add_scalars(m)
             });
         fold.take_minima(&minima);
         n
     } else {
-        metrics::evaluate_batch_reduced(robot, set.poses_at(position), mode, settings, |m| {
-            fold.add(m)
-        })
+        let poses = set.poses_at(position);
+        metrics::evaluate_batch_reduced_on(simd, robot, poses, mode, settings, |m| fold.add(m))
     };
     // The dynamics after the tuned batch, and only when asked for: the reachable
     // orientations again, in set order.

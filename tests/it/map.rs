@@ -1885,3 +1885,50 @@ fn merge_names_every_missing_shard_and_the_formats_the_shards_had() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `HEXAMAP_SIMD` picks the batch kernels' path: the AVX2 path and the AVX-512 one (the
+/// default where the CPU has it) write the same bytes, per pose (CSV and HDF5) and
+/// reduced over orientations; a value that is not a path stops before any work.
+#[test]
+fn hexamap_simd_paths_write_the_same_maps_and_a_bad_value_is_refused() {
+    use hexamap::linalg::dispatch::Simd;
+    let fast = if Simd::Avx512.is_supported() {
+        "avx512"
+    } else {
+        eprintln!("this CPU has no AVX-512: both runs take the AVX2 path");
+        "auto"
+    };
+    let dir = temp_dir("simd");
+    for name in ["small-grid", "orientations-reduced"] {
+        let study = write_file(&dir, &format!("{name}.toml"), study_text(name));
+        let run = |simd: &str| {
+            let out = dir.join(format!("{name}-{simd}"));
+            study_command("map", &study, &out)
+                .args(["--formats", "csv,hdf5", "--no-plots"])
+                .env("HEXAMAP_SIMD", simd)
+                .assert()
+                .success();
+            out
+        };
+        let (a, b) = (run(fast), run("avx2"));
+        let csv = |out: &Path| std::fs::read(out.join("map.csv")).unwrap();
+        assert!(
+            csv(&a) == csv(&b),
+            "{name}: map.csv differs between the paths"
+        );
+        if name == "small-grid" {
+            same_datasets(&a.join("map.h5"), &b.join("map.h5"));
+        }
+    }
+    let study = write_file(&dir, "bad.toml", study_text("small-grid"));
+    let refused = study_command("map", &study, &dir.join("bad-out"))
+        .env("HEXAMAP_SIMD", "sse9")
+        .assert()
+        .code(2);
+    let stderr = String::from_utf8_lossy(&refused.get_output().stderr).into_owned();
+    assert!(
+        stderr.contains("HEXAMAP_SIMD=`sse9`") && stderr.contains("`avx2`"),
+        "{stderr}"
+    );
+    assert!(!dir.join("bad-out").exists());
+}

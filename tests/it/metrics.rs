@@ -379,3 +379,92 @@ fn metrics_stay_accurate_next_to_the_fig3_parallel_singularity() {
         check_pose(&robot, &pose, robot.mode, &settings);
     }
 }
+
+/// Poses next to both kinds of singularity: across the Fig. 3 parallel singularity of
+/// the paper preset in 0.01 mm steps, and approaching the workspace boundary (where a
+/// chain's `ti` goes to zero, a serial singularity) along rays from the home position.
+fn near_singular_poses(robot: &Robot) -> Vec<Pose> {
+    let mut poses: Vec<Pose> = (0..1000)
+        .map(|k| Pose::from_mm_deg([190.0 + 0.01 * k as f64, 0.0, -350.0, 0.0, 0.0, 0.0]))
+        .collect();
+    for ray in 0..40 {
+        let angle = ray as f64 * 0.157;
+        let (dx, dy) = (angle.cos(), angle.sin());
+        let at = |r: f64| Pose::from_mm_deg([r * dx, r * dy, -450.0, 3.0, -2.0, 5.0]);
+        let reachable = |r: f64| solve_chains(robot, &at(r), robot.mode).is_ok();
+        // Bisection for the boundary radius, then poses closer and closer to it.
+        let (mut inside, mut outside) = (0.0, 2000.0);
+        assert!(reachable(inside) && !reachable(outside));
+        for _ in 0..60 {
+            let mid = 0.5 * (inside + outside);
+            if reachable(mid) {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        poses.extend((0..25).map(|k| at(inside * (1.0 - 10f64.powf(-0.5 * k as f64)))));
+    }
+    poses
+}
+
+/// The batch kernels run on AVX-512 where the CPU has it and on AVX2 otherwise (or with
+/// HEXAMAP_SIMD=avx2): both paths give the same bits, over 10⁴ poses of three geometries
+/// with near-singular ones among them, per pose and reduced over orientations.
+#[test]
+fn the_avx512_and_avx2_paths_give_the_same_bits() {
+    use hexamap::linalg::dispatch::Simd;
+    use hexamap::metrics::evaluate_batch_on;
+    use hexamap::metrics::reduced::{OrientationSet, reduce_position_on};
+    if !Simd::Avx512.is_supported() {
+        eprintln!("this CPU has no AVX-512: both runs take the AVX2 path");
+    }
+    let paper = preset("paper").unwrap();
+    let mut total = 0;
+    for (robot, random) in [(paper.clone(), 4000), (random_geometry(3), 2500)] {
+        let settings = MetricSettings::for_robot(&robot);
+        let mut poses = reachable_poses(&robot, robot.mode, random, 31);
+        poses.extend(near_singular_poses(&robot));
+        total += poses.len();
+        let (mut fast, mut fallback) = (Vec::new(), Vec::new());
+        evaluate_batch_on(
+            Simd::Avx512,
+            &robot,
+            &poses,
+            robot.mode,
+            &settings,
+            &mut fast,
+        );
+        evaluate_batch_on(
+            Simd::Avx2,
+            &robot,
+            &poses,
+            robot.mode,
+            &settings,
+            &mut fallback,
+        );
+        let mut singular = 0;
+        for (k, (a, b)) in fast.iter().zip(&fallback).enumerate() {
+            assert!(
+                format!("{a:?}") == format!("{b:?}"),
+                "pose {k}: {a:?}\n{b:?}"
+            );
+            singular += a.as_ref().is_ok_and(|m| m.singularity != Singularity::None) as usize;
+        }
+        assert!(singular > 50, "only {singular} near-singular poses");
+    }
+    assert!(total >= 10_000, "{total} poses");
+    let d = 10f64.to_radians();
+    let set = OrientationSet::grid((-d, d, 4), (-d, d, 3), (-d, d, 5)).unwrap();
+    let robot = paper;
+    let settings = MetricSettings::for_robot(&robot);
+    for x in [-0.1, 0.0, 0.19, 0.195, 0.2] {
+        for z in [-0.55, -0.45, -0.35] {
+            let position = nalgebra::Vector3::new(x, 0.02, z);
+            let [a, b] = [Simd::Avx512, Simd::Avx2].map(|simd| {
+                reduce_position_on(simd, &robot, position, &set, robot.mode, &settings)
+            });
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "{position:?}");
+        }
+    }
+}
