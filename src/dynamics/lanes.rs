@@ -1,34 +1,33 @@
 //! One value per chain, stored by component (a structure of arrays), so that the six
-//! chains' arithmetic in [`super::newton_euler`] runs in SIMD lanes (two AVX2 registers,
-//! the last two lanes padding) instead of six rounds of scalar code. Each operation is
-//! lane by lane, in the order of the nalgebra operation it stands for, so each lane gives
-//! bitwise what one chain's scalar code gives.
+//! chains' arithmetic in [`super::newton_euler`] runs in SIMD lanes (an eight-lane batch
+//! type `P` of [`crate::linalg::dispatch`], the last two lanes padding) instead of six
+//! rounds of scalar code. Each operation is lane by lane, in the order of the nalgebra
+//! operation it stands for, so each lane gives bitwise what one chain's scalar code gives.
 
-use crate::linalg::lane::{Lane, Twice};
+use crate::linalg::lane::Lane;
 use crate::robot::{CHAINS, Vec3};
 use std::ops::{Add, Div, Mul, Sub};
-use wide::f64x4;
 
-type Pack = Twice<f64x4>;
 const WIDTH: usize = 8;
 
 /// A scalar per chain.
 #[derive(Debug, Clone, Copy)]
-pub struct Scalars(Pack);
+pub struct Scalars<P>(P);
 
 /// A vector per chain, by component.
 #[derive(Debug, Clone, Copy)]
-pub struct Vectors {
-    pub x: Scalars,
-    pub y: Scalars,
-    pub z: Scalars,
+pub struct Vectors<P> {
+    pub x: Scalars<P>,
+    pub y: Scalars<P>,
+    pub z: Scalars<P>,
 }
 
-impl Scalars {
+impl<P: Lane> Scalars<P> {
     /// Chain j's value from `f(j)`; the padding lanes repeat chain 1's, so they stay
     /// finite wherever it does.
     #[inline(always)]
-    pub fn from_fn(mut f: impl FnMut(usize) -> f64) -> Scalars {
+    pub fn from_fn(mut f: impl FnMut(usize) -> f64) -> Scalars<P> {
+        debug_assert_eq!(P::WIDTH, WIDTH);
         let mut values = [0.0; WIDTH];
         for (j, v) in values.iter_mut().enumerate().take(CHAINS) {
             *v = f(j);
@@ -36,12 +35,12 @@ impl Scalars {
         for j in CHAINS..WIDTH {
             values[j] = values[0];
         }
-        Scalars(Pack::from_lanes(&values))
+        Scalars(P::from_lanes(&values))
     }
 
     #[inline(always)]
-    pub fn splat(v: f64) -> Scalars {
-        Scalars(Pack::splat(v))
+    pub fn splat(v: f64) -> Scalars<P> {
+        Scalars(P::splat(v))
     }
 
     /// The chains' values.
@@ -53,40 +52,40 @@ impl Scalars {
     }
 
     #[inline(always)]
-    pub fn sqrt(self) -> Scalars {
+    pub fn sqrt(self) -> Scalars<P> {
         Scalars(self.0.sqrt())
     }
 
     #[inline(always)]
-    pub fn recip(self) -> Scalars {
-        Scalars(Pack::splat(1.0) / self.0)
+    pub fn recip(self) -> Scalars<P> {
+        Scalars(P::splat(1.0) / self.0)
     }
 }
 
 macro_rules! lane_ops {
     ($($trait:ident $method:ident $op:tt),*) => {$(
-        impl $trait for Scalars {
-            type Output = Scalars;
+        impl<P: Lane> $trait for Scalars<P> {
+            type Output = Scalars<P>;
             #[inline(always)]
-            fn $method(self, other: Scalars) -> Scalars {
+            fn $method(self, other: Scalars<P>) -> Scalars<P> {
                 Scalars(self.0 $op other.0)
             }
         }
-        impl $trait<f64> for Scalars {
-            type Output = Scalars;
+        impl<P: Lane> $trait<f64> for Scalars<P> {
+            type Output = Scalars<P>;
             #[inline(always)]
-            fn $method(self, other: f64) -> Scalars {
-                Scalars(self.0 $op Pack::splat(other))
+            fn $method(self, other: f64) -> Scalars<P> {
+                Scalars(self.0 $op P::splat(other))
             }
         }
     )*};
 }
 lane_ops!(Add add +, Sub sub -, Mul mul *, Div div /);
 
-impl Vectors {
+impl<P: Lane> Vectors<P> {
     /// The same vector in every lane.
     #[inline(always)]
-    pub fn splat(v: Vec3) -> Vectors {
+    pub fn splat(v: Vec3) -> Vectors<P> {
         Vectors {
             x: Scalars::splat(v.x),
             y: Scalars::splat(v.y),
@@ -95,7 +94,7 @@ impl Vectors {
     }
 
     #[inline(always)]
-    pub fn from_fn(f: impl Fn(usize) -> Vec3) -> Vectors {
+    pub fn from_fn(f: impl Fn(usize) -> Vec3) -> Vectors<P> {
         Vectors {
             x: Scalars::from_fn(|j| f(j).x),
             y: Scalars::from_fn(|j| f(j).y),
@@ -111,7 +110,7 @@ impl Vectors {
     }
 
     #[inline(always)]
-    pub fn cross(&self, b: &Vectors) -> Vectors {
+    pub fn cross(&self, b: &Vectors<P>) -> Vectors<P> {
         Vectors {
             x: self.y * b.z - self.z * b.y,
             y: self.z * b.x - self.x * b.z,
@@ -120,20 +119,20 @@ impl Vectors {
     }
 
     #[inline(always)]
-    pub fn dot(&self, b: &Vectors) -> Scalars {
+    pub fn dot(&self, b: &Vectors<P>) -> Scalars<P> {
         self.x * b.x + self.y * b.y + self.z * b.z
     }
 
     #[inline(always)]
-    pub fn norm_squared(&self) -> Scalars {
+    pub fn norm_squared(&self) -> Scalars<P> {
         self.dot(self)
     }
 }
 
-impl Add for Vectors {
-    type Output = Vectors;
+impl<P: Lane> Add for Vectors<P> {
+    type Output = Vectors<P>;
     #[inline(always)]
-    fn add(self, b: Vectors) -> Vectors {
+    fn add(self, b: Vectors<P>) -> Vectors<P> {
         Vectors {
             x: self.x + b.x,
             y: self.y + b.y,
@@ -142,10 +141,10 @@ impl Add for Vectors {
     }
 }
 
-impl Sub for Vectors {
-    type Output = Vectors;
+impl<P: Lane> Sub for Vectors<P> {
+    type Output = Vectors<P>;
     #[inline(always)]
-    fn sub(self, b: Vectors) -> Vectors {
+    fn sub(self, b: Vectors<P>) -> Vectors<P> {
         Vectors {
             x: self.x - b.x,
             y: self.y - b.y,
@@ -155,10 +154,10 @@ impl Sub for Vectors {
 }
 
 /// Each lane's vector over its lane's scalar.
-impl Div<Scalars> for Vectors {
-    type Output = Vectors;
+impl<P: Lane> Div<Scalars<P>> for Vectors<P> {
+    type Output = Vectors<P>;
     #[inline(always)]
-    fn div(self, s: Scalars) -> Vectors {
+    fn div(self, s: Scalars<P>) -> Vectors<P> {
         Vectors {
             x: self.x / s,
             y: self.y / s,
@@ -168,10 +167,10 @@ impl Div<Scalars> for Vectors {
 }
 
 /// Each lane's vector times its lane's scalar.
-impl Mul<Scalars> for Vectors {
-    type Output = Vectors;
+impl<P: Lane> Mul<Scalars<P>> for Vectors<P> {
+    type Output = Vectors<P>;
     #[inline(always)]
-    fn mul(self, s: Scalars) -> Vectors {
+    fn mul(self, s: Scalars<P>) -> Vectors<P> {
         Vectors {
             x: self.x * s,
             y: self.y * s,
@@ -180,10 +179,10 @@ impl Mul<Scalars> for Vectors {
     }
 }
 
-impl Mul<f64> for Vectors {
-    type Output = Vectors;
+impl<P: Lane> Mul<f64> for Vectors<P> {
+    type Output = Vectors<P>;
     #[inline(always)]
-    fn mul(self, s: f64) -> Vectors {
+    fn mul(self, s: f64) -> Vectors<P> {
         Vectors {
             x: self.x * s,
             y: self.y * s,
@@ -195,6 +194,10 @@ impl Mul<f64> for Vectors {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::Twice;
+    use wide::f64x4;
+
+    type Pack = Twice<f64x4>;
 
     /// Every operation equals nalgebra's on each lane, bit for bit.
     #[test]
@@ -205,15 +208,15 @@ mod tests {
             std::array::from_fn(|j| Vec3::new(1.9, -0.2 * j as f64, 0.01 * (j * j) as f64 + 0.3));
         let s: [f64; CHAINS] = std::array::from_fn(|j| 0.5 + j as f64 / 7.0);
         let (va, vb, vs) = (
-            Vectors::from_fn(|j| a[j]),
-            Vectors::from_fn(|j| b[j]),
-            Scalars::from_fn(|j| s[j]),
+            Vectors::<Pack>::from_fn(|j| a[j]),
+            Vectors::<Pack>::from_fn(|j| b[j]),
+            Scalars::<Pack>::from_fn(|j| s[j]),
         );
-        let each = |v: Vectors, f: &dyn Fn(usize) -> Vec3| {
+        let each = |v: Vectors<Pack>, f: &dyn Fn(usize) -> Vec3| {
             let lanes = v.to_array();
             (0..CHAINS).for_each(|j| assert_eq!(lanes[j], f(j), "chain {}", j + 1));
         };
-        let each_scalar = |v: Scalars, f: &dyn Fn(usize) -> f64| {
+        let each_scalar = |v: Scalars<Pack>, f: &dyn Fn(usize) -> f64| {
             let lanes = v.to_array();
             (0..CHAINS).for_each(|j| assert_eq!(lanes[j], f(j), "chain {}", j + 1));
         };

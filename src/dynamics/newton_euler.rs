@@ -11,11 +11,11 @@ use super::lanes::{Scalars, Vectors};
 use super::{DynamicsError, SINGULAR, Twist};
 use crate::kinematics::Pose;
 use crate::kinematics::inverse::{IkSolution, solve_chains_into};
-use crate::linalg::lane::{Lane, Twice};
+use crate::linalg::dispatch::{self, BatchKernel};
+use crate::linalg::lane::{Lane, build_array};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use nalgebra::Matrix3;
-use wide::f64x4;
 
 /// One chain's kinematics and forces (SI, world frame).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -131,8 +131,56 @@ pub fn newton_euler_in(
     newton_euler_at(robot, mass, &data.ik, twist, rate, &mut data.dynamics)
 }
 
-/// [`newton_euler`] at a pose already solved, into `result`.
+/// [`newton_euler`] at a pose already solved, into `result` (on the batch kernels' path
+/// of [`dispatch`]: the same bits on every path).
 pub fn newton_euler_at(
+    robot: &Robot,
+    mass: &MassModel,
+    ik: &IkSolution,
+    twist: &Twist,
+    rate: &Twist,
+    result: &mut Dynamics,
+) -> Result<(), DynamicsError> {
+    dispatch::run(NewtonEulerAt {
+        robot,
+        mass,
+        ik,
+        twist,
+        rate,
+        result,
+    })
+}
+
+/// The work of [`newton_euler_at`].
+struct NewtonEulerAt<'a> {
+    robot: &'a Robot,
+    mass: &'a MassModel,
+    ik: &'a IkSolution,
+    twist: &'a Twist,
+    rate: &'a Twist,
+    result: &'a mut Dynamics,
+}
+
+impl BatchKernel for NewtonEulerAt<'_> {
+    type Output = Result<(), DynamicsError>;
+
+    #[inline(always)]
+    fn run<P: Lane>(self) -> Result<(), DynamicsError> {
+        let NewtonEulerAt {
+            robot,
+            mass,
+            ik,
+            twist,
+            rate,
+            result,
+        } = self;
+        newton_euler_in_lanes::<P>(robot, mass, ik, twist, rate, result)
+    }
+}
+
+/// [`newton_euler_at`] with the chains in the lanes of `P`.
+#[inline(always)]
+fn newton_euler_in_lanes<P: Lane>(
     robot: &Robot,
     mass: &MassModel,
     ik: &IkSolution,
@@ -148,24 +196,24 @@ pub fn newton_euler_at(
     let out = &mut result.chains;
     // The chains run side by side in SIMD lanes ([`Vectors`], [`Scalars`]); each formula is
     // the one of a single chain.
-    let e = Vectors::from_fn(|j| robot.chains[j].e);
-    let arm_length = Scalars::from_fn(|j| robot.chains[j].l);
-    let rod_length = Scalars::from_fn(|j| robot.chains[j].h);
-    let rod_mass = Scalars::from_fn(|j| mass.rods[j].mass);
-    let rod_c_mh = Scalars::from_fn(|j| mass.rods[j].c_mh);
-    let rod_inertia = Scalars::from_fn(|j| mass.rods[j].inertia);
-    let arm_c_ml = Scalars::from_fn(|j| mass.arms[j].c_ml);
+    let e = Vectors::<P>::from_fn(|j| robot.chains[j].e);
+    let arm_length = Scalars::<P>::from_fn(|j| robot.chains[j].l);
+    let rod_length = Scalars::<P>::from_fn(|j| robot.chains[j].h);
+    let rod_mass = Scalars::<P>::from_fn(|j| mass.rods[j].mass);
+    let rod_c_mh = Scalars::<P>::from_fn(|j| mass.rods[j].c_mh);
+    let rod_inertia = Scalars::<P>::from_fn(|j| mass.rods[j].inertia);
+    let arm_c_ml = Scalars::<P>::from_fn(|j| mass.arms[j].c_ml);
     let (b, l, h) = (
-        Vectors::from_fn(|j| ik.b[j]),
-        Vectors::from_fn(|j| ik.l[j]),
-        Vectors::from_fn(|j| ik.h[j]),
+        Vectors::<P>::from_fn(|j| ik.b[j]),
+        Vectors::<P>::from_fn(|j| ik.l[j]),
+        Vectors::<P>::from_fn(|j| ik.h[j]),
     );
     let (v_all, w_all, a_all, alpha_all, g_all) = (
-        Vectors::splat(v),
-        Vectors::splat(w),
-        Vectors::splat(a),
-        Vectors::splat(alpha),
-        Vectors::splat(g),
+        Vectors::<P>::splat(v),
+        Vectors::<P>::splat(w),
+        Vectors::<P>::splat(a),
+        Vectors::<P>::splat(alpha),
+        Vectors::<P>::splat(g),
     );
 
     // Steps 1-3.
@@ -175,7 +223,7 @@ pub fn newton_euler_at(
     // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
     let el = e.cross(&l);
     let jq = h.dot(&el);
-    let limit = Scalars::splat(SINGULAR) * arm_length * rod_length;
+    let limit = Scalars::<P>::splat(SINGULAR) * arm_length * rod_length;
     let (jq_chains, limit) = (jq.to_array(), limit.to_array());
     if let Some(j) = (0..CHAINS).find(|&j| jq_chains[j].abs() <= limit[j]) {
         return Err(DynamicsError::SerialSingularity { chain: j + 1 });
@@ -260,11 +308,11 @@ pub fn newton_euler_at(
     let s = solve6(m).ok_or(DynamicsError::ParallelSingularity)?;
 
     // Step 5: f_c from each rod's Newton equation, then the arm.
-    let arm_mass = Scalars::from_fn(|j| mass.arms[j].mass);
-    let arm_inertia = Scalars::from_fn(|j| mass.arms[j].inertia);
-    let gear = Scalars::from_fn(|j| mass.arms[j].gear_ratio);
-    let rotor = Scalars::from_fn(|j| mass.arms[j].rotor_inertia);
-    let f_b = h_unit * Scalars::from_fn(|j| s[j]) + fb_perp;
+    let arm_mass = Scalars::<P>::from_fn(|j| mass.arms[j].mass);
+    let arm_inertia = Scalars::<P>::from_fn(|j| mass.arms[j].inertia);
+    let gear = Scalars::<P>::from_fn(|j| mass.arms[j].gear_ratio);
+    let rotor = Scalars::<P>::from_fn(|j| mass.arms[j].rotor_inertia);
+    let f_b = h_unit * Scalars::<P>::from_fn(|j| s[j]) + fb_perp;
     let f_c = f_b + (a_g_rod - g_all) * rod_mass;
     let arm_force = (a_g_arm - g_all) * arm_mass;
     let f_a = f_c + arm_force;
@@ -275,7 +323,12 @@ pub fn newton_euler_at(
     let m_a = required - e * tau_arm;
     let tau = tau_arm + gear * gear * rotor * theta_ddot;
     let tau_motor = tau / gear;
-    let [f_b, f_c, f_a, m_a] = [f_b, f_c, f_a, m_a].map(Vectors::to_array);
+    let (f_b, f_c, f_a, m_a) = (
+        f_b.to_array(),
+        f_c.to_array(),
+        f_a.to_array(),
+        m_a.to_array(),
+    );
     let (tau, tau_motor) = (tau.to_array(), tau_motor.to_array());
     for j in 0..CHAINS {
         let c = &mut out[j];
@@ -343,9 +396,37 @@ pub fn torques_at_rest<const N: usize>(
     ik: &IkSolution,
     rates: &[Twist; N],
 ) -> Result<[[f64; CHAINS]; N], DynamicsError> {
-    let zero = Vec3::zeros();
     let rates = rates.map(|r| (Vec3::new(r[0], r[1], r[2]), Vec3::new(r[3], r[4], r[5])));
-    torques_in_lanes(robot, mass, ik, zero, zero, &rates)
+    dispatch::run(TorquesAtRest {
+        robot,
+        mass,
+        ik,
+        rates: &rates,
+    })
+}
+
+/// The work of [`torques_at_rest`].
+struct TorquesAtRest<'a, const N: usize> {
+    robot: &'a Robot,
+    mass: &'a MassModel,
+    ik: &'a IkSolution,
+    rates: &'a [(Vec3, Vec3); N],
+}
+
+impl<const N: usize> BatchKernel for TorquesAtRest<'_, N> {
+    type Output = Result<[[f64; CHAINS]; N], DynamicsError>;
+
+    #[inline(always)]
+    fn run<P: Lane>(self) -> Self::Output {
+        let zero = Vec3::zeros();
+        let TorquesAtRest {
+            robot,
+            mass,
+            ik,
+            rates,
+        } = self;
+        torques_in_lanes::<P, N>(robot, mass, ik, zero, zero, rates)
+    }
 }
 
 /// The torques τ of Newton-Euler at the pose solved in `ik` and twist [`v`; `w`], at each
@@ -354,7 +435,7 @@ pub fn torques_at_rest<const N: usize>(
 /// is computed as they write it, in their order, only its evaluation is shared (the
 /// platform's system is factored once and solved for every rate in lanes).
 #[inline(always)]
-fn torques_in_lanes<const N: usize>(
+fn torques_in_lanes<P: Lane, const N: usize>(
     robot: &Robot,
     mass: &MassModel,
     ik: &IkSolution,
@@ -365,19 +446,23 @@ fn torques_in_lanes<const N: usize>(
     let g = mass.gravity;
     // The chains run side by side in SIMD lanes ([`Vectors`], [`Scalars`]); each formula
     // is the one of a single chain.
-    let e = Vectors::from_fn(|j| robot.chains[j].e);
-    let arm_length = Scalars::from_fn(|j| robot.chains[j].l);
-    let rod_length = Scalars::from_fn(|j| robot.chains[j].h);
-    let rod_mass = Scalars::from_fn(|j| mass.rods[j].mass);
-    let rod_c_mh = Scalars::from_fn(|j| mass.rods[j].c_mh);
-    let rod_inertia = Scalars::from_fn(|j| mass.rods[j].inertia);
-    let arm_c_ml = Scalars::from_fn(|j| mass.arms[j].c_ml);
+    let e = Vectors::<P>::from_fn(|j| robot.chains[j].e);
+    let arm_length = Scalars::<P>::from_fn(|j| robot.chains[j].l);
+    let rod_length = Scalars::<P>::from_fn(|j| robot.chains[j].h);
+    let rod_mass = Scalars::<P>::from_fn(|j| mass.rods[j].mass);
+    let rod_c_mh = Scalars::<P>::from_fn(|j| mass.rods[j].c_mh);
+    let rod_inertia = Scalars::<P>::from_fn(|j| mass.rods[j].inertia);
+    let arm_c_ml = Scalars::<P>::from_fn(|j| mass.arms[j].c_ml);
     let (b, l, h) = (
-        Vectors::from_fn(|j| ik.b[j]),
-        Vectors::from_fn(|j| ik.l[j]),
-        Vectors::from_fn(|j| ik.h[j]),
+        Vectors::<P>::from_fn(|j| ik.b[j]),
+        Vectors::<P>::from_fn(|j| ik.l[j]),
+        Vectors::<P>::from_fn(|j| ik.h[j]),
     );
-    let (v_all, w_all, g_all) = (Vectors::splat(v), Vectors::splat(w), Vectors::splat(g));
+    let (v_all, w_all, g_all) = (
+        Vectors::<P>::splat(v),
+        Vectors::<P>::splat(w),
+        Vectors::<P>::splat(g),
+    );
 
     // Steps 1-3, the velocities and every rate-free term.
     let wb = w_all.cross(&b);
@@ -386,7 +471,7 @@ fn torques_in_lanes<const N: usize>(
     // Pa turns about e: v_Pa = θ̇ e × l. The rod keeps its length: h·(v_Pi − v_Pa) = 0.
     let el = e.cross(&l);
     let jq = h.dot(&el);
-    let limit = Scalars::splat(SINGULAR) * arm_length * rod_length;
+    let limit = Scalars::<P>::splat(SINGULAR) * arm_length * rod_length;
     let (jq_chains, limit) = (jq.to_array(), limit.to_array());
     if let Some(j) = (0..CHAINS).find(|&j| jq_chains[j].abs() <= limit[j]) {
         return Err(DynamicsError::SerialSingularity { chain: j + 1 });
@@ -431,64 +516,68 @@ fn torques_in_lanes<const N: usize>(
             m[k + 3][j] = bh[k];
         }
     }
-    let lu = Lu6::factor(&m).ok_or(DynamicsError::ParallelSingularity)?;
+    let lu = Lu6::factor::<P>(&m).ok_or(DynamicsError::ParallelSingularity)?;
 
     // Step 5's constants.
-    let arm_mass = Scalars::from_fn(|j| mass.arms[j].mass);
-    let arm_inertia = Scalars::from_fn(|j| mass.arms[j].inertia);
-    let gear = Scalars::from_fn(|j| mass.arms[j].gear_ratio);
-    let rotor = Scalars::from_fn(|j| mass.arms[j].rotor_inertia);
+    let arm_mass = Scalars::<P>::from_fn(|j| mass.arms[j].mass);
+    let arm_inertia = Scalars::<P>::from_fn(|j| mass.arms[j].inertia);
+    let gear = Scalars::<P>::from_fn(|j| mass.arms[j].gear_ratio);
+    let rotor = Scalars::<P>::from_fn(|j| mass.arms[j].rotor_inertia);
     let gear2_rotor = gear * gear * rotor;
     let rl_arm = l * (arm_c_ml / arm_length);
 
     // Steps 1-4 at each rate, up to the platform's equations: their right-hand sides side
     // by side (rhs[i][k]: equation i at rate k), solved together.
     let mut rhs = [[0.0; 8]; 6];
-    let at_rate: [AtRate; N] = std::array::from_fn(|k| {
-        let (a, alpha) = rates[k];
-        let (a_all, alpha_all) = (Vectors::splat(a), Vectors::splat(alpha));
-        // Steps 1-3, the accelerations.
-        let a_pi = a_all + alpha_all.cross(&b) + w_wb;
-        let theta_ddot = (h.dot(&a_pi) + td2_hl + dv2) / jq;
-        let a_pa = el * theta_ddot - l_td2;
-        let da = a_pi - a_pa;
-        let alpha_rod = h.cross(&da) * inv_h2;
-        let a_g_rod = a_pa + alpha_rod.cross(&rg) + w_wr;
-        // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
-        // (ω × Iω = 0 for a slender rod turning about a transverse axis). The rods'
-        // perpendicular forces on the platform follow.
-        let moment = rg.cross(&((g_all - a_g_rod) * rod_mass)) - alpha_rod * rod_inertia;
-        let fb_perp = moment.cross(&h) * inv_h2;
-        let a_g_arm = erl * theta_ddot - rl_td2;
+    // build_array and an always-inlined closure: see `build_array`.
+    let at_rate: [AtRate<P>; N] = build_array(
+        #[inline(always)]
+        |k| {
+            let (a, alpha) = rates[k];
+            let (a_all, alpha_all) = (Vectors::<P>::splat(a), Vectors::<P>::splat(alpha));
+            // Steps 1-3, the accelerations.
+            let a_pi = a_all + alpha_all.cross(&b) + w_wb;
+            let theta_ddot = (h.dot(&a_pi) + td2_hl + dv2) / jq;
+            let a_pa = el * theta_ddot - l_td2;
+            let da = a_pi - a_pa;
+            let alpha_rod = h.cross(&da) * inv_h2;
+            let a_g_rod = a_pa + alpha_rod.cross(&rg) + w_wr;
+            // Rod, Euler about Pa: h × (−f_b) + r_G × m g = I α_rod + r_G × m a_G
+            // (ω × Iω = 0 for a slender rod turning about a transverse axis). The rods'
+            // perpendicular forces on the platform follow.
+            let moment = rg.cross(&((g_all - a_g_rod) * rod_mass)) - alpha_rod * rod_inertia;
+            let fb_perp = moment.cross(&h) * inv_h2;
+            let a_g_arm = erl * theta_ddot - rl_td2;
 
-        // Step 4: the platform's Newton-Euler equations give the rods' axial forces s.
-        let a_g = a + alpha.cross(&gp) + w_wgp;
-        let force = (a_g - g) * body.mass - external_force;
-        let moment = inertia * alpha + w_iw + gp.cross(&force) - external_moment + gp_external;
-        let (mut rf, mut rm) = (force, moment);
-        let fb_perp_c = fb_perp.to_array();
-        for j in 0..CHAINS {
-            let perp = fb_perp_c[j];
-            rf -= perp;
-            rm -= ik.b[j].cross(&perp);
-        }
-        for i in 0..3 {
-            (rhs[i][k], rhs[i + 3][k]) = (rf[i], rm[i]);
-        }
-        AtRate {
-            theta_ddot,
-            a_g_rod,
-            a_g_arm,
-            fb_perp,
-        }
-    });
-    let s = lu.solve(rhs);
+            // Step 4: the platform's Newton-Euler equations give the rods' axial forces s.
+            let a_g = a + alpha.cross(&gp) + w_wgp;
+            let force = (a_g - g) * body.mass - external_force;
+            let moment = inertia * alpha + w_iw + gp.cross(&force) - external_moment + gp_external;
+            let (mut rf, mut rm) = (force, moment);
+            let fb_perp_c = fb_perp.to_array();
+            for j in 0..CHAINS {
+                let perp = fb_perp_c[j];
+                rf -= perp;
+                rm -= ik.b[j].cross(&perp);
+            }
+            for i in 0..3 {
+                (rhs[i][k], rhs[i + 3][k]) = (rf[i], rm[i]);
+            }
+            AtRate {
+                theta_ddot,
+                a_g_rod,
+                a_g_arm,
+                fb_perp,
+            }
+        },
+    );
+    let s = lu.solve::<P>(rhs);
 
     let mut tau = [[0.0; CHAINS]; N];
     for (k, r) in at_rate.iter().enumerate() {
         // Step 5: f_c from each rod's Newton equation, then the arm.
         let theta_ddot = r.theta_ddot;
-        let f_b = h_unit * Scalars::from_fn(|j| s[j][k]) + r.fb_perp;
+        let f_b = h_unit * Scalars::<P>::from_fn(|j| s[j][k]) + r.fb_perp;
         let f_c = f_b + (r.a_g_rod - g_all) * rod_mass;
         let arm_force = (r.a_g_arm - g_all) * arm_mass;
         // Arm, Euler about Ps: l × (−f_c) + r_G × m g + m_a + τ_arm e = I θ̈ e + r_G × m a_G.
@@ -500,11 +589,11 @@ fn torques_in_lanes<const N: usize>(
 }
 
 /// Steps 1-4's values at one twist rate that step 5 reads.
-struct AtRate {
-    theta_ddot: Scalars,
-    a_g_rod: Vectors,
-    a_g_arm: Vectors,
-    fb_perp: Vectors,
+struct AtRate<P> {
+    theta_ddot: Scalars<P>,
+    a_g_rod: Vectors<P>,
+    a_g_arm: Vectors<P>,
+    fb_perp: Vectors<P>,
 }
 
 /// The 6×6 system of step 4 by Gaussian elimination with partial pivoting, factored once
@@ -522,12 +611,10 @@ struct Lu6 {
     factor: [[f64; 6]; 6],
 }
 
-type Row = Twice<f64x4>;
-
 impl Lu6 {
-    /// `None` when a pivot is (relatively) zero.
+    /// `None` when a pivot is (relatively) zero. Rows in the lanes of `Row`.
     #[inline(always)]
-    fn factor(a: &[[f64; 6]; 6]) -> Option<Lu6> {
+    fn factor<Row: Lane>(a: &[[f64; 6]; 6]) -> Option<Lu6> {
         let mut m = [[0.0; 8]; 6];
         for (row, a) in m.iter_mut().zip(a) {
             row[..6].copy_from_slice(a);
@@ -579,8 +666,12 @@ impl Lu6 {
     /// The solutions of the systems with right-hand sides `rhs[..][k]`, side by side
     /// (`x[j][k]`), each bitwise the elimination of its own.
     #[inline(always)]
-    fn solve(&self, rhs: [[f64; 8]; 6]) -> [[f64; 8]; 6] {
-        let mut r = rhs.map(|row| Row::from_lanes(&row));
+    fn solve<Row: Lane>(&self, rhs: [[f64; 8]; 6]) -> [[f64; 8]; 6] {
+        // Loops, not closures: see `build_array`.
+        let mut r = [Row::splat(0.0); 6];
+        for (r, row) in r.iter_mut().zip(&rhs) {
+            *r = Row::from_lanes(row);
+        }
         for k in 0..6 {
             r.swap(k, self.pivot[k]);
             let rk = r[k];
@@ -599,11 +690,11 @@ impl Lu6 {
             }
             x[k] = acc / Row::splat(self.upper[k][k]);
         }
-        x.map(|row| {
-            let mut lanes = [0.0; 8];
-            row.write_lanes(&mut lanes);
-            lanes
-        })
+        let mut out = [[0.0; 8]; 6];
+        for (out, x) in out.iter_mut().zip(&x) {
+            x.write_lanes(out);
+        }
+        out
     }
 }
 

@@ -1,21 +1,28 @@
 //! The batch type of the per-pose kernels, chosen once per process from what the CPU has.
 //!
 //! The kernels are written once over a [`Lane`] (eight poses a batch). The release build
-//! targets x86-64-v3 (AVX2 + FMA), where a batch is `Twice<f64x4>`: two 256-bit
-//! registers. Where the CPU also has AVX-512, the same code runs on [`Zmm`], one 512-bit
-//! register, inside a function compiled for AVX-512. Both give every lane the same IEEE
-//! operations in the same order, so the results are bitwise the same on either path (the
-//! tests compare them); only the speed differs.
+//! runs on any x86-64; inside it, the same kernel code is compiled three times:
+//! - AVX-512 (where the CPU has AVX-512 F, VL, DQ and BW): [`Zmm`], one 512-bit register,
+//!   in a function compiled for AVX-512;
+//! - AVX2 (AVX2 and FMA, Intel Haswell 2013 and AMD Zen on): `Twice<Ymm>`, two 256-bit
+//!   registers, in a function compiled for AVX2 and FMA;
+//! - portable (any x86-64, or another architecture): `Twice<f64x4>` of the `wide` crate,
+//!   as the build's target allows (SSE2 on a plain x86-64 build; each fused multiply-add
+//!   then a call to libm's correctly rounded `fma`, slow).
 //!
-//! `HEXAMAP_SIMD=avx2` forces the AVX2 path, `avx512` insists on AVX-512, `auto` (or
-//! unset) takes the best the CPU has.
+//! All three give every lane the same IEEE operations in the same order (a fused
+//! multiply-add is one rounding on each), so the results are bitwise the same on every
+//! path (the tests compare them); only the speed differs.
+//!
+//! `HEXAMAP_SIMD` = `avx512`, `avx2` or `portable` forces a path (refused where the CPU
+//! lacks it); `auto` (or unset) takes the best the CPU has.
 
 use super::{Lane, Twice};
 use std::sync::OnceLock;
 use wide::f64x4;
 
 #[cfg(target_arch = "x86_64")]
-use super::zmm::Zmm;
+use super::{ymm::Ymm, zmm::Zmm};
 
 /// The environment variable that chooses the path.
 pub const SIMD_VARIABLE: &str = "HEXAMAP_SIMD";
@@ -23,16 +30,31 @@ pub const SIMD_VARIABLE: &str = "HEXAMAP_SIMD";
 /// A code path of the batch kernels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Simd {
-    /// Two AVX2 registers a batch (the build's baseline).
+    /// `wide::f64x4` pairs, as the build's target allows.
+    Portable,
+    /// Two AVX2 registers a batch.
     Avx2,
     /// One AVX-512 register a batch.
     Avx512,
 }
 
 impl Simd {
+    /// Every path, fastest first.
+    pub const ALL: [Simd; 3] = [Simd::Avx512, Simd::Avx2, Simd::Portable];
+
+    /// What the CPU needs for the path.
+    pub fn needs(self) -> &'static str {
+        match self {
+            Simd::Portable => "nothing",
+            Simd::Avx2 => "AVX2 and FMA",
+            Simd::Avx512 => "AVX-512 (F, VL, DQ and BW)",
+        }
+    }
+
     /// The name `HEXAMAP_SIMD` takes.
     pub fn name(self) -> &'static str {
         match self {
+            Simd::Portable => "portable",
             Simd::Avx2 => "avx2",
             Simd::Avx512 => "avx512",
         }
@@ -41,10 +63,19 @@ impl Simd {
     /// Whether this CPU can run the path.
     pub fn is_supported(self) -> bool {
         match self {
-            Simd::Avx2 => true,
+            Simd::Portable => true,
+            Simd::Avx2 => avx2_present(),
             Simd::Avx512 => avx512_present(),
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn avx2_present() -> bool {
+    static PRESENT: OnceLock<bool> = OnceLock::new();
+    *PRESENT.get_or_init(|| {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    })
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -63,16 +94,21 @@ fn avx512_present() -> bool {
     false
 }
 
+#[cfg(not(target_arch = "x86_64"))]
+fn avx2_present() -> bool {
+    false
+}
+
 /// Why `HEXAMAP_SIMD` cannot be followed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SimdError {
-    #[error("{SIMD_VARIABLE}=`{0}` is not a path: use `auto` (the default), `avx2` or `avx512`")]
-    Unknown(String),
     #[error(
-        "{SIMD_VARIABLE}=avx512, but this CPU lacks AVX-512 (F, VL, DQ and BW): use `auto` \
-         or `avx2`"
+        "{SIMD_VARIABLE}=`{0}` is not a path: use `auto` (the default), `avx512`, `avx2` or \
+         `portable`"
     )]
-    Unsupported,
+    Unknown(String),
+    #[error("{SIMD_VARIABLE}={}, but this CPU lacks {}: use `auto`", .0.name(), .0.needs())]
+    Unsupported(Simd),
 }
 
 /// The path `HEXAMAP_SIMD` asks for (`None` for `auto` or unset).
@@ -83,6 +119,7 @@ pub fn requested() -> Result<Option<Simd>, SimdError> {
     let value = value.to_string_lossy();
     let simd = match value.trim().to_ascii_lowercase().as_str() {
         "" | "auto" => return Ok(None),
+        "portable" => Simd::Portable,
         "avx2" => Simd::Avx2,
         "avx512" => Simd::Avx512,
         _ => return Err(SimdError::Unknown(value.into_owned())),
@@ -90,17 +127,16 @@ pub fn requested() -> Result<Option<Simd>, SimdError> {
     if simd.is_supported() {
         Ok(Some(simd))
     } else {
-        Err(SimdError::Unsupported)
+        Err(SimdError::Unsupported(simd))
     }
 }
 
 /// The best path this CPU has.
 pub fn best_supported() -> Simd {
-    if Simd::Avx512.is_supported() {
-        Simd::Avx512
-    } else {
-        Simd::Avx2
-    }
+    [Simd::Avx512, Simd::Avx2]
+        .into_iter()
+        .find(|simd| simd.is_supported())
+        .unwrap_or(Simd::Portable)
 }
 
 /// The path of this process: the one `HEXAMAP_SIMD` asks for, else the best supported
@@ -125,22 +161,30 @@ pub fn run<K: BatchKernel>(kernel: K) -> K::Output {
     run_on(chosen(), kernel)
 }
 
-/// Runs `kernel` on `simd`'s path, or on the AVX2 path where the CPU lacks `simd`.
+/// Runs `kernel` on `simd`'s path, or on the portable one where the CPU lacks `simd`.
 #[inline(always)]
 pub fn run_on<K: BatchKernel>(simd: Simd, kernel: K) -> K::Output {
     #[cfg(target_arch = "x86_64")]
-    if simd == Simd::Avx512 && avx512_present() {
-        // SAFETY: the CPU has every feature the function is compiled for.
-        return unsafe { run_avx512(kernel) };
+    match simd {
+        // SAFETY (both): the CPU has every feature the function is compiled for.
+        Simd::Avx512 if avx512_present() => return unsafe { run_avx512(kernel) },
+        Simd::Avx2 if avx2_present() => return unsafe { run_avx2(kernel) },
+        _ => {}
     }
     let _ = simd;
     kernel.run::<Twice<f64x4>>()
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
 fn run_avx512<K: BatchKernel>(kernel: K) -> K::Output {
     kernel.run::<Zmm>()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_avx2<K: BatchKernel>(kernel: K) -> K::Output {
+    kernel.run::<Twice<Ymm>>()
 }
 
 #[cfg(test)]
@@ -223,20 +267,27 @@ mod tests {
     }
 
     #[test]
-    fn every_lane_operation_of_both_paths_is_the_scalar_one_and_the_paths_agree_bitwise() {
-        if !Simd::Avx512.is_supported() {
-            eprintln!("this CPU has no AVX-512: only the AVX2 path is checked");
+    fn every_lane_operation_of_every_path_is_the_scalar_one_and_the_paths_agree_bitwise() {
+        let (portable, wrong) = run_on(Simd::Portable, EveryOperation);
+        assert!(wrong.is_empty(), "portable: {wrong:#?}");
+        for simd in [Simd::Avx512, Simd::Avx2] {
+            if !simd.is_supported() {
+                eprintln!(
+                    "this CPU lacks {}: the {} path is not checked",
+                    simd.needs(),
+                    simd.name()
+                );
+                continue;
+            }
+            let (bits, wrong) = run_on(simd, EveryOperation);
+            assert!(wrong.is_empty(), "{}: {wrong:#?}", simd.name());
+            assert!(bits == portable, "{} and portable differ", simd.name());
         }
-        let [(fast, fast_wrong), (fallback, fallback_wrong)] =
-            [Simd::Avx512, Simd::Avx2].map(|simd| run_on(simd, EveryOperation));
-        assert!(fast_wrong.is_empty(), "avx512: {fast_wrong:#?}");
-        assert!(fallback_wrong.is_empty(), "avx2: {fallback_wrong:#?}");
-        assert_eq!(fast, fallback);
     }
 
     #[test]
-    fn the_avx2_path_is_always_supported_and_the_best_is_supported() {
-        assert!(Simd::Avx2.is_supported());
+    fn the_portable_path_is_always_supported_and_the_best_is_supported() {
+        assert!(Simd::Portable.is_supported());
         assert!(best_supported().is_supported());
         assert!(chosen().is_supported());
     }

@@ -1,6 +1,6 @@
 //! Small dense kernels for the per-pose hot path, written once over a [`Lane`] so the
 //! same code runs on one pose (`f64`) or on several poses at once (`f64x4`, and
-//! `Twice<f64x4>` or, where the CPU has AVX-512, `Zmm` for eight; see [`dispatch`]),
+//! `Twice<f64x4>`, `Twice<Ymm>` or `Zmm` for eight, as the CPU allows; see [`dispatch`]),
 //! lane by lane bitwise the same.
 
 pub mod dispatch;
@@ -8,6 +8,8 @@ pub mod jacobi;
 pub mod lane;
 pub mod lu;
 pub mod qr;
+#[cfg(target_arch = "x86_64")]
+pub mod ymm;
 #[cfg(target_arch = "x86_64")]
 pub mod zmm;
 

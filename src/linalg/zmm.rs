@@ -3,7 +3,7 @@
 //!
 //! Each operation is the IEEE one lane by lane (the same instruction as the scalar and
 //! AVX2 code, on wider registers), so every lane gives bitwise what `f64` gives. One
-//! 512-bit register does the work of the two AVX2 registers of `Twice<f64x4>` in one
+//! 512-bit register does the work of the two AVX2 registers of `Twice<Ymm>` in one
 //! instruction, which counts most in the Jacobi rotations' square roots and divisions.
 //!
 //! Safety: the methods use AVX-512F instructions without checking for them. A `Zmm` is

@@ -1886,20 +1886,29 @@ fn merge_names_every_missing_shard_and_the_formats_the_shards_had() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `HEXAMAP_SIMD` picks the batch kernels' path: the AVX2 path and the AVX-512 one (the
-/// default where the CPU has it) write the same bytes, per pose (CSV and HDF5) and
-/// reduced over orientations; a value that is not a path stops before any work.
+/// `HEXAMAP_SIMD` picks the batch kernels' path: every path the CPU has writes the same
+/// bytes, per pose (CSV and HDF5) and reduced over orientations; a value that is not a
+/// path stops before any work.
 #[test]
 fn hexamap_simd_paths_write_the_same_maps_and_a_bad_value_is_refused() {
     use hexamap::linalg::dispatch::Simd;
-    let fast = if Simd::Avx512.is_supported() {
-        "avx512"
-    } else {
-        eprintln!("this CPU has no AVX-512: both runs take the AVX2 path");
-        "auto"
-    };
+    let paths: Vec<Simd> = Simd::ALL.into_iter().filter(|s| s.is_supported()).collect();
+    for simd in Simd::ALL.iter().filter(|s| !s.is_supported()) {
+        eprintln!(
+            "this CPU lacks {}: the {} path is not compared",
+            simd.needs(),
+            simd.name()
+        );
+    }
     let dir = temp_dir("simd");
-    for name in ["small-grid", "orientations-reduced"] {
+    // Per pose, reduced, and both with the dynamic columns (Newton-Euler runs through the
+    // batch kernels' paths too).
+    for name in [
+        "small-grid",
+        "orientations-reduced",
+        "dynamic-path",
+        "reduced-dynamics",
+    ] {
         let study = write_file(&dir, &format!("{name}.toml"), study_text(name));
         let run = |simd: &str| {
             let out = dir.join(format!("{name}-{simd}"));
@@ -1910,15 +1919,42 @@ fn hexamap_simd_paths_write_the_same_maps_and_a_bad_value_is_refused() {
                 .success();
             out
         };
-        let (a, b) = (run(fast), run("avx2"));
+        let first = run("auto");
         let csv = |out: &Path| std::fs::read(out.join("map.csv")).unwrap();
-        assert!(
-            csv(&a) == csv(&b),
-            "{name}: map.csv differs between the paths"
-        );
-        if name == "small-grid" {
-            same_datasets(&a.join("map.h5"), &b.join("map.h5"));
+        for simd in &paths {
+            let other = run(simd.name());
+            let path = simd.name();
+            assert!(
+                csv(&first) == csv(&other),
+                "{name}, {path}: map.csv differs from auto's"
+            );
+            if name == "small-grid" {
+                same_datasets(&first.join("map.h5"), &other.join("map.h5"));
+            }
         }
+    }
+    // A trajectory through `hexamap dynamics`: every sample's forces and torques.
+    let study = repo("studies/paper-dynamics.toml");
+    let trajectory = |simd: &str| {
+        let out = dir.join(format!("dynamics-{simd}"));
+        hexamap()
+            .arg("dynamics")
+            .arg(&study)
+            .arg("--output")
+            .arg(&out)
+            .args(["--quiet", "--no-plots"])
+            .env("HEXAMAP_SIMD", simd)
+            .assert()
+            .success();
+        std::fs::read(out.join("dynamics.csv")).unwrap()
+    };
+    let first = trajectory("auto");
+    for simd in &paths {
+        let path = simd.name();
+        assert!(
+            first == trajectory(path),
+            "{path}: dynamics.csv differs from auto's"
+        );
     }
     let study = write_file(&dir, "bad.toml", study_text("small-grid"));
     let refused = study_command("map", &study, &dir.join("bad-out"))
@@ -1927,7 +1963,7 @@ fn hexamap_simd_paths_write_the_same_maps_and_a_bad_value_is_refused() {
         .code(2);
     let stderr = String::from_utf8_lossy(&refused.get_output().stderr).into_owned();
     assert!(
-        stderr.contains("HEXAMAP_SIMD=`sse9`") && stderr.contains("`avx2`"),
+        stderr.contains("HEXAMAP_SIMD=`sse9`") && stderr.contains("`portable`"),
         "{stderr}"
     );
     assert!(!dir.join("bad-out").exists());

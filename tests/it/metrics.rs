@@ -408,16 +408,21 @@ fn near_singular_poses(robot: &Robot) -> Vec<Pose> {
     poses
 }
 
-/// The batch kernels run on AVX-512 where the CPU has it and on AVX2 otherwise (or with
-/// HEXAMAP_SIMD=avx2): both paths give the same bits, over 10⁴ poses of three geometries
+/// The batch kernels run on AVX-512, AVX2 or portable code, as the CPU allows (or as
+/// HEXAMAP_SIMD says): every path gives the same bits, over 10⁴ poses of two geometries
 /// with near-singular ones among them, per pose and reduced over orientations.
 #[test]
-fn the_avx512_and_avx2_paths_give_the_same_bits() {
+fn every_simd_path_gives_the_same_bits() {
     use hexamap::linalg::dispatch::Simd;
     use hexamap::metrics::evaluate_batch_on;
     use hexamap::metrics::reduced::{OrientationSet, reduce_position_on};
-    if !Simd::Avx512.is_supported() {
-        eprintln!("this CPU has no AVX-512: both runs take the AVX2 path");
+    let paths: Vec<Simd> = Simd::ALL.into_iter().filter(|s| s.is_supported()).collect();
+    for simd in Simd::ALL.iter().filter(|s| !s.is_supported()) {
+        eprintln!(
+            "this CPU lacks {}: the {} path is not compared",
+            simd.needs(),
+            simd.name()
+        );
     }
     let paper = preset("paper").unwrap();
     let mut total = 0;
@@ -426,30 +431,25 @@ fn the_avx512_and_avx2_paths_give_the_same_bits() {
         let mut poses = reachable_poses(&robot, robot.mode, random, 31);
         poses.extend(near_singular_poses(&robot));
         total += poses.len();
-        let (mut fast, mut fallback) = (Vec::new(), Vec::new());
-        evaluate_batch_on(
-            Simd::Avx512,
-            &robot,
-            &poses,
-            robot.mode,
-            &settings,
-            &mut fast,
-        );
-        evaluate_batch_on(
-            Simd::Avx2,
-            &robot,
-            &poses,
-            robot.mode,
-            &settings,
-            &mut fallback,
-        );
+        let results = paths.iter().map(|&simd| {
+            let mut out = Vec::new();
+            evaluate_batch_on(simd, &robot, &poses, robot.mode, &settings, &mut out);
+            out
+        });
+        let results: Vec<Vec<_>> = results.collect();
         let mut singular = 0;
-        for (k, (a, b)) in fast.iter().zip(&fallback).enumerate() {
-            assert!(
-                format!("{a:?}") == format!("{b:?}"),
-                "pose {k}: {a:?}\n{b:?}"
-            );
-            singular += a.as_ref().is_ok_and(|m| m.singularity != Singularity::None) as usize;
+        for (k, want) in results[0].iter().enumerate() {
+            for (simd, got) in paths.iter().zip(&results).skip(1) {
+                let got = &got[k];
+                let name = simd.name();
+                assert!(
+                    format!("{got:?}") == format!("{want:?}"),
+                    "{name}, pose {k}: {got:?}\n{want:?}"
+                );
+            }
+            singular += want
+                .as_ref()
+                .is_ok_and(|m| m.singularity != Singularity::None) as usize;
         }
         assert!(singular > 50, "only {singular} near-singular poses");
     }
@@ -461,10 +461,18 @@ fn the_avx512_and_avx2_paths_give_the_same_bits() {
     for x in [-0.1, 0.0, 0.19, 0.195, 0.2] {
         for z in [-0.55, -0.45, -0.35] {
             let position = nalgebra::Vector3::new(x, 0.02, z);
-            let [a, b] = [Simd::Avx512, Simd::Avx2].map(|simd| {
-                reduce_position_on(simd, &robot, position, &set, robot.mode, &settings)
-            });
-            assert_eq!(format!("{a:?}"), format!("{b:?}"), "{position:?}");
+            let rows: Vec<String> = paths
+                .iter()
+                .map(|&simd| {
+                    let row =
+                        reduce_position_on(simd, &robot, position, &set, robot.mode, &settings);
+                    format!("{row:?}")
+                })
+                .collect();
+            assert!(
+                rows.iter().all(|r| *r == rows[0]),
+                "{position:?}: {rows:#?}"
+            );
         }
     }
 }
