@@ -289,7 +289,7 @@ fn newton_euler_in_lanes<P: Lane>(
         - mass.external_wrench.fixed_rows::<3>(3)
         + gp.cross(&mass.external_wrench.fixed_rows::<3>(0));
     // Σ f_b = force, Σ b × f_b = moment; f_b = s ĥ + f_b⊥.
-    let mut m = [[0.0; 7]; 6];
+    let mut m = [[0.0; 6]; 6];
     let (mut rf, mut rm) = (force, moment);
     for j in 0..CHAINS {
         let (unit, perp) = (h_unit_c[j], fb_perp_c[j]);
@@ -301,11 +301,16 @@ fn newton_euler_in_lanes<P: Lane>(
             m[k + 3][j] = bh[k];
         }
     }
+    // Gaussian elimination with partial pivoting, whole rows in lanes (the bits of the
+    // scalar elimination, see `Lu6` and its test); the right-hand side in lane 0.
+    let mut rhs = [[0.0; 8]; 6];
     for k in 0..3 {
-        m[k][6] = rf[k];
-        m[k + 3][6] = rm[k];
+        rhs[k][0] = rf[k];
+        rhs[k + 3][0] = rm[k];
     }
-    let s = solve6(m).ok_or(DynamicsError::ParallelSingularity)?;
+    let lu = Lu6::factor::<P>(&m).ok_or(DynamicsError::ParallelSingularity)?;
+    let x = lu.solve::<P>(rhs);
+    let s: [f64; 6] = std::array::from_fn(|j| x[j][0]);
 
     // Step 5: f_c from each rod's Newton equation, then the arm.
     let arm_mass = Scalars::<P>::from_fn(|j| mass.arms[j].mass);
@@ -341,49 +346,6 @@ fn newton_euler_in_lanes<P: Lane>(
     result.v_gp = v + w_own;
     result.a_gp = a + alpha.cross(&gp_own) + w.cross(&w_own);
     Ok(())
-}
-
-/// Solves the 6×6 system held as rows [A | rhs] by Gaussian elimination with partial
-/// pivoting; `None` when a pivot is (relatively) zero.
-#[inline]
-fn solve6(mut m: [[f64; 7]; 6]) -> Option<[f64; 6]> {
-    let scale = m
-        .iter()
-        .flat_map(|row| row[..6].iter())
-        .fold(0.0f64, |acc, x| acc.max(x.abs()));
-    for k in 0..6 {
-        let mut p = k;
-        for i in k + 1..6 {
-            if m[i][k].abs() > m[p][k].abs() {
-                p = i;
-            }
-        }
-        // A NaN pivot fails too.
-        if m[p][k].abs().partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
-            return None;
-        }
-        if p != k {
-            m.swap(k, p);
-        }
-        let inv = 1.0 / m[k][k];
-        for i in k + 1..6 {
-            let f = m[i][k] * inv;
-            if f != 0.0 {
-                for c in k..7 {
-                    m[i][c] -= f * m[k][c];
-                }
-            }
-        }
-    }
-    let mut x = [0.0; 6];
-    for k in (0..6).rev() {
-        let mut acc = m[k][6];
-        for c in k + 1..6 {
-            acc -= m[k][c] * x[c];
-        }
-        x[k] = acc / m[k][k];
-    }
-    Some(x)
 }
 
 /// The torques τ (N·m) of [`newton_euler_at`] with the platform at rest (zero twist) at
@@ -735,4 +697,113 @@ pub fn energy(
         potential -= body.mass * g.dot(&(pose.position + r));
     }
     Ok((kinetic, potential))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::Twice;
+    use wide::f64x4;
+
+    /// Solves the 6×6 system held as rows [A | rhs] by Gaussian elimination with partial
+    /// pivoting; `None` when a pivot is (relatively) zero.
+    fn solve6(mut m: [[f64; 7]; 6]) -> Option<[f64; 6]> {
+        let scale = m
+            .iter()
+            .flat_map(|row| row[..6].iter())
+            .fold(0.0f64, |acc, x| acc.max(x.abs()));
+        for k in 0..6 {
+            let mut p = k;
+            for i in k + 1..6 {
+                if m[i][k].abs() > m[p][k].abs() {
+                    p = i;
+                }
+            }
+            // A NaN pivot fails too.
+            if m[p][k].abs().partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+                return None;
+            }
+            if p != k {
+                m.swap(k, p);
+            }
+            let inv = 1.0 / m[k][k];
+            for i in k + 1..6 {
+                let f = m[i][k] * inv;
+                if f != 0.0 {
+                    for c in k..7 {
+                        m[i][c] -= f * m[k][c];
+                    }
+                }
+            }
+        }
+        let mut x = [0.0; 6];
+        for k in (0..6).rev() {
+            let mut acc = m[k][6];
+            for c in k + 1..6 {
+                acc -= m[k][c] * x[c];
+            }
+            x[k] = acc / m[k][k];
+        }
+        Some(x)
+    }
+
+    /// `Lu6` (factored once, rows in lanes) gives bitwise the scalar elimination's
+    /// solutions and fails where it fails: random systems, systems with zero multiples
+    /// (sparse rows), near-singular and singular ones, NaN entries.
+    #[test]
+    fn lu6_in_lanes_is_bitwise_the_scalar_elimination() {
+        let mut seed = 17u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut solved, mut failed) = (0, 0);
+        for case in 0..4000 {
+            let mut a = [[0.0; 6]; 6];
+            for row in &mut a {
+                for x in row.iter_mut() {
+                    *x = next();
+                }
+            }
+            let b: [f64; 6] = std::array::from_fn(|_| next() * 10.0);
+            match case % 8 {
+                // Zero entries: zero multiples, rows skipped.
+                1 => (0..6).for_each(|i| a[i][(i + case) % 6] = 0.0),
+                // Nearly dependent rows, down to exactly dependent.
+                2 => a[4] = std::array::from_fn(|c| a[1][c] * 3.0 + a[2][c] * 1e-9 * next()),
+                3 => a[5] = a[0],
+                4 => a[3][2] = f64::NAN,
+                5 => a[2] = std::array::from_fn(|c| a[0][c] + a[1][c] * 1e-13),
+                _ => {}
+            }
+            let mut augmented = [[0.0; 7]; 6];
+            for i in 0..6 {
+                augmented[i][..6].copy_from_slice(&a[i]);
+                augmented[i][6] = b[i];
+            }
+            let want = solve6(augmented);
+            let got = Lu6::factor::<Twice<f64x4>>(&a).map(|lu| {
+                let mut rhs = [[0.0; 8]; 6];
+                (0..6).for_each(|i| rhs[i][0] = b[i]);
+                let x = lu.solve::<Twice<f64x4>>(rhs);
+                std::array::from_fn::<f64, 6, _>(|j| x[j][0])
+            });
+            match (want, got) {
+                (Some(w), Some(g)) => {
+                    solved += 1;
+                    for j in 0..6 {
+                        assert_eq!(w[j].to_bits(), g[j].to_bits(), "case {case}, x{j}");
+                    }
+                }
+                (None, None) => failed += 1,
+                _ => panic!("case {case}: {want:?} vs {got:?}"),
+            }
+        }
+        assert!(
+            solved > 2000 && failed > 1000,
+            "{solved} solved, {failed} failed"
+        );
+    }
 }
