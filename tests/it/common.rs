@@ -548,3 +548,17 @@ pub fn run_with_deadline<A: AsRef<std::ffi::OsStr>>(
         stderr: std::fs::read_to_string(&err).unwrap(),
     }
 }
+
+/// The batch kernels' paths this CPU has (see `hexamap::linalg::dispatch`), fastest first;
+/// says on stderr which ones a test cannot compare here.
+pub fn simd_paths() -> Vec<hexamap::linalg::dispatch::Simd> {
+    use hexamap::linalg::dispatch::Simd;
+    for simd in Simd::ALL.iter().filter(|s| !s.is_supported()) {
+        eprintln!(
+            "this CPU lacks {}: the {} path is not compared",
+            simd.needs(),
+            simd.name()
+        );
+    }
+    Simd::ALL.into_iter().filter(|s| s.is_supported()).collect()
+}

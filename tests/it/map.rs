@@ -1891,15 +1891,7 @@ fn merge_names_every_missing_shard_and_the_formats_the_shards_had() {
 /// path stops before any work.
 #[test]
 fn hexamap_simd_paths_write_the_same_maps_and_a_bad_value_is_refused() {
-    use hexamap::linalg::dispatch::Simd;
-    let paths: Vec<Simd> = Simd::ALL.into_iter().filter(|s| s.is_supported()).collect();
-    for simd in Simd::ALL.iter().filter(|s| !s.is_supported()) {
-        eprintln!(
-            "this CPU lacks {}: the {} path is not compared",
-            simd.needs(),
-            simd.name()
-        );
-    }
+    let paths = crate::common::simd_paths();
     let dir = temp_dir("simd");
     // Per pose, reduced, and both with the dynamic columns (Newton-Euler runs through the
     // batch kernels' paths too).

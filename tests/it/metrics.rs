@@ -413,17 +413,9 @@ fn near_singular_poses(robot: &Robot) -> Vec<Pose> {
 /// with near-singular ones among them, per pose and reduced over orientations.
 #[test]
 fn every_simd_path_gives_the_same_bits() {
-    use hexamap::linalg::dispatch::Simd;
     use hexamap::metrics::evaluate_batch_on;
     use hexamap::metrics::reduced::{OrientationSet, reduce_position_on};
-    let paths: Vec<Simd> = Simd::ALL.into_iter().filter(|s| s.is_supported()).collect();
-    for simd in Simd::ALL.iter().filter(|s| !s.is_supported()) {
-        eprintln!(
-            "this CPU lacks {}: the {} path is not compared",
-            simd.needs(),
-            simd.name()
-        );
-    }
+    let paths = crate::common::simd_paths();
     let paper = preset("paper").unwrap();
     let mut total = 0;
     for (robot, random) in [(paper.clone(), 4000), (random_geometry(3), 2500)] {
