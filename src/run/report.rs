@@ -40,7 +40,8 @@ pub fn banner(study: &Study, job: &MapJob, shard: Option<Shard>) -> String {
     )
 }
 
-/// "estimated: 201 rows, 330 kB of CSV, 1.2 MB of HDF5, 0.0 s".
+/// "estimated: 201 rows, 330 kB of CSV, 1.2 MB of HDF5, 0.0 s on the avx512 kernels" (the
+/// batch kernels' path of this process, see [`crate::linalg::dispatch`]).
 pub fn estimate(job: &MapJob, estimate: &Estimate) -> String {
     let mut sizes = Vec::new();
     if job.csv {
@@ -53,10 +54,11 @@ pub fn estimate(job: &MapJob, estimate: &Estimate) -> String {
         sizes.push("no map file (formats = [], the summary only)".into());
     }
     format!(
-        "estimated: {} rows, {}, {}",
+        "estimated: {} rows, {}, {} on the {} kernels",
         estimate.rows,
         sizes.join(", "),
-        duration(estimate.seconds)
+        duration(estimate.seconds),
+        crate::linalg::dispatch::chosen().name()
     )
 }
 

@@ -1648,6 +1648,7 @@ fn map_estimate_prints_the_figures_and_writes_nothing() {
             .args(["map", study.to_str().unwrap(), "--estimate", "--output"])
             .arg(&out)
             .args(extra)
+            .env_remove("HEXAMAP_SIMD")
             .output()
             .unwrap();
         assert!(
@@ -1664,6 +1665,12 @@ fn map_estimate_prints_the_figures_and_writes_nothing() {
     assert!(lines[0].starts_with("study "), "{whole}");
     assert!(
         lines[1].starts_with("estimated: ") && lines[1].contains(" of CSV"),
+        "{whole}"
+    );
+    // The batch kernels' path it was measured on.
+    let best = hexamap::linalg::dispatch::best_supported().name();
+    assert!(
+        lines[1].ends_with(&format!(" on the {best} kernels")),
         "{whole}"
     );
     assert!(
