@@ -15,6 +15,7 @@
 
 mod lanes;
 pub mod newton_euler;
+mod platform_lu;
 pub mod spline;
 pub mod trajectory;
 pub mod virtual_work;

@@ -15,16 +15,17 @@
 //! pose, only when [`MetricSettings::dynamics`] is set; otherwise they stay NaN.
 
 mod band_check;
+mod batch;
 pub mod dynamic;
 mod folded;
 pub mod home;
 mod pose;
 pub mod reduced;
 
-pub use pose::{
-    evaluate, evaluate_batch, evaluate_batch_on, evaluate_batch_reduced, evaluate_batch_reduced_on,
-    fill_dynamics,
+pub use batch::{
+    evaluate_batch, evaluate_batch_on, evaluate_batch_reduced, evaluate_batch_reduced_on,
 };
+pub use pose::{evaluate, fill_dynamics};
 
 use crate::kinematics::Unreachable;
 use crate::metrics::dynamic::{DynamicMetrics, DynamicSettings};

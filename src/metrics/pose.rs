@@ -6,7 +6,6 @@ use crate::kinematics::inverse::solve_chains_into;
 use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::{IkSolution, Pose, Unreachable};
-use crate::linalg::dispatch::{self, BatchKernel, Simd};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
 use crate::linalg::qr::r_transposed;
@@ -55,7 +54,7 @@ fn prepare(
 /// [`prepare`] into `out` (a batch's slot: moving 440 bytes a pose cost 2–4 % of a
 /// sweep); on error `out` is left partly written.
 #[inline(always)]
-fn prepare_into(
+pub(super) fn prepare_into(
     robot: &Robot,
     pose: &Pose,
     mode: WorkingMode,
@@ -456,7 +455,7 @@ fn singularity(
 /// them; those past `count` repeat a pose and are dropped), and writes lane k's metrics
 /// to `out[index[k]]`.
 #[inline(always)]
-fn finish<L: Lane>(
+pub(super) fn finish<L: Lane>(
     robot: &Robot,
     settings: &MetricSettings,
     lanes: &[&Prepared],
@@ -532,7 +531,7 @@ fn finish<L: Lane>(
 /// lanes 0 … `count` − 1 in order. It skips the Jacobi of J (`fe6`, `ve6`), the force
 /// directions, θ, det Jq and the singularity label.
 #[inline(always)]
-fn finish_reduced<B: Lane>(
+pub(super) fn finish_reduced<B: Lane>(
     robot: &Robot,
     settings: &MetricSettings,
     lanes: &[&Prepared],
@@ -625,203 +624,6 @@ pub fn evaluate(
     result
 }
 
-/// Evaluates many poses, eight at a time on SIMD lanes; results in input order, each
-/// bitwise equal to [`evaluate`] of its pose (every lane computes exactly what the
-/// scalar path computes; see the tests).
-pub fn evaluate_batch(
-    robot: &Robot,
-    poses: &[Pose],
-    mode: WorkingMode,
-    settings: &MetricSettings,
-    results: &mut Vec<PoseResult>,
-) {
-    evaluate_batch_on(dispatch::chosen(), robot, poses, mode, settings, results);
-}
-
-/// [`evaluate_batch`] on the batch kernels' path `simd` (the same bits on every path).
-pub fn evaluate_batch_on(
-    simd: Simd,
-    robot: &Robot,
-    poses: &[Pose],
-    mode: WorkingMode,
-    settings: &MetricSettings,
-    results: &mut Vec<PoseResult>,
-) {
-    results.clear();
-    results.reserve(poses.len());
-    dispatch::run_on(
-        simd,
-        KinematicBatches {
-            robot,
-            poses,
-            mode,
-            settings,
-            results,
-        },
-    );
-    // After the tuned kinematic batch, and only when asked for.
-    if let Some(dynamics) = &settings.dynamics {
-        fill_dynamics(robot, poses, mode, dynamics, results);
-    }
-}
-
-/// The kinematic metrics of [`evaluate_batch`], pushed onto `results`.
-struct KinematicBatches<'a> {
-    robot: &'a Robot,
-    poses: &'a [Pose],
-    mode: WorkingMode,
-    settings: &'a MetricSettings,
-    results: &'a mut Vec<PoseResult>,
-}
-
-impl BatchKernel for KinematicBatches<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn run<B: Lane>(self) {
-        let KinematicBatches {
-            robot,
-            poses,
-            mode,
-            settings,
-            results,
-        } = self;
-        // Reachable poses wait in `slots` (their places in `results` in `index`) until a
-        // batch of eight is ready; their places hold a cheap stand-in meanwhile.
-        let stand_in = Err(Unreachable::NoSolution {
-            chain: 0,
-            excess: f64::NAN,
-        });
-        let mut slots = [Prepared::ZERO; BATCH];
-        let mut index = [0usize; BATCH];
-        let mut count = 0;
-        // A function, not a closure: closures are not inlined into the AVX-512 path's
-        // function (see `BatchKernel`).
-        #[inline(always)]
-        fn flush<B: Lane>(
-            robot: &Robot,
-            settings: &MetricSettings,
-            slots: &[Prepared; BATCH],
-            index: &[usize; BATCH],
-            count: usize,
-            results: &mut [PoseResult],
-        ) {
-            if count > 0 {
-                let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
-                finish::<B>(robot, settings, &lanes, count, results, index);
-            }
-        }
-        let mut scratch = ik_scratch();
-        for (i, pose) in poses.iter().enumerate() {
-            match prepare_into(robot, pose, mode, &mut scratch, &mut slots[count]) {
-                Ok(()) => {
-                    results.push(stand_in);
-                    index[count] = i;
-                    count += 1;
-                    if count == BATCH {
-                        flush::<B>(robot, settings, &slots, &index, count, results);
-                        count = 0;
-                    }
-                }
-                Err(why) => results.push(Err(why)),
-            }
-        }
-        flush::<B>(robot, settings, &slots, &index, count, results);
-    }
-}
-
-/// [`evaluate_batch`] for an orientation reduction: calls `each` with the
-/// [`ReductionMetrics`] of every reachable pose of `poses`, in input order (each bitwise
-/// the same as `ReductionMetrics::from` the pose's [`evaluate`]), skips the unreachable
-/// ones, and returns the number of poses. Nothing is allocated.
-pub fn evaluate_batch_reduced(
-    robot: &Robot,
-    poses: impl IntoIterator<Item = Pose>,
-    mode: WorkingMode,
-    settings: &MetricSettings,
-    each: impl FnMut(&ReductionMetrics),
-) -> usize {
-    evaluate_batch_reduced_on(dispatch::chosen(), robot, poses, mode, settings, each)
-}
-
-/// [`evaluate_batch_reduced`] on the batch kernels' path `simd` (the same bits on every
-/// path).
-pub fn evaluate_batch_reduced_on(
-    simd: Simd,
-    robot: &Robot,
-    poses: impl IntoIterator<Item = Pose>,
-    mode: WorkingMode,
-    settings: &MetricSettings,
-    each: impl FnMut(&ReductionMetrics),
-) -> usize {
-    dispatch::run_on(
-        simd,
-        ReducedBatches {
-            robot,
-            poses,
-            mode,
-            settings,
-            each,
-        },
-    )
-}
-
-/// The work of [`evaluate_batch_reduced`].
-struct ReducedBatches<'a, P, F> {
-    robot: &'a Robot,
-    poses: P,
-    mode: WorkingMode,
-    settings: &'a MetricSettings,
-    each: F,
-}
-
-impl<P: IntoIterator<Item = Pose>, F: FnMut(&ReductionMetrics)> BatchKernel
-    for ReducedBatches<'_, P, F>
-{
-    type Output = usize;
-
-    #[inline(always)]
-    fn run<B: Lane>(self) -> usize {
-        let ReducedBatches {
-            robot,
-            poses,
-            mode,
-            settings,
-            mut each,
-        } = self;
-        let mut scratch = ik_scratch();
-        let mut slots = [Prepared::ZERO; BATCH];
-        let mut count = 0;
-        let mut poses_seen = 0;
-        // A function, not a closure (see `KinematicBatches`).
-        #[inline(always)]
-        fn flush<B: Lane>(
-            robot: &Robot,
-            settings: &MetricSettings,
-            slots: &[Prepared; BATCH],
-            count: usize,
-            each: &mut impl FnMut(&ReductionMetrics),
-        ) {
-            if count > 0 {
-                let lanes: [&Prepared; BATCH] = std::array::from_fn(|k| &slots[k.min(count - 1)]);
-                finish_reduced::<B>(robot, settings, &lanes, count, each);
-            }
-        }
-        for pose in poses {
-            poses_seen += 1;
-            if prepare_into(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
-                count += 1;
-                if count == BATCH {
-                    flush::<B>(robot, settings, &slots, count, &mut each);
-                    count = 0;
-                }
-            }
-        }
-        flush::<B>(robot, settings, &slots, count, &mut each);
-        poses_seen
-    }
-}
-
 pub(super) fn ik_scratch() -> IkSolution {
     let zero = Vec3::zeros();
     IkSolution {
@@ -858,6 +660,7 @@ mod tests {
     use crate::kinematics::jacobian::jacobians;
     use crate::kinematics::solve_chains;
     use crate::linalg::jacobi::{singular_values, singular_values_and_right_vectors};
+    use crate::metrics::batch::evaluate_batch;
     use crate::robot::presets::preset;
 
     fn poses(robot: &Robot) -> Vec<Pose> {
