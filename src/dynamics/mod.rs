@@ -13,7 +13,6 @@
 //! the actuator torque about e acting on the arm, referred to the joint side of the gear
 //! and including the torque that accelerates the motor's rotor (N²·J_m·θ̈).
 
-mod lanes;
 pub mod newton_euler;
 mod platform_lu;
 pub mod spline;

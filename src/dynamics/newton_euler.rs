@@ -7,11 +7,12 @@
 //! 5. each arm's Newton equation gives f_a, its Euler equation about Ps the bearing moment
 //!    m_a (⊥ e) and the actuator torque τ (about e).
 
-use super::lanes::{Scalars, Vectors};
 use super::platform_lu::Lu6;
 use super::{DynamicsError, SINGULAR, Twist};
 use crate::kinematics::Pose;
-use crate::kinematics::inverse::{IkSolution, solve_chains_into};
+use crate::kinematics::inverse::{ChainVectors, IkSolution, solve_chains_in};
+use crate::kinematics::lanes::{Scalars, Vectors};
+use crate::kinematics::pose::rotation_from_rpy;
 use crate::linalg::dispatch::{self, BatchKernel};
 use crate::linalg::lane::{Lane, build_array};
 use crate::robot::mass::MassModel;
@@ -128,8 +129,51 @@ pub fn newton_euler_in(
     rate: &Twist,
     data: &mut DynamicsData,
 ) -> Result<(), DynamicsError> {
-    solve_chains_into(robot, pose, mode, &mut data.ik)?;
-    newton_euler_at(robot, mass, &data.ik, twist, rate, &mut data.dynamics)
+    let rotation = rotation_from_rpy(pose.rpy);
+    dispatch::run(NewtonEulerIn {
+        robot,
+        mass,
+        position: pose.position,
+        rotation: &rotation,
+        mode,
+        twist,
+        rate,
+        data,
+    })
+}
+
+/// The work of [`newton_euler_in`]: the inverse kinematics and the dynamics in one batch
+/// kernel.
+struct NewtonEulerIn<'a> {
+    robot: &'a Robot,
+    mass: &'a MassModel,
+    position: Vec3,
+    rotation: &'a Matrix3<f64>,
+    mode: WorkingMode,
+    twist: &'a Twist,
+    rate: &'a Twist,
+    data: &'a mut DynamicsData,
+}
+
+impl BatchKernel for NewtonEulerIn<'_> {
+    type Output = Result<(), DynamicsError>;
+
+    #[inline(always)]
+    fn run<P: Lane>(self) -> Result<(), DynamicsError> {
+        let NewtonEulerIn {
+            robot,
+            mass,
+            position,
+            rotation,
+            mode,
+            twist,
+            rate,
+            data,
+        } = self;
+        let vectors = solve_chains_in::<P>(robot, position, rotation, mode, true, &mut data.ik)?;
+        let DynamicsData { ik, dynamics } = data;
+        newton_euler_in_lanes::<P>(robot, mass, ik, &vectors, twist, rate, dynamics)
+    }
 }
 
 /// [`newton_euler`] at a pose already solved, into `result` (on the batch kernels' path
@@ -175,16 +219,23 @@ impl BatchKernel for NewtonEulerAt<'_> {
             rate,
             result,
         } = self;
-        newton_euler_in_lanes::<P>(robot, mass, ik, twist, rate, result)
+        let vectors = ChainVectors {
+            b: Vectors::<P>::from_fn(|j| ik.b[j]),
+            l: Vectors::<P>::from_fn(|j| ik.l[j]),
+            h: Vectors::<P>::from_fn(|j| ik.h[j]),
+        };
+        newton_euler_in_lanes::<P>(robot, mass, ik, &vectors, twist, rate, result)
     }
 }
 
-/// [`newton_euler_at`] with the chains in the lanes of `P`.
+/// [`newton_euler_at`] with the chains in the lanes of `P` (`vectors`: b, l and h of `ik`
+/// in those lanes).
 #[inline(always)]
 fn newton_euler_in_lanes<P: Lane>(
     robot: &Robot,
     mass: &MassModel,
     ik: &IkSolution,
+    vectors: &ChainVectors<P>,
     twist: &Twist,
     rate: &Twist,
     result: &mut Dynamics,
@@ -204,11 +255,7 @@ fn newton_euler_in_lanes<P: Lane>(
     let rod_c_mh = Scalars::<P>::from_fn(|j| mass.rods[j].c_mh);
     let rod_inertia = Scalars::<P>::from_fn(|j| mass.rods[j].inertia);
     let arm_c_ml = Scalars::<P>::from_fn(|j| mass.arms[j].c_ml);
-    let (b, l, h) = (
-        Vectors::<P>::from_fn(|j| ik.b[j]),
-        Vectors::<P>::from_fn(|j| ik.l[j]),
-        Vectors::<P>::from_fn(|j| ik.h[j]),
-    );
+    let ChainVectors { b, l, h } = *vectors;
     let (v_all, w_all, a_all, alpha_all, g_all) = (
         Vectors::<P>::splat(v),
         Vectors::<P>::splat(w),

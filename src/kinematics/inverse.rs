@@ -1,6 +1,9 @@
 //! Closed-form inverse kinematics, chain by chain (docs/model.md#inverse-kinematics).
 
+pub(crate) use super::lanes::{Scalars, Vectors};
 use super::pose::{Pose, rotation_from_rpy};
+use crate::linalg::dispatch::{self, BatchKernel};
+use crate::linalg::lane::Lane;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use crate::units::{to_deg, to_mm};
 use nalgebra::Matrix3;
@@ -161,7 +164,7 @@ pub fn solve_chains_into(
 /// same; the six atan2 of θ only `with_theta` (an orientation reduction never reads θ, and
 /// [`crate::kinematics::limits::check_limits`] only when the robot limits θ). Without
 /// them `solution.theta` is left as it was.
-#[inline(always)]
+#[inline]
 pub fn solve_chains_rotated(
     robot: &Robot,
     position: Vec3,
@@ -170,64 +173,116 @@ pub fn solve_chains_rotated(
     with_theta: bool,
     solution: &mut IkSolution,
 ) -> Result<(), Unreachable> {
-    let rotation = *rotation;
-    let sigma = mode.sigma();
-    solution.rotation = rotation;
-    // Stage by stage over the six chains rather than chain by chain, so that the
-    // chains' square roots, divisions and atan2 calls overlap. A chain's reachability
-    // depends on that chain alone: the first chain that fails is still the one reported.
-    let mut a_coef = [0.0; CHAINS];
-    let mut b_coef = [0.0; CHAINS];
-    let mut k = [0.0; CHAINS];
-    for (j, chain) in robot.chains.iter().enumerate() {
-        let b = rotation * chain.bp;
-        let pi = position + b;
-        let d = pi - chain.ps;
-        a_coef[j] = d.dot(&chain.r);
-        b_coef[j] = d.dot(&chain.er);
-        k[j] = (d.norm_squared() + chain.l * chain.l - chain.h * chain.h) / (2.0 * chain.l);
-        solution.b[j] = b;
-        solution.pi[j] = pi;
+    dispatch::run(SolveChains {
+        robot,
+        position,
+        rotation,
+        mode,
+        with_theta,
+        solution,
+    })
+}
+
+/// The work of [`solve_chains_rotated`].
+struct SolveChains<'a> {
+    robot: &'a Robot,
+    position: Vec3,
+    rotation: &'a Matrix3<f64>,
+    mode: WorkingMode,
+    with_theta: bool,
+    solution: &'a mut IkSolution,
+}
+
+impl BatchKernel for SolveChains<'_> {
+    type Output = Result<(), Unreachable>;
+
+    #[inline(always)]
+    fn run<P: Lane>(self) -> Result<(), Unreachable> {
+        let SolveChains {
+            robot,
+            position,
+            rotation,
+            mode,
+            with_theta,
+            solution,
+        } = self;
+        solve_chains_in::<P>(robot, position, rotation, mode, with_theta, solution).map(|_| ())
     }
+}
+
+/// b, l and h of an [`IkSolution`] still in the lanes they were computed in, for a kernel
+/// that goes on with the chains in lanes (Newton-Euler).
+#[derive(Debug, Clone, Copy)]
+pub struct ChainVectors<P> {
+    pub b: Vectors<P>,
+    pub l: Vectors<P>,
+    pub h: Vectors<P>,
+}
+
+/// [`solve_chains_rotated`] inside a batch kernel of [`dispatch`], the six chains in the
+/// lanes of its batch type `P`: the same bits on every path. Also returns b, l and h in
+/// those lanes.
+#[inline(always)]
+pub fn solve_chains_in<P: Lane>(
+    robot: &Robot,
+    position: Vec3,
+    rotation: &Matrix3<f64>,
+    mode: WorkingMode,
+    with_theta: bool,
+    solution: &mut IkSolution,
+) -> Result<ChainVectors<P>, Unreachable> {
+    let sigma = mode.sigma();
+    solution.rotation = *rotation;
+    // The six chains side by side in the lanes of `P` ([`Vectors`], [`Scalars`]); each
+    // formula is the one of a single chain, rounded as its scalar form is.
+    let chains = &robot.chains;
+    let bp = Vectors::<P>::from_fn(|j| chains[j].bp);
+    let ps = Vectors::<P>::from_fn(|j| chains[j].ps);
+    let (radial, tangent) = (
+        Vectors::<P>::from_fn(|j| chains[j].r),
+        Vectors::<P>::from_fn(|j| chains[j].er),
+    );
+    let arm = Scalars::<P>::from_fn(|j| chains[j].l);
+    let rod = Scalars::<P>::from_fn(|j| chains[j].h);
+    let b = bp.rotated(rotation);
+    let pi = Vectors::splat(position) + b;
+    let d = pi - ps;
+    let (a_coef, b_coef) = (d.dot(&radial), d.dot(&tangent));
+    let k = (d.norm_squared() + arm * arm - rod * rod) / (arm * 2.0);
+    let (b_array, pi_array) = (b.to_array(), pi.to_array());
+    solution.b = b_array;
+    solution.pi = pi_array;
     // d·a(θ) = A cos θ + B sin θ = K. With cos φ = A/ρ, sin φ = B/ρ and
     // θ = φ − σ·acos(K/ρ), both cos θ and sin θ are rational in A, B, K and
     // S = sqrt(ρ² − K²): one sqrt and one atan2 per chain, no acos, no sin_cos.
-    let rho2: [f64; CHAINS] =
-        std::array::from_fn(|j| a_coef[j] * a_coef[j] + b_coef[j] * b_coef[j]);
-    let gap: [f64; CHAINS] = std::array::from_fn(|j| rho2[j] - k[j] * k[j]);
-    for j in 0..CHAINS {
-        if gap[j].is_nan() || gap[j] < 0.0 {
-            let chain = &robot.chains[j];
-            let excess = sphere_circle_distance(
-                rho2[j].sqrt(),
-                (solution.pi[j] - chain.ps).dot(&chain.e),
-                chain.l,
-                chain.h,
-            );
-            return Err(Unreachable::NoSolution {
-                chain: j + 1,
-                excess,
-            });
-        }
+    let rho2 = a_coef * a_coef + b_coef * b_coef;
+    let gap = rho2 - k * k;
+    // A chain's reachability depends on that chain alone: the first that fails is named.
+    let gaps = gap.to_array();
+    if let Some(j) = (0..CHAINS).find(|&j| gaps[j].is_nan() || gaps[j] < 0.0) {
+        let chain = &chains[j];
+        let excess = sphere_circle_distance(
+            rho2.to_array()[j].sqrt(),
+            (pi_array[j] - chain.ps).dot(&chain.e),
+            chain.l,
+            chain.h,
+        );
+        return Err(Unreachable::NoSolution {
+            chain: j + 1,
+            excess,
+        });
     }
-    let mut cos_theta = [0.0; CHAINS];
-    let mut sin_theta = [0.0; CHAINS];
-    for j in 0..CHAINS {
-        let root = gap[j].sqrt();
-        cos_theta[j] = (a_coef[j] * k[j] + sigma * b_coef[j] * root) / rho2[j];
-        sin_theta[j] = (b_coef[j] * k[j] - sigma * a_coef[j] * root) / rho2[j];
+    let root = gap.sqrt();
+    let cos_theta = (a_coef * k + Scalars::splat(sigma) * b_coef * root) / rho2;
+    let sin_theta = (b_coef * k - Scalars::splat(sigma) * a_coef * root) / rho2;
+    if with_theta {
+        solution.theta = sin_theta.atan2(cos_theta).to_array();
     }
-    for (j, chain) in robot.chains.iter().enumerate() {
-        if with_theta {
-            solution.theta[j] = sin_theta[j].atan2(cos_theta[j]);
-        }
-        let l = (chain.r * cos_theta[j] + chain.er * sin_theta[j]) * chain.l;
-        let pa = chain.ps + l;
-        solution.pa[j] = pa;
-        solution.l[j] = l;
-        solution.h[j] = solution.pi[j] - pa;
-    }
-    Ok(())
+    let l = (radial * cos_theta + tangent * sin_theta) * arm;
+    let pa = ps + l;
+    let h = pi - pa;
+    (solution.l, solution.pa, solution.h) = (l.to_array(), pa.to_array(), h.to_array());
+    Ok(ChainVectors { b, l, h })
 }
 
 /// The distance between the sphere of radius `h` about Pi and the arm tip's circle of
@@ -246,6 +301,7 @@ fn sphere_circle_distance(radial: f64, axial: f64, l: f64, h: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::trig::atan2;
     use crate::robot::presets::preset;
 
     /// The chain-by-chain solve the staged one replaced.
@@ -281,7 +337,7 @@ mod tests {
             let cos_theta = (a_coef * k + sigma * b_coef * root) / rho2;
             let sin_theta = (b_coef * k - sigma * a_coef * root) / rho2;
             let l = (chain.r * cos_theta + chain.er * sin_theta) * chain.l;
-            s.theta[j] = sin_theta.atan2(cos_theta);
+            s.theta[j] = atan2(sin_theta, cos_theta);
             (s.b[j], s.pi[j], s.l[j], s.pa[j]) = (b, pi, l, chain.ps + l);
             s.h[j] = pi - s.pa[j];
         }

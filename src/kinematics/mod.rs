@@ -3,6 +3,7 @@
 pub mod forward;
 pub mod inverse;
 pub mod jacobian;
+pub(crate) mod lanes;
 pub mod limits;
 pub mod pose;
 

@@ -243,6 +243,7 @@ mod tests {
                 check("neg", -a, each(&|x, _, _| -x));
                 check("sqrt", a.sqrt(), each(&|x, _, _| x.sqrt()));
                 check("abs", a.abs(), each(&|x, _, _| x.abs()));
+                check("copysign", a.copysign(b), each(&|x, y, _| x.copysign(y)));
                 check("mul_add", a.mul_add(b, c), each(&|x, y, z| x.mul_add(y, z)));
                 check("max", a.max(b), each(&|x, y, _| if x > y { x } else { y }));
                 check("splat", B::splat(y[0]), each(&|_, _, _| y[0]));

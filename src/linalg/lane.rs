@@ -23,6 +23,8 @@ pub trait Lane:
     fn splat(value: f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
+    /// The magnitude of `self` with the sign bit of `sign` (also of ±0 and NaN).
+    fn copysign(self, sign: Self) -> Self;
     /// `self * a + b` with one rounding (an FMA instruction on x86-64-v3; elsewhere the
     /// same correctly rounded result, slowly).
     fn mul_add(self, a: Self, b: Self) -> Self;
@@ -65,6 +67,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn abs(self) -> Self {
         f64::abs(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
@@ -131,6 +137,11 @@ impl Lane for f64x4 {
     #[inline(always)]
     fn abs(self) -> Self {
         f64x4::abs(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        let sign_bit = f64x4::splat(-0.0);
+        (self & !sign_bit) | (sign & sign_bit)
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
@@ -258,6 +269,10 @@ impl<T: Lane> Lane for Twice<T> {
     #[inline(always)]
     fn abs(self) -> Self {
         Twice(self.0.abs(), self.1.abs())
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        Twice(self.0.copysign(sign.0), self.1.copysign(sign.1))
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {

@@ -65,6 +65,16 @@ impl Lane for Ymm {
         Ymm(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
     }
     #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        Ymm(unsafe {
+            let sign_bit = _mm256_set1_pd(-0.0);
+            _mm256_or_pd(
+                _mm256_andnot_pd(sign_bit, self.0),
+                _mm256_and_pd(sign_bit, sign.0),
+            )
+        })
+    }
+    #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         Ymm(unsafe { _mm256_fmadd_pd(self.0, a.0, b.0) })
     }

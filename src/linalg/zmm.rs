@@ -67,6 +67,18 @@ impl Lane for Zmm {
         Zmm(unsafe { _mm512_abs_pd(self.0) })
     }
     #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        // Bits from `sign` where the sign mask is set, from `self` elsewhere.
+        Zmm(unsafe {
+            let sign_bit = _mm512_set1_epi64(i64::MIN);
+            _mm512_castsi512_pd(_mm512_ternarylogic_epi64::<0xCA>(
+                sign_bit,
+                _mm512_castpd_si512(sign.0),
+                _mm512_castpd_si512(self.0),
+            ))
+        })
+    }
+    #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         Zmm(unsafe { _mm512_fmadd_pd(self.0, a.0, b.0) })
     }

@@ -98,7 +98,7 @@ impl BatchKernel for KinematicBatches<'_> {
         }
         let mut scratch = ik_scratch();
         for (i, pose) in poses.iter().enumerate() {
-            match prepare_into(robot, pose, mode, &mut scratch, &mut slots[count]) {
+            match prepare_into::<B>(robot, pose, mode, &mut scratch, &mut slots[count]) {
                 Ok(()) => {
                     results.push(stand_in);
                     index[count] = i;
@@ -194,7 +194,7 @@ impl<P: IntoIterator<Item = Pose>, F: FnMut(&ReductionMetrics)> BatchKernel
         }
         for pose in poses {
             poses_seen += 1;
-            if prepare_into(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
+            if prepare_into::<B>(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
                 count += 1;
                 if count == BATCH {
                     flush::<B>(robot, settings, &slots, count, &mut each);

@@ -19,7 +19,7 @@ use super::pose::{
     capability_sums, compliances, det_jx_n, force_rt, ik_scratch, inverse, prepared_into,
     sort_lanes,
 };
-use crate::kinematics::inverse::solve_chains_rotated;
+use crate::kinematics::inverse::solve_chains_in;
 use crate::linalg::dispatch::{self, BatchKernel, Simd};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::qr::r_transposed;
@@ -267,7 +267,7 @@ impl<F: FnMut(&PoseScalars)> BatchKernel for PositionFold<'_, F> {
         let mut den = Denominators::<B>::new();
         for rotation in rotations {
             let solved =
-                solve_chains_rotated(robot, position, rotation, mode, with_theta, &mut scratch);
+                solve_chains_in::<B>(robot, position, rotation, mode, with_theta, &mut scratch);
             if solved.is_ok() && prepared_into(robot, &scratch, &mut slots[count]).is_ok() {
                 count += 1;
                 if count == 2 * BATCH {

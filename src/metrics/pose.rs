@@ -2,9 +2,10 @@
 //! spectra and every metric of [`Metrics`], for one pose or eight lanes at a time; and the
 //! dynamic metrics filled in after a batch.
 
-use crate::kinematics::inverse::solve_chains_into;
+use crate::kinematics::inverse::{solve_chains_in, solve_chains_into};
 use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::limits::check_limits;
+use crate::kinematics::pose::rotation_from_rpy;
 use crate::kinematics::{IkSolution, Pose, Unreachable};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
@@ -47,22 +48,24 @@ fn prepare(
     scratch: &mut IkSolution,
 ) -> Result<Prepared, Unreachable> {
     let mut out = Prepared::ZERO;
-    prepare_into(robot, pose, mode, scratch, &mut out)?;
+    solve_chains_into(robot, pose, mode, scratch)?;
+    prepared_into(robot, scratch, &mut out)?;
     Ok(out)
 }
 
 /// [`prepare`] into `out` (a batch's slot: moving 440 bytes a pose cost 2–4 % of a
 /// sweep); on error `out` is left partly written.
 #[inline(always)]
-pub(super) fn prepare_into(
+pub(super) fn prepare_into<L: Lane>(
     robot: &Robot,
     pose: &Pose,
     mode: WorkingMode,
     scratch: &mut IkSolution,
     out: &mut Prepared,
 ) -> Result<(), Unreachable> {
-    // inverse_kinematics, in place.
-    solve_chains_into(robot, pose, mode, scratch)?;
+    // inverse_kinematics, in place, the chains in the lanes of the batch type `L`.
+    let rotation = rotation_from_rpy(pose.rpy);
+    solve_chains_in::<L>(robot, pose.position, &rotation, mode, true, scratch)?;
     prepared_into(robot, scratch, out)
 }
 

@@ -1,11 +1,14 @@
 //! One value per chain, stored by component (a structure of arrays), so that the six
-//! chains' arithmetic in [`super::newton_euler`] runs in SIMD lanes (an eight-lane batch
-//! type `P` of [`crate::linalg::dispatch`], the last two lanes padding) instead of six
-//! rounds of scalar code. Each operation is lane by lane, in the order of the nalgebra
+//! chains' arithmetic in the inverse kinematics ([`super::inverse`]) and in Newton-Euler
+//! ([`crate::dynamics::newton_euler`]) runs in SIMD lanes (an eight-lane batch type `P` of
+//! [`crate::linalg::dispatch`], the last two lanes padding) instead of six rounds of scalar
+//! code. Each operation is lane by lane, in the order of the nalgebra
 //! operation it stands for, so each lane gives bitwise what one chain's scalar code gives.
 
 use crate::linalg::lane::Lane;
+use crate::linalg::trig;
 use crate::robot::{CHAINS, Vec3};
+use nalgebra::Matrix3;
 use std::ops::{Add, Div, Mul, Sub};
 
 const WIDTH: usize = 8;
@@ -59,6 +62,12 @@ impl<P: Lane> Scalars<P> {
     #[inline(always)]
     pub fn recip(self) -> Scalars<P> {
         Scalars(P::splat(1.0) / self.0)
+    }
+
+    /// atan2(self, x) ([`trig::atan2`]).
+    #[inline(always)]
+    pub fn atan2(self, x: Scalars<P>) -> Scalars<P> {
+        Scalars(trig::atan2(self.0, x.0))
     }
 }
 
@@ -126,6 +135,17 @@ impl<P: Lane> Vectors<P> {
     #[inline(always)]
     pub fn norm_squared(&self) -> Scalars<P> {
         self.dot(self)
+    }
+
+    /// `m` times each lane's vector, rounded as nalgebra's `Matrix3 * Vector3` is (row by
+    /// row, left to right).
+    #[inline(always)]
+    pub fn rotated(&self, m: &Matrix3<f64>) -> Vectors<P> {
+        Vectors {
+            x: self.x * m[(0, 0)] + self.y * m[(0, 1)] + self.z * m[(0, 2)],
+            y: self.x * m[(1, 0)] + self.y * m[(1, 1)] + self.z * m[(1, 2)],
+            z: self.x * m[(2, 0)] + self.y * m[(2, 1)] + self.z * m[(2, 2)],
+        }
     }
 }
 
@@ -227,6 +247,9 @@ mod tests {
         each(va * 1.5, &|j| a[j] * 1.5);
         each(va / vs, &|j| a[j] / s[j]);
         each(Vectors::splat(b[2]), &|_| b[2]);
+        let m = nalgebra::Matrix3::new(0.3, -1.7, 2.9, 1e-3, 0.77, -0.41, 5.5, 0.123, -3.3);
+        each(va.rotated(&m), &|j| m * a[j]);
+        each_scalar(vb.x.atan2(va.x), &|j| trig::atan2(b[j].x, a[j].x));
         each_scalar(va.dot(&vb), &|j| a[j].dot(&b[j]));
         each_scalar(va.norm_squared(), &|j| a[j].norm_squared());
         each_scalar(vs / vs.sqrt(), &|j| s[j] / s[j].sqrt());
