@@ -323,7 +323,7 @@ fn newton_euler_in_lanes<P: Lane>(
         (c.v_g_rod, c.a_g_rod) = (v_g_rod_c[j], a_g_rod_c[j]);
         (c.v_g_arm, c.a_g_arm) = (v_g_arm_c[j], a_g_arm_c[j]);
     }
-    let (h_unit_c, fb_perp_c) = (h_unit.to_array(), fb_perp.to_array());
+    let fb_perp_c = fb_perp.to_array();
 
     // Step 4: the platform (with its payload) about Pc, world axes.
     let body = mass.carried();
@@ -337,17 +337,11 @@ fn newton_euler_in_lanes<P: Lane>(
         - mass.external_wrench.fixed_rows::<3>(3)
         + gp.cross(&mass.external_wrench.fixed_rows::<3>(0));
     // Σ f_b = force, Σ b × f_b = moment; f_b = s ĥ + f_b⊥.
-    let mut m = [[0.0; 6]; 6];
+    let b_perp = b.cross(&fb_perp).to_array();
     let (mut rf, mut rm) = (force, moment);
     for j in 0..CHAINS {
-        let (unit, perp) = (h_unit_c[j], fb_perp_c[j]);
-        let bh = ik.b[j].cross(&unit);
-        rf -= perp;
-        rm -= ik.b[j].cross(&perp);
-        for k in 0..3 {
-            m[k][j] = unit[k];
-            m[k + 3][j] = bh[k];
-        }
+        rf -= fb_perp_c[j];
+        rm -= b_perp[j];
     }
     // Gaussian elimination with partial pivoting, whole rows in lanes (the bits of the
     // scalar elimination, see `Lu6` and its test); the right-hand side in lane 0.
@@ -356,7 +350,8 @@ fn newton_euler_in_lanes<P: Lane>(
         rhs[k][0] = rf[k];
         rhs[k + 3][0] = rm[k];
     }
-    let lu = Lu6::factor::<P>(&m).ok_or(DynamicsError::ParallelSingularity)?;
+    let lu = Lu6::factor_rows::<P>(platform_rows(&b, &h_unit))
+        .ok_or(DynamicsError::ParallelSingularity)?;
     let x = lu.solve::<P>(rhs);
     let s: [f64; 6] = std::array::from_fn(|j| x[j][0]);
 
@@ -394,6 +389,25 @@ fn newton_euler_in_lanes<P: Lane>(
     result.v_gp = v + w_own;
     result.a_gp = a + alpha.cross(&gp_own) + w.cross(&w_own);
     Ok(())
+}
+
+/// The rows of step 4's 6×6 matrix, column j chain j's (ĥ_j; b_j × ĥ_j): lane vectors
+/// already, each row one component over the chains (the padding lanes zero).
+#[inline(always)]
+fn platform_rows<P: Lane>(b: &Vectors<P>, h_unit: &Vectors<P>) -> [[f64; 8]; 6] {
+    let bh = b.cross(h_unit);
+    let mut rows = [
+        h_unit.x.lanes(),
+        h_unit.y.lanes(),
+        h_unit.z.lanes(),
+        bh.x.lanes(),
+        bh.y.lanes(),
+        bh.z.lanes(),
+    ];
+    for row in &mut rows {
+        row[CHAINS..].fill(0.0);
+    }
+    rows
 }
 
 /// The torques τ (N·m) of [`newton_euler_at`] with the platform at rest (zero twist) at
@@ -516,17 +530,8 @@ fn torques_in_lanes<P: Lane, const N: usize>(
     let external_force = mass.external_wrench.fixed_rows::<3>(0);
     let external_moment = mass.external_wrench.fixed_rows::<3>(3);
     let gp_external = gp.cross(&external_force);
-    let h_unit_c = h_unit.to_array();
-    let mut m = [[0.0; 6]; 6];
-    for j in 0..CHAINS {
-        let unit = h_unit_c[j];
-        let bh = ik.b[j].cross(&unit);
-        for k in 0..3 {
-            m[k][j] = unit[k];
-            m[k + 3][j] = bh[k];
-        }
-    }
-    let lu = Lu6::factor::<P>(&m).ok_or(DynamicsError::ParallelSingularity)?;
+    let lu = Lu6::factor_rows::<P>(platform_rows(&b, &h_unit))
+        .ok_or(DynamicsError::ParallelSingularity)?;
 
     // Step 5's constants.
     let arm_mass = Scalars::<P>::from_fn(|j| mass.arms[j].mass);
@@ -564,11 +569,10 @@ fn torques_in_lanes<P: Lane, const N: usize>(
             let force = (a_g - g) * body.mass - external_force;
             let moment = inertia * alpha + w_iw + gp.cross(&force) - external_moment + gp_external;
             let (mut rf, mut rm) = (force, moment);
-            let fb_perp_c = fb_perp.to_array();
+            let (fb_perp_c, b_perp) = (fb_perp.to_array(), b.cross(&fb_perp).to_array());
             for j in 0..CHAINS {
-                let perp = fb_perp_c[j];
-                rf -= perp;
-                rm -= ik.b[j].cross(&perp);
+                rf -= fb_perp_c[j];
+                rm -= b_perp[j];
             }
             for i in 0..3 {
                 (rhs[i][k], rhs[i + 3][k]) = (rf[i], rm[i]);

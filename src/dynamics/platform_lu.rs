@@ -21,13 +21,22 @@ pub(super) struct Lu6 {
 }
 
 impl Lu6 {
-    /// `None` when a pivot is (relatively) zero. Rows in the lanes of `Row`.
-    #[inline(always)]
+    /// `None` when a pivot is (relatively) zero. Rows in the lanes of `Row`. (The kernels
+    /// hand their rows over in lanes already: [`Lu6::factor_rows`].)
+    #[cfg(test)]
     pub(super) fn factor<Row: Lane>(a: &[[f64; 6]; 6]) -> Option<Lu6> {
         let mut m = [[0.0; 8]; 6];
         for (row, a) in m.iter_mut().zip(a) {
             row[..6].copy_from_slice(a);
         }
+        Self::factor_rows::<Row>(m)
+    }
+
+    /// [`Lu6::factor`] of the rows `m[i][..6]`, whose last two lanes must be zero; `None`
+    /// when a pivot is (relatively) zero.
+    #[inline(always)]
+    pub(super) fn factor_rows<Row: Lane>(mut m: [[f64; 8]; 6]) -> Option<Lu6> {
+        debug_assert!(m.iter().all(|row| row[6] == 0.0 && row[7] == 0.0));
         // max |a_ik|; a NaN entry is skipped, as f64::max skips it.
         let mut most = Row::splat(0.0);
         for row in &m {

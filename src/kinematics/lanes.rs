@@ -46,6 +46,14 @@ impl<P: Lane> Scalars<P> {
         Scalars(P::splat(v))
     }
 
+    /// Every lane, the padding too.
+    #[inline(always)]
+    pub fn lanes(self) -> [f64; WIDTH] {
+        let mut values = [0.0; WIDTH];
+        self.0.write_lanes(&mut values);
+        values
+    }
+
     /// The chains' values.
     #[inline(always)]
     pub fn to_array(self) -> [f64; CHAINS] {
