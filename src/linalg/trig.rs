@@ -27,6 +27,32 @@ const ATAN_P: [f64; 13] = [
     -0.3333333333333333,
 ];
 
+/// P(z) by Estrin's scheme (pairs, then pairs of pairs by z², z⁴, z⁸): a quarter of
+/// Horner's chain of dependent multiply-adds, which was most of atan2's latency.
+#[inline(always)]
+fn polynomial<P: Lane>(z: P) -> P {
+    // The coefficient of zⁱ.
+    #[inline(always)]
+    fn c<P: Lane>(i: usize) -> P {
+        P::splat(ATAN_P[ATAN_P.len() - 1 - i])
+    }
+    // c(i) + c(i + 1)·z. (Functions, not closures: see `dispatch::BatchKernel`.)
+    #[inline(always)]
+    fn q<P: Lane>(i: usize, z: P) -> P {
+        c::<P>(i + 1).mul_add(z, c::<P>(i))
+    }
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let z8 = z4 * z4;
+    let (r0, r4, r8) = (
+        q(2, z).mul_add(z2, q(0, z)),
+        q(6, z).mul_add(z2, q(4, z)),
+        q(10, z).mul_add(z2, q(8, z)),
+    );
+    let (s0, s8) = (r4.mul_add(z4, r0), c::<P>(12).mul_add(z4, r8));
+    s8.mul_add(z8, s0)
+}
+
 /// π/4 as the nearest double and the remainder (the sum is good to about 2⁻¹⁰⁷).
 const FRAC_PI_4: (f64, f64) = (std::f64::consts::FRAC_PI_4, 3.061616997868383e-17);
 
@@ -64,10 +90,7 @@ pub fn atan2<P: Lane>(y: P, x: P) -> P {
     let u = numerator / denominator;
     let u_low = ((-u).mul_add(denominator, numerator) - u * sum_error) / denominator;
     let z = u * u;
-    let mut p = P::splat(ATAN_P[0]);
-    for &c in &ATAN_P[1..] {
-        p = p.mul_add(z, P::splat(c));
-    }
+    let p = polynomial(z);
     let turn = u + (u * z).mul_add(p, u_low);
     // The angle is k·π/4 ± turn: k from the half plane (x < 0, or x = −0), the swap and
     // the reduction past t = 1/2, with the sign − where exactly one of swap and left
