@@ -3,8 +3,9 @@
 #
 # Usage: scripts/bench-dynamics.sh [--against REV] [--rounds N] [--repeats M]
 #   Builds scripts/nebench/main.rs twice, against REV (default 65a4c7c, where issue 16
-#   started; built in the worktree scripts/bench.sh keeps, with the x86-64-v3 flags REV
-#   shipped with if its .cargo/config.toml sets them) and against the working tree, then
+#   started; built in the worktree scripts/bench.sh keeps, with REV's Cargo.lock and the
+#   x86-64-v3 flags REV shipped with if its .cargo/config.toml sets them) and against the
+#   working tree (its Cargo.lock, no flags: the portable release build), then
 #   runs the two interleaved N rounds (default 25), each M passes (default 200) over 1024
 #   states of the `paper` preset. Prints each build's median µs for the 1024 states and
 #   the median of the per-round ratios REV/ours (above 1: the working tree is faster).
@@ -37,6 +38,8 @@ build() { # $1 = hexamap source dir, $2 = name
     local dir=$work/$2
     mkdir -p "$dir/src"
     cp scripts/nebench/main.rs "$dir/src/main.rs"
+    # The revision's own dependency versions (cargo adds the harness to its lock file).
+    cp "$1/Cargo.lock" "$dir/Cargo.lock"
     cat >"$dir/Cargo.toml" <<TOML
 [package]
 name = "nebench"
