@@ -1,6 +1,6 @@
 //! Closed-form inverse kinematics, chain by chain (docs/model.md#inverse-kinematics).
 
-pub(crate) use super::lanes::{Scalars, Vectors};
+use super::lanes::{Scalars, Vectors};
 use super::pose::{Pose, rotation_from_rpy};
 use crate::linalg::dispatch::{self, BatchKernel};
 use crate::linalg::lane::Lane;
@@ -213,7 +213,7 @@ impl BatchKernel for SolveChains<'_> {
 /// b, l and h of an [`IkSolution`] still in the lanes they were computed in, for a kernel
 /// that goes on with the chains in lanes (Newton-Euler).
 #[derive(Debug, Clone, Copy)]
-pub struct ChainVectors<P> {
+pub(crate) struct ChainVectors<P> {
     pub b: Vectors<P>,
     pub l: Vectors<P>,
     pub h: Vectors<P>,
@@ -223,7 +223,7 @@ pub struct ChainVectors<P> {
 /// lanes of its batch type `P`: the same bits on every path. Also returns b, l and h in
 /// those lanes.
 #[inline(always)]
-pub fn solve_chains_in<P: Lane>(
+pub(crate) fn solve_chains_in<P: Lane>(
     robot: &Robot,
     position: Vec3,
     rotation: &Matrix3<f64>,

@@ -57,8 +57,7 @@ impl<P: Lane> Scalars<P> {
     /// The chains' values.
     #[inline(always)]
     pub fn to_array(self) -> [f64; CHAINS] {
-        let mut values = [0.0; WIDTH];
-        self.0.write_lanes(&mut values);
+        let values = self.lanes();
         std::array::from_fn(|j| values[j])
     }
 
