@@ -5,12 +5,14 @@
 //! relative accuracy on the smallest singular value, which is what users read next to
 //! singularities. Matrices are `[[L; R]; C]`: C columns of R rows.
 //!
-//! The kernel runs M independent matrices in one loop: a rotation is a chain of two
-//! square roots and a division, and interleaving independent chains hides their
-//! latency. A lane that needs no rotation is left bitwise untouched (by select, not by an
-//! identity rotation, which could turn -0 into +0 or 0·∞ into NaN), so each matrix and
-//! lane ends exactly as it would if run alone: the batched metrics equal the scalar ones.
+//! The kernel runs M independent matrices in one loop: a rotation is a chain of a square
+//! root and a reciprocal square root (by multiplies, see [`rotation`]), and interleaving
+//! independent chains hides their latency. A lane that needs no rotation is left bitwise
+//! untouched (by select, not by an identity rotation, which could turn -0 into +0 or 0·∞
+//! into NaN), so each matrix and lane ends exactly as it would if run alone: the batched
+//! metrics equal the scalar ones.
 
+use super::roots::{RSQRT_RANGE, rsqrt};
 use super::{Lane, build_array, map_array};
 
 /// Sweeps after which the iteration stops even if not converged (it converges in 4–6,
@@ -38,16 +40,26 @@ fn dots<L: Lane, const R: usize>(x: &[L; R], y: &[L; R]) -> (L, L, L) {
 
 /// The Jacobi rotation (c, s) that makes columns with squared norms α, β and inner
 /// product γ orthogonal: t = tan θ = sgn(ζ)/(|ζ| + √(1 + ζ²)), ζ = (β − α)/2γ, rewritten
-/// with d = β − α and g = 2γ so that it costs two square roots and one division:
-/// w = |d| + √(d² + g²), c = w/√(w² + g²), s = sgn(d)·g/√(w² + g²).
+/// with d = β − α and g = 2γ: w = |d| + √(d² + g²), c = w/√(w² + g²),
+/// s = sgn(d)·g/√(w² + g²). The normalisation 1/√(w² + g²) is [`rsqrt`]'s, by multiplies
+/// and adds, so that a rotation takes the divider (which square roots and divisions
+/// share) once instead of three times; the lanes of `needs` where w² + g² is outside
+/// rsqrt's range (norms near under- or overflow) take the square root and the division.
 #[inline(always)]
-fn rotation<L: Lane>(alpha: L, beta: L, gamma: L) -> (L, L) {
+fn rotation<L: Lane>(alpha: L, beta: L, gamma: L, needs: L::Mask) -> (L, L) {
     let zero = L::splat(0.0);
     let d = beta - alpha;
     let g = gamma + gamma;
     let r = d.mul_add(d, g * g).sqrt();
     let w = d.abs() + r;
-    let inv = L::splat(1.0) / w.mul_add(w, g * g).sqrt();
+    let norm2 = w.mul_add(w, g * g);
+    let (lo, hi) = RSQRT_RANGE;
+    let inside = L::and(L::splat(lo).less(norm2), norm2.less(L::splat(hi)));
+    let outside = L::and(needs, L::not(inside));
+    let mut inv = rsqrt(norm2);
+    if L::any(outside) {
+        inv = L::select(outside, L::splat(1.0) / norm2.sqrt(), inv);
+    }
     let signed_g = L::select(d.less(zero), -g, g);
     (w * inv, signed_g * inv)
 }
@@ -83,7 +95,7 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
                 // All M rotations first: their square roots and divisions overlap.
                 let cs: [(L, L); M] = build_array(
                     #[inline(always)]
-                    |m| rotation(d[m].0, d[m].1, d[m].2),
+                    |m| rotation(d[m].0, d[m].1, d[m].2, needs[m]),
                 );
                 for m in 0..M {
                     let (c, s) = cs[m];
@@ -218,6 +230,31 @@ mod tests {
     }
 
     #[test]
+    fn tiny_and_huge_matrices_have_the_scaled_singular_values() {
+        // Scaled by powers of two, the squared norms fall outside rsqrt's range, where the
+        // rotations take a square root and a division instead: the same values, scaled.
+        let mut seed = 3;
+        for _ in 0..50 {
+            let cols: [[f64; 6]; 6] =
+                std::array::from_fn(|_| std::array::from_fn(|_| pseudo_random(&mut seed)));
+            let mut plain = singular_values(cols);
+            plain.sort_by(f64::total_cmp);
+            for e in [-252, -250, 248, 250] {
+                let scale = 2f64.powi(e);
+                let mut scaled = singular_values(cols.map(|c| c.map(|x| x * scale)));
+                scaled.sort_by(f64::total_cmp);
+                for (s, p) in scaled.iter().zip(&plain) {
+                    let want = p * scale;
+                    assert!(
+                        (s - want).abs() <= 1e-13 * plain[5] * scale,
+                        "2^{e}: {s:e} vs {want:e}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn lanes_and_interleaved_matrices_give_the_scalar_results_bitwise() {
         use crate::linalg::Twice;
         use wide::f64x4;
@@ -231,6 +268,10 @@ mod tests {
             std::array::from_fn(|i| if i == c { 1.0 + c as f64 } else { 0.0 })
         });
         poses[6][2] = [-0.0; 6];
+        // Norms whose squares leave rsqrt's range take the division in their lanes only.
+        for (k, scale) in [(3, 2f64.powi(-252)), (9, 2f64.powi(250))] {
+            poses[k] = poses[k].map(|c| c.map(|x| x * scale));
+        }
         let pack = |first: usize| -> [[Twice<f64x4>; 6]; 6] {
             std::array::from_fn(|c| {
                 std::array::from_fn(|i| {

@@ -6,6 +6,10 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 use wide::f64x4;
 
+/// The constant of [`Lane::rsqrt_guess`] (Lomont's for f64: the guess's relative error is
+/// at most 3.42 %).
+pub(crate) const RSQRT_MAGIC: u64 = 0x5FE6_EB50_C7B5_37A9;
+
 /// Arithmetic on one value (`f64`) or on several poses side by side (`f64x4`).
 pub trait Lane:
     Copy
@@ -25,6 +29,10 @@ pub trait Lane:
     fn abs(self) -> Self;
     /// The magnitude of `self` with the sign bit of `sign` (also of ±0 and NaN).
     fn copysign(self, sign: Self) -> Self;
+    /// A first guess at 1/√x for positive normal x, within 3.5 % (the bit trick:
+    /// `0x5FE6EB50C7B537A9 − bits(x)/2`, integer arithmetic on the f64's bits), the same
+    /// bits on every path; [`super::rsqrt`] refines it. Meaningless for other x.
+    fn rsqrt_guess(self) -> Self;
     /// `self * a + b` with one rounding (an FMA instruction on x86-64-v3; elsewhere the
     /// same correctly rounded result, slowly).
     fn mul_add(self, a: Self, b: Self) -> Self;
@@ -71,6 +79,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
         f64::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn rsqrt_guess(self) -> Self {
+        f64::from_bits(RSQRT_MAGIC.wrapping_sub(self.to_bits() >> 1))
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
@@ -142,6 +154,10 @@ impl Lane for f64x4 {
     fn copysign(self, sign: Self) -> Self {
         let sign_bit = f64x4::splat(-0.0);
         (self & !sign_bit) | (sign & sign_bit)
+    }
+    #[inline(always)]
+    fn rsqrt_guess(self) -> Self {
+        f64x4::new(self.to_array().map(f64::rsqrt_guess))
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
@@ -273,6 +289,10 @@ impl<T: Lane> Lane for Twice<T> {
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
         Twice(self.0.copysign(sign.0), self.1.copysign(sign.1))
+    }
+    #[inline(always)]
+    fn rsqrt_guess(self) -> Self {
+        Twice(self.0.rsqrt_guess(), self.1.rsqrt_guess())
     }
     #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {

@@ -8,6 +8,7 @@ pub mod jacobi;
 pub mod lane;
 pub mod lu;
 pub mod qr;
+pub mod roots;
 pub mod trig;
 #[cfg(target_arch = "x86_64")]
 pub mod ymm;

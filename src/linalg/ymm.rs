@@ -75,6 +75,14 @@ impl Lane for Ymm {
         })
     }
     #[inline(always)]
+    fn rsqrt_guess(self) -> Self {
+        Ymm(unsafe {
+            let magic = _mm256_set1_epi64x(super::lane::RSQRT_MAGIC as i64);
+            let half = _mm256_srli_epi64::<1>(_mm256_castpd_si256(self.0));
+            _mm256_castsi256_pd(_mm256_sub_epi64(magic, half))
+        })
+    }
+    #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         Ymm(unsafe { _mm256_fmadd_pd(self.0, a.0, b.0) })
     }

@@ -79,6 +79,14 @@ impl Lane for Zmm {
         })
     }
     #[inline(always)]
+    fn rsqrt_guess(self) -> Self {
+        Zmm(unsafe {
+            let magic = _mm512_set1_epi64(super::lane::RSQRT_MAGIC as i64);
+            let half = _mm512_srli_epi64::<1>(_mm512_castpd_si512(self.0));
+            _mm512_castsi512_pd(_mm512_sub_epi64(magic, half))
+        })
+    }
+    #[inline(always)]
     fn mul_add(self, a: Self, b: Self) -> Self {
         Zmm(unsafe { _mm512_fmadd_pd(self.0, a.0, b.0) })
     }
