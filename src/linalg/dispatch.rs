@@ -187,6 +187,20 @@ fn run_avx2<K: BatchKernel>(kernel: K) -> K::Output {
     kernel.run::<Twice<Ymm>>()
 }
 
+/// The paths this CPU has, for the tests that compare paths; says which it lacks.
+#[cfg(test)]
+pub(crate) fn paths_to_check(paths: &[Simd]) -> Vec<Simd> {
+    let (have, lack): (Vec<Simd>, Vec<Simd>) = paths.iter().partition(|s| s.is_supported());
+    for simd in lack {
+        eprintln!(
+            "this CPU lacks {}: the {} path is not checked",
+            simd.needs(),
+            simd.name()
+        );
+    }
+    have
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,15 +289,7 @@ mod tests {
     fn every_lane_operation_of_every_path_is_the_scalar_one_and_the_paths_agree_bitwise() {
         let (portable, wrong) = run_on(Simd::Portable, EveryOperation);
         assert!(wrong.is_empty(), "portable: {wrong:#?}");
-        for simd in [Simd::Avx512, Simd::Avx2] {
-            if !simd.is_supported() {
-                eprintln!(
-                    "this CPU lacks {}: the {} path is not checked",
-                    simd.needs(),
-                    simd.name()
-                );
-                continue;
-            }
+        for simd in paths_to_check(&[Simd::Avx512, Simd::Avx2]) {
             let (bits, wrong) = run_on(simd, EveryOperation);
             assert!(wrong.is_empty(), "{}: {wrong:#?}", simd.name());
             assert!(bits == portable, "{} and portable differ", simd.name());

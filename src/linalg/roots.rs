@@ -30,7 +30,7 @@ pub const RSQRT_RANGE: (f64, f64) = (f64::MIN_POSITIVE * 16_777_216.0, f64::MAX 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::dispatch::{BatchKernel, Simd, run_on};
+    use crate::linalg::dispatch::{BatchKernel, Simd, paths_to_check, run_on};
     use crate::linalg::pseudo_random;
 
     /// 1/√x correctly rounded (but for ties closer than 2⁻¹⁰⁰ relative, which the inputs
@@ -104,15 +104,7 @@ mod tests {
             worst.1,
             worst.0
         );
-        for simd in Simd::ALL {
-            if !simd.is_supported() {
-                eprintln!(
-                    "this CPU lacks {}: {} is not checked",
-                    simd.needs(),
-                    simd.name()
-                );
-                continue;
-            }
+        for simd in paths_to_check(&Simd::ALL) {
             let got = run_on(simd, Roots(&inputs));
             for (k, (&a, &b)) in got.iter().zip(&scalar).enumerate() {
                 assert_eq!(

@@ -116,7 +116,7 @@ pub fn atan2<P: Lane>(y: P, x: P) -> P {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::dispatch::{BatchKernel, Simd, run_on};
+    use crate::linalg::dispatch::{BatchKernel, Simd, paths_to_check, run_on};
     use crate::linalg::pseudo_random;
 
     /// Distance in ulps between two doubles of the same sign (0 for two NaNs).
@@ -224,15 +224,7 @@ mod tests {
             worst.1,
             worst.2
         );
-        for simd in Simd::ALL {
-            if !simd.is_supported() {
-                eprintln!(
-                    "this CPU lacks {}: {} is not checked",
-                    simd.needs(),
-                    simd.name()
-                );
-                continue;
-            }
+        for simd in paths_to_check(&Simd::ALL) {
             let got = run_on(simd, Angles(&inputs));
             for (k, (&a, &b)) in got.iter().zip(&scalar).enumerate() {
                 assert!(
