@@ -6,7 +6,7 @@
 //! singularities. Matrices are `[[L; R]; C]`: C columns of R rows.
 //!
 //! The kernel runs M independent matrices in one loop: a rotation is a chain of a square
-//! root and a reciprocal square root (by multiplies, see [`rotation`]), and interleaving
+//! root and a reciprocal square root (by multiplies, see `rotation`), and interleaving
 //! independent chains hides their latency. A lane that needs no rotation is left bitwise
 //! untouched (by select, not by an identity rotation, which could turn -0 into +0 or 0·∞
 //! into NaN), so each matrix and lane ends exactly as it would if run alone: the batched

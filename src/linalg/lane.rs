@@ -31,7 +31,7 @@ pub trait Lane:
     fn copysign(self, sign: Self) -> Self;
     /// A first guess at 1/√x for positive normal x, within 3.5 % (the bit trick:
     /// `0x5FE6EB50C7B537A9 − bits(x)/2`, integer arithmetic on the f64's bits), the same
-    /// bits on every path; [`super::rsqrt`] refines it. Meaningless for other x.
+    /// bits on every path; [`super::roots::rsqrt`] refines it. Meaningless for other x.
     fn rsqrt_guess(self) -> Self;
     /// `self * a + b` with one rounding (an FMA instruction on x86-64-v3; elsewhere the
     /// same correctly rounded result, slowly).

@@ -1,6 +1,6 @@
 //! 1/√x by multiplies and adds: the Jacobi rotations' normalisation without a square root
-//! and a division (which queue for one divider unit per core, and are slower on it than
-//! a dozen multiply-adds on the two FMA units). Built from [`Lane`] operations only, so
+//! and a division, which queue for the one divider unit of a core (3.7 % faster per pose
+//! on the AVX-512 path; see the README's Speed). Built from [`Lane`] operations only, so
 //! every batch type gives the same bits.
 
 use super::Lane;
