@@ -258,9 +258,8 @@ mod tests {
                 check("sqrt", a.sqrt(), each(&|x, _, _| x.sqrt()));
                 check("abs", a.abs(), each(&|x, _, _| x.abs()));
                 check("copysign", a.copysign(b), each(&|x, y, _| x.copysign(y)));
-                let guess = |x: f64| {
-                    f64::from_bits(0x5FE6_EB50_C7B5_37A9u64.wrapping_sub(x.to_bits() >> 1))
-                };
+                let magic = crate::linalg::lane::RSQRT_MAGIC;
+                let guess = |x: f64| f64::from_bits(magic.wrapping_sub(x.to_bits() >> 1));
                 check("rsqrt_guess", a.rsqrt_guess(), each(&|x, _, _| guess(x)));
                 check("mul_add", a.mul_add(b, c), each(&|x, y, z| x.mul_add(y, z)));
                 check("max", a.max(b), each(&|x, y, _| if x > y { x } else { y }));

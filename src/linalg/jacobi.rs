@@ -92,7 +92,7 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
                     continue;
                 }
                 rotated = true;
-                // All M rotations first: their square roots and divisions overlap.
+                // All M rotations first: their square roots and reciprocal roots overlap.
                 let cs: [(L, L); M] = build_array(
                     #[inline(always)]
                     |m| rotation(d[m].0, d[m].1, d[m].2, needs[m]),
