@@ -344,16 +344,10 @@ fn newton_euler_in_lanes<P: Lane>(
         rm -= b_perp[j];
     }
     // Gaussian elimination with partial pivoting, whole rows in lanes (the bits of the
-    // scalar elimination, see `Lu6` and its test); the right-hand side in lane 0.
-    let mut rhs = [[0.0; 8]; 6];
-    for k in 0..3 {
-        rhs[k][0] = rf[k];
-        rhs[k + 3][0] = rm[k];
-    }
-    let lu = Lu6::factor_rows::<P>(platform_rows(&b, &h_unit))
+    // scalar elimination, see `Lu6` and its test).
+    let rhs = [rf[0], rf[1], rf[2], rm[0], rm[1], rm[2]];
+    let s = Lu6::solve_one::<P>(platform_rows(&b, &h_unit), rhs)
         .ok_or(DynamicsError::ParallelSingularity)?;
-    let x = lu.solve::<P>(rhs);
-    let s: [f64; 6] = std::array::from_fn(|j| x[j][0]);
 
     // Step 5: f_c from each rod's Newton equation, then the arm.
     let arm_mass = Scalars::<P>::from_fn(|j| mass.arms[j].mass);

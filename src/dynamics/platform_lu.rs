@@ -37,48 +37,40 @@ impl Lu6 {
     #[inline(always)]
     pub(super) fn factor_rows<Row: Lane>(mut m: [[f64; 8]; 6]) -> Option<Lu6> {
         debug_assert!(m.iter().all(|row| row[6] == 0.0 && row[7] == 0.0));
-        // max |a_ik|; a NaN entry is skipped, as f64::max skips it.
-        let mut most = Row::splat(0.0);
-        for row in &m {
-            let x = Row::from_lanes(row).abs();
-            most = x.max(most);
-        }
-        let mut lanes = [0.0; 8];
-        most.write_lanes(&mut lanes);
-        let scale = lanes.iter().fold(0.0f64, |acc, &x| acc.max(x));
-        let mut pivot = [0; 6];
-        let mut factor = [[0.0; 6]; 6];
-        for k in 0..6 {
-            let (mut p, mut best) = (k, m[k][k].abs());
-            for (i, row) in m.iter().enumerate().skip(k + 1) {
-                let x = row[k].abs();
-                if x > best {
-                    (p, best) = (i, x);
-                }
-            }
-            // A NaN pivot fails too.
-            if best.partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
-                return None;
-            }
-            pivot[k] = p;
-            m.swap(k, p);
-            let inv = 1.0 / m[k][k];
-            let pivot_row = Row::from_lanes(&m[k]);
-            for i in k + 1..6 {
-                let f = m[i][k] * inv;
-                factor[k][i] = f;
-                let row = Row::from_lanes(&m[i]);
-                let f = Row::splat(f);
-                // A zero multiple leaves the row as it is (x − 0·y may not be x: −0, ∞).
-                Row::select(f.equal(Row::splat(0.0)), row, row - f * pivot_row)
-                    .write_lanes(&mut m[i]);
-            }
-        }
-        Some(Lu6 {
+        let (mut pivot, mut factor) = ([0; 6], [[0.0; 6]; 6]);
+        eliminate::<Row>(&mut m, &mut pivot, &mut factor).then_some(Lu6 {
             upper: m,
             pivot,
             factor,
         })
+    }
+
+    /// The solution of the one system with rows `m[i][..6]` (the last two lanes zero) and
+    /// right-hand side `rhs`, bitwise what [`Lu6::solve`] gives for it; `None` when a pivot
+    /// is (relatively) zero. The right-hand side rides in lane 6 of the rows, so the row
+    /// updates of the elimination are its forward substitution (the same operations in
+    /// the same order); only the back substitution is left, on scalars: one system gains
+    /// nothing from lanes there, and a scalar division is quicker than a vector one.
+    #[inline(always)]
+    pub(super) fn solve_one<Row: Lane>(mut m: [[f64; 8]; 6], rhs: [f64; 6]) -> Option<[f64; 6]> {
+        debug_assert!(m.iter().all(|row| row[6] == 0.0 && row[7] == 0.0));
+        for (row, b) in m.iter_mut().zip(rhs) {
+            row[6] = b;
+        }
+        // The multiples are not kept: the compiler drops their stores.
+        let (mut pivot, mut factor) = ([0; 6], [[0.0; 6]; 6]);
+        if !eliminate::<Row>(&mut m, &mut pivot, &mut factor) {
+            return None;
+        }
+        let mut x = [0.0; 6];
+        for k in (0..6).rev() {
+            let mut acc = m[k][6];
+            for c in k + 1..6 {
+                acc -= m[k][c] * x[c];
+            }
+            x[k] = acc / m[k][k];
+        }
+        Some(x)
     }
 
     /// The solutions of the systems with right-hand sides `rhs[..][k]`, side by side
@@ -114,6 +106,54 @@ impl Lu6 {
         }
         out
     }
+}
+
+/// Gaussian elimination with partial pivoting of the rows `m[i][..6]` in place, carrying
+/// lanes 6 and 7 along (the scale of the singularity test reads the first six only):
+/// `pivot[k]` the row swapped with row k at step k, `factor[k][i]` the multiple of row k
+/// taken from row i. False when a pivot is (relatively) zero.
+#[inline(always)]
+fn eliminate<Row: Lane>(
+    m: &mut [[f64; 8]; 6],
+    pivot: &mut [usize; 6],
+    factor: &mut [[f64; 6]; 6],
+) -> bool {
+    // max |a_ik|; a NaN entry is skipped, as f64::max skips it.
+    let mut most = Row::splat(0.0);
+    for row in m.iter() {
+        let x = Row::from_lanes(row).abs();
+        most = x.max(most);
+    }
+    let mut lanes = [0.0; 8];
+    most.write_lanes(&mut lanes);
+    let scale = lanes[..6].iter().fold(0.0f64, |acc, &x| acc.max(x));
+    for k in 0..6 {
+        // Branches, not selects: measured, a branch-free search was slower.
+        let (mut p, mut best) = (k, m[k][k].abs());
+        for (i, row) in m.iter().enumerate().skip(k + 1) {
+            let x = row[k].abs();
+            if x > best {
+                (p, best) = (i, x);
+            }
+        }
+        // A NaN pivot fails too.
+        if best.partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+            return false;
+        }
+        pivot[k] = p;
+        m.swap(k, p);
+        let inv = 1.0 / m[k][k];
+        let pivot_row = Row::from_lanes(&m[k]);
+        for i in k + 1..6 {
+            let f = m[i][k] * inv;
+            factor[k][i] = f;
+            let row = Row::from_lanes(&m[i]);
+            let f = Row::splat(f);
+            // A zero multiple leaves the row as it is (x − 0·y may not be x: −0, ∞).
+            Row::select(f.equal(Row::splat(0.0)), row, row - f * pivot_row).write_lanes(&mut m[i]);
+        }
+    }
+    true
 }
 
 #[cfg(test)]
@@ -165,8 +205,8 @@ mod tests {
         Some(x)
     }
 
-    /// `Lu6` (factored once, rows in lanes) gives bitwise the scalar elimination's
-    /// solutions and fails where it fails: random systems, systems with zero multiples
+    /// `Lu6` (factored once, rows in lanes) and `Lu6::solve_one` (the right-hand side in
+    /// a lane) give bitwise the scalar elimination's solutions and fail where it fails: random systems, systems with zero multiples
     /// (sparse rows), near-singular and singular ones, NaN entries.
     #[test]
     fn lu6_in_lanes_is_bitwise_the_scalar_elimination() {
@@ -208,15 +248,21 @@ mod tests {
                 let x = lu.solve::<Twice<f64x4>>(rhs);
                 std::array::from_fn::<f64, 6, _>(|j| x[j][0])
             });
-            match (want, got) {
-                (Some(w), Some(g)) => {
+            let mut rows = [[0.0; 8]; 6];
+            for (row, a) in rows.iter_mut().zip(&a) {
+                row[..6].copy_from_slice(a);
+            }
+            let one = Lu6::solve_one::<Twice<f64x4>>(rows, b);
+            match (want, got, one) {
+                (Some(w), Some(g), Some(o)) => {
                     solved += 1;
                     for j in 0..6 {
                         assert_eq!(w[j].to_bits(), g[j].to_bits(), "case {case}, x{j}");
+                        assert_eq!(w[j].to_bits(), o[j].to_bits(), "case {case}, x{j}, one");
                     }
                 }
-                (None, None) => failed += 1,
-                _ => panic!("case {case}: {want:?} vs {got:?}"),
+                (None, None, None) => failed += 1,
+                _ => panic!("case {case}: {want:?} vs {got:?} vs {one:?}"),
             }
         }
         assert!(
