@@ -388,20 +388,9 @@ fn newton_euler_in_lanes<P: Lane>(
 /// The rows of step 4's 6×6 matrix, column j chain j's (ĥ_j; b_j × ĥ_j): lane vectors
 /// already, each row one component over the chains (the padding lanes zero).
 #[inline(always)]
-fn platform_rows<P: Lane>(b: &Vectors<P>, h_unit: &Vectors<P>) -> [[f64; 8]; 6] {
+fn platform_rows<P: Lane>(b: &Vectors<P>, h_unit: &Vectors<P>) -> [P; 6] {
     let bh = b.cross(h_unit);
-    let mut rows = [
-        h_unit.x.lanes(),
-        h_unit.y.lanes(),
-        h_unit.z.lanes(),
-        bh.x.lanes(),
-        bh.y.lanes(),
-        bh.z.lanes(),
-    ];
-    for row in &mut rows {
-        row[CHAINS..].fill(0.0);
-    }
-    rows
+    [h_unit.x, h_unit.y, h_unit.z, bh.x, bh.y, bh.z].map(Scalars::chains_then_zeros)
 }
 
 /// The torques τ (N·m) of [`newton_euler_at`] with the platform at rest (zero twist) at

@@ -4,6 +4,7 @@
 
 use super::SINGULAR;
 use crate::linalg::Lane;
+use crate::linalg::lane::lane_indices;
 
 /// The 6×6 system of step 4 by Gaussian elimination with partial pivoting, factored once
 /// for any number of right-hand sides: each solve makes the operations (so gives the bits)
@@ -25,17 +26,17 @@ impl Lu6 {
     /// hand their rows over in lanes already: [`Lu6::factor_rows`].)
     #[cfg(test)]
     pub(super) fn factor<Row: Lane>(a: &[[f64; 6]; 6]) -> Option<Lu6> {
-        let mut m = [[0.0; 8]; 6];
-        for (row, a) in m.iter_mut().zip(a) {
-            row[..6].copy_from_slice(a);
-        }
-        Self::factor_rows::<Row>(m)
+        Self::factor_rows(rows_of::<Row>(a))
     }
 
-    /// [`Lu6::factor`] of the rows `m[i][..6]`, whose last two lanes must be zero; `None`
-    /// when a pivot is (relatively) zero.
+    /// [`Lu6::factor`] of the rows `rows[i]`, whose lanes past the sixth must be zero;
+    /// `None` when a pivot is (relatively) zero.
     #[inline(always)]
-    pub(super) fn factor_rows<Row: Lane>(mut m: [[f64; 8]; 6]) -> Option<Lu6> {
+    pub(super) fn factor_rows<Row: Lane>(rows: [Row; 6]) -> Option<Lu6> {
+        let mut m = [[0.0; 8]; 6];
+        for (m, row) in m.iter_mut().zip(rows) {
+            row.write_lanes(m);
+        }
         debug_assert!(m.iter().all(|row| row[6] == 0.0 && row[7] == 0.0));
         let (mut pivot, mut factor) = ([0; 6], [[0.0; 6]; 6]);
         eliminate::<Row>(&mut m, &mut pivot, &mut factor).then_some(Lu6 {
@@ -45,18 +46,21 @@ impl Lu6 {
         })
     }
 
-    /// The solution of the one system with rows `m[i][..6]` (the last two lanes zero) and
-    /// right-hand side `rhs`, bitwise what [`Lu6::solve`] gives for it; `None` when a pivot
-    /// is (relatively) zero. The right-hand side rides in lane 6 of the rows, so the row
-    /// updates of the elimination are its forward substitution (the same operations in
-    /// the same order); only the back substitution is left, on scalars: one system gains
-    /// nothing from lanes there, and a scalar division is quicker than a vector one.
+    /// The solution of the one system with rows `rows[i]` (the lanes past the sixth zero)
+    /// and right-hand side `rhs`, bitwise what [`Lu6::solve`] gives for it; `None` when a
+    /// pivot is (relatively) zero. The right-hand side rides in lane 6 of the rows, so the
+    /// row updates of the elimination are its forward substitution (the same operations
+    /// in the same order); only the back substitution is left, on scalars: one system
+    /// gains nothing from lanes there, and a scalar division is quicker than a vector one.
     #[inline(always)]
-    pub(super) fn solve_one<Row: Lane>(mut m: [[f64; 8]; 6], rhs: [f64; 6]) -> Option<[f64; 6]> {
-        debug_assert!(m.iter().all(|row| row[6] == 0.0 && row[7] == 0.0));
-        for (row, b) in m.iter_mut().zip(rhs) {
-            row[6] = b;
+    pub(super) fn solve_one<Row: Lane>(rows: [Row; 6], rhs: [f64; 6]) -> Option<[f64; 6]> {
+        // Each row stored whole, from a register (see `Scalars::chains_then_zeros`).
+        let in_lane_6 = lane_indices::<Row>().equal(Row::splat(6.0));
+        let mut m = [[0.0; 8]; 6];
+        for ((m, row), b) in m.iter_mut().zip(rows).zip(rhs) {
+            Row::select(in_lane_6, Row::splat(b), row).write_lanes(m);
         }
+        debug_assert!(m.iter().all(|row| row[7] == 0.0));
         // The multiples are not kept: the compiler drops their stores.
         let (mut pivot, mut factor) = ([0; 6], [[0.0; 6]; 6]);
         if !eliminate::<Row>(&mut m, &mut pivot, &mut factor) {
@@ -141,9 +145,11 @@ fn eliminate<Row: Lane>(
             return false;
         }
         pivot[k] = p;
-        m.swap(k, p);
-        let inv = 1.0 / m[k][k];
-        let pivot_row = Row::from_lanes(&m[k]);
+        let inv = 1.0 / m[p][k];
+        // The swap through registers: whole-row stores, which the loads below forward.
+        let pivot_row = Row::from_lanes(&m[p]);
+        Row::from_lanes(&m[k]).write_lanes(&mut m[p]);
+        pivot_row.write_lanes(&mut m[k]);
         for i in k + 1..6 {
             let f = m[i][k] * inv;
             factor[k][i] = f;
@@ -154,6 +160,16 @@ fn eliminate<Row: Lane>(
         }
     }
     true
+}
+
+/// The rows of `a` in lanes, padded with zeros.
+#[cfg(test)]
+fn rows_of<Row: Lane>(a: &[[f64; 6]; 6]) -> [Row; 6] {
+    a.map(|row| {
+        let mut lanes = [0.0; 8];
+        lanes[..6].copy_from_slice(&row);
+        Row::from_lanes(&lanes)
+    })
 }
 
 #[cfg(test)]
@@ -248,11 +264,7 @@ mod tests {
                 let x = lu.solve::<Twice<f64x4>>(rhs);
                 std::array::from_fn::<f64, 6, _>(|j| x[j][0])
             });
-            let mut rows = [[0.0; 8]; 6];
-            for (row, a) in rows.iter_mut().zip(&a) {
-                row[..6].copy_from_slice(a);
-            }
-            let one = Lu6::solve_one::<Twice<f64x4>>(rows, b);
+            let one = Lu6::solve_one(rows_of::<Twice<f64x4>>(&a), b);
             match (want, got, one) {
                 (Some(w), Some(g), Some(o)) => {
                     solved += 1;

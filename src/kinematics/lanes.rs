@@ -5,7 +5,7 @@
 //! code. Each operation is lane by lane, in the order of the nalgebra
 //! operation it stands for, so each lane gives bitwise what one chain's scalar code gives.
 
-use crate::linalg::lane::Lane;
+use crate::linalg::lane::{Lane, lane_indices};
 use crate::linalg::trig;
 use crate::robot::{CHAINS, Vec3};
 use nalgebra::Matrix3;
@@ -52,6 +52,14 @@ impl<P: Lane> Scalars<P> {
         let mut values = [0.0; WIDTH];
         self.0.write_lanes(&mut values);
         values
+    }
+
+    /// The chains' values in one batch value, the padding lanes zero: built in a
+    /// register, so that it is stored whole (a load of a row stored in parts waits).
+    #[inline(always)]
+    pub fn chains_then_zeros(self) -> P {
+        let is_chain = lane_indices::<P>().less(P::splat(CHAINS as f64));
+        P::select(is_chain, self.0, P::splat(0.0))
     }
 
     /// The chains' values.

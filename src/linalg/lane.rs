@@ -218,6 +218,12 @@ impl Lane for f64x4 {
     }
 }
 
+/// Each lane's index (0, 1, … in lane order), for masks by lane.
+#[inline(always)]
+pub fn lane_indices<L: Lane>() -> L {
+    L::from_lanes(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0][..L::WIDTH])
+}
+
 /// [`std::array::from_fn`], always inlined; give it an `#[inline(always)]` closure. The
 /// AVX-512 path gets AVX-512 code only for what is inlined into its function (see
 /// [`super::dispatch`]), and LLVM does not inline the std one or plain closures there.
