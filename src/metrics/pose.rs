@@ -2,8 +2,9 @@
 //! spectra and every metric of [`Metrics`], for one pose or eight lanes at a time; and the
 //! dynamic metrics filled in after a batch.
 
-use crate::kinematics::inverse::{solve_chains_in, solve_chains_into};
+use crate::kinematics::inverse::{ChainVectors, solve_chains_in, solve_chains_into};
 use crate::kinematics::jacobian::jacobian_rows;
+use crate::kinematics::lanes::Vectors;
 use crate::kinematics::limits::check_limits;
 use crate::kinematics::pose::rotation_from_rpy;
 use crate::kinematics::{IkSolution, Pose, Unreachable};
@@ -65,8 +66,40 @@ pub(super) fn prepare_into<L: Lane>(
 ) -> Result<(), Unreachable> {
     // inverse_kinematics, in place, the chains in the lanes of the batch type `L`.
     let rotation = rotation_from_rpy(pose.rpy);
-    solve_chains_in::<L>(robot, pose.position, &rotation, mode, true, scratch)?;
-    prepared_into(robot, scratch, out)
+    let vectors = solve_chains_in::<L>(robot, pose.position, &rotation, mode, true, scratch)?;
+    check_limits(robot, scratch)?;
+    jacobians_from_lanes(robot, scratch, &vectors, out);
+    Ok(())
+}
+
+/// What [`prepared_into`] writes after the limits, from the chains' vectors still in
+/// lanes: the operations of `jacobian_rows` and of the norms, lane by lane (so the same
+/// bits; the batch-equals-scalar tests compare the two), without reading them back from
+/// `ik` and computing them chain by chain.
+#[inline(always)]
+fn jacobians_from_lanes<L: Lane>(
+    robot: &Robot,
+    ik: &IkSolution,
+    vectors: &ChainVectors<L>,
+    out: &mut Prepared,
+) {
+    let ChainVectors { b, l, h } = vectors;
+    let e = Vectors::<L>::from_fn(|j| robot.chains[j].e);
+    let (m, jq) = (b.cross(h), e.dot(&l.cross(h)));
+    let h_len = h.norm_squared().sqrt();
+    let ti = jq / (l.norm_squared().sqrt() * h_len);
+    let (hx, hy, hz) = (h.x.to_array(), h.y.to_array(), h.z.to_array());
+    let (mx, my, mz) = (m.x.to_array(), m.y.to_array(), m.z.to_array());
+    for j in 0..CHAINS {
+        out.jx[j] = [hx[j], hy[j], hz[j], mx[j], my[j], mz[j]];
+    }
+    (out.jq, out.ti) = (jq.to_array(), ti.to_array());
+    out.theta = ik.theta;
+    let mut rod_lengths = 1.0;
+    for h_len in h_len.to_array() {
+        rod_lengths *= h_len;
+    }
+    out.rod_lengths = rod_lengths;
 }
 
 /// The limits, the Jacobians and `ti` of a pose whose chains are solved in `ik`, into
