@@ -7,3 +7,4 @@ cargo fmt --check
 cargo clippy --all-targets --release -- -D warnings
 python3 scripts/layers.py
 cargo test --release
+bash scripts/check-inlining.sh

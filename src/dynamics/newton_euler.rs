@@ -14,7 +14,7 @@ use crate::kinematics::inverse::{ChainVectors, IkSolution, solve_chains_in};
 use crate::kinematics::lanes::{Scalars, Vectors};
 use crate::kinematics::pose::rotation_from_rpy;
 use crate::linalg::dispatch::{self, BatchKernel};
-use crate::linalg::lane::{Lane, build_array};
+use crate::linalg::lane::{Lane, build_array, map_array};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, Vec3, WorkingMode};
 use nalgebra::Matrix3;
@@ -390,7 +390,13 @@ fn newton_euler_in_lanes<P: Lane>(
 #[inline(always)]
 fn platform_rows<P: Lane>(b: &Vectors<P>, h_unit: &Vectors<P>) -> [P; 6] {
     let bh = b.cross(h_unit);
-    [h_unit.x, h_unit.y, h_unit.z, bh.x, bh.y, bh.z].map(Scalars::chains_then_zeros)
+    let rows = [h_unit.x, h_unit.y, h_unit.z, bh.x, bh.y, bh.z];
+    // map_array and an always-inlined closure: see `build_array`.
+    map_array(
+        rows,
+        #[inline(always)]
+        |row| row.chains_then_zeros(),
+    )
 }
 
 /// The torques τ (N·m) of [`newton_euler_at`] with the platform at rest (zero twist) at
