@@ -7,4 +7,5 @@ cargo fmt --check
 cargo clippy --all-targets --release -- -D warnings
 python3 scripts/layers.py
 cargo test --release
-bash scripts/check-inlining.sh
+# The binary the integration tests ran (cargo test built it).
+bash scripts/check-inlining.sh target/release/hexamap

@@ -220,7 +220,9 @@ impl Summary {
         }
     }
 
-    fn add(&mut self, index: u64, metrics: Option<&Metrics>) {
+    /// `place`: the pose's position on each grid axis ([`Summary::place_of`]; empty
+    /// without a grid).
+    fn add(&mut self, place: &[u64], metrics: Option<&Metrics>) {
         self.poses += 1;
         let sign = match metrics {
             Some(m) => {
@@ -233,10 +235,10 @@ impl Summary {
             }
             None => 0,
         };
-        if let Some(grid) = &self.grid {
+        if self.grid.is_some() {
             let window = self.strides[0] as usize;
-            for (axis, &stride) in self.strides.iter().enumerate() {
-                let position_on_axis = (index / stride) % grid.lengths[axis] as u64;
+            // The neighbour one step back along each axis, unless the pose is first on it.
+            for (&position_on_axis, &stride) in place.iter().zip(&self.strides) {
                 if position_on_axis == 0 || sign == 0 {
                     continue;
                 }
@@ -250,6 +252,26 @@ impl Summary {
             if self.recent_signs.len() > window {
                 self.recent_signs.pop_front();
             }
+        }
+    }
+
+    /// The position of pose `index` on each grid axis (empty without a grid).
+    fn place_of(&self, index: u64) -> Vec<u64> {
+        let lengths = self.grid.as_ref().map_or(&[][..], |g| &g.lengths[..]);
+        let strides = self.strides.iter().zip(lengths);
+        strides.map(|(&s, &n)| (index / s) % n as u64).collect()
+    }
+
+    /// `place` moved on to the next pose's, as [`Summary::place_of`] would give it: the
+    /// last axis runs fastest. Two divisions per axis and pose were 2 % of a map.
+    fn advance(&self, place: &mut [u64]) {
+        let lengths = self.grid.as_ref().map_or(&[][..], |g| &g.lengths[..]);
+        for (at, &n) in place.iter_mut().zip(lengths).rev() {
+            *at += 1;
+            if *at < n as u64 {
+                return;
+            }
+            *at = 0;
         }
     }
 
@@ -427,8 +449,10 @@ impl Summary {
 impl ChunkSink for Summary {
     fn write(&mut self, chunk: &Chunk, _encoded: Vec<u8>) -> std::io::Result<()> {
         let mut cells = vec![0.0; extreme_count()];
+        let mut place = self.place_of(chunk.first);
         for (k, result) in chunk.results.iter().enumerate() {
-            self.add(chunk.first + k as u64, result.as_ref().ok());
+            self.add(&place, result.as_ref().ok());
+            self.advance(&mut place);
             if result.is_ok() {
                 self.add_extremes(chunk, k, &mut cells);
             }
@@ -534,6 +558,30 @@ mod tests {
         assert_eq!(changes(&[-1.0, 1.0]), 1);
         assert_eq!(changes(&[-1.0, f64::NAN, 1.0]), 0);
         assert_eq!(Summary::sign_of(&Ok(with_det(-0.0))), 1);
+    }
+
+    /// Advancing a grid place pose by pose gives the place computed from the index, on
+    /// grids with axes of length 1 and chunks starting anywhere.
+    #[test]
+    fn advancing_a_grid_place_is_computing_it_from_the_index() {
+        for lengths in [vec![7], vec![3, 1, 4, 2], vec![1, 5], vec![2, 3, 1]] {
+            let grid = GridShape {
+                axes: vec!["x".into(); lengths.len()],
+                lengths: lengths.clone(),
+                position_spacing: None,
+                values: Vec::new(),
+            };
+            let summary = Summary::new(Some(grid));
+            let total: usize = lengths.iter().product();
+            for first in 0..total as u64 {
+                let mut place = summary.place_of(first);
+                for index in first..total as u64 {
+                    assert_eq!(place, summary.place_of(index), "{lengths:?} at {index}");
+                    summary.advance(&mut place);
+                }
+            }
+        }
+        assert!(Summary::new(None).place_of(5).is_empty());
     }
 
     /// The extremes come from the column table: one per keyed column, at its pose.
