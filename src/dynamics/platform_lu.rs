@@ -222,8 +222,10 @@ mod tests {
     }
 
     /// `Lu6` (factored once, rows in lanes) and `Lu6::solve_one` (the right-hand side in
-    /// a lane) give bitwise the scalar elimination's solutions and fail where it fails: random systems, systems with zero multiples
-    /// (sparse rows), near-singular and singular ones, NaN entries.
+    /// a lane) give bitwise the scalar elimination's solutions and fail where it fails:
+    /// random systems, systems with zero multiples (sparse rows), near-singular and
+    /// singular ones, NaN entries. (`solve6` is written apart on purpose: a reference
+    /// sharing the back substitution could not catch an error in it.)
     #[test]
     fn lu6_in_lanes_is_bitwise_the_scalar_elimination() {
         let mut seed = 17u64;

@@ -73,9 +73,8 @@ pub(super) fn prepare_into<L: Lane>(
 }
 
 /// What [`prepared_into`] writes after the limits, from the chains' vectors still in
-/// lanes: the operations of `jacobian_rows` and of the norms, lane by lane (so the same
-/// bits; the batch-equals-scalar tests compare the two), without reading them back from
-/// `ik` and computing them chain by chain.
+/// lanes: `jacobian_rows`' and the norms' operations lane by lane (the same bits; the
+/// batch-equals-scalar tests compare them).
 #[inline(always)]
 fn jacobians_from_lanes<L: Lane>(
     robot: &Robot,
@@ -88,18 +87,13 @@ fn jacobians_from_lanes<L: Lane>(
     let (m, jq) = (b.cross(h), e.dot(&l.cross(h)));
     let h_len = h.norm_squared().sqrt();
     let ti = jq / (l.norm_squared().sqrt() * h_len);
-    let (hx, hy, hz) = (h.x.to_array(), h.y.to_array(), h.z.to_array());
-    let (mx, my, mz) = (m.x.to_array(), m.y.to_array(), m.z.to_array());
+    let (h, m) = (h.to_array(), m.to_array());
     for j in 0..CHAINS {
-        out.jx[j] = [hx[j], hy[j], hz[j], mx[j], my[j], mz[j]];
+        out.jx[j] = [h[j].x, h[j].y, h[j].z, m[j].x, m[j].y, m[j].z];
     }
     (out.jq, out.ti) = (jq.to_array(), ti.to_array());
     out.theta = ik.theta;
-    let mut rod_lengths = 1.0;
-    for h_len in h_len.to_array() {
-        rod_lengths *= h_len;
-    }
-    out.rod_lengths = rod_lengths;
+    out.rod_lengths = h_len.to_array().into_iter().product();
 }
 
 /// The limits, the Jacobians and `ti` of a pose whose chains are solved in `ik`, into
