@@ -16,7 +16,7 @@
 
 use super::pose::{
     BATCH, Inverse, MAX_WIDTH, Prepared, SORT3, SORT6, all_in, blocks_in_band, by_lane,
-    capability_sums, compliances, det_jx_n, force_rt, ik_scratch, inverse, prepared_into,
+    capability_sums, compliances, det_jx_n, force_rt, ik_scratch, inverse, prepared_from_lanes,
     sort_lanes,
 };
 use crate::kinematics::inverse::solve_chains_in;
@@ -268,7 +268,12 @@ impl<F: FnMut(&PoseScalars)> BatchKernel for PositionFold<'_, F> {
         for rotation in rotations {
             let solved =
                 solve_chains_in::<B>(robot, position, rotation, mode, with_theta, &mut scratch);
-            if solved.is_ok() && prepared_into(robot, &scratch, &mut slots[count]).is_ok() {
+            // A match, not `and_then`'s closure: see `build_array`.
+            let prepared = match solved {
+                Ok(lanes) => prepared_from_lanes(robot, &scratch, &lanes, &mut slots[count]),
+                Err(why) => Err(why),
+            };
+            if prepared.is_ok() {
                 count += 1;
                 if count == 2 * BATCH {
                     flush(robot, settings, &slots, count, &mut den, &mut each);

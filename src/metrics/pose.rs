@@ -67,21 +67,20 @@ pub(super) fn prepare_into<L: Lane>(
     // inverse_kinematics, in place, the chains in the lanes of the batch type `L`.
     let rotation = rotation_from_rpy(pose.rpy);
     let vectors = solve_chains_in::<L>(robot, pose.position, &rotation, mode, true, scratch)?;
-    check_limits(robot, scratch)?;
-    jacobians_from_lanes(robot, scratch, &vectors, out);
-    Ok(())
+    prepared_from_lanes(robot, scratch, &vectors, out)
 }
 
-/// What [`prepared_into`] writes after the limits, from the chains' vectors still in
-/// lanes: `jacobian_rows`' and the norms' operations lane by lane (the same bits; the
+/// [`prepared_into`] from the chains' vectors still in lanes (the batch paths):
+/// `jacobian_rows`' and the norms' operations lane by lane (the same bits; the
 /// batch-equals-scalar tests compare them).
 #[inline(always)]
-fn jacobians_from_lanes<L: Lane>(
+pub(super) fn prepared_from_lanes<L: Lane>(
     robot: &Robot,
     ik: &IkSolution,
     vectors: &ChainVectors<L>,
     out: &mut Prepared,
-) {
+) -> Result<(), Unreachable> {
+    check_limits(robot, ik)?;
     let ChainVectors { b, l, h } = vectors;
     let e = Vectors::<L>::from_fn(|j| robot.chains[j].e);
     let (m, jq) = (b.cross(h), e.dot(&l.cross(h)));
@@ -94,6 +93,7 @@ fn jacobians_from_lanes<L: Lane>(
     (out.jq, out.ti) = (jq.to_array(), ti.to_array());
     out.theta = ik.theta;
     out.rod_lengths = h_len.to_array().into_iter().product();
+    Ok(())
 }
 
 /// The limits, the Jacobians and `ti` of a pose whose chains are solved in `ik`, into
