@@ -113,6 +113,9 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
 }
 
 /// Columns p, q ← (c·x − s·y, s·x + c·y) in the lanes of `needs`, unchanged elsewhere.
+/// c·x − s·y is c·x + (−s)·y: negating s once gives the bits of negating each s·y
+/// (rounding is symmetric). Where every lane rotates (most pairs of the early sweeps) the
+/// selects are skipped: on AVX2 they take the ports the multiplies need.
 #[inline(always)]
 fn rotate<L: Lane, const R: usize, const C: usize>(
     a: &mut [[L; R]; C],
@@ -122,9 +125,18 @@ fn rotate<L: Lane, const R: usize, const C: usize>(
     s: L,
     needs: L::Mask,
 ) {
+    let minus_s = -s;
+    if L::all(needs) {
+        for i in 0..R {
+            let (x, y) = (a[p][i], a[q][i]);
+            a[p][i] = c.mul_add(x, minus_s * y);
+            a[q][i] = s.mul_add(x, c * y);
+        }
+        return;
+    }
     for i in 0..R {
         let (x, y) = (a[p][i], a[q][i]);
-        a[p][i] = L::select(needs, c.mul_add(x, -(s * y)), x);
+        a[p][i] = L::select(needs, c.mul_add(x, minus_s * y), x);
         a[q][i] = L::select(needs, s.mul_add(x, c * y), y);
     }
 }

@@ -52,6 +52,8 @@ pub trait Lane:
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self;
     /// True if the mask holds in any lane.
     fn any(mask: Self::Mask) -> bool;
+    /// True if the mask holds in every lane.
+    fn all(mask: Self::Mask) -> bool;
     /// Builds a value from one `f64` per lane (`values[..WIDTH]`).
     fn from_lanes(values: &[f64]) -> Self;
     /// The value of one lane.
@@ -118,6 +120,10 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn any(mask: bool) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn all(mask: bool) -> bool {
         mask
     }
     #[inline(always)]
@@ -203,6 +209,10 @@ impl Lane for f64x4 {
     #[inline(always)]
     fn any(mask: f64x4) -> bool {
         mask.any()
+    }
+    #[inline(always)]
+    fn all(mask: f64x4) -> bool {
+        mask.all()
     }
     #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
@@ -338,6 +348,10 @@ impl<T: Lane> Lane for Twice<T> {
     #[inline(always)]
     fn any(mask: Self::Mask) -> bool {
         T::any(mask.0) | T::any(mask.1)
+    }
+    #[inline(always)]
+    fn all(mask: Self::Mask) -> bool {
+        T::all(mask.0) & T::all(mask.1)
     }
     #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {

@@ -121,6 +121,10 @@ impl Lane for Ymm {
         unsafe { _mm256_movemask_pd(mask) != 0 }
     }
     #[inline(always)]
+    fn all(mask: __m256d) -> bool {
+        unsafe { _mm256_movemask_pd(mask) == 0b1111 }
+    }
+    #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
         let values: &[f64; 4] = values[..4].try_into().expect("four lanes");
         Ymm(unsafe { _mm256_loadu_pd(values.as_ptr()) })

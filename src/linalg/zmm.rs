@@ -125,6 +125,10 @@ impl Lane for Zmm {
         mask != 0
     }
     #[inline(always)]
+    fn all(mask: __mmask8) -> bool {
+        mask == 0xFF
+    }
+    #[inline(always)]
     fn from_lanes(values: &[f64]) -> Self {
         let values: &[f64; 8] = values[..8].try_into().expect("eight lanes");
         Zmm(unsafe { _mm512_loadu_pd(values.as_ptr()) })
