@@ -234,6 +234,14 @@ pub fn lane_indices<L: Lane>() -> L {
     L::from_lanes(&[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0][..L::WIDTH])
 }
 
+/// The index every lane of `index` holds (a small whole number held as a float, as the
+/// pivoting kernels keep their choices), or `None` where the lanes differ.
+#[inline(always)]
+pub fn uniform_index<L: Lane>(index: L) -> Option<usize> {
+    let first = index.lane(0);
+    L::all(index.equal(L::splat(first))).then_some(first as usize)
+}
+
 /// [`std::array::from_fn`], always inlined; give it an `#[inline(always)]` closure. The
 /// AVX-512 path gets AVX-512 code only for what is inlined into its function (see
 /// [`super::dispatch`]), and LLVM does not inline the std one or plain closures there.

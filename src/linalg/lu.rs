@@ -6,7 +6,7 @@
 //! selects, so four matrices pivot independently and each lane gets exactly what the
 //! `f64` code gives for its matrix.
 
-use super::Lane;
+use super::{Lane, uniform_index};
 
 const N: usize = 6;
 
@@ -40,17 +40,30 @@ impl<L: Lane> Lu6<L> {
                 best = L::select(take, v, best);
                 piv = L::select(take, L::splat(i as f64), piv);
             }
-            for i in k + 1..N {
-                let swap = piv.equal(L::splat(i as f64));
-                for j in 0..N {
-                    let (x, y) = (a[k][j], a[i][j]);
-                    a[k][j] = L::select(swap, y, x);
-                    a[i][j] = L::select(swap, x, y);
+            match uniform_index(piv) {
+                // Every lane keeps its row, or every lane takes the same one (neighbouring
+                // poses mostly pivot alike): the rows move whole, the same bits as the
+                // selects below, for a fraction of their work.
+                Some(i) if i == k => {}
+                Some(i) => {
+                    a.swap(k, i);
+                    perm.swap(k, i);
+                    sign = -sign;
                 }
-                let (x, y) = (perm[k], perm[i]);
-                perm[k] = L::select(swap, y, x);
-                perm[i] = L::select(swap, x, y);
-                sign = L::select(swap, -sign, sign);
+                None => {
+                    for i in k + 1..N {
+                        let swap = piv.equal(L::splat(i as f64));
+                        for j in 0..N {
+                            let (x, y) = (a[k][j], a[i][j]);
+                            a[k][j] = L::select(swap, y, x);
+                            a[i][j] = L::select(swap, x, y);
+                        }
+                        let (x, y) = (perm[k], perm[i]);
+                        perm[k] = L::select(swap, y, x);
+                        perm[i] = L::select(swap, x, y);
+                        sign = L::select(swap, -sign, sign);
+                    }
+                }
             }
             let diag = a[k][k];
             // No pivot in this column (all zero): leave it, as nalgebra does.
@@ -196,21 +209,29 @@ mod tests {
 
     #[test]
     fn four_lanes_give_the_scalar_results_bitwise() {
+        // Independent matrices pivot differently in each lane (rows swapped by selects);
+        // near copies of one matrix pivot alike (rows moved whole).
         let mut seed = 9;
-        let mut mats: Vec<[[f64; N]; N]> = (0..4).map(|_| random_rows(&mut seed)).collect();
-        mats[2][3] = mats[2][1]; // one singular lane among regular ones
-        let packed: [[f64x4; N]; N] = std::array::from_fn(|i| {
-            std::array::from_fn(|j| f64x4::new(std::array::from_fn(|l| mats[l][i][j])))
-        });
-        let lanes = Lu6::new(packed);
-        let (det, inv) = (lanes.determinant().to_array(), lanes.inverse());
-        for (l, m) in mats.iter().enumerate() {
-            let scalar = Lu6::new(*m);
-            assert_eq!(det[l].to_bits(), scalar.determinant().to_bits());
-            let want = scalar.inverse();
-            for i in 0..N {
-                for j in 0..N {
-                    assert_eq!(inv[i][j].to_array()[l].to_bits(), want[i][j].to_bits());
+        let mut independent: Vec<[[f64; N]; N]> = (0..4).map(|_| random_rows(&mut seed)).collect();
+        independent[2][3] = independent[2][1]; // one singular lane among regular ones
+        let base = random_rows(&mut seed);
+        let near_copies: Vec<[[f64; N]; N]> = (0..4)
+            .map(|l| base.map(|row| row.map(|x| x * (1.0 + 1e-9 * l as f64))))
+            .collect();
+        for mats in [independent, near_copies] {
+            let packed: [[f64x4; N]; N] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| f64x4::new(std::array::from_fn(|l| mats[l][i][j])))
+            });
+            let lanes = Lu6::new(packed);
+            let (det, inv) = (lanes.determinant().to_array(), lanes.inverse());
+            for (l, m) in mats.iter().enumerate() {
+                let scalar = Lu6::new(*m);
+                assert_eq!(det[l].to_bits(), scalar.determinant().to_bits());
+                let want = scalar.inverse();
+                for i in 0..N {
+                    for j in 0..N {
+                        assert_eq!(inv[i][j].to_array()[l].to_bits(), want[i][j].to_bits());
+                    }
                 }
             }
         }

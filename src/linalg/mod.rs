@@ -15,7 +15,7 @@ pub mod ymm;
 #[cfg(target_arch = "x86_64")]
 pub mod zmm;
 
-pub use lane::{Lane, Twice, build_array, map_array};
+pub use lane::{Lane, Twice, build_array, map_array, uniform_index};
 
 /// A seeded uniform number in [−1, 1) for the unit tests (a 64-bit LCG).
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! rotation. Householder QR is backward stable column by column, so small singular
 //! values keep the relative accuracy of Jacobi on A.
 
-use super::Lane;
+use super::{Lane, uniform_index};
 
 /// Rᵀ by columns (column j = row j of R, zero above position j) and the column order:
 /// column k of A·P is column `perm[k]` of A (an index held as a float, per lane). With
@@ -39,19 +39,31 @@ pub fn r_transposed<L: Lane, const R: usize, const C: usize, const PIVOT: bool>(
                 best = L::select(take, norms[c], best);
                 piv = L::select(take, L::splat(c as f64), piv);
             }
-            for c in k + 1..C {
-                let swap = piv.equal(L::splat(c as f64));
-                for i in 0..R {
-                    let (x, y) = (a[k][i], a[c][i]);
-                    a[k][i] = L::select(swap, y, x);
-                    a[c][i] = L::select(swap, x, y);
+            match uniform_index(piv) {
+                // The same column in every lane (the usual case): moved whole, the bits
+                // of the selects below.
+                Some(c) if c == k => {}
+                Some(c) => {
+                    a.swap(k, c);
+                    norms.swap(k, c);
+                    perm.swap(k, c);
                 }
-                let (x, y) = (norms[k], norms[c]);
-                norms[k] = L::select(swap, y, x);
-                norms[c] = L::select(swap, x, y);
-                let (x, y) = (perm[k], perm[c]);
-                perm[k] = L::select(swap, y, x);
-                perm[c] = L::select(swap, x, y);
+                None => {
+                    for c in k + 1..C {
+                        let swap = piv.equal(L::splat(c as f64));
+                        for i in 0..R {
+                            let (x, y) = (a[k][i], a[c][i]);
+                            a[k][i] = L::select(swap, y, x);
+                            a[c][i] = L::select(swap, x, y);
+                        }
+                        let (x, y) = (norms[k], norms[c]);
+                        norms[k] = L::select(swap, y, x);
+                        norms[c] = L::select(swap, x, y);
+                        let (x, y) = (perm[k], perm[c]);
+                        perm[k] = L::select(swap, y, x);
+                        perm[c] = L::select(swap, x, y);
+                    }
+                }
             }
         }
         // Reflector H = I − β·v·vᵀ taking column k's trailing part x to (α, 0, …, 0):
@@ -193,18 +205,26 @@ mod tests {
 
     #[test]
     fn four_lanes_give_the_scalar_results_bitwise() {
+        // Independent matrices pivot differently in each lane (columns swapped by
+        // selects); near copies of one matrix pivot alike (columns moved whole).
         let mut seed = 31;
-        let mats: Vec<[[f64; 6]; 6]> = (0..4).map(|_| random_cols(&mut seed)).collect();
-        let packed: [[f64x4; 6]; 6] = std::array::from_fn(|c| {
-            std::array::from_fn(|i| f64x4::new(std::array::from_fn(|l| mats[l][c][i])))
-        });
-        let (rt, perm) = r_transposed::<f64x4, 6, 6, true>(packed);
-        for (l, m) in mats.iter().enumerate() {
-            let (want, want_perm) = r_transposed::<f64, 6, 6, true>(*m);
-            for j in 0..6 {
-                assert_eq!(perm[j].to_array()[l], want_perm[j]);
-                for i in 0..6 {
-                    assert_eq!(rt[j][i].to_array()[l].to_bits(), want[j][i].to_bits());
+        let independent: Vec<[[f64; 6]; 6]> = (0..4).map(|_| random_cols(&mut seed)).collect();
+        let base = random_cols::<6, 6>(&mut seed);
+        let near_copies: Vec<[[f64; 6]; 6]> = (0..4)
+            .map(|l| base.map(|col| col.map(|x| x * (1.0 + 1e-9 * l as f64))))
+            .collect();
+        for mats in [independent, near_copies] {
+            let packed: [[f64x4; 6]; 6] = std::array::from_fn(|c| {
+                std::array::from_fn(|i| f64x4::new(std::array::from_fn(|l| mats[l][c][i])))
+            });
+            let (rt, perm) = r_transposed::<f64x4, 6, 6, true>(packed);
+            for (l, m) in mats.iter().enumerate() {
+                let (want, want_perm) = r_transposed::<f64, 6, 6, true>(*m);
+                for j in 0..6 {
+                    assert_eq!(perm[j].to_array()[l], want_perm[j]);
+                    for i in 0..6 {
+                        assert_eq!(rt[j][i].to_array()[l].to_bits(), want[j][i].to_bits());
+                    }
                 }
             }
         }
