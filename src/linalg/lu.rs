@@ -99,8 +99,14 @@ impl<L: Lane> Lu6<L> {
         // Solve L·U·X = P, whole rows of X at a time: forward with L, back with U.
         let mut x = [[zero; N]; N];
         for k in 0..N {
-            for c in 0..N {
-                x[k][c] = L::select(self.perm[k].equal(L::splat(c as f64)), one, zero);
+            // Row k of P: e_perm[k], written directly where every lane has the same.
+            match uniform_index(self.perm[k]) {
+                Some(c) => x[k][c] = one,
+                None => {
+                    for c in 0..N {
+                        x[k][c] = L::select(self.perm[k].equal(L::splat(c as f64)), one, zero);
+                    }
+                }
             }
         }
         for i in 1..N {
@@ -123,10 +129,12 @@ impl<L: Lane> Lu6<L> {
                 x[i][c] = x[i][c] * inv_diag;
             }
         }
-        let nan = L::splat(f64::NAN);
-        for row in &mut x {
-            for v in row {
-                *v = L::select(singular, nan, *v);
+        if L::any(singular) {
+            let nan = L::splat(f64::NAN);
+            for row in &mut x {
+                for v in row {
+                    *v = L::select(singular, nan, *v);
+                }
             }
         }
         x
