@@ -154,18 +154,9 @@ fn eliminate<Row: Lane>(
     most.write_lanes(&mut lanes);
     let scale = lanes[..6].iter().fold(0.0f64, |acc, &x| acc.max(x));
     for k in 0..6 {
-        // Branches, not selects: measured, a branch-free search was slower.
-        let (mut p, mut best) = (k, m[k][k].abs());
-        for (i, row) in m.iter().enumerate().skip(k + 1) {
-            let x = row[k].abs();
-            if x > best {
-                (p, best) = (i, x);
-            }
-        }
-        // A NaN pivot fails too.
-        if best.partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+        let Some(p) = pivot_of(m, k, scale) else {
             return false;
-        }
+        };
         pivot[k] = p;
         let inv = 1.0 / m[p][k];
         // The swap through registers: whole-row stores, which the loads below forward.
@@ -184,6 +175,21 @@ fn eliminate<Row: Lane>(
     true
 }
 
+/// Step `k`'s pivot row: the first i ≥ k of largest |m[i][k]|; `None` when that is not
+/// above SINGULAR·`scale` (a NaN pivot fails too). Branches, not selects: measured, a
+/// branch-free search was slower.
+#[inline(always)]
+fn pivot_of(m: &[[f64; 8]; 6], k: usize, scale: f64) -> Option<usize> {
+    let (mut p, mut best) = (k, m[k][k].abs());
+    for (i, row) in m.iter().enumerate().skip(k + 1) {
+        let x = row[k].abs();
+        if x > best {
+            (p, best) = (i, x);
+        }
+    }
+    (best.partial_cmp(&(SINGULAR * scale)) == Some(std::cmp::Ordering::Greater)).then_some(p)
+}
+
 /// [`eliminate`]'s operations on scalars, for one right-hand side in column 6: each
 /// row's columns right of the pivot updated (the only ones read again), the same bits.
 #[inline(always)]
@@ -196,17 +202,9 @@ fn eliminate_scalars(m: &mut [[f64; 8]; 6]) -> bool {
         }
     }
     for k in 0..6 {
-        let (mut p, mut best) = (k, m[k][k].abs());
-        for (i, row) in m.iter().enumerate().skip(k + 1) {
-            let x = row[k].abs();
-            if x > best {
-                (p, best) = (i, x);
-            }
-        }
-        // A NaN pivot fails too.
-        if best.partial_cmp(&(SINGULAR * scale)) != Some(std::cmp::Ordering::Greater) {
+        let Some(p) = pivot_of(m, k, scale) else {
             return false;
-        }
+        };
         m.swap(k, p);
         let inv = 1.0 / m[k][k];
         let pivot_row = m[k];
