@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fails when a 256- or 512-bit x86 intrinsic (AVX, AVX2, FMA, AVX-512) is left out of
-# line in the release binary. (128-bit ones of dependencies, the deflate's CRC, are not
+# line in the release binary, or when our code has an AVX masked store (see below). (128-bit ones of dependencies, the deflate's CRC, are not
 # the kernels'.)
 #
 # Usage: scripts/check-inlining.sh [BINARY]   (default target/release/hexamap, built first)
@@ -23,4 +23,22 @@ if [ -n "$left" ]; then
     echo "look for a closure in a kernel that is not #[inline(always)] (see linalg::build_array)" >&2
     exit 1
 fi
-echo "check-inlining.sh: no SIMD intrinsic out of line in $bin"
+# LLVM 22 turns `a[i] = select(m, x, a[i])` into a masked store (vmaskmovpd), microcoded
+# on AMD Zen 1-3; the AVX2 path's selects are blends in asm! (linalg::ymm::blend) to keep
+# it from doing so, and a loop whose length changes with the step can do it too.
+# (AVX-512's masked stores, `vmovupd {k}`, are fast and are not counted.)
+masked=$(objdump -d --no-show-raw-insn "$bin" | awk '
+    /^[0-9a-f]+ <.*>:$/ { fn = $2 }
+    /vp?maskmov[a-z]* +%ymm[0-9]+,%ymm[0-9]+,.*\(/ && fn ~ /hexamap/ { print fn; n++ }
+    END { exit 0 }' | sort | uniq -c)
+if [ -n "$masked" ]; then
+    echo "check-inlining.sh: AVX masked stores in $bin (slow on AMD Zen 1-3):" >&2
+    echo "$masked" >&2
+    echo "look for a select stored back where it was loaded from, outside Lane::select" >&2
+    exit 1
+fi
+if nm -C "$bin" | grep -q 'linalg::ymm::blend'; then
+    echo "check-inlining.sh: linalg::ymm::blend is out of line in $bin" >&2
+    exit 1
+fi
+echo "check-inlining.sh: no SIMD intrinsic out of line and no AVX masked store in $bin"

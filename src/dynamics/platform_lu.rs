@@ -52,25 +52,8 @@ impl Lu6 {
     /// row updates of the elimination are its forward substitution (the same operations
     /// in the same order); only the back substitution is left, on scalars: one system
     /// gains nothing from lanes there, and a scalar division is quicker than a vector one.
-    ///
-    /// Where a row of eight is one register (AVX-512) the elimination updates whole rows;
-    /// elsewhere it runs on scalars: in two AVX2 registers the whole-row elimination made
-    /// `newton_euler_in` 9 % slower on a Zen 3 (the README's Speed).
     #[inline(always)]
     pub(super) fn solve_one<Row: Lane>(rows: [Row; 6], rhs: [f64; 6]) -> Option<[f64; 6]> {
-        if Row::EIGHT_IN_ONE_REGISTER {
-            Self::solve_one_by::<Row, true>(rows, rhs)
-        } else {
-            Self::solve_one_by::<Row, false>(rows, rhs)
-        }
-    }
-
-    /// [`Lu6::solve_one`], the elimination by whole rows or on scalars.
-    #[inline(always)]
-    fn solve_one_by<Row: Lane, const WHOLE_ROWS: bool>(
-        rows: [Row; 6],
-        rhs: [f64; 6],
-    ) -> Option<[f64; 6]> {
         // Each row stored whole, from a register (see `Scalars::chains_then_zeros`).
         let in_lane_6 = lane_indices::<Row>().equal(Row::splat(6.0));
         let mut m = [[0.0; 8]; 6];
@@ -80,12 +63,7 @@ impl Lu6 {
         debug_assert!(m.iter().all(|row| row[7] == 0.0));
         // The multiples are not kept: the compiler drops their stores.
         let (mut pivot, mut factor) = ([0; 6], [[0.0; 6]; 6]);
-        let regular = if WHOLE_ROWS {
-            eliminate::<Row>(&mut m, &mut pivot, &mut factor)
-        } else {
-            eliminate_scalars(&mut m)
-        };
-        if !regular {
+        if !eliminate::<Row>(&mut m, &mut pivot, &mut factor) {
             return None;
         }
         let mut x = [0.0; 6];
@@ -188,37 +166,6 @@ fn pivot_of(m: &[[f64; 8]; 6], k: usize, scale: f64) -> Option<usize> {
         }
     }
     (best.partial_cmp(&(SINGULAR * scale)) == Some(std::cmp::Ordering::Greater)).then_some(p)
-}
-
-/// [`eliminate`]'s operations on scalars, for one right-hand side in column 6: each
-/// row's columns right of the pivot updated (the only ones read again), the same bits.
-#[inline(always)]
-fn eliminate_scalars(m: &mut [[f64; 8]; 6]) -> bool {
-    // max |a_ik| over the matrix; f64::max skips a NaN.
-    let mut scale = 0.0f64;
-    for row in m.iter() {
-        for x in &row[..6] {
-            scale = scale.max(x.abs());
-        }
-    }
-    for k in 0..6 {
-        let Some(p) = pivot_of(m, k, scale) else {
-            return false;
-        };
-        m.swap(k, p);
-        let inv = 1.0 / m[k][k];
-        let pivot_row = m[k];
-        for row in m.iter_mut().skip(k + 1) {
-            let f = row[k] * inv;
-            // A zero multiple leaves the row as it is (x − 0·y may not be x: −0, ∞).
-            if f != 0.0 {
-                for j in k + 1..7 {
-                    row[j] -= f * pivot_row[j];
-                }
-            }
-        }
-    }
-    true
 }
 
 /// The rows of `a` in lanes, padded with zeros.
@@ -325,21 +272,17 @@ mod tests {
                 let x = lu.solve::<Twice<f64x4>>(rhs);
                 std::array::from_fn::<f64, 6, _>(|j| x[j][0])
             });
-            // solve_one both ways: by whole rows (AVX-512's) and on scalars.
-            let rows = rows_of::<Twice<f64x4>>(&a);
-            let whole = Lu6::solve_one_by::<_, true>(rows, b);
-            let scalars = Lu6::solve_one_by::<_, false>(rows, b);
-            match (want, got, whole, scalars) {
-                (Some(w), Some(g), Some(o), Some(s)) => {
+            let one = Lu6::solve_one(rows_of::<Twice<f64x4>>(&a), b);
+            match (want, got, one) {
+                (Some(w), Some(g), Some(o)) => {
                     solved += 1;
                     for j in 0..6 {
                         assert_eq!(w[j].to_bits(), g[j].to_bits(), "case {case}, x{j}");
-                        assert_eq!(w[j].to_bits(), o[j].to_bits(), "case {case}, x{j}, rows");
-                        assert_eq!(w[j].to_bits(), s[j].to_bits(), "case {case}, x{j}, scalars");
+                        assert_eq!(w[j].to_bits(), o[j].to_bits(), "case {case}, x{j}, one");
                     }
                 }
-                (None, None, None, None) => failed += 1,
-                _ => panic!("case {case}: {want:?} vs {got:?} vs {whole:?} vs {scalars:?}"),
+                (None, None, None) => failed += 1,
+                _ => panic!("case {case}: {want:?} vs {got:?} vs {one:?}"),
             }
         }
         assert!(

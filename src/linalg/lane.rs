@@ -23,9 +23,6 @@ pub trait Lane:
     type Mask: Copy;
     /// How many poses one value carries.
     const WIDTH: usize;
-    /// Whether eight lanes are one machine register (AVX-512's `Zmm`): kernels over rows
-    /// of eight can then update a whole row with one instruction.
-    const EIGHT_IN_ONE_REGISTER: bool = false;
 
     fn splat(value: f64) -> Self;
     fn sqrt(self) -> Self;

@@ -46,6 +46,33 @@ impl Neg for Ymm {
     }
 }
 
+/// `vblendvpd` out of the compiler's sight. LLVM 22 (Rust 1.95) turns a select whose
+/// other side is loaded from the address it is stored back to (`a[i] = select(m, x,
+/// a[i])`, the kernels' every conditional update) into a masked store, `vmaskmovpd`: on
+/// AMD Zen 1–3 that is microcoded and stalls the loads of the same place that follow
+/// (fixed in LLVM by llvm/llvm-project#214187). A blend in `asm!` is a blend and a plain
+/// store: 3–4 % faster per pose and reduced on a Zen 3 (the README's Speed);
+/// `scripts/check-inlining.sh` checks that no masked store is left in the AVX2 path.
+///
+/// Safety: needs AVX (see the module comment: only called where AVX2 is).
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn blend(mask: __m256d, if_true: __m256d, if_false: __m256d) -> __m256d {
+    let out: __m256d;
+    // SAFETY: a register-only instruction; AVX is there (the function's contract).
+    unsafe {
+        std::arch::asm!(
+            "vblendvpd {out}, {if_false}, {if_true}, {mask}",
+            out = lateout(ymm_reg) out,
+            if_false = in(ymm_reg) if_false,
+            if_true = in(ymm_reg) if_true,
+            mask = in(ymm_reg) mask,
+            options(pure, nomem, nostack, preserves_flags),
+        );
+    }
+    out
+}
+
 // SAFETY (every `unsafe` block below): see the module comment.
 impl Lane for Ymm {
     /// All ones or all zeros per lane.
@@ -88,9 +115,9 @@ impl Lane for Ymm {
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
-        // Ordered compare: false where either is NaN, so `other` there, as for f64.
-        let greater = unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, other.0) };
-        Self::select(greater, self, other)
+        // vmaxpd is `self > other ? self : other` (an ordered compare: `other` where
+        // either is NaN, and for ±0), as for f64.
+        Ymm(unsafe { _mm256_max_pd(self.0, other.0) })
     }
     #[inline(always)]
     fn less(self, other: Self) -> __m256d {
@@ -114,7 +141,7 @@ impl Lane for Ymm {
     }
     #[inline(always)]
     fn select(mask: __m256d, if_true: Self, if_false: Self) -> Self {
-        Ymm(unsafe { _mm256_blendv_pd(if_false.0, if_true.0, mask) })
+        Ymm(unsafe { blend(mask, if_true.0, if_false.0) })
     }
     #[inline(always)]
     fn any(mask: __m256d) -> bool {

@@ -53,7 +53,6 @@ impl Neg for Zmm {
 impl Lane for Zmm {
     type Mask = __mmask8;
     const WIDTH: usize = 8;
-    const EIGHT_IN_ONE_REGISTER: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
