@@ -51,7 +51,7 @@ impl Neg for Ymm {
 /// a[i])`, the kernels' every conditional update) into a masked store, `vmaskmovpd`: on
 /// AMD Zen 1–3 that is microcoded and stalls the loads of the same place that follow
 /// (fixed in LLVM by llvm/llvm-project#214187). A blend in `asm!` is a blend and a plain
-/// store: 3–4 % faster per pose and reduced on a Zen 3 (the README's Speed);
+/// store: per pose 1.03× and reduced 1.05× faster on a Zen 3 (the README's Speed);
 /// `scripts/check-inlining.sh` checks that no masked store is left in the AVX2 path.
 ///
 /// Safety: needs AVX (see the module comment: only called where AVX2 is).
