@@ -79,6 +79,31 @@ pub fn rotation_from_rpy(rpy: Vec3) -> Matrix3<f64> {
     )
 }
 
+/// [`rotation_from_rpy`] of the orientation seen last, kept for the next pose: on a grid
+/// of positions every pose has the same orientation, and R's three sine-cosine pairs
+/// (libm calls) were 1.5 % of a per-pose map. The same bits as computing R afresh.
+#[derive(Debug, Default)]
+pub struct LastRotation {
+    /// The roll, pitch and yaw's bits, and their R; `None` before the first pose.
+    last: Option<([u64; 3], Matrix3<f64>)>,
+}
+
+impl LastRotation {
+    /// R = [`rotation_from_rpy`] of `rpy`.
+    #[inline(always)]
+    pub fn of(&mut self, rpy: Vec3) -> Matrix3<f64> {
+        let bits = [rpy.x.to_bits(), rpy.y.to_bits(), rpy.z.to_bits()];
+        match self.last {
+            Some((seen, rotation)) if seen == bits => rotation,
+            _ => {
+                let rotation = rotation_from_rpy(rpy);
+                self.last = Some((bits, rotation));
+                rotation
+            }
+        }
+    }
+}
+
 /// Inverse of [`rotation_from_rpy`], with pitch in [−90°, 90°].
 pub fn rpy_from_rotation(r: &Matrix3<f64>) -> Vec3 {
     let pitch = (-r[(2, 0)]).atan2(r[(0, 0)].hypot(r[(1, 0)]));
@@ -90,6 +115,30 @@ pub fn rpy_from_rotation(r: &Matrix3<f64>) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn last_rotation_is_bitwise_a_fresh_one() {
+        // Repeats, one angle changed at a time, and zeros of either sign (sin(−0) = −0).
+        let mut last = LastRotation::default();
+        for rpy in [
+            [0.1, 0.2, 0.3],
+            [0.1, 0.2, 0.3],
+            [0.1, 0.2, -0.3],
+            [0.1, 0.25, -0.3],
+            [0.0, 0.0, 0.0],
+            [-0.0, 0.0, 0.0],
+            [-0.0, 0.0, 0.0],
+            [0.0, -0.0, 0.0],
+            [0.0, 0.0, -0.0],
+            [0.1, 0.2, 0.3],
+        ] {
+            let rpy = Vec3::from(rpy);
+            let (got, want) = (last.of(rpy), rotation_from_rpy(rpy));
+            for (a, b) in got.iter().zip(want.iter()) {
+                assert_eq!(a.to_bits(), b.to_bits(), "{rpy:?}");
+            }
+        }
+    }
     use nalgebra::{Rotation3, Unit};
 
     #[test]

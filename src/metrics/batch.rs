@@ -4,6 +4,7 @@
 use super::pose::{
     BATCH, Prepared, fill_dynamics, finish, finish_reduced, ik_scratch, prepare_into,
 };
+use crate::kinematics::pose::LastRotation;
 use crate::kinematics::{Pose, Unreachable};
 use crate::linalg::Lane;
 use crate::linalg::dispatch::{self, BatchKernel, Simd};
@@ -96,9 +97,10 @@ impl BatchKernel for KinematicBatches<'_> {
                 finish::<B>(robot, settings, &lanes, count, results, index);
             }
         }
-        let mut scratch = ik_scratch();
+        let (mut rotations, mut scratch) = (LastRotation::default(), ik_scratch());
         for (i, pose) in poses.iter().enumerate() {
-            match prepare_into::<B>(robot, pose, mode, &mut scratch, &mut slots[count]) {
+            let slot = &mut slots[count];
+            match prepare_into::<B>(robot, pose, mode, &mut rotations, &mut scratch, slot) {
                 Ok(()) => {
                     results.push(stand_in);
                     index[count] = i;
@@ -174,7 +176,7 @@ impl<P: IntoIterator<Item = Pose>, F: FnMut(&ReductionMetrics)> BatchKernel
             settings,
             mut each,
         } = self;
-        let mut scratch = ik_scratch();
+        let (mut rotations, mut scratch) = (LastRotation::default(), ik_scratch());
         let mut slots = [Prepared::ZERO; BATCH];
         let mut count = 0;
         let mut poses_seen = 0;
@@ -194,7 +196,8 @@ impl<P: IntoIterator<Item = Pose>, F: FnMut(&ReductionMetrics)> BatchKernel
         }
         for pose in poses {
             poses_seen += 1;
-            if prepare_into::<B>(robot, &pose, mode, &mut scratch, &mut slots[count]).is_ok() {
+            let slot = &mut slots[count];
+            if prepare_into::<B>(robot, &pose, mode, &mut rotations, &mut scratch, slot).is_ok() {
                 count += 1;
                 if count == BATCH {
                     flush::<B>(robot, settings, &slots, count, &mut each);

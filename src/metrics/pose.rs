@@ -6,7 +6,7 @@ use crate::kinematics::inverse::{ChainVectors, solve_chains_in, solve_chains_int
 use crate::kinematics::jacobian::jacobian_rows;
 use crate::kinematics::lanes::Vectors;
 use crate::kinematics::limits::check_limits;
-use crate::kinematics::pose::rotation_from_rpy;
+use crate::kinematics::pose::LastRotation;
 use crate::kinematics::{IkSolution, Pose, Unreachable};
 use crate::linalg::jacobi::{orthogonalize, squared_norms};
 use crate::linalg::lu::Lu6;
@@ -55,17 +55,18 @@ fn prepare(
 }
 
 /// [`prepare`] into `out` (a batch's slot: moving 440 bytes a pose cost 2–4 % of a
-/// sweep); on error `out` is left partly written.
+/// sweep), R from `rotations`; on error `out` is left partly written.
 #[inline(always)]
 pub(super) fn prepare_into<L: Lane>(
     robot: &Robot,
     pose: &Pose,
     mode: WorkingMode,
+    rotations: &mut LastRotation,
     scratch: &mut IkSolution,
     out: &mut Prepared,
 ) -> Result<(), Unreachable> {
     // inverse_kinematics, in place, the chains in the lanes of the batch type `L`.
-    let rotation = rotation_from_rpy(pose.rpy);
+    let rotation = rotations.of(pose.rpy);
     let vectors = solve_chains_in::<L>(robot, pose.position, &rotation, mode, true, scratch)?;
     prepared_from_lanes(robot, scratch, &vectors, out)
 }
@@ -119,19 +120,10 @@ pub(super) fn prepared_into(
 
 /// Compare-exchange networks: sorting lanes side by side, by compare and select (a NaN
 /// stays a NaN instead of being duplicated, as min/max would do).
+#[rustfmt::skip]
 pub(super) const SORT6: [(usize, usize); 12] = [
-    (0, 5),
-    (1, 3),
-    (2, 4),
-    (1, 2),
-    (3, 4),
-    (0, 3),
-    (2, 5),
-    (0, 1),
-    (2, 3),
-    (4, 5),
-    (1, 2),
-    (3, 4),
+    (0, 5), (1, 3), (2, 4), (1, 2), (3, 4), (0, 3),
+    (2, 5), (0, 1), (2, 3), (4, 5), (1, 2), (3, 4),
 ];
 pub(super) const SORT3: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 1)];
 

@@ -331,6 +331,41 @@ fn batched_simd_path_is_bitwise_equal_to_the_scalar_path() {
 }
 
 #[test]
+fn batches_reuse_a_rotation_only_for_the_same_orientation() {
+    // Runs of one orientation (a batch keeps R from pose to pose), neighbours that differ
+    // in one angle only or in the sign of a zero: each pose bitwise what it gives alone.
+    let robot = preset("paper").unwrap();
+    let settings = MetricSettings::for_robot(&robot);
+    let angles = [
+        [0.0, 0.0, 0.0],
+        [5.0, 0.0, 0.0],
+        [5.0, -3.0, 0.0],
+        [5.0, -3.0, 7.0],
+        [-0.0, 0.0, 0.0],
+        [0.0, -0.0, 0.0],
+    ];
+    let positions = reachable_poses(&robot, robot.mode, 48, 3);
+    let poses: Vec<Pose> = positions
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let [x, y, z, ..] = p.to_mm_deg();
+            let [roll, pitch, yaw] = angles[(k / 3) % angles.len()];
+            Pose::from_mm_deg([x, y, z, roll, pitch, yaw])
+        })
+        .collect();
+    let mut batch = Vec::new();
+    evaluate_batch(&robot, &poses, robot.mode, &settings, &mut batch);
+    let mut reachable = 0;
+    for (pose, got) in poses.iter().zip(&batch) {
+        let want = evaluate(&robot, pose, robot.mode, &settings);
+        assert_eq!(format!("{got:?}"), format!("{want:?}"), "{pose:?}");
+        reachable += usize::from(want.is_ok());
+    }
+    assert!(reachable > 30, "{reachable} of 48 reachable");
+}
+
+#[test]
 fn reduced_batched_path_is_bitwise_the_scalar_path_s_subset() {
     for (seed, robot) in [
         (5, preset("paper").unwrap()),
