@@ -81,7 +81,7 @@ pub fn rotation_from_rpy(rpy: Vec3) -> Matrix3<f64> {
 
 /// [`rotation_from_rpy`] of the orientation seen last, kept for the next pose: on a grid
 /// of positions every pose has the same orientation, and R's three sine-cosine pairs
-/// (libm calls) were 1.5 % of a per-pose map. The same bits as computing R afresh.
+/// (libm calls) were 1.6 % of a per-pose map. The same bits as computing R afresh.
 #[derive(Debug, Default)]
 pub struct LastRotation {
     /// The roll, pitch and yaw's bits, and their R; `None` before the first pose.
@@ -115,6 +115,7 @@ pub fn rpy_from_rotation(r: &Matrix3<f64>) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Rotation3, Unit};
 
     #[test]
     fn last_rotation_is_bitwise_a_fresh_one() {
@@ -139,7 +140,6 @@ mod tests {
             }
         }
     }
-    use nalgebra::{Rotation3, Unit};
 
     #[test]
     fn rotation_is_yaw_pitch_roll_about_fixed_axes() {
