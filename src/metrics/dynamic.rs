@@ -27,11 +27,10 @@ use crate::dynamics::newton_euler::torques_at_rest;
 use crate::dynamics::{DynamicsData, DynamicsError, Twist};
 use crate::kinematics::inverse::solve_chains_rotated;
 use crate::kinematics::limits::check_limits;
-use crate::kinematics::pose::rotation_from_rpy;
+use crate::kinematics::pose::LastRotation;
 use crate::kinematics::{IkSolution, Pose};
 use crate::robot::mass::MassModel;
 use crate::robot::{CHAINS, Robot, WorkingMode};
-use nalgebra::Matrix3;
 
 /// What the dynamic metrics depend on besides the robot and the pose (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -259,9 +258,8 @@ pub struct DynamicsEvaluator<'a> {
     /// Whether the robot limits θ: the only reader of θ here (the torques do not need it).
     with_theta: bool,
     ik: IkSolution,
-    /// The last pose's angles (their bits) and rotation: a per-pose grid at one
-    /// orientation computes it once.
-    rotation: Option<([u64; 3], Matrix3<f64>)>,
+    /// The last pose's rotation: a per-pose grid at one orientation computes it once.
+    rotation: LastRotation,
 }
 
 impl<'a> DynamicsEvaluator<'a> {
@@ -273,7 +271,7 @@ impl<'a> DynamicsEvaluator<'a> {
             settings,
             with_theta: robot.limits.theta.iter().any(Option::is_some),
             ik: DynamicsData::default().ik,
-            rotation: None,
+            rotation: LastRotation::default(),
         }
     }
 
@@ -281,15 +279,7 @@ impl<'a> DynamicsEvaluator<'a> {
     /// kinematics or joint limits: what [`crate::metrics::evaluate`] calls unreachable).
     /// NaN values when the robot has no mass model or the pose's dynamics do not exist.
     pub fn at(&mut self, pose: &Pose) -> Option<DynamicMetrics> {
-        let angles = [pose.rpy.x, pose.rpy.y, pose.rpy.z].map(f64::to_bits);
-        let rotation = match self.rotation {
-            Some((last, rotation)) if last == angles => rotation,
-            _ => {
-                let rotation = rotation_from_rpy(pose.rpy);
-                self.rotation = Some((angles, rotation));
-                rotation
-            }
-        };
+        let rotation = self.rotation.of(pose.rpy);
         let ik = &mut self.ik;
         solve_chains_rotated(
             self.robot,
