@@ -164,6 +164,69 @@ fn note(slot: &mut Option<(Extreme, Extreme)>, value: f64, index: u64, pose: &Po
     }
 }
 
+/// [`note`] of each value of `row` in its column's slot of `extremes`, whose values
+/// `bounds` holds (and is kept holding).
+fn note_row(
+    extremes: &mut [Option<(Extreme, Extreme)>],
+    bounds: &mut Bounds,
+    row: &[f64],
+    index: u64,
+    pose: &Pose,
+) {
+    if !bounds.any_beaten(row) {
+        return;
+    }
+    for (c, (slot, &value)) in extremes.iter_mut().zip(row).enumerate() {
+        if bounds.beaten(c, value) {
+            note(slot, value, index, pose);
+            bounds.set(c, slot);
+        }
+    }
+}
+
+/// The values of the extremes so far, side by side (+∞ and −∞ where a column has none):
+/// most poses beat none of them, and one branch-free pass over a row says so.
+struct Bounds {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Bounds {
+    fn of(extremes: &[Option<(Extreme, Extreme)>]) -> Bounds {
+        let mut bounds = Bounds {
+            lo: vec![f64::INFINITY; extremes.len()],
+            hi: vec![f64::NEG_INFINITY; extremes.len()],
+        };
+        for (c, slot) in extremes.iter().enumerate() {
+            bounds.set(c, slot);
+        }
+        bounds
+    }
+
+    fn set(&mut self, c: usize, slot: &Option<(Extreme, Extreme)>) {
+        if let Some((lo, hi)) = slot {
+            (self.lo[c], self.hi[c]) = (lo.value, hi.value);
+        }
+    }
+
+    /// Whether [`note`] would change column `c`'s slot: `value` finite and strictly
+    /// beyond one of its extremes (so ties keep the earlier pose).
+    #[inline]
+    fn beaten(&self, c: usize, value: f64) -> bool {
+        value.abs() < f64::INFINITY && (value < self.lo[c] || value > self.hi[c])
+    }
+
+    /// Whether any value of `row` beats its column's extremes: bitwise `|` and `&`, so
+    /// the loop has no branch and the compiler may take it in SIMD lanes.
+    fn any_beaten(&self, row: &[f64]) -> bool {
+        let mut any = false;
+        for ((&value, &lo), &hi) in row.iter().zip(&self.lo).zip(&self.hi) {
+            any |= (value.abs() < f64::INFINITY) & ((value < lo) | (value > hi));
+        }
+        any
+    }
+}
+
 /// Joins the (min, max) of a later part of the sweep into `slot`. Strict comparisons: on
 /// a tie the earlier pose stays, as in one run.
 fn merge_extremes(slot: &mut Option<(Extreme, Extreme)>, later: &Option<(Extreme, Extreme)>) {
@@ -211,13 +274,11 @@ impl Summary {
     }
 
     /// Notes the extremes of row `k` of `chunk` (`cells`: scratch of
-    /// [`extreme_count`] values).
-    fn add_extremes(&mut self, chunk: &Chunk, k: usize, cells: &mut [f64]) {
+    /// [`extreme_count`] values; `bounds`: the values of the extremes so far).
+    fn add_extremes(&mut self, chunk: &Chunk, k: usize, cells: &mut [f64], bounds: &mut Bounds) {
         map_table(self.reduced).fill_extremes(chunk, k, cells);
         let (index, pose) = (chunk.first + k as u64, &chunk.poses[k]);
-        for (slot, &value) in self.extremes.iter_mut().zip(cells.iter()) {
-            note(slot, value, index, pose);
-        }
+        note_row(&mut self.extremes, bounds, cells, index, pose);
     }
 
     /// `place`: the pose's position on each grid axis ([`Summary::place_of`]; empty
@@ -449,17 +510,18 @@ impl Summary {
 impl ChunkSink for Summary {
     fn write(&mut self, chunk: &Chunk, _encoded: Vec<u8>) -> std::io::Result<()> {
         let mut cells = vec![0.0; extreme_count()];
+        let mut bounds = Bounds::of(&self.extremes);
         let mut place = self.place_of(chunk.first);
         for (k, result) in chunk.results.iter().enumerate() {
             self.add(&place, result.as_ref().ok());
             self.advance(&mut place);
             if result.is_ok() {
-                self.add_extremes(chunk, k, &mut cells);
+                self.add_extremes(chunk, k, &mut cells, &mut bounds);
             }
         }
         for (k, row) in chunk.reduced.iter().enumerate() {
             self.add_reduced(row);
-            self.add_extremes(chunk, k, &mut cells);
+            self.add_extremes(chunk, k, &mut cells, &mut bounds);
         }
         Ok(())
     }
@@ -582,6 +644,60 @@ mod tests {
             }
         }
         assert!(Summary::new(None).place_of(5).is_empty());
+    }
+
+    /// Rows noted through [`Bounds`] give the slots [`note`] of every value gives, bit for
+    /// bit: ties (the earlier pose stays), ±0, NaN and ±∞ (left out), and bounds made
+    /// afresh from the slots every few rows (one per chunk).
+    #[test]
+    fn noting_rows_through_bounds_is_noting_every_value() {
+        let specials = [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1.5,
+            -1.5,
+        ];
+        let columns = 5;
+        let (mut fast, mut plain) = (vec![None; columns], vec![None; columns]);
+        let mut bounds = Bounds::of(&fast);
+        let mut seed = 7u64;
+        for index in 0..2000u64 {
+            if index % 37 == 0 {
+                bounds = Bounds::of(&fast);
+            }
+            let row: Vec<f64> = (0..columns)
+                .map(|c| {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let pick = (seed >> 33) as usize;
+                    match c {
+                        // Few distinct values: ties all the time.
+                        0 => (pick % 5) as f64 - 2.0,
+                        1 => specials[pick % specials.len()],
+                        // A column that keeps beating its maximum.
+                        2 => index as f64 * 0.25,
+                        _ => (pick % 100_000) as f64 * 1e-3 - 50.0,
+                    }
+                })
+                .collect();
+            let pose = Pose::from_mm_deg([index as f64, 0.0, -430.0, 0.0, 0.0, 0.0]);
+            note_row(&mut fast, &mut bounds, &row, index, &pose);
+            for (slot, &value) in plain.iter_mut().zip(&row) {
+                note(slot, value, index, &pose);
+            }
+        }
+        let bits = |s: &[Option<(Extreme, Extreme)>]| -> Vec<_> {
+            let bits = |e: &Extreme| (e.value.to_bits(), e.index, e.pose.map(f64::to_bits));
+            s.iter()
+                .map(|s| s.as_ref().map(|(lo, hi)| (bits(lo), bits(hi))))
+                .collect()
+        };
+        assert_eq!(bits(&fast), bits(&plain));
+        assert!(fast.iter().all(Option::is_some));
     }
 
     /// The extremes come from the column table: one per keyed column, at its pose.
