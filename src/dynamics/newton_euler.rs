@@ -303,26 +303,22 @@ fn newton_euler_in_lanes<P: Lane>(
     let erl = e.cross(&rl);
     let v_g_arm = erl * theta_dot;
     let a_g_arm = erl * theta_ddot - rl * td2;
-    // Out to the chains; `_c` names the per-chain copy of lanes step 5 still uses.
-    let (theta_dot_c, theta_ddot_c) = (theta_dot.to_array(), theta_ddot.to_array());
-    let (v_pi, a_pi, v_pa, a_pa) = (
-        v_pi.to_array(),
-        a_pi.to_array(),
-        v_pa.to_array(),
-        a_pa.to_array(),
-    );
-    let (omega_rod, alpha_rod) = (omega_rod.to_array(), alpha_rod.to_array());
-    let (v_g_rod_c, a_g_rod_c) = (v_g_rod.to_array(), a_g_rod.to_array());
-    let (v_g_arm_c, a_g_arm_c) = (v_g_arm.to_array(), a_g_arm.to_array());
-    for j in 0..CHAINS {
-        let c = &mut out[j];
-        c.theta = ik.theta[j];
-        (c.theta_dot, c.theta_ddot) = (theta_dot_c[j], theta_ddot_c[j]);
-        (c.v_pi, c.a_pi, c.v_pa, c.a_pa) = (v_pi[j], a_pi[j], v_pa[j], a_pa[j]);
-        (c.omega_rod, c.alpha_rod) = (omega_rod[j], alpha_rod[j]);
-        (c.v_g_rod, c.a_g_rod) = (v_g_rod_c[j], a_g_rod_c[j]);
-        (c.v_g_arm, c.a_g_arm) = (v_g_arm_c[j], a_g_arm_c[j]);
+    // Out to the chains, each vector's lanes stored once and copied into the records.
+    for (c, theta) in out.iter_mut().zip(ik.theta) {
+        c.theta = theta;
     }
+    scalars_out(theta_dot, out, |c| &mut c.theta_dot);
+    scalars_out(theta_ddot, out, |c| &mut c.theta_ddot);
+    vectors_out(v_pi, out, |c| &mut c.v_pi);
+    vectors_out(a_pi, out, |c| &mut c.a_pi);
+    vectors_out(v_pa, out, |c| &mut c.v_pa);
+    vectors_out(a_pa, out, |c| &mut c.a_pa);
+    vectors_out(omega_rod, out, |c| &mut c.omega_rod);
+    vectors_out(alpha_rod, out, |c| &mut c.alpha_rod);
+    vectors_out(v_g_rod, out, |c| &mut c.v_g_rod);
+    vectors_out(a_g_rod, out, |c| &mut c.a_g_rod);
+    vectors_out(v_g_arm, out, |c| &mut c.v_g_arm);
+    vectors_out(a_g_arm, out, |c| &mut c.a_g_arm);
     let fb_perp_c = fb_perp.to_array();
 
     // Step 4: the platform (with its payload) about Pc, world axes.
@@ -365,24 +361,45 @@ fn newton_euler_in_lanes<P: Lane>(
     let m_a = required - e * tau_arm;
     let tau = tau_arm + gear * gear * rotor * theta_ddot;
     let tau_motor = tau / gear;
-    let (f_b, f_c, f_a, m_a) = (
-        f_b.to_array(),
-        f_c.to_array(),
-        f_a.to_array(),
-        m_a.to_array(),
-    );
-    let (tau, tau_motor) = (tau.to_array(), tau_motor.to_array());
-    for j in 0..CHAINS {
-        let c = &mut out[j];
-        (c.f_b, c.f_c, c.f_a, c.m_a) = (f_b[j], f_c[j], f_a[j], m_a[j]);
-        (c.tau, c.tau_motor) = (tau[j], tau_motor[j]);
-    }
+    vectors_out(f_b, out, |c| &mut c.f_b);
+    vectors_out(f_c, out, |c| &mut c.f_c);
+    vectors_out(f_a, out, |c| &mut c.f_a);
+    vectors_out(m_a, out, |c| &mut c.m_a);
+    scalars_out(tau, out, |c| &mut c.tau);
+    scalars_out(tau_motor, out, |c| &mut c.tau_motor);
 
     let gp_own = rot * mass.platform.com;
     let w_own = w.cross(&gp_own);
     result.v_gp = v + w_own;
     result.a_gp = a + alpha.cross(&gp_own) + w.cross(&w_own);
     Ok(())
+}
+
+/// Chain j's value of `v` into `field` of `out[j]`: the lanes stored once and copied
+/// straight into the records (no per-quantity array between).
+#[inline(always)]
+fn scalars_out<P: Lane>(
+    v: Scalars<P>,
+    out: &mut [ChainDynamics; CHAINS],
+    field: impl Fn(&mut ChainDynamics) -> &mut f64,
+) {
+    let lanes = v.lanes();
+    for (c, value) in out.iter_mut().zip(lanes) {
+        *field(c) = value;
+    }
+}
+
+/// [`scalars_out`] of a vector per chain.
+#[inline(always)]
+fn vectors_out<P: Lane>(
+    v: Vectors<P>,
+    out: &mut [ChainDynamics; CHAINS],
+    field: impl Fn(&mut ChainDynamics) -> &mut Vec3,
+) {
+    let (x, y, z) = (v.x.lanes(), v.y.lanes(), v.z.lanes());
+    for (j, c) in out.iter_mut().enumerate() {
+        *field(c) = Vec3::new(x[j], y[j], z[j]);
+    }
 }
 
 /// The rows of step 4's 6×6 matrix, column j chain j's (ĥ_j; b_j × ĥ_j): lane vectors
