@@ -79,10 +79,13 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
         for p in 0..C {
             for q in p + 1..C {
                 // Straight-line over the M matrices, one branch for all of them.
-                let d: [(L, L, L); M] = build_array(
-                    #[inline(always)]
-                    |m| dots(&a[m][p], &a[m][q]),
-                );
+                // Filled in place, not by build_array: for M = 3 its copy out is a
+                // call to memcpy at every pair.
+                let zero = L::splat(0.0);
+                let mut d = [(zero, zero, zero); M];
+                for m in 0..M {
+                    d[m] = dots(&a[m][p], &a[m][q]);
+                }
                 let needs: [L::Mask; M] = map_array(
                     d,
                     #[inline(always)]
@@ -93,10 +96,10 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
                 }
                 rotated = true;
                 // All M rotations first: their square roots and reciprocal roots overlap.
-                let cs: [(L, L); M] = build_array(
-                    #[inline(always)]
-                    |m| rotation(d[m].0, d[m].1, d[m].2, needs[m]),
-                );
+                let mut cs = [(zero, zero); M];
+                for m in 0..M {
+                    cs[m] = rotation(d[m].0, d[m].1, d[m].2, needs[m]);
+                }
                 for m in 0..M {
                     let (c, s) = cs[m];
                     rotate(&mut a[m], p, q, c, s, needs[m]);
