@@ -80,7 +80,8 @@ pub fn orthogonalize<L: Lane, const R: usize, const C: usize, const M: usize>(
             for q in p + 1..C {
                 // Straight-line over the M matrices, one branch for all of them.
                 // Filled in place, not by build_array: for M = 3 its copy out is a
-                // call to memcpy at every pair.
+                // call to memcpy at every pair. (build_array itself filling first was
+                // slower on the reduced path: the README's Speed, session 16.)
                 let zero = L::splat(0.0);
                 let mut d = [(zero, zero, zero); M];
                 for m in 0..M {

@@ -209,22 +209,28 @@ impl Bounds {
         }
     }
 
-    /// Whether [`note`] would change column `c`'s slot: `value` finite and strictly
-    /// beyond one of its extremes (so ties keep the earlier pose).
+    /// Whether [`note`] would change column `c`'s slot.
     #[inline]
     fn beaten(&self, c: usize, value: f64) -> bool {
-        value.abs() < f64::INFINITY && (value < self.lo[c] || value > self.hi[c])
+        beats(value, self.lo[c], self.hi[c])
     }
 
-    /// Whether any value of `row` beats its column's extremes: bitwise `|` and `&`, so
-    /// the loop has no branch and the compiler may take it in SIMD lanes.
+    /// Whether any value of `row` beats its column's extremes, with no branch in the loop
+    /// (the compiler takes it in SIMD lanes).
     fn any_beaten(&self, row: &[f64]) -> bool {
         let mut any = false;
         for ((&value, &lo), &hi) in row.iter().zip(&self.lo).zip(&self.hi) {
-            any |= (value.abs() < f64::INFINITY) & ((value < lo) | (value > hi));
+            any |= beats(value, lo, hi);
         }
         any
     }
+}
+
+/// `value` finite and strictly beyond `lo` or `hi` (so ties keep the earlier pose); by
+/// bitwise `&` and `|`, which need no branch.
+#[inline(always)]
+fn beats(value: f64, lo: f64, hi: f64) -> bool {
+    (value.abs() < f64::INFINITY) & ((value < lo) | (value > hi))
 }
 
 /// Joins the (min, max) of a later part of the sweep into `slot`. Strict comparisons: on
